@@ -1,0 +1,5 @@
+"""``python -m ridebands``: the same as the ``ridebands`` command."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,150 @@
+"""The ``ridebands`` command.
+
+Every command reproduces the paper's case by default, takes ``--config FILE`` (a scenario
+TOML), ``--out DIR`` for files and ``--json`` for one JSON object on stdout. Human text and
+progress go to stderr. Bad input prints one line and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+
+import numpy as np
+
+from .errors import RidebandsError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2 (argparse's own convention)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE", help="scenario TOML (defaults: the paper's case)")
+    p.add_argument("--accel", type=float, help="constant acceleration, m/s² (paper: 2)")
+    p.add_argument("--v0", type=float, help="initial speed, m/s (paper: 0)")
+    p.add_argument("--duration", type=float, help="simulated time, s (paper: 14)")
+    p.add_argument("--fs", type=float, help="sampling rate, Hz (paper: 1000)")
+    p.add_argument("--road-class", help="ISO 8608 class A..H (paper: C)")
+    p.add_argument("--seed", type=int, help="road seed (default 0)")
+    p.add_argument("--delay", choices=("exact", "pade"),
+                   help="rear-wheel model: exact spatial delay (default) or the paper's Padé")
+
+
+def _scenario(args):
+    from .motion import ConstantAcceleration
+    from .scenario import Scenario
+
+    sc = Scenario.from_toml(args.config) if args.config else Scenario()
+    changes = {}
+    if args.accel is not None or args.v0 is not None:
+        m = sc.motion
+        a = args.accel if args.accel is not None else getattr(m, "acc", 2.0)
+        v0 = args.v0 if args.v0 is not None else getattr(m, "v0", 0.0)
+        changes["motion"] = ConstantAcceleration(a, v0)
+    for flag, key in (("duration", "duration"), ("fs", "fs"), ("road_class", "road_class"),
+                      ("seed", "seed"), ("delay", "delay")):
+        if getattr(args, flag) is not None:
+            changes[key] = getattr(args, flag)
+    return sc.replace(**changes) if changes else sc
+
+
+def cmd_simulate(args) -> int:
+    from . import plotting
+    from .files import prepare_out, save_figure, write_text
+    from .simulate import simulate
+    from .vehicle import half_car_model, modes_hz
+
+    sc = _scenario(args)
+    out = prepare_out(args.out) if args.out else None
+    sys_ = half_car_model(sc.vehicle)
+    t = sc.time_grid()
+    _say(f"simulate: class {sc.road_class} road, {sc.motion!r}, {sc.duration} s at {sc.fs} Hz, "
+         f"{sc.delay} rear delay")
+    t0 = time.perf_counter()
+    profile = sc.road_profile()
+    inputs = sc.wheel_inputs(profile)
+    resp = simulate(sys_, inputs, t)
+    _say(f"simulate: {t.size} samples in {time.perf_counter() - t0:.3f} s")
+    y = resp.outputs
+    labels = list(resp.output_labels)
+    summary = {
+        "distance_m": float(sc.motion.s(sc.duration)),
+        "final_speed_mps": float(sc.motion.v(sc.duration)),
+        "duration_s": float(sc.duration),
+        "fs_hz": float(sc.fs),
+        "n_samples": int(t.size),
+        "rms": {k: float(np.sqrt(np.mean(y[i] ** 2))) for i, k in enumerate(labels)},
+        "peak": {k: float(np.max(np.abs(y[i]))) for i, k in enumerate(labels)},
+        "modes_hz": [float(f) for f in modes_hz(sys_)],
+    }
+    if out is not None:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["t", "speed", "q_f", "q_r", *labels])
+        q = inputs.displacement(t)
+        v = sc.motion.v(t)
+        for k in range(t.size):
+            w.writerow([f"{t[k]:.6g}", f"{v[k]:.8g}", f"{q[0, k]:.8g}", f"{q[1, k]:.8g}",
+                        *(f"{y[i, k]:.8g}" for i in range(len(labels)))])
+        write_text(out / "response.csv", buf.getvalue())
+        import matplotlib.pyplot as plt
+
+        for name, (fig, _) in {
+            "fig6_road.png": plotting.plot_road(profile, x_range=(0, summary["distance_m"])),
+            "fig7_wheel_inputs.png": plotting.plot_wheel_inputs(t, q[0], q[1], speed=v),
+            "fig8_body_response.png": plotting.plot_body_response(resp, speed=v),
+        }.items():
+            save_figure(fig, out / name)
+            plt.close(fig)
+        _say(f"simulate: wrote response.csv and 3 figures to {out}")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _say("  distance {distance_m:.1f} m, final speed {final_speed_mps:.1f} m/s".format(
+            **summary))
+        for k in labels:
+            _say(f"  {k:11s} rms {summary['rms'][k]:.4g}  peak {summary['peak'][k]:.4g}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="ridebands", description="Ride dynamics and active-suspension "
+                     "control of vehicles whose speed changes (defaults: the paper's case).")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"ridebands {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    p = sub.add_parser("simulate", help="simulate the half-car on a random road (paper Figs. 6-8)")
+    _add_scenario_flags(p)
+    p.add_argument("--out", metavar="DIR", help="write response.csv and PNGs of Figs. 6-8")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except RidebandsError as e:
+        print(f"ridebands {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"ridebands {args.command}: interrupted", file=sys.stderr)
+        return 130

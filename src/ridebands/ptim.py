@@ -1,0 +1,306 @@
+"""Precise time integration (PTIM; Zhong & Williams 1994; paper Eq. 3–8) for ẋ = H·x + B·u(t).
+
+* :func:`expm_2n` — the 2^N algorithm for T = e^{HΔt}, storing the increment T − I.
+* GL3 form — the particular solution over a step by 3-point Gauss–Legendre quadrature
+  (Eq. 6–8): ``Σ_i (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B·u(t_k + ξ_i)``; O(Δt⁶) for smooth u, so
+  u must be a callable that can be evaluated at the Gauss points.
+* Linear-load form — u linearly interpolated between samples, integrated exactly. The
+  kernels come from the 2^N exponential of the augmented matrix
+  ``[[HΔt, BΔt, 0], [0, 0, I], [0, 0, 0]]``, which equals the H⁻¹ formula of PIM-L
+  (REFERENCE.md §3) without needing H invertible. This is exactly what
+  ``control.forced_response`` computes, to rounding.
+* Batched — inputs shaped ``(n_runs, n_inputs, n_steps)``: the recurrence runs once for all
+  realisations. For LTI systems it is diagonalised (T = VΛV⁻¹) and each mode is a
+  first-order recursion run by ``scipy.signal.lfilter`` (no Python loop per step);
+  where V is ill-conditioned the plain loop is used instead.
+* LTV — H and B frozen over each step (given per step): exact for piecewise-constant
+  systems (scheduled gains updated per step, the filtered-noise road over a step), second
+  order in the variation of H within a step otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.signal
+
+from .errors import SimulationError
+
+__all__ = [
+    "GL3_NODES",
+    "GL3_WEIGHTS",
+    "expm_2n",
+    "gauss_times",
+    "gl3_kernels",
+    "linear_kernels",
+    "Recurrence",
+    "recur",
+    "lti_gl3",
+    "lti_linear",
+    "ltv_gl3",
+    "ltv_linear",
+]
+
+GL3_NODES = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])  #: Gauss–Legendre nodes on [−1, 1]
+GL3_WEIGHTS = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])  #: and weights
+
+
+def expm_2n(H, dt: float, N: int = 20) -> np.ndarray:
+    """e^{H·dt} by the 2^N algorithm with incremental storage (REFERENCE.md §3).
+
+    Parameters
+    ----------
+    H : array_like, shape (..., n, n)
+        Matrix or stack of matrices (1/s).
+    dt : float
+        Step, s.
+    N : int
+        Number of squarings: τ = dt/2^N.
+
+    Returns
+    -------
+    ndarray, shape (..., n, n)
+    """
+    H = np.asarray(H, dtype=float)
+    A = H * (dt / 2.0**N)
+    A2 = A @ A
+    # T_a = Aτ + (Aτ)²·[I + Aτ/3 + (Aτ)²/12]/2  (Taylor to 4th order, without the identity)
+    Ta = A + (A2 + (A2 @ A) / 3.0 + (A2 @ A2) / 12.0) / 2.0
+    for _ in range(N):
+        Ta = 2.0 * Ta + Ta @ Ta  # (I + Ta)² − I, never forming I + Ta
+    return np.eye(H.shape[-1]) + Ta
+
+
+def gauss_times(t) -> np.ndarray:
+    """Gauss points t_k + ξ_i of every step of a uniform grid, shape (len(t) − 1, 3), s."""
+    t = np.asarray(t, dtype=float)
+    dt = t[1] - t[0]
+    return t[:-1, None] + 0.5 * dt * (1.0 + GL3_NODES)[None, :]
+
+
+def gl3_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """T = e^{HΔt} and the GL3 kernels K_i = (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B.
+
+    Returns
+    -------
+    T : ndarray (..., n, n)
+    K : ndarray (..., 3, n, m)
+    """
+    H = np.asarray(H, dtype=float)
+    B = np.asarray(B, dtype=float)
+    T = expm_2n(H, dt, N)
+    Ks = []
+    for z, w in zip(GL3_NODES, GL3_WEIGHTS, strict=True):
+        E = expm_2n(H, 0.5 * dt * (1.0 - z), N)
+        Ks.append(0.5 * dt * w * (E @ B))
+    return T, np.stack(Ks, axis=-3)
+
+
+def linear_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """T and the linear-load kernels (Γ0, Γ1): x_{k+1} = T·x_k + Γ0·u_k + Γ1·u_{k+1}."""
+    H = np.asarray(H, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = H.shape[-1], B.shape[-1]
+    lead = H.shape[:-2]
+    M = np.zeros(lead + (n + 2 * m, n + 2 * m))
+    M[..., :n, :n] = H * dt
+    M[..., :n, n:n + m] = B * dt
+    M[..., n:n + m, n + m:] = np.eye(m)
+    E = expm_2n(M, 1.0, N)
+    T = E[..., :n, :n]
+    G1 = E[..., :n, n + m:]
+    G0 = E[..., :n, n:n + m] - G1
+    return T, G0, G1
+
+
+class Recurrence:
+    """x_{k+1} = T·x_k + P_k for a batch, with T analysed once.
+
+    The diagonalised path (T = VΛV⁻¹, one ``lfilter`` per mode) is used when the
+    eigenvectors reproduce T to 1e-12 relative, the plain loop otherwise.
+
+    Parameters
+    ----------
+    T : ndarray (n, n)
+    modal : bool, optional
+        Force (True) or forbid (False) the diagonalised path.
+    """
+
+    def __init__(self, T, modal: bool | None = None):
+        self.T = np.asarray(T, dtype=float)
+        self.modal = False
+        if modal is not False:
+            lam, V = np.linalg.eig(self.T)
+            try:
+                Vinv = np.linalg.inv(V)
+                resid = np.linalg.norm((V * lam) @ Vinv - self.T) / max(
+                    np.linalg.norm(self.T), 1e-300)
+            except np.linalg.LinAlgError:
+                resid = np.inf
+            self.modal = bool(modal) or resid < 1e-12
+            self.lam, self.V, self.Vinv = lam, V, Vinv if np.isfinite(resid) else None
+
+    def __call__(self, x0, P, C=None) -> np.ndarray:
+        """x0 (R, n), P (n, R, S) state-major → states (R, n, S + 1), or C·x (R, p, S + 1)."""
+        if self.modal:
+            return _recur_modal(self.lam, self.V, self.Vinv, x0, P, C)
+        n, R, S = P.shape
+        X = np.empty((S + 1, n, R))
+        X[0] = np.asarray(x0, dtype=float).T
+        Pt = np.ascontiguousarray(np.moveaxis(P, 2, 0))  # (S, n, R)
+        x = X[0]
+        for k in range(S):
+            x = self.T @ x + Pt[k]
+            X[k + 1] = x
+        X = np.transpose(X, (2, 1, 0))
+        return X if C is None else np.asarray(C, dtype=float) @ X
+
+
+def recur(T, x0, P, modal: bool | None = None) -> np.ndarray:
+    """Run x_{k+1} = T·x_k + P_k: x0 (R, n), P (n, R, S) → (R, n, S + 1). See :class:`Recurrence`."""
+    return Recurrence(T, modal)(x0, P)
+
+
+def _run_chunks(T, x0, R, S, particular, modal, C=None) -> np.ndarray:
+    """Propagate R runs in chunks of about 1e6 numbers (large temporaries cost page faults)."""
+    rec = Recurrence(T, modal)
+    n = rec.T.shape[0]
+    X = np.empty((R, n if C is None else np.shape(C)[0], S + 1))
+    size = max(1, (1 << 20) // max(1, n * S))
+    for i in range(0, R, size):
+        sl = slice(i, min(R, i + size))
+        X[sl] = rec(x0[sl], particular(sl), C)
+    return X
+
+
+def _recur_modal(lam, V, Vinv, x0, P, C=None):
+    n, R, S = P.shape
+    # one mode of each conjugate pair (imag > 0) and every real mode; x = Re Σ c_i·v_i·z_i
+    tol = 1e-14 * np.abs(lam)
+    keep = lam.imag > tol
+    idx = np.flatnonzero(keep | (np.abs(lam.imag) <= tol))
+    scale = np.where(keep[idx], 2.0, 1.0)
+    W = Vinv[idx]
+    k = idx.size
+    z = np.empty((k, R, S + 1), dtype=complex)
+    x0 = np.asarray(x0, dtype=float).T
+    Pf = P.reshape(n, R * S)
+    # real BLAS products only (numpy's complex @ real product does not use BLAS)
+    z.real[:, :, 0], z.imag[:, :, 0] = W.real @ x0, W.imag @ x0
+    z.real[:, :, 1:] = (W.real @ Pf).reshape(k, R, S)
+    z.imag[:, :, 1:] = (W.imag @ Pf).reshape(k, R, S)
+    for j, i in enumerate(idx):  # z_{k+1} = λ_i z_k + p_k, one C loop per mode
+        z[j] = scipy.signal.lfilter([1.0], [1.0, -lam[i]], z[j], axis=-1)
+    Vs = V[:, idx] * scale
+    if C is not None:
+        Vs = np.asarray(C, dtype=float) @ Vs
+    x = (Vs @ z.reshape(k, R * (S + 1))).real
+    return np.transpose(x.reshape(Vs.shape[0], R, S + 1), (1, 0, 2))
+
+
+def _apply(G, u) -> np.ndarray:
+    """G (n, m) applied to u (R, m, S) as one BLAS product, returned state-major (n, R, S)."""
+    R, m, S = u.shape
+    return (G @ np.moveaxis(u, 1, 0).reshape(m, R * S)).reshape(G.shape[0], R, S)
+
+
+def _check_grid(t) -> tuple[np.ndarray, float]:
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise SimulationError("t", f"shape {t.shape}", "a 1-D time grid with >= 2 points")
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    if not dt > 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-9 * max(1.0, abs(t[-1])):
+        raise SimulationError("t", "uneven or decreasing", "evenly spaced increasing times")
+    return t, dt
+
+
+def _x0(x0, R: int, n: int) -> np.ndarray:
+    if x0 is None:
+        return np.zeros((R, n))
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape == (n,):
+        return np.broadcast_to(x0, (R, n)).copy()
+    if x0.shape == (R, n):
+        return x0
+    raise SimulationError("x0", f"shape {x0.shape}", f"shape ({n},) or ({R}, {n})")
+
+
+def lti_gl3(H, B, t, u_gauss, x0=None, N: int = 20, modal: bool | None = None,
+            C=None) -> np.ndarray:
+    """PTIM with the GL3 particular solution for an LTI system.
+
+    Parameters
+    ----------
+    H : (n, n), B : (n, m)
+    t : (S + 1,) uniform time grid, s
+    u_gauss : (R, m, S, 3)
+        Inputs at the Gauss points of every step (see :func:`gauss_times`).
+    x0 : (n,) or (R, n), optional
+    C : (p, n), optional
+        Return C·x instead of x (cheaper when only a few outputs are wanted).
+
+    Returns
+    -------
+    ndarray (R, n, S + 1), or (R, p, S + 1) with C
+    """
+    t, dt = _check_grid(t)
+    T, K = gl3_kernels(H, B, dt, N)
+    u = np.asarray(u_gauss, dtype=float)
+    R, S = u.shape[0], t.size - 1
+    return _run_chunks(T, _x0(x0, R, T.shape[0]), R, S,
+                       lambda sl: sum(_apply(K[i], u[sl, ..., i]) for i in range(3)), modal, C)
+
+
+def lti_linear(H, B, t, u, x0=None, N: int = 20, modal: bool | None = None,
+               C=None) -> np.ndarray:
+    """PTIM with the linear-load particular solution (u sampled on the grid, (R, m, S + 1)).
+
+    Arguments and result as :func:`lti_gl3`.
+    """
+    t, dt = _check_grid(t)
+    T, G0, G1 = linear_kernels(H, B, dt, N)
+    u = np.asarray(u, dtype=float)
+    R, S = u.shape[0], t.size - 1
+    return _run_chunks(T, _x0(x0, R, T.shape[0]), R, S,
+                       lambda sl: _apply(G0, u[sl, :, :-1]) + _apply(G1, u[sl, :, 1:]), modal, C)
+
+
+def _ltv_loop(T, x0, P):
+    n, R, S = P.shape
+    X = np.empty((S + 1, n, R))
+    X[0] = np.asarray(x0, dtype=float).T
+    Pt = np.ascontiguousarray(np.moveaxis(P, 2, 0))  # (S, n, R)
+    x = X[0]
+    for k in range(S):
+        x = T[k] @ x + Pt[k]
+        X[k + 1] = x
+    return np.transpose(X, (2, 1, 0))
+
+
+def ltv_gl3(H_steps, B_steps, t, u_gauss, x0=None, N: int = 20) -> np.ndarray:
+    """PTIM-GL3 for a linear time-varying system, H and B frozen over each step.
+
+    Parameters
+    ----------
+    H_steps : (S, n, n)
+        System matrix of each step (e.g. evaluated at the step midpoint).
+    B_steps : (S, n, m)
+    t : (S + 1,) uniform grid, s
+    u_gauss : (R, m, S, 3)
+    """
+    t, dt = _check_grid(t)
+    T, K = gl3_kernels(H_steps, B_steps, dt, N)  # (S, n, n), (S, 3, n, m)
+    u = np.asarray(u_gauss, dtype=float)
+    P = np.einsum("sinm,rmsi->nrs", K, u, optimize=True)
+    return _ltv_loop(T, _x0(x0, u.shape[0], T.shape[-1]), P)
+
+
+def ltv_linear(H_steps, B_steps, t, u, x0=None, N: int = 20) -> np.ndarray:
+    """PTIM linear-load form for an LTV system with H and B frozen over each step."""
+    t, dt = _check_grid(t)
+    T, G0, G1 = linear_kernels(H_steps, B_steps, dt, N)
+    u = np.asarray(u, dtype=float)
+    P = (np.einsum("snm,rms->nrs", G0, u[:, :, :-1], optimize=True)
+         + np.einsum("snm,rms->nrs", G1, u[:, :, 1:], optimize=True))
+    return _ltv_loop(T, _x0(x0, u.shape[0], T.shape[-1]), P)
