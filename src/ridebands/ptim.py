@@ -158,7 +158,7 @@ class Recurrence:
 
 
 def recur(T, x0, P, modal: bool | None = None) -> np.ndarray:
-    """Run x_{k+1} = T·x_k + P_k: x0 (R, n), P (n, R, S) → (R, n, S + 1). See :class:`Recurrence`."""
+    """x_{k+1} = T·x_k + P_k: x0 (R, n), P (n, R, S) → (R, n, S + 1); see :class:`Recurrence`."""
     return Recurrence(T, modal)(x0, P)
 
 

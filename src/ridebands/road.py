@@ -208,7 +208,8 @@ class RoadProfile:
             c = self.coeffs * (2j * np.pi * self.n) ** derivative
             X = np.zeros((c.shape[0], self.n_grid // 2 + 1), dtype=complex)
             k = self._index
-            X[:, k] = c * (self.n_grid / 2.0) * 6.0 / (4.0 + 2.0 * np.cos(2 * np.pi * k / self.n_grid))
+            prefilter = 6.0 / (4.0 + 2.0 * np.cos(2 * np.pi * k / self.n_grid))
+            X[:, k] = c * (self.n_grid / 2.0) * prefilter
             self._coef[derivative] = scipy.fft.irfft(X, self.n_grid, axis=-1)
         return self._coef[derivative]
 
@@ -284,7 +285,7 @@ class RoadProfile:
                            self.oversample)
 
     def psd(self, n) -> np.ndarray:
-        """The target one-sided PSD of the class at ``n`` (m³), for plots against Welch estimates."""
+        """The class's one-sided target PSD at ``n`` (m³), to plot against Welch estimates."""
         return iso8608_psd(n, self.road_class or "C")
 
     def __repr__(self) -> str:

@@ -1,0 +1,77 @@
+"""The ridebands command: JSON interface, files, exit status 2 on bad input."""
+
+import json
+import subprocess
+import sys
+
+import matplotlib.image
+import pytest
+
+from ridebands.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_json_paper_case(capsys):
+    code, out, err = run(capsys, "simulate", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert set(d) == {"distance_m", "final_speed_mps", "duration_s", "fs_hz", "n_samples", "rms",
+                      "peak", "modes_hz"}
+    assert d["distance_m"] == pytest.approx(196.0) and d["final_speed_mps"] == pytest.approx(28.0)
+    assert d["n_samples"] == 14001
+    assert d["modes_hz"] == pytest.approx([0.822, 0.911, 8.309, 8.537], abs=0.002)
+    assert set(d["rms"]) == {"z_c_ddot", "phi_c_ddot", "defl_f", "defl_r", "tire_f", "tire_r"}
+    assert all(d["peak"][k] >= d["rms"][k] > 0 for k in d["rms"])
+
+
+def test_simulate_out_writes_csv_and_figures(capsys, tmp_path):
+    code, _, _ = run(capsys, "simulate", "--duration", "3", "--out", str(tmp_path))
+    assert code == 0
+    lines = (tmp_path / "response.csv").read_text().splitlines()
+    assert lines[0].split(",")[:4] == ["t", "speed", "q_f", "q_r"] and len(lines) == 3002
+    for name in ("fig6_road.png", "fig7_wheel_inputs.png", "fig8_body_response.png"):
+        img = matplotlib.image.imread(tmp_path / name)
+        assert img.shape[0] > 200 and img.shape[1] > 300
+    assert not list(tmp_path.glob(".*.tmp"))  # nothing half-written left behind
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--road-class", "Z"], "road.class"),
+    (["--fs", "50"], "fs"),
+    (["--duration", "0"], "duration"),
+    (["--duration", "-3"], "duration"),
+    (["--config", "/nonexistent.toml"], "config"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    code, out, err = run(capsys, "simulate", *argv)
+    assert code == 2
+    lines = [ln for ln in err.strip().splitlines() if "error" in ln]
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
+
+
+def test_unknown_config_key_exits_2(capsys, tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text("[vehicle]\nk_front = 1.0\n")
+    code, _, err = run(capsys, "simulate", "--config", str(p))
+    assert code == 2 and "vehicle.k_front" in err
+
+
+def test_out_is_a_file(capsys, tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", str(f))
+    assert code == 2 and "--out" in err
+
+
+def test_module_entry_point_help():
+    r = subprocess.run([sys.executable, "-m", "ridebands", "--help"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and "simulate" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "ridebands", "simulate", "--fs", "10"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr

@@ -1,0 +1,62 @@
+import pytest
+
+from ridebands.errors import ConfigError
+from ridebands.motion import SpeedTable
+from ridebands.scenario import Scenario
+
+
+def test_defaults_are_the_paper_case():
+    sc = Scenario()
+    assert sc.road_class == "C" and sc.seed == 0 and sc.duration == 14.0 and sc.fs == 1000.0
+    assert sc.motion.s(14.0) == pytest.approx(196.0)
+    assert sc.time_grid().size == 14001
+    assert Scenario.from_dict(sc.to_dict()).to_dict() == sc.to_dict()
+
+
+def test_full_file(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("""
+[vehicle]
+m_c = 700.0
+[road]
+class = "b"
+seed = 3
+[motion]
+kind = "table"
+t = [0.0, 5.0, 10.0]
+v = [10.0, 20.0, 15.0]
+[simulation]
+duration = 8.0
+fs = 500.0
+delay = "pade"
+[constraints]
+stroke = 0.1
+[controllers]
+methods = ["passive", "lqr"]
+band = [1.0, 6.0]
+""")
+    sc = Scenario.from_toml(p)
+    assert sc.vehicle.m_c == 700.0 and sc.road_class == "B" and sc.seed == 3
+    assert isinstance(sc.motion, SpeedTable) and sc.delay == "pade"
+    assert sc.constraints == {"stroke": 0.1, "tire_load_ratio": 1.0, "force": 2500.0}
+    assert sc.controllers == {"methods": ["passive", "lqr"], "band": [1.0, 6.0]}
+
+
+@pytest.mark.parametrize("text,key", [
+    ("[vehicle]\nmass = 1.0\n", "vehicle.mass"),
+    ("[roads]\nclass = 'C'\n", "roads"),
+    ("[road]\nclass = 'Z'\n", "road.class"),
+    ("[simulation]\nduration = 0.0\n", "simulation.duration"),
+    ("[simulation]\nfs = -1\n", "simulation.fs"),
+    ("[motion]\nkind = 'constant_speed'\na = 1.0\n", "motion.a"),
+    ("[motion]\nkind = 'table'\nt = [0, 2, 1]\nv = [1, 1, 1]\n", "motion.t[2]"),
+    ("[vehicle]\nm_c = -5.0\n", "vehicle.m_c"),
+    ("[controllers]\nband = [5.0, 2.0]\n", "controllers.band"),
+    ("[constraints]\nforce = 0\n", "constraints.force"),
+])
+def test_bad_files_name_the_key(tmp_path, text, key):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        Scenario.from_toml(p)
+    assert e.value.field == key, str(e.value)
