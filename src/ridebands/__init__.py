@@ -9,7 +9,7 @@ from .errors import ConfigError, DesignError, ParameterError, RidebandsError, Si
 from .excitation import WheelInputs, wheel_inputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedTable
 from .road import RoadProfile, iso8608_psd, road_filter
-from .simulate import simulate
+from .simulate import simulate, simulate_ensemble
 from .vehicle import HalfCar, half_car_model, modes_hz
 
 __version__ = "0.1.0"
@@ -35,5 +35,6 @@ __all__ = [
     "road",
     "road_filter",
     "simulate",
+    "simulate_ensemble",
     "wheel_inputs",
 ]

@@ -142,8 +142,8 @@ class RoadProfile:
     @classmethod
     def iso8608(cls, road_class: str = "C", x_end: float = 200.0, seed: int = 0,
                 x_start: float = -5.0, n_min: float = 0.011, n_max: float = 11.0,
-                n_realisations: int = 1, level: str = "mean", oversample: int = 32
-                ) -> RoadProfile:
+                n_realisations: int = 1, level: str = "mean", oversample: int = 32,
+                first: int = 0) -> RoadProfile:
         """Random ISO 8608 profile(s) by harmonic superposition with uniform random phases.
 
         Parameters
@@ -165,6 +165,9 @@ class RoadProfile:
             Class value used.
         oversample : int
             Grid points per shortest wavelength (accuracy, see the class docstring).
+        first : int
+            Index of the first realisation held (realisations first … first + K − 1), so a
+            large ensemble can be made in chunks.
         """
         G0 = class_value(road_class, level)
         x_start = float(x_start)
@@ -189,7 +192,7 @@ class RoadProfile:
         n = i * dn
         amp = np.sqrt(2.0 * G0 * (n / N0) ** -2.0 * dn)
         phases = np.stack([np.random.default_rng([int(seed), j]).uniform(0, 2 * np.pi, n.size)
-                           for j in range(int(n_realisations))])
+                           for j in range(int(first), int(first) + int(n_realisations))])
         return cls(n, amp * np.exp(1j * phases), x_start, x_end, road_class.upper(), oversample)
 
     # -- evaluation ---------------------------------------------------------------------------

@@ -183,13 +183,17 @@ class Scenario:
         n = int(round(self.duration * self.fs))
         return np.arange(n + 1) / self.fs
 
-    def road_profile(self, n_realisations: int = 1, seed: int | None = None) -> RoadProfile:
-        """The scenario's road, long enough for both wheels over the whole duration."""
+    def road_profile(self, n_realisations: int = 1, seed: int | None = None,
+                     first: int = 0) -> RoadProfile:
+        """The scenario's road, long enough for both wheels over the whole duration.
+
+        ``n_realisations`` and ``first`` select realisations first … first + K − 1 of the seed.
+        """
         x_end = float(self.motion.s(self.duration)) + 1.0
         return RoadProfile.iso8608(self.road_class, x_end,
                                    seed=self.seed if seed is None else seed,
                                    x_start=-(self.vehicle.wheelbase + 2.2),
-                                   n_realisations=n_realisations)
+                                   n_realisations=n_realisations, first=first)
 
     def wheel_inputs(self, profile: RoadProfile | None = None) -> WheelInputs:
         """Front and rear inputs of the scenario."""

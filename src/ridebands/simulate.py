@@ -16,7 +16,7 @@ from . import ptim
 from .errors import ParameterError, SimulationError, check_choice
 from .excitation import WheelInputs
 
-__all__ = ["simulate", "min_sampling_rate"]
+__all__ = ["simulate", "simulate_ensemble", "min_sampling_rate"]
 
 _RATE_FACTOR = 10.0  # fs must be at least this many times the highest mode frequency
 
@@ -142,3 +142,74 @@ def _response(sys, t, Y, X, U, single: bool, return_x: bool) -> control.TimeResp
         state_labels=sys.state_labels if X is not None else None,
         input_labels=sys.input_labels, sysname=sys.name, return_x=return_x and X is not None,
         multi_trace=not single, title=f"PTIM response of {sys.name}")
+
+
+def simulate_ensemble(sys: control.StateSpace, scenario, n_runs: int, outputs=None,
+                      method: str = "linear", seed: int | None = None, chunk: int = 50,
+                      progress: bool = False) -> control.TimeResponseData:
+    """Simulate ``n_runs`` independent road realisations of a scenario in batches.
+
+    Realisation j uses the road of ``numpy.random.default_rng([seed, j])`` (see
+    :meth:`ridebands.RoadProfile.iso8608`), so results do not depend on ``chunk``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        System whose road inputs are named q_f, q_r or q_f_dot, q_r_dot.
+    scenario : ridebands.scenario.Scenario
+        Road class, speed history, duration, fs, delay and wheelbase.
+    n_runs : int
+        Number of realisations (>= 1).
+    outputs : list of str, optional
+        Output names kept (all by default); fewer outputs are cheaper.
+    method : {"linear", "gl3"}
+        PTIM particular solution (see :func:`simulate`).
+    seed : int, optional
+        Road seed; the scenario's by default.
+    chunk : int
+        Realisations made and integrated together.
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Multi-trace: outputs shaped (p, n_runs, len t); no states.
+    """
+    from tqdm import tqdm
+
+    check_choice("method", method, ("linear", "gl3"))
+    if not (isinstance(n_runs, int | np.integer) and n_runs >= 1):
+        raise ParameterError("n_runs", n_runs, "an integer >= 1")
+    names = list(sys.output_labels) if outputs is None else list(outputs)
+    for name in names:
+        if name not in sys.output_labels:
+            raise ParameterError("outputs", name, "outputs of the system: "
+                                 + ", ".join(sys.output_labels))
+    rows = [list(sys.output_labels).index(n) for n in names]
+    t = scenario.time_grid()
+    if 1.0 / (t[1] - t[0]) < min_sampling_rate(sys):
+        raise SimulationError("fs", scenario.fs, f">= {min_sampling_rate(sys):.1f} Hz")
+    A, B = np.asarray(sys.A, float), np.asarray(sys.B, float)
+    C, D = np.asarray(sys.C, float)[rows], np.asarray(sys.D, float)[rows]
+    Y = np.empty((len(names), n_runs, t.size))
+    tg = ptim.gauss_times(t).ravel() if method == "gl3" else None
+    bar = tqdm(total=n_runs, desc="realisations", unit="run", disable=not progress,
+               file=None, leave=False)
+    for first in range(0, n_runs, chunk):
+        k = min(chunk, n_runs - first)
+        prof = scenario.road_profile(n_realisations=k, seed=seed, first=first)
+        fn = scenario.wheel_inputs(prof).for_inputs(sys.input_labels)
+        u = fn(t).reshape(k, sys.ninputs, t.size)
+        x0 = _equilibrium(A, B, u[:, :, 0])
+        if method == "gl3":
+            ug = fn(tg).reshape(k, sys.ninputs, t.size - 1, 3)
+            y = ptim.lti_gl3(A, B, t, ug, x0=x0, C=C)
+        else:
+            y = ptim.lti_linear(A, B, t, u, x0=x0, C=C)
+        Y[:, first:first + k] = np.moveaxis(y + D @ u, 0, 1)
+        bar.update(k)
+    bar.close()
+    return control.TimeResponseData(
+        t, Y, output_labels=names, sysname=sys.name, multi_trace=True, issiso=False,
+        title=f"{n_runs} realisations of {sys.name}")
