@@ -90,3 +90,25 @@ def test_bad_input(paper):
         rb.simulate(sys, np.zeros((3, t.size)), t)
     with pytest.raises(rb.ParameterError, match="sys"):
         rb.simulate("car", w, t)
+
+
+def test_ensemble_equals_single_runs_and_is_chunk_independent():
+    sc = Scenario(duration=3.0)
+    sys = rb.half_car_model(sc.vehicle)
+    t = sc.time_grid()
+    a = rb.simulate_ensemble(sys, sc, 5, outputs=["z_c_ddot", "tire_r"], chunk=2)
+    b = rb.simulate_ensemble(sys, sc, 5, outputs=["z_c_ddot", "tire_r"], chunk=5, method="gl3")
+    assert a.outputs.shape == (2, 5, t.size)
+    for j in (0, 4):
+        prof = sc.road_profile().__class__.iso8608("C", float(sc.motion.s(3.0)) + 1.0, seed=0,
+                                                   x_start=-(2.8 + 2.2), first=j)
+        ref = rb.simulate(sys, sc.wheel_inputs(prof), t, method="linear")
+        np.testing.assert_allclose(a.outputs[0, j], ref.outputs[0], rtol=0,
+                                   atol=1e-12 * np.abs(ref.outputs[0]).max())
+        # GL3 and linear differ only by the linear interpolation of the input
+        assert np.max(np.abs(b.outputs[0, j] - a.outputs[0, j])) < 1e-2 * np.abs(
+            ref.outputs[0]).max()
+    with pytest.raises(rb.ParameterError, match="outputs"):
+        rb.simulate_ensemble(sys, sc, 2, outputs=["nope"])
+    with pytest.raises(rb.ParameterError, match="n_runs"):
+        rb.simulate_ensemble(sys, sc, 0)
