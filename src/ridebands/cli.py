@@ -119,6 +119,56 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from . import beam, plotting
+    from .files import prepare_out, save_figure, write_text
+
+    out = prepare_out(args.out) if args.out else None
+    n_modes = None if args.modes == "all" else _int_arg("--modes", args.modes)
+    v = beam.validate(load_hz=args.load_hz, dts=args.dt, duration=args.duration,
+                      n_elements=args.elements, n_modes=n_modes, damping=args.damping,
+                      load_x=args.load_x, response_x=args.response_x, progress=_say)
+    fr = v.natural_frequencies_hz
+    _say("validate: natural frequencies (Hz)   FE        continuous   paper")
+    for i in range(5):
+        _say(f"   mode {i + 1}                     {fr['fe'][i]:9.3f}  {fr['analytic'][i]:9.3f}"
+             f"  {fr['paper'][i]:9.2f}")
+    _say(f"validate: observed orders at {v.order_load_hz:g} Hz: " + ", ".join(
+        f"{m} {o:.2f}" if o is not None else f"{m} n/a (at the rounding floor)"
+        for m, o in v.orders.items()))
+    _say(f"validate: {v.wall_time_s:.2f} s")
+    if out is not None:
+        cols = [*beam.METHODS, "ptim_gl3_product"]
+        lines = ["load_hz,dt," + ",".join(cols)]
+        lines += [f"{c['load_hz']:g},{c['dt']:g}," + ",".join(f"{c['errors'][m]:.3e}" for m in cols)
+                  for c in v.cases]
+        write_text(out / "errors.csv", "\n".join(lines) + "\n")
+        import matplotlib.pyplot as plt
+
+        paper_windows = {4.0: ((0.0, 2.0), (0.275, 0.345)), 23.9: ((0.0, 0.8), (0.21, 0.26))}
+        for hz in v.responses:
+            full, window = paper_windows.get(hz, (None, None))
+            t_end = v.responses[hz]["t"][-1]
+            full = (full[0], min(full[1], t_end)) if full else None
+            window = window if window and window[1] <= t_end else None
+            fig, _ = plotting.plot_beam_validation(v, hz, full=full, window=window)
+            save_figure(fig, out / f"beam_response_{hz:g}hz.png")
+            plt.close(fig)
+        _say(f"validate: wrote errors.csv and {len(v.responses)} figures to {out}")
+    if args.json:
+        print(json.dumps(v.to_dict(), indent=2))
+    return 0
+
+
+def _int_arg(flag: str, value: str) -> int:
+    from .errors import ParameterError
+
+    try:
+        return int(value)
+    except ValueError:
+        raise ParameterError(flag, value, "an integer number of modes or 'all'") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ridebands", description="Ride dynamics and active-suspension "
                      "control of vehicles whose speed changes (defaults: the paper's case).")
@@ -131,6 +181,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write response.csv and PNGs of Figs. 6-8")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("validate", help="PTIM against Newmark, Wilson-θ and the analytic "
+                       "solution on the paper's cantilever (Table 2, Figs. 4-5)")
+    p.add_argument("--load-hz", type=float, nargs="+", default=[4.0, 23.9],
+                   help="sinusoidal load frequencies, Hz (default 4 23.9)")
+    p.add_argument("--dt", type=float, nargs="+", default=[1e-3, 5e-4, 1e-4],
+                   help="time steps, s (default 1e-3 5e-4 1e-4)")
+    p.add_argument("--duration", type=float, default=2.0, help="simulated time, s (default 2)")
+    p.add_argument("--elements", type=int, default=20, help="finite elements (default 20)")
+    p.add_argument("--modes", default="5",
+                   help="modal coordinates integrated: a number (default 5, Table 2) or 'all'")
+    p.add_argument("--damping", type=float, default=0.0,
+                   help="Rayleigh damping ratio at modes 1 and 5 (default 0: undamped)")
+    p.add_argument("--load-x", type=float, default=0.3, help="load point, m (default 0.3)")
+    p.add_argument("--response-x", type=float, default=0.7,
+                   help="response point, m (default 0.7)")
+    p.add_argument("--out", metavar="DIR", help="write errors.csv and PNGs of Figs. 4-5")
+    p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
+    p.set_defaults(func=cmd_validate)
     return parser
 
 

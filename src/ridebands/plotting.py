@@ -94,3 +94,42 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
             ax2.plot(response.time, np.asarray(speed) * 3.6, "k:", lw=1)
             ax2.set_ylabel("speed (km/h)")
     return fig, axes
+
+
+_METHOD_STYLE = {
+    "analytic": dict(color="k", lw=2.2, alpha=0.35, label="analytic (modal)"),
+    "ptim_gl3": dict(color="C3", lw=1.0, ls="-", label="PTIM-GL3"),
+    "ptim_linear": dict(color="C2", lw=0.9, ls=":", label="PTIM linear load"),
+    "newmark": dict(color="C0", lw=0.9, ls="--", label="Newmark β=1/4"),
+    "wilson": dict(color="C1", lw=0.9, ls="-.", label="Wilson-θ 1.4"),
+}
+
+
+def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig=None):
+    """Paper Figs. 4–5: the cantilever response at the response point by every method against
+    the analytic solution, (a) over ``full`` = (t0, t1) s and (b) zoomed to ``window``."""
+    r = validation.responses[load_hz]
+    t = r["t"]
+    fig, (ax1, ax2, ax3) = _figure(fig, 3, (8, 9))
+    full = full or (t[0], t[-1])
+    window = window or (0.45 * t[-1], 0.5 * t[-1])
+    dt = t[1] - t[0]
+    for ax, (a, b), title in ((ax1, full, "(a) response"), (ax2, window, "(b) detail")):
+        sel = (t >= a - 1e-12) & (t <= b + 1e-12)
+        for name, style in _METHOD_STYLE.items():
+            ax.plot(t[sel], 1e6 * r[name][sel], **style)
+        ax.set(xlabel="time t (s)", ylabel="deflection at 0.7 m (µm per N)",
+               title=f"{title}: {load_hz:g} Hz load, Δt = {1e3 * dt:g} ms")
+        ax.grid(True, alpha=0.3)
+    sel = (t >= full[0] - 1e-12) & (t <= full[1] + 1e-12)
+    scale = np.max(np.abs(r["analytic"]))
+    for name, style in _METHOD_STYLE.items():
+        if name != "analytic":
+            err = np.abs(r[name][sel] - r["analytic"][sel]) / scale
+            ax3.semilogy(t[sel], np.maximum(err, 1e-17), **{**style, "lw": 0.7})
+    ax3.set(xlabel="time t (s)", ylabel="|error| / max |analytic|",
+            title="(c) error against the analytic solution", ylim=(1e-16, 1))
+    ax3.grid(True, which="major", alpha=0.3)
+    handles, labels = ax1.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=8)
+    return fig, (ax1, ax2, ax3)

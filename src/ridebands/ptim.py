@@ -79,8 +79,21 @@ def gauss_times(t) -> np.ndarray:
     return t[:-1, None] + 0.5 * dt * (1.0 + GL3_NODES)[None, :]
 
 
-def gl3_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray]:
-    """T = e^{HΔt} and the GL3 kernels K_i = (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B.
+def gl3_kernels(H, B, dt: float, N: int = 20, form: str = "quadrature"
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """T = e^{HΔt} and the kernels K_i of the particular solution Σ_i K_i·u(t_k + ξ_i).
+
+    Parameters
+    ----------
+    form : {"quadrature", "product"}
+        ``"quadrature"`` — the paper's Eq. 8, K_i = (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B: Gauss–Legendre
+        quadrature of the whole integrand, O(Δt⁶) while |λ|·Δt is small, but wrong for modes
+        with |λ|·Δt ≫ 1 (the kernel then oscillates within the step).
+        ``"product"`` — the same three Gauss-point samples, with the kernel integrated exactly
+        against their quadratic interpolant: K_i = ∫_0^Δt e^{H(Δt−s)}·B·ℓ_i(s) ds (ℓ_i the
+        Lagrange basis on the nodes). Because the nodal polynomial of the Gauss points is
+        orthogonal to quadratics it keeps O(Δt⁶) for smooth kernels, and it stays accurate for
+        stiff modes. The moments come from one 2^N exponential of an augmented matrix.
 
     Returns
     -------
@@ -89,12 +102,34 @@ def gl3_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """
     H = np.asarray(H, dtype=float)
     B = np.asarray(B, dtype=float)
+    if form == "product":
+        return _gl3_product(H, B, dt, N)
+    if form != "quadrature":
+        raise ValueError(f"form = {form!r} is not allowed: 'quadrature' or 'product'")
     T = expm_2n(H, dt, N)
     Ks = []
     for z, w in zip(GL3_NODES, GL3_WEIGHTS, strict=True):
         E = expm_2n(H, 0.5 * dt * (1.0 - z), N)
         Ks.append(0.5 * dt * w * (E @ B))
     return T, np.stack(Ks, axis=-3)
+
+
+def _gl3_product(H, B, dt, N):
+    n, m = H.shape[-1], B.shape[-1]
+    lead = H.shape[:-2]
+    # expm of [[HΔt, BΔt, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]: the top row holds
+    # Φ_j = ∫_0^Δt e^{H(Δt−s)}·B·σ^j/j! ds, σ = s/Δt, j = 0, 1, 2
+    Mx = np.zeros(lead + (n + 3 * m, n + 3 * m))
+    Mx[..., :n, :n] = H * dt
+    Mx[..., :n, n:n + m] = B * dt
+    Mx[..., n:n + m, n + m:n + 2 * m] = np.eye(m)
+    Mx[..., n + m:n + 2 * m, n + 2 * m:] = np.eye(m)
+    E = expm_2n(Mx, 1.0, N)
+    phi = [E[..., :n, n + j * m:n + (j + 1) * m] * math.factorial(j) for j in range(3)]
+    sigma = 0.5 * (1.0 + GL3_NODES)
+    Vinv = np.linalg.inv(np.vander(sigma, 3, increasing=True))  # u-samples -> σ^j coefficients
+    K = [sum(Vinv[j, i] * phi[j] for j in range(3)) for i in range(3)]
+    return E[..., :n, :n], np.stack(K, axis=-3)
 
 
 def linear_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -227,7 +262,7 @@ def _x0(x0, R: int, n: int) -> np.ndarray:
 
 
 def lti_gl3(H, B, t, u_gauss, x0=None, N: int = 20, modal: bool | None = None,
-            C=None) -> np.ndarray:
+            C=None, form: str = "quadrature") -> np.ndarray:
     """PTIM with the GL3 particular solution for an LTI system.
 
     Parameters
@@ -239,13 +274,16 @@ def lti_gl3(H, B, t, u_gauss, x0=None, N: int = 20, modal: bool | None = None,
     x0 : (n,) or (R, n), optional
     C : (p, n), optional
         Return C·x instead of x (cheaper when only a few outputs are wanted).
+    form : {"quadrature", "product"}
+        GL3 kernels: the paper's quadrature or the stiff-safe product form (see
+        :func:`gl3_kernels`).
 
     Returns
     -------
     ndarray (R, n, S + 1), or (R, p, S + 1) with C
     """
     t, dt = _check_grid(t)
-    T, K = gl3_kernels(H, B, dt, N)
+    T, K = gl3_kernels(H, B, dt, N, form)
     u = np.asarray(u_gauss, dtype=float)
     R, S = u.shape[0], t.size - 1
     return _run_chunks(T, _x0(x0, R, T.shape[0]), R, S,
