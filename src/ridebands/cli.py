@@ -47,6 +47,8 @@ def _scenario(args):
     from .scenario import Scenario
 
     sc = Scenario.from_toml(args.config) if args.config else Scenario()
+    if getattr(args, "accel_list", False):  # commands that take several accelerations
+        return sc
     changes = {}
     if args.accel is not None or args.v0 is not None:
         m = sc.motion
@@ -160,6 +162,84 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def cmd_rms(args) -> int:
+    from . import plotting, stochastic
+    from .errors import ParameterError
+    from .files import prepare_out, save_figure, write_text
+    from .motion import ConstantAcceleration
+    from .vehicle import half_car_model
+
+    sc = _scenario(args)
+    delay = args.delay or ("pade" if args.method == "covariance" else "exact")
+    if args.method == "covariance" and delay != "pade":
+        raise ParameterError("--delay", delay, "'pade' with --method covariance (an exact delay "
+                             "is infinite-dimensional; use --method pem for it)")
+    if args.runs < 2:
+        raise ParameterError("--runs", args.runs, "an integer >= 2")
+    out = prepare_out(args.out) if args.out else None
+    sys_ = half_car_model(sc.vehicle)
+    outputs = ["z_c_ddot", "phi_c_ddot"]
+    v0 = getattr(sc.motion, "v0", 0.0)
+    t = np.linspace(0.0, sc.duration, 701)
+    results, pade_rows = {}, []
+    for a in args.accel:
+        motion = ConstantAcceleration(a, v0)
+        case = sc.replace(motion=motion, delay=delay)
+        t0 = time.perf_counter()
+        if args.method == "pem":
+            r = stochastic.pem(sys_, sc.road_class, motion, t, outputs, delay=delay,
+                               wheelbase=sc.vehicle.wheelbase)
+        elif args.method == "covariance":
+            r = stochastic.covariance(sc.vehicle, sc.road_class, motion, case.time_grid(),
+                                      outputs, sys=sys_)
+        else:
+            r = stochastic.monte_carlo(sys_, case, args.runs, outputs=outputs)
+        _say(f"rms: a = {a:g} m/s², {args.method} ({delay} rear) in "
+             f"{time.perf_counter() - t0:.2f} s")
+        results[f"{a:g} m/s²"] = r
+        exact = stochastic.pem(sys_, sc.road_class, motion, t, outputs, delay="exact",
+                               wheelbase=sc.vehicle.wheelbase, keep_spectrum=False)
+        pade = stochastic.pem(sys_, sc.road_class, motion, t, outputs, delay="pade",
+                              wheelbase=sc.vehicle.wheelbase, keep_spectrum=False)
+        for v in (5.0, 10.0, 15.0, 20.0, 25.0):
+            if exact.speed[0] <= v <= exact.speed[-1]:
+                row = {"accel": a, "speed": v}
+                for k in outputs:
+                    e = np.interp(v, exact.speed, exact.rms[k])
+                    row[k] = np.interp(v, pade.speed, pade.rms[k]) / e - 1
+                pade_rows.append(row)
+    if out is not None:
+        import matplotlib.pyplot as plt
+
+        for x in ("time", "speed"):
+            fig, _ = plotting.plot_rms(results, outputs, x=x)
+            save_figure(fig, out / f"fig9_rms_{x}.png")
+            plt.close(fig)
+        lines = ["accel_mps2,speed_mps," + ",".join(f"pade_error_{k}" for k in outputs)]
+        lines += [f"{r['accel']:g},{r['speed']:g}," + ",".join(f"{r[k]:.4f}" for k in outputs)
+                  for r in pade_rows]
+        write_text(out / "pade_error.csv", "\n".join(lines) + "\n")
+        head = ["accel_mps2", "t_s", "speed_mps", *outputs]
+        rows = [",".join(head)]
+        for label, r in results.items():
+            a = label.split()[0]
+            rows += [f"{a},{r.t[k]:.6g},{r.speed[k]:.6g}," + ",".join(
+                f"{r.rms[o][k]:.6g}" for o in outputs) for k in range(r.t.size)]
+        write_text(out / "rms.csv", "\n".join(rows) + "\n")
+        _say(f"rms: wrote fig9_rms_time.png, fig9_rms_speed.png, rms.csv, pade_error.csv to {out}")
+    _say("rms: Padé rear against the exact delay (relative RMS error, PEM):")
+    for r in pade_rows:
+        _say(f"   a = {r['accel']:g}, v = {r['speed']:4.1f} m/s: " + ", ".join(
+            f"{k} {100 * r[k]:+.1f} %" for k in outputs))
+    if args.json:
+        cases = []
+        for a, r in zip(args.accel, results.values(), strict=True):
+            d = r.to_dict(200)
+            cases.append({"accel": a, "t": d["t"], "speed": d["speed"], "rms": d["rms"]})
+        print(json.dumps({"method": args.method, "delay": delay, "cases": cases}))
+    return 0
+
+
 def _int_arg(flag: str, value: str) -> int:
     from .errors import ParameterError
 
@@ -200,6 +280,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write errors.csv and PNGs of Figs. 4-5")
     p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
     p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("rms", help="time-varying RMS of body and pitch acceleration (Fig. 9) by "
+                       "pseudo-excitation, covariance propagation or Monte Carlo")
+    p.add_argument("--config", metavar="FILE", help="scenario TOML (vehicle, road, duration)")
+    p.add_argument("--accel", type=float, nargs="+", default=[1.0, 2.0, 3.0],
+                   help="accelerations from rest, m/s² (default 1 2 3)")
+    p.add_argument("--method", choices=("pem", "covariance", "montecarlo"), default="pem")
+    p.add_argument("--delay", choices=("exact", "pade"),
+                   help="rear-wheel model (default: exact; pade for covariance)")
+    p.add_argument("--runs", type=int, default=200, help="Monte Carlo runs (default 200)")
+    p.add_argument("--out", metavar="DIR", help="write Fig. 9 PNGs, rms.csv, pade_error.csv")
+    p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
+    p.set_defaults(func=cmd_rms, accel_list=True)
     return parser
 
 

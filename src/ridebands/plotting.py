@@ -133,3 +133,27 @@ def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig
     handles, labels = ax1.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=8)
     return fig, (ax1, ax2, ax3)
+
+
+def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=None):
+    """Paper Fig. 9: RMS of the outputs against time (or speed) for several cases.
+
+    Parameters
+    ----------
+    results : dict
+        Label (e.g. the acceleration) → :class:`ridebands.stochastic.RMSResult`.
+    x : {"time", "speed"}
+    """
+    fig, axes = _figure(fig, len(outputs), (7.5, 3.2 * len(outputs)))
+    for ax, name in zip(axes, outputs, strict=True):
+        title, unit = _LABELS.get(name, (name, ""))
+        for i, (label, r) in enumerate(results.items()):
+            xs = r.t if x == "time" else r.speed * 3.6
+            ax.plot(xs, r.rms[name], color=f"C{i}", lw=1.4, label=str(label))
+            if r.lower:
+                ax.fill_between(xs, r.lower[name], r.upper[name], color=f"C{i}", alpha=0.2, lw=0)
+        ax.set(xlabel="time t (s)" if x == "time" else "speed (km/h)",
+               ylabel=f"RMS ({unit})", title=f"RMS of {title}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return fig, axes
