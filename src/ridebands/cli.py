@@ -240,6 +240,57 @@ def cmd_rms(args) -> int:
     return 0
 
 
+def cmd_dfd(args) -> int:
+    from . import plotting, stochastic, timefreq
+    from .files import prepare_out, save_figure, write_text
+    from .simulate import simulate
+    from .vehicle import half_car_model
+
+    sc = _scenario(args)
+    out = prepare_out(args.out) if args.out else None
+    weighting = None if args.weighting == "none" else args.weighting
+    sys_ = half_car_model(sc.vehicle)
+    t0 = time.perf_counter()
+    if args.source == "realisation":
+        resp = simulate(sys_, sc.wheel_inputs(), sc.time_grid())
+        _say(f"dfd: simulated one realisation in {time.perf_counter() - t0:.2f} s")
+        t1 = time.perf_counter()
+        tfr = timefreq.spectrogram(resp.outputs[0], sc.fs, speed=sc.motion.v)
+    else:
+        t_pem = np.linspace(0.0, sc.duration, int(round(sc.duration / 0.1)) + 1)
+        r = stochastic.pem(sys_, sc.road_class, sc.motion, t_pem, ["z_c_ddot"], delay=sc.delay,
+                           wheelbase=sc.vehicle.wheelbase)
+        _say(f"dfd: evolutionary spectrum by PEM in {time.perf_counter() - t0:.2f} s")
+        t1 = time.perf_counter()
+        tfr = timefreq.from_epsd(r.epsd, "z_c_ddot", np.arange(0.05, 25.0 + 1e-9, 0.05))
+    band = timefreq.track_band(tfr, weighting=weighting, fmin=args.fmin, fmax=args.fmax)
+    _say(f"dfd: analysis in {time.perf_counter() - t1:.2f} s")
+    s = band.summary()
+    _say(f"dfd: band over the manoeuvre {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz, centre "
+         f"{s['f_center']:.2f} Hz ({args.weighting}-weighted z_c_ddot, {args.source})")
+    if out is not None:
+        import matplotlib.pyplot as plt
+
+        wt = tfr.weighted(weighting)
+        label = f"{args.weighting}-weighted body acceleration ({args.source})"
+        for name, (fig, _) in {
+            "fig10a_surface.png": plotting.plot_tf_surface(wt, fmax=args.fmax, title=label),
+            "fig10b_dfd.png": plotting.plot_dfd(wt, band, fmax=args.fmax, title=label),
+        }.items():
+            save_figure(fig, out / name)
+            plt.close(fig)
+        d = band.to_dict(max_points=10**9)
+        rows = ["t_s,speed_mps,f_peak_hz,f_lo_hz,f_hi_hz"] + [
+            f"{d['t'][k]:.4g},{band.speed[k]:.4g},{d['f_peak'][k]},{d['f_lo'][k]},{d['f_hi'][k]}"
+            for k in range(len(d["t"]))]
+        write_text(out / "dfd.csv", "\n".join(rows) + "\n")
+        _say(f"dfd: wrote fig10a_surface.png, fig10b_dfd.png, dfd.csv to {out}")
+    if args.json:
+        print(json.dumps({"source": args.source, "weighting": args.weighting,
+                          **band.to_dict(200)}))
+    return 0
+
+
 def _int_arg(flag: str, value: str) -> int:
     from .errors import ParameterError
 
@@ -293,6 +344,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write Fig. 9 PNGs, rms.csv, pade_error.csv")
     p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
     p.set_defaults(func=cmd_rms, accel_list=True)
+
+    p = sub.add_parser("dfd", help="time-frequency analysis and the dynamic frequency domain "
+                       "of the body acceleration (Fig. 10)")
+    _add_scenario_flags(p)
+    p.add_argument("--source", choices=("realisation", "epsd"), default="realisation",
+                   help="one simulated realisation (spectrogram) or the evolutionary PSD (PEM)")
+    p.add_argument("--weighting", choices=("Wk", "Wd", "We", "none"), default="Wk",
+                   help="ISO 2631-1 weighting of the spectrum (default Wk)")
+    p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency tracked, Hz")
+    p.add_argument("--fmax", type=float, default=20.0, help="highest frequency tracked, Hz")
+    p.add_argument("--out", metavar="DIR", help="write Fig. 10 PNGs and dfd.csv")
+    p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
+    p.set_defaults(func=cmd_dfd)
     return parser
 
 

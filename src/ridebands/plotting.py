@@ -157,3 +157,33 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     return fig, axes
+
+
+def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None):
+    """Paper Fig. 10(a): the time–frequency power as a 3-D surface (dB)."""
+    if fig is None:
+        fig = plt.figure(figsize=(8, 5.5), constrained_layout=True)
+    ax = fig.add_subplot(projection="3d")
+    sel = tfr.f <= fmax
+    step_t = max(1, tfr.t.size // 150)
+    step_f = max(1, int(sel.sum()) // 150)
+    T, F = np.meshgrid(tfr.t[::step_t], tfr.f[sel][::step_f])
+    P = tfr.power[sel][::step_f, ::step_t]
+    Z = 10 * np.log10(np.maximum(P, P.max() * 1e-5))
+    ax.plot_surface(T, F, Z, cmap="viridis", linewidth=0, antialiased=True, rcount=150,
+                    ccount=150)
+    ax.set(xlabel="time (s)", ylabel="frequency (Hz)", zlabel="PSD (dB)",
+           title=title or "Time–frequency spectrum")
+    ax.view_init(elev=30, azim=-60)
+    return fig, ax
+
+
+def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
+    """Paper Fig. 10 as a heat map with the tracked band (top) and the peak-frequency trend
+    with the speed (bottom)."""
+    fig, (ax1, ax2) = _figure(fig, 2, (8, 7))
+    tfr.plot(ax=ax1, band=band, fmax=fmax)
+    ax1.set_title(title or "Time–frequency spectrum and dynamic frequency domain")
+    band.plot(ax=ax2)
+    ax2.set_xlim(ax1.get_xlim())
+    return fig, (ax1, ax2)

@@ -1,0 +1,372 @@
+"""Time–frequency analysis and tracking of the dynamic frequency domain (DFD; paper §3, Fig. 10).
+
+* :func:`spectrogram` — one-sided PSD over time by ``scipy.signal.ShortTimeFFT``.
+* :func:`cwt` — a complex-Morlet scalogram through PyWavelets (the ``wavelets`` extra).
+* :func:`from_epsd` — the evolutionary PSD of :func:`ridebands.stochastic.pem`, free of
+  single-realisation noise.
+* :func:`track_band` — the DFD: a ridge of the (ISO-weighted) time–frequency power, tracked
+  with a penalty on jumps, and the band around it, as a :class:`DynamicBand`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.signal
+
+from .comfort import weighting_magnitude
+from .errors import ParameterError, check_choice, check_positive
+
+__all__ = ["TimeFrequency", "DynamicBand", "spectrogram", "cwt", "from_epsd", "track_band"]
+
+
+@dataclass
+class TimeFrequency:
+    """A time–frequency power distribution.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Times, s.
+    f : ndarray (F,)
+        Frequencies, Hz (ascending).
+    power : ndarray (F, K)
+        One-sided PSD at (f, t), signal units²/Hz.
+    source : str
+        "realisation" (STFT), "cwt" or "epsd".
+    speed : ndarray (K,), optional
+        Vehicle speed at each time, m/s.
+    """
+
+    t: np.ndarray
+    f: np.ndarray
+    power: np.ndarray
+    source: str
+    speed: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    def weighted(self, name: str | None) -> TimeFrequency:
+        """The power weighted by |W(j2πf)|² of ISO 2631-1 weighting ``name`` (None: as is)."""
+        if name is None:
+            return self
+        w2 = weighting_magnitude(name, self.f) ** 2
+        return TimeFrequency(self.t, self.f, self.power * w2[:, None], self.source, self.speed,
+                             {**self.info, "weighting": name})
+
+    def plot(self, ax=None, band: DynamicBand | None = None, fmax: float | None = None,
+             db: bool = True):
+        """Heat map of the power over (t, f), optionally with a tracked band drawn on it."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+        sel = self.f <= (fmax if fmax is not None else self.f[-1])
+        P = self.power[sel]
+        Z = 10 * np.log10(np.maximum(P, P.max() * 1e-6)) if db else P
+        mesh = ax.pcolormesh(self.t, self.f[sel], Z, shading="auto", cmap="viridis")
+        ax.figure.colorbar(mesh, ax=ax, label="PSD (dB)" if db else "PSD")
+        if band is not None:
+            ax.plot(band.t, band.f_peak, "r-", lw=1.5, label="ridge (f_peak)")
+            ax.plot(band.t, band.f_lo, "w--", lw=1.0, label="band edges")
+            ax.plot(band.t, band.f_hi, "w--", lw=1.0)
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set(xlabel="time t (s)", ylabel="frequency f (Hz)")
+        return ax
+
+
+@dataclass
+class DynamicBand:
+    """The dynamic frequency domain: the band where the (weighted) response is strongest, at
+    each time.
+
+    Attributes
+    ----------
+    t, f_peak, f_lo, f_hi : ndarray
+        Times (s) and the ridge frequency and band edges (Hz).
+    level : ndarray
+        Weighted PSD at the ridge.
+    power : ndarray
+        Weighted power inside the band (∫ PSD df over [f_lo, f_hi]).
+    """
+
+    t: np.ndarray
+    f_peak: np.ndarray
+    f_lo: np.ndarray
+    f_hi: np.ndarray
+    level: np.ndarray
+    power: np.ndarray
+    rule: str = "half-power"
+    weighting: str | None = "Wk"
+    speed: np.ndarray | None = None
+
+    def summary(self) -> dict:
+        """The band over the manoeuvre: power-weighted medians of f_lo, f_hi and f_peak.
+
+        Moments where the body vibrates most count most; this is the band a controller
+        aimed at the DFD should target. Slices without power (NaN) are left out.
+        """
+        ok = np.isfinite(self.f_peak)
+        w = np.maximum(self.power[ok], 0.0)
+        return {"f_lo": _weighted_median(self.f_lo[ok], w),
+                "f_hi": _weighted_median(self.f_hi[ok], w),
+                "f_center": _weighted_median(self.f_peak[ok], w)}
+
+    def to_dict(self, max_points: int = 200) -> dict:
+        idx = np.unique(np.linspace(0, self.t.size - 1, min(max_points, self.t.size))
+                        .round().astype(int))
+        def clean(a):
+            return [None if not np.isfinite(x) else float(x) for x in a[idx]]
+
+        return {"t": self.t[idx].tolist(), "f_peak": clean(self.f_peak),
+                "f_lo": clean(self.f_lo), "f_hi": clean(self.f_hi), "summary": self.summary()}
+
+    def plot(self, ax=None, speed: bool = True):
+        """The peak-frequency trend with the band shaded (and the speed on a second axis)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+        ax.fill_between(self.t, self.f_lo, self.f_hi, color="C0", alpha=0.25, lw=0,
+                        label=f"band ({self.rule})")
+        ax.plot(self.t, self.f_peak, "C0-", lw=1.5, label="f_peak")
+        s = self.summary()
+        ax.axhspan(s["f_lo"], s["f_hi"], color="C3", alpha=0.08, lw=0,
+                   label=f"summary {s['f_lo']:.2f}–{s['f_hi']:.2f} Hz")
+        ax.set(xlabel="time t (s)", ylabel="frequency (Hz)",
+               title="Dynamic frequency domain" + (f" ({self.weighting}-weighted)"
+                                                   if self.weighting else ""))
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+        if speed and self.speed is not None:
+            ax2 = ax.twinx()
+            ax2.plot(self.t, 3.6 * self.speed, "k:", lw=1)
+            ax2.set_ylabel("speed (km/h)")
+        return ax
+
+
+def _weighted_median(x, w) -> float:
+    order = np.argsort(x)
+    c = np.cumsum(w[order])
+    if c[-1] <= 0:
+        return float(np.median(x))
+    return float(x[order][np.searchsorted(c, 0.5 * c[-1])])
+
+
+def _check_signal(x, fs):
+    x = np.asarray(x, dtype=float)
+    fs = check_positive("fs", fs)
+    if x.ndim != 1:
+        raise ParameterError("signal", f"shape {x.shape}", "a 1-D signal")
+    if not np.all(np.isfinite(x)):
+        raise ParameterError("signal", "NaN or inf", "finite samples")
+    return x, fs
+
+
+def spectrogram(x, fs: float, window: float = 2.0, hop: float = 0.1, mfft: int | None = None,
+                t0: float = 0.0, speed=None) -> TimeFrequency:
+    """One-sided PSD over time by ``scipy.signal.ShortTimeFFT`` with a Hann window.
+
+    Parameters
+    ----------
+    x : array_like
+        Signal sampled at ``fs`` Hz.
+    window : float
+        Window length, s. The trade-off: frequency resolution ≈ 2/window Hz (Hann main lobe
+        half-width), time resolution ≈ window/2. The default 2 s separates the body modes
+        (0.8–0.9 Hz) from the wheel hop (8.3–8.5 Hz) with room to spare and follows a speed
+        change of 2 m/s² over ±1 s; body modes closer than ~1 Hz need a longer window.
+    hop : float
+        Time between slices, s.
+    mfft : int, optional
+        FFT length (zero padding interpolates the spectrum; default: next power of two of 8
+        windows).
+    t0 : float
+        Time of the first sample, s.
+    speed : callable or array, optional
+        Speed at the slice times (a SpeedProfile's ``v`` or samples at the signal's times).
+
+    Only slices whose window lies wholly inside the signal are kept.
+    """
+    x, fs = _check_signal(x, fs)
+    nwin = int(round(check_positive("window", window) * fs))
+    nhop = max(1, int(round(check_positive("hop", hop) * fs)))
+    if nwin < 4 or x.size < nwin:
+        raise ParameterError("signal", f"{x.size} samples", f"at least one window ({nwin} "
+                             f"samples = {window} s at {fs} Hz)")
+    mfft = mfft or 2 ** math.ceil(math.log2(8 * nwin))
+    stft = scipy.signal.ShortTimeFFT(scipy.signal.windows.hann(nwin, sym=False), nhop, fs,
+                                     mfft=mfft, fft_mode="onesided2X", scale_to="psd")
+    P = stft.spectrogram(x)  # slices p_min … p_max - 1
+    k0 = stft.lower_border_end[1] - stft.p_min
+    k1 = max(stft.upper_border_begin(x.size)[1] - stft.p_min, k0 + 1)
+    t = t0 + stft.t(x.size)[k0:k1]
+    sp = _speed_at(speed, t, t0, fs, x.size)
+    return TimeFrequency(t, stft.f, P[:, k0:k1], "realisation", sp,
+                         {"window_s": window, "hop_s": hop, "mfft": mfft})
+
+
+def _speed_at(speed, t, t0, fs, n):
+    if speed is None:
+        return None
+    if callable(speed):
+        return np.asarray(speed(t), dtype=float)
+    sp = np.asarray(speed, dtype=float)
+    return np.interp(t, t0 + np.arange(n) / fs, sp)
+
+
+def cwt(x, fs: float, f, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed=None,
+        decimate: int = 10) -> TimeFrequency:
+    """Complex-Morlet scalogram through PyWavelets (``pip install "ridebands[wavelets]"``).
+
+    Scaled to a PSD-like density: |W|²·2/fs per scale, so the time average of a stationary
+    signal's scalogram follows its PSD shape. The bandwidth parameter (1.5 here) sets the
+    trade-off: time resolution ∝ sqrt(B)/f, frequency resolution ∝ f/sqrt(B).
+    """
+    try:
+        import pywt
+    except ImportError:
+        raise ParameterError("cwt", "PyWavelets missing",
+                             'the wavelets extra: pip install "ridebands[wavelets]"') from None
+    x, fs = _check_signal(x, fs)
+    f = np.asarray(f, dtype=float)
+    if np.any(f <= 0) or np.any(f >= fs / 2):
+        raise ParameterError("f", float(f.min()), f"frequencies in (0, {fs / 2}) Hz")
+    scales = pywt.central_frequency(wavelet) * fs / f
+    coef, _ = pywt.cwt(x, scales, wavelet, sampling_period=1 / fs)
+    P = (np.abs(coef) ** 2 * 2 / fs)[:, ::decimate]
+    t = t0 + np.arange(x.size)[::decimate] / fs
+    return TimeFrequency(t, f, P, "cwt", _speed_at(speed, t, t0, fs, x.size),
+                         {"wavelet": wavelet})
+
+
+def from_epsd(epsd, name: str, f) -> TimeFrequency:
+    """A :class:`TimeFrequency` from the evolutionary PSD of :func:`ridebands.stochastic.pem`."""
+    if name not in epsd.density:
+        raise ParameterError("output", name, "an output of the evolutionary spectrum: "
+                             + ", ".join(epsd.density))
+    f = np.asarray(f, dtype=float)
+    return TimeFrequency(epsd.t, f, epsd.psd(name, f), "epsd", epsd.speed)
+
+
+def track_band(tfr: TimeFrequency, weighting: str | None = "Wk", fmin: float = 0.5,
+               fmax: float = 20.0, rule: str = "half-power", energy: float = 0.5,
+               jump_penalty: float = 1.0) -> DynamicBand:
+    """Track the dynamic frequency domain of a time–frequency distribution.
+
+    1. Weight the power by |W(j2πf)|² (ISO 2631-1; ``None`` for none) and keep [fmin, fmax].
+    2. Ridge: the path of frequency bins f_k(t) maximising
+       ``Σ_t ln P(f_k(t), t) − jump_penalty·Σ_t |f_k(t) − f_k(t−1)|`` (Viterbi). A jump of Δf Hz
+       between slices must be paid for by a power gain of e^{jump_penalty·Δf}. With the default
+       1/Hz the periodogram noise of one realisation (a factor of a few, bin to bin) cannot
+       make the ridge flicker by more than about a hertz, while a lasting change of dominance
+       still moves it: a move from the wheel hop (8.4 Hz) to the body modes (0.9 Hz) costs
+       e^{7.5}, repaid within a second of slices at 0.1 s hop if the body peak is 3× stronger.
+       On evolutionary spectra (no noise) the penalty only breaks ties. The ridge frequency is
+       refined by a parabola through the log-power of the three bins around it.
+    3. Band around the ridge: ``rule="half-power"`` — where the power stays above half the ridge
+       power, edges interpolated; ``rule="energy"`` — grown from the ridge, one bin at a time
+       towards the larger neighbour, until it holds the fraction ``energy`` of the power in
+       [fmin, fmax].
+    """
+    check_choice("rule", rule, ("half-power", "energy"))
+    fmin = check_positive("fmin", fmin, allow_zero=True)
+    fmax = check_positive("fmax", fmax)
+    if fmin >= fmax:
+        raise ParameterError("fmin", fmin, f"< fmax = {fmax} Hz")
+    if not 0 < energy < 1:
+        raise ParameterError("energy", energy, "a fraction in (0, 1)")
+    jump_penalty = check_positive("jump_penalty", jump_penalty, allow_zero=True)
+    w = tfr.weighted(weighting)
+    sel = (w.f >= fmin) & (w.f <= fmax)
+    if sel.sum() < 3:
+        raise ParameterError("fmax", fmax, f"a band holding at least 3 of the frequencies "
+                             f"(resolution {np.diff(w.f[:2])[0]:.3g} Hz)")
+    f = w.f[sel]
+    P = np.maximum(w.power[sel], 0.0)
+    floor = max(P.max(), 1e-300) * 1e-12
+    L = np.log(P + floor)
+    ridge = _viterbi(L, f, jump_penalty)
+    K = L.shape[1]
+    cols = np.arange(K)
+    f_peak = _refine(f, L, ridge)
+    level = P[ridge, cols]
+    f_lo = np.empty(K)
+    f_hi = np.empty(K)
+    df = np.gradient(f)
+    bandpow = np.empty(K)
+    for k in range(K):
+        lo, hi = (_half_power(f, P[:, k], ridge[k]) if rule == "half-power"
+                  else _energy_band(f, P[:, k], ridge[k], energy))
+        f_lo[k], f_hi[k] = lo, hi
+        inside = (f >= lo) & (f <= hi)
+        bandpow[k] = np.sum(P[inside, k] * df[inside])
+    silent = ~(P.max(axis=0) > 0)  # no power at all (e.g. the car at rest): no band
+    f_peak[silent] = f_lo[silent] = f_hi[silent] = np.nan
+    return DynamicBand(w.t, f_peak, f_lo, f_hi, level, bandpow, rule, weighting, w.speed)
+
+
+def _viterbi(L, f, penalty):
+    F, K = L.shape
+    jump = penalty * np.abs(f[:, None] - f[None, :])  # (to, from)
+    score = L[:, 0].copy()
+    back = np.empty((K, F), dtype=np.int64)
+    for k in range(1, K):
+        cand = score[None, :] - jump
+        back[k] = np.argmax(cand, axis=1)
+        score = cand[np.arange(F), back[k]] + L[:, k]
+    path = np.empty(K, dtype=np.int64)
+    path[-1] = int(np.argmax(score))
+    for k in range(K - 1, 0, -1):
+        path[k - 1] = back[k, path[k]]
+    return path
+
+
+def _refine(f, L, ridge):
+    i = np.clip(ridge, 1, f.size - 2)
+    cols = np.arange(L.shape[1])
+    y0, y1, y2 = L[i - 1, cols], L[i, cols], L[i + 1, cols]
+    denom = y0 - 2 * y1 + y2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.where(denom < 0, 0.5 * (y0 - y2) / denom, 0.0)
+    d = np.clip(d, -0.5, 0.5)
+    inner = (ridge > 0) & (ridge < f.size - 1)
+    return np.where(inner, f[i] + d * (f[i + 1] - f[i - 1]) / 2, f[ridge])
+
+
+def _half_power(f, p, i):
+    half = 0.5 * p[i]
+    lo = i
+    while lo > 0 and p[lo - 1] >= half:
+        lo -= 1
+    hi = i
+    while hi < f.size - 1 and p[hi + 1] >= half:
+        hi += 1
+    f_lo = f[lo] if lo == 0 else _cross(f[lo - 1], f[lo], p[lo - 1], p[lo], half)
+    f_hi = f[hi] if hi == f.size - 1 else _cross(f[hi], f[hi + 1], p[hi], p[hi + 1], half)
+    return f_lo, f_hi
+
+
+def _cross(fa, fb, pa, pb, level):
+    if pb == pa:
+        return 0.5 * (fa + fb)
+    return fa + (level - pa) * (fb - fa) / (pb - pa)
+
+
+def _energy_band(f, p, i, energy):
+    df = np.gradient(f)
+    e = p * df
+    goal = energy * e.sum()
+    lo = hi = i
+    acc = e[i]
+    while acc < goal and (lo > 0 or hi < f.size - 1):
+        left = e[lo - 1] if lo > 0 else -1.0
+        right = e[hi + 1] if hi < f.size - 1 else -1.0
+        if right >= left:
+            hi += 1
+            acc += e[hi]
+        else:
+            lo -= 1
+            acc += e[lo]
+    return f[lo], f[hi]
