@@ -291,6 +291,66 @@ def cmd_dfd(args) -> int:
     return 0
 
 
+def _band_arg(values):
+    """--band F1 F2 | --band auto → (f1, f2) or "auto"."""
+    from .errors import ParameterError
+
+    if values is None or values == ["auto"]:
+        return "auto"
+    if len(values) != 2:
+        raise ParameterError("--band", " ".join(values), "two frequencies F1 F2 in Hz, or 'auto'")
+    try:
+        return (float(values[0]), float(values[1]))
+    except ValueError:
+        raise ParameterError("--band", " ".join(values), "numbers in Hz, or 'auto'") from None
+
+
+def cmd_design(args) -> int:
+    from . import plotting, synthesis
+    from .files import prepare_out, save_figure, write_text
+    from .vehicle import half_car_model
+
+    sc = _scenario(args)
+    out = prepare_out(args.out) if args.out else None
+    constraints = synthesis.Constraints(**{k: v for k, v in sc.constraints.items()
+                                           if k in ("stroke", "tire_load_ratio", "force")})
+    band = _band_arg(args.band)
+    if band == "auto" and sc.controllers.get("band", "auto") != "auto":
+        band = tuple(sc.controllers["band"])
+    if band == "auto" and args.method != "scheduled":
+        band = synthesis.tracked_band(sc)
+        _say(f"design: band from the tracked DFD of the scenario: {band[0]}-{band[1]} Hz")
+    t0 = time.perf_counter()
+    if args.method == "lqr":
+        d = synthesis.design_lqr(sc.vehicle, constraints, report_band=band)
+    elif args.method == "hinf":
+        d = synthesis.design_hinf(sc.vehicle, constraints, report_band=band)
+    elif args.method == "ffhinf":
+        d = synthesis.design_ffhinf(sc.vehicle, constraints, band_hz=band)
+    else:
+        d = synthesis.design_scheduled(sc.vehicle, constraints, scenario=sc, progress=_say)
+    v = d.verified
+    _say(f"design: {args.method} in {time.perf_counter() - t0:.1f} s; bound {d.bound:.4g}; "
+         f"in-band peak {v['band_peak']:.4g} (passive {v['passive_band_peak']:.4g}) over "
+         f"{d.band_hz[0]:.2f}-{d.band_hz[1]:.2f} Hz; H∞ {v['hinf']:.4g}")
+    _say(f"design: paper case peaks: stroke {v['stroke_peak_m']:.4f} m, tire-load ratio "
+         f"{v['tire_load_ratio_peak']:.3f}, force {v['force_peak_n']:.0f} N; "
+         f"max Re λ {v['max_real_eig']:.3g} 1/s")
+    if out is not None:
+        import matplotlib.pyplot as plt
+
+        fig, _ = plotting.plot_design_bode({args.method: d.closed_loop},
+                                           half_car_model(sc.vehicle, road_input="velocity"),
+                                           band=d.band_hz, title=f"{args.method} design")
+        save_figure(fig, out / f"bode_{args.method}.png")
+        plt.close(fig)
+        write_text(out / f"design_{args.method}.json", json.dumps(d.to_dict(), indent=2))
+        _say(f"design: wrote bode_{args.method}.png and design_{args.method}.json to {out}")
+    if args.json:
+        print(json.dumps(d.to_dict()))
+    return 0
+
+
 def _int_arg(flag: str, value: str) -> int:
     from .errors import ParameterError
 
@@ -357,6 +417,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write Fig. 10 PNGs and dfd.csv")
     p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
     p.set_defaults(func=cmd_dfd)
+
+    p = sub.add_parser("design", help="active-suspension state feedback by LMIs (cvxpy + "
+                       "Clarabel), verified on the paper's case")
+    p.add_argument("--config", metavar="FILE", help="scenario TOML (vehicle, constraints)")
+    p.add_argument("--method", choices=("lqr", "hinf", "ffhinf", "scheduled"), default="ffhinf")
+    p.add_argument("--band", nargs="+", metavar="F",
+                   help="design/report band F1 F2 in Hz, or 'auto' (the tracked DFD band)")
+    p.add_argument("--out", metavar="DIR", help="write Bode-magnitude PNGs and the design JSON")
+    p.add_argument("--json", action="store_true", help="print the design as JSON on stdout")
+    p.set_defaults(func=cmd_design, accel_list=True)
     return parser
 
 

@@ -187,3 +187,41 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
     band.plot(ax=ax2)
     ax2.set_xlim(ax1.get_xlim())
     return fig, (ax1, ax2)
+
+
+def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax: float = 30.0,
+                     fig=None, title: str | None = None):
+    """Bode magnitudes of z̈_c and φ̈_c per road velocity q̇_f and q̇_r (2×2 panels) for the
+    passive car and each design, with the design band shaded.
+
+    Parameters
+    ----------
+    designs : dict
+        Label → closed-loop StateSpace (inputs q_f_dot, q_r_dot).
+    passive : control.StateSpace
+        Velocity-form passive car.
+    """
+    if fig is None:
+        fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, constrained_layout=True)
+    else:
+        axes = fig.subplots(2, 2, sharex=True)
+    f = np.geomspace(fmin, fmax, 600)
+    systems = {"passive": passive, **designs}
+    for i, out in enumerate(("z_c_ddot", "phi_c_ddot")):
+        for j, inp in enumerate(("q_f_dot", "q_r_dot")):
+            ax = axes[i, j]
+            for k, (label, sys) in enumerate(systems.items()):
+                H = np.abs(np.asarray(sys[[out], [inp]](2j * np.pi * f))).ravel()
+                ax.loglog(f, H, color="k" if label == "passive" else f"C{k}",
+                          lw=1.6 if label == "passive" else 1.2, label=label)
+            if band is not None:
+                ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
+            unit = "(m/s²)/(m/s)" if out == "z_c_ddot" else "(rad/s²)/(m/s)"
+            ax.set(title=f"|{out} / {inp}|", ylabel=unit)
+            ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("frequency (Hz)")
+    axes[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig, axes

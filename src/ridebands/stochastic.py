@@ -249,7 +249,7 @@ def _check_motion(motion, t):
 
 
 def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outputs=None,
-        delay: str = "exact", n_freq: int = 401, wheelbase: float | None = None,
+        delay: str = "exact", n_freq: int | None = None, wheelbase: float | None = None,
         spectrum: str = "iso", band: tuple[float, float] | None = None, gain: str = "iso",
         n_c: float = N_C, keep_spectrum: bool = True) -> RMSResult:
     """Time-varying RMS and evolutionary spectrum by the pseudo-excitation method.
@@ -270,10 +270,10 @@ def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outpu
         Outputs wanted (all by default).
     delay : {"exact", "pade"}
         Rear-wheel model.
-    n_freq : int
+    n_freq : int, optional
         Number of spatial frequencies (odd; see :func:`frequency_grid`). Too few to resolve
         the modes (4 points per half-power bandwidth) or the wheelbase ripple (8 per 1/L) is
-        an error.
+        an error. Default: 401, or more where the system's damping needs it.
     wheelbase : float, optional
         L, m; Table 1's 2.8 m by default.
     spectrum : {"iso", "filtered"}
@@ -300,8 +300,10 @@ def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outpu
     if n_hi <= n_lo:
         raise ParameterError("band", band, "(n_lo, n_hi) with 0 < n_lo < n_hi cycles/m")
     h_max = 1.0 / (8.0 * L) if delay == "exact" else math.inf
-    n, w, kappa = frequency_grid(n_lo, n_hi, n_freq, h_max)
     need = _required_kappa(sys)
+    if n_freq is None:
+        n_freq = max(401, (math.ceil(_grid_steps(n_lo, n_hi, need, h_max)) + 1) | 1)
+    n, w, kappa = frequency_grid(n_lo, n_hi, n_freq, h_max)
     if kappa > need:
         required = (math.ceil(_grid_steps(n_lo, n_hi, need, h_max)) + 1) | 1
         raise ParameterError("n_freq", n_freq, f">= {required}"
@@ -568,3 +570,32 @@ def monte_carlo(sys: control.StateSpace, scenario, n_runs: int, seed: int | None
                      upper={nm: rms[nm] * math.sqrt(N / hi_q) for nm in names},
                      info={"n_runs": N, "confidence": confidence,
                            "seed": scenario.seed if seed is None else seed})
+
+
+def weighted_system(sys: control.StateSpace, output: str, weighting: str,
+                    factor: float = 1.0) -> control.StateSpace:
+    """``sys`` followed by the ISO 2631-1 weighting ``weighting`` on ``output``: a StateSpace
+    with the road inputs of ``sys`` and the single output ``"<output>_w"`` (× ``factor``)."""
+    from .comfort import weighting as iso_weighting
+
+    names, _ = _output_rows(sys, [output])
+    W = control.ss(iso_weighting(weighting) * factor)
+    W = control.ss(W.A, W.B, W.C, W.D, inputs=[output], outputs=[f"{output}_w"],
+                   name=f"{weighting}")
+    road = [n for n in sys.input_labels if n in ("q_f", "q_r", "q_f_dot", "q_r_dot")]
+    return control.interconnect([sys, W], inputs=road, outputs=[f"{output}_w"],
+                                name=f"{sys.name}_{weighting}", check_unused=False)
+
+
+def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road_class: str,
+                 motion: SpeedProfile, t, factor: float = 1.0, **pem_options) -> dict:
+    """Exact ISO-weighted RMS of ``output`` over a speed history, by PEM on the system with
+    the weighting filter in series (no stationarity assumption).
+
+    Returns ``{"t", "rms_t"}`` (RMS(t) of the weighted signal) and ``"overall"``: the RMS
+    over the whole run, sqrt(mean_t E[a_w²(t)]) — the ensemble a_w of the manoeuvre.
+    """
+    ws = weighted_system(sys, output, weighting, factor)
+    r = pem(ws, road_class, motion, t, [f"{output}_w"], keep_spectrum=False, **pem_options)
+    y = r.rms[f"{output}_w"]
+    return {"t": r.t, "rms_t": y, "overall": float(np.sqrt(np.mean(y**2)))}
