@@ -11,8 +11,17 @@ import ridebands as rb
 from ridebands import stochastic
 from ridebands.cli import main
 from ridebands.errors import DesignError
-from ridebands.synthesis import (Constraints, band_peak, closed_loop, design_ffhinf, design_hinf,
-                                 design_lqr, design_scheduled, hinf_norm, plant)
+from ridebands.synthesis import (
+    Constraints,
+    band_peak,
+    closed_loop,
+    design_ffhinf,
+    design_hinf,
+    design_lqr,
+    design_scheduled,
+    hinf_norm,
+    plant,
+)
 from ridebands.synthesis.lqr import lqr_weights
 
 CAR = rb.HalfCar()
