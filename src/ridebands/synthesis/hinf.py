@@ -24,6 +24,7 @@ required stability margin. K = Y·W⁻¹ is real by construction.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -103,8 +104,30 @@ def finsler_lmi(S, band_w, margin_s: float):
 
 def _synthesise(car, constraints, band_hz, method, sigmas, deltas, performance, report_band,
                 budget):
+    """Search, solve and verify; if the time-domain check breaks a limit, tighten the energy
+    bound of the synthesis (×0.6, at most twice) and design again — the worst-case bound is a
+    proxy for the road, the time-domain run is the judge."""
     car = HalfCar() if car is None else car
     constraints = Constraints() if constraints is None else constraints
+    energy = constraints.energy
+    for attempt_no in range(3):
+        c = dataclasses.replace(constraints, energy=energy)
+        try:
+            d = _synthesise_once(car, c, band_hz, method, sigmas, deltas, performance,
+                                 report_band, budget)
+        except DesignError as e:
+            if "time-domain" not in str(e) or attempt_no == 2:
+                raise
+            energy *= 0.6
+            continue
+        d.solver["energy"] = energy
+        d.solver["energy_tightened"] = attempt_no
+        return d
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _synthesise_once(car, constraints, band_hz, method, sigmas, deltas, performance,
+                     report_band, budget):
     P = plant(car, constraints)
     if band_hz is not None:
         f1, f2 = check_band(band_hz)

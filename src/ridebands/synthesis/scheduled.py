@@ -68,12 +68,13 @@ class ScheduledDesign(Design):
 def design_scheduled(car: HalfCar | None = None, constraints: Constraints | None = None,
                      speeds=(3.5, 7.0, 10.5, 14.0, 17.5, 21.0, 24.5, 28.0),
                      road_class: str = "C", scenario=None, progress=None,
-                     sigmas=(1.0, 3.0), deltas=(1.0,)) -> ScheduledDesign:
+                     sigmas=(1.0,), deltas=(1.0,), budget: int = 5) -> ScheduledDesign:
     """FF-H∞ gains for the band tracked at each speed, scheduled by speed and verified as an
     LTV closed loop on the paper's case.
 
     ``design.K`` is the gain at the paper case's mean speed (for the JSON interface);
-    ``design.gain(v)`` the scheduled gain.
+    ``design.gain(v)`` the scheduled gain. Each speed's FF-H∞ search gets ``budget`` solves
+    (fewer than a single design's 8, to keep a bank of 8 speeds within a minute).
     """
     from ..scenario import Scenario
 
@@ -90,7 +91,7 @@ def design_scheduled(car: HalfCar | None = None, constraints: Constraints | None
         band = check_band((round(lo, 2), round(hi, 2)))
         if band not in cache:
             cache[band] = design_ffhinf(car, constraints, band_hz=band, sigmas=sigmas,
-                                        deltas=deltas)
+                                        deltas=deltas, budget=budget)
         d = cache[band]
         bands.append(band)
         gains.append(d.K)
