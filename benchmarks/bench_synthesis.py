@@ -13,8 +13,13 @@ from _common import machine
 
 import ridebands as rb
 from ridebands import stochastic
-from ridebands.synthesis import (design_ffhinf, design_hinf, design_lqr, design_scheduled,
-                                 tracked_band)
+from ridebands.synthesis import (
+    design_ffhinf,
+    design_hinf,
+    design_lqr,
+    design_scheduled,
+    tracked_band,
+)
 
 warnings.simplefilter("ignore")
 
