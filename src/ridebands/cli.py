@@ -351,6 +351,71 @@ def cmd_design(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from . import study
+
+    sc = _scenario(args)
+    done = []
+
+    def progress(msg):
+        done.append(msg.split(":", 1)[-1].strip().split(" [")[0])
+        _say(msg)
+
+    from .files import prepare_out
+
+    out = prepare_out(args.out)
+    t0 = time.perf_counter()
+    try:
+        result = study.run_study(sc, progress=progress)
+        study.write_study(result, out, progress=progress)
+    except KeyboardInterrupt:
+        _say("ridebands study: interrupted; completed stages: " + ("; ".join(done) or "none")
+             + f". Nothing half-written: {out}/report.html is only written at the end.")
+        return 130
+    _say(f"study: done in {time.perf_counter() - t0:.1f} s — open {out / 'report.html'}")
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    return 0
+
+
+def cmd_bode(args) -> int:
+    from . import plotting, synthesis
+    from .files import prepare_out, save_figure
+    from .vehicle import half_car_model
+
+    sc = _scenario(args)
+    out = prepare_out(args.out)
+    band = _band_arg(args.band)
+    if band == "auto":
+        band = synthesis.tracked_band(sc)
+    constraints = synthesis.Constraints(**{k: v for k, v in sc.constraints.items()
+                                           if k in ("stroke", "tire_load_ratio", "force")})
+    makers = {"lqr": lambda: synthesis.design_lqr(sc.vehicle, constraints, report_band=band),
+              "hinf": lambda: synthesis.design_hinf(sc.vehicle, constraints, report_band=band),
+              "ffhinf": lambda: synthesis.design_ffhinf(sc.vehicle, constraints, band_hz=band),
+              "scheduled": lambda: synthesis.design_scheduled(sc.vehicle, constraints,
+                                                              scenario=sc)}
+    loops = {}
+    for c in args.controller:
+        _say(f"bode: designing {c} …")
+        loops[c] = makers[c]().closed_loop
+    import matplotlib.pyplot as plt
+
+    fig, _ = plotting.plot_design_bode(loops, half_car_model(sc.vehicle, road_input="velocity"),
+                                       band=band, title="Frequency responses; band shaded")
+    path = save_figure(fig, out / "bode.png")
+    plt.close(fig)
+    _say(f"bode: wrote {path}")
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from . import paper
+
+    paper.write_paper(args.out, progress=_say)
+    return 0
+
+
 def _int_arg(flag: str, value: str) -> int:
     from .errors import ParameterError
 
@@ -427,6 +492,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write Bode-magnitude PNGs and the design JSON")
     p.add_argument("--json", action="store_true", help="print the design as JSON on stdout")
     p.set_defaults(func=cmd_design, accel_list=True)
+
+    p = sub.add_parser("study", help="the main job: passive against LQR, EF-H∞, FF-H∞ on the "
+                       "tracked band and the scheduled controller, with a report")
+    p.add_argument("--config", metavar="FILE", help="scenario TOML (defaults: the paper's case)")
+    p.add_argument("--out", metavar="DIR", default="ridebands-study",
+                   help="output folder (default ridebands-study)")
+    p.add_argument("--json", action="store_true", help="print summary.json on stdout")
+    p.set_defaults(func=cmd_study, accel_list=True)
+
+    p = sub.add_parser("bode", help="frequency-response plots of chosen controllers")
+    p.add_argument("--config", metavar="FILE", help="scenario TOML")
+    p.add_argument("--controller", nargs="+", default=["lqr", "ffhinf"],
+                   choices=("lqr", "hinf", "ffhinf", "scheduled"))
+    p.add_argument("--band", nargs="+", metavar="F", help="band F1 F2 in Hz, or 'auto'")
+    p.add_argument("--out", metavar="DIR", default="ridebands-bode", help="output folder")
+    p.set_defaults(func=cmd_bode, accel_list=True)
+
+    p = sub.add_parser("paper", help="every computable table and figure of the paper, with "
+                       "paper.md comparing them with the paper's statements")
+    p.add_argument("--out", metavar="DIR", default="ridebands-paper", help="output folder")
+    p.set_defaults(func=cmd_paper)
     return parser
 
 

@@ -225,3 +225,47 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     if title:
         fig.suptitle(title)
     return fig, axes
+
+
+def plot_metrics(metrics: dict, keys=None, fig=None):
+    """Bar chart of each controller's metrics relative to the passive car (passive = 1)."""
+    keys = keys or ["a_w", "pitch_w", "vdv", "mtvv", "stroke_peak_f_m", "stroke_peak_r_m",
+                    "tire_load_ratio_peak", "band_peak"]
+    fig, (ax,) = _figure(fig, 1, (10, 4.2))
+    names = [n for n in metrics if n != "passive"]
+    x = np.arange(len(keys))
+    width = 0.8 / max(1, len(names))
+    base = metrics["passive"]
+    for i, n in enumerate(names):
+        vals = [metrics[n][k] / base[k] if base[k] else np.nan for k in keys]
+        ax.bar(x + (i - (len(names) - 1) / 2) * width, vals, width, label=n, color=f"C{i + 1}")
+    ax.axhline(1.0, color="k", lw=1.2, label="passive")
+    ax.set_xticks(x, keys, rotation=20)
+    ax.set(ylabel="relative to passive", title="Controllers against the passive car "
+           "(lower is better)")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=8, ncol=len(names) + 1)
+    return fig, ax
+
+
+def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "active"),
+                          fmax: float = 20.0, fig=None):
+    """Two Wk-weighted spectrograms side by side, each with its tracked DFD band."""
+    if fig is None:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True, constrained_layout=True)
+    else:
+        axes = fig.subplots(1, 2, sharey=True)
+    vmax = max(tfr_a.power.max(), tfr_b.power.max())
+    for ax, tfr, band, label in zip(axes, (tfr_a, tfr_b), (band_a, band_b), labels,
+                                    strict=True):
+        sel = tfr.f <= fmax
+        Z = 10 * np.log10(np.maximum(tfr.power[sel], vmax * 1e-6))
+        mesh = ax.pcolormesh(tfr.t, tfr.f[sel], Z, shading="auto", cmap="viridis",
+                             vmin=10 * np.log10(vmax) - 60, vmax=10 * np.log10(vmax))
+        ax.plot(band.t, band.f_peak, "r-", lw=1.3)
+        ax.plot(band.t, band.f_lo, "w--", lw=0.9)
+        ax.plot(band.t, band.f_hi, "w--", lw=0.9)
+        ax.set(title=f"{label}: Wk-weighted z̈_c", xlabel="time (s)")
+    axes[0].set_ylabel("frequency (Hz)")
+    fig.colorbar(mesh, ax=axes, label="PSD (dB)")
+    return fig, axes

@@ -124,13 +124,36 @@ def design_scheduled(car: HalfCar | None = None, constraints: Constraints | None
                            extra=extra)
 
 
-def _verify_scheduled(car, constraints, design, scenario) -> dict:
-    """Frozen stability on a speed grid and the LTV run of the scenario (PTIM)."""
+def scheduled_response(car: HalfCar, design, scenario, profile=None):
+    """The LTV closed loop of a scheduled design on a scenario's road (PTIM-GL3, H and B frozen
+    over each step at the mid-point speed).
+
+    Returns (t, y, names): outputs ``z_c_ddot, phi_c_ddot, defl_f, defl_r, tire_f, tire_r,
+    u_f, u_r`` over t.
+    """
     base = half_car_model(car, actuators=True, road_input="velocity")
     A, B = np.asarray(base.A), np.asarray(base.B)
     B1, B2 = B[:, :2], B[:, 2:]
     t = scenario.time_grid()
-    v_all = scenario.motion.v(t)
+    vm = scenario.motion.v(0.5 * (t[1:] + t[:-1]))
+    Ks = np.stack([design.gain(v) for v in vm])  # (S, 2, 8)
+    Hs = A[None] + B2[None] @ Ks
+    Bs = np.broadcast_to(B1, (vm.size,) + B1.shape)
+    w = scenario.wheel_inputs(profile)
+    tg = ptim.gauss_times(t)
+    ug = w.velocity(tg.ravel()).reshape(1, 2, *tg.shape)
+    X = ptim.ltv_gl3(Hs, Bs, t, ug)[0]  # (8, T)
+    Kt = np.stack([design.gain(v) for v in scenario.motion.v(t)])  # (T, 2, 8)
+    u = np.einsum("tij,jt->it", Kt, X)
+    y = np.asarray(base.C) @ X + np.asarray(base.D)[:, 2:] @ u
+    return t, np.vstack([y, u]), list(base.output_labels) + ["u_f", "u_r"]
+
+
+def _verify_scheduled(car, constraints, design, scenario) -> dict:
+    """Frozen stability on a speed grid and the LTV run of the scenario (PTIM)."""
+    base = half_car_model(car, actuators=True, road_input="velocity")
+    A, B2 = np.asarray(base.A), np.asarray(base.B)[:, 2:]
+    v_all = scenario.motion.v(scenario.time_grid())
     worst = -math.inf
     for v in np.arange(max(0.0, v_all.min()), v_all.max() + 0.25, 0.25):
         lam = np.linalg.eigvals(A + B2 @ design.gain(v))
@@ -138,21 +161,8 @@ def _verify_scheduled(car, constraints, design, scenario) -> dict:
     if worst > -constraints.margin:
         raise DesignError(f"scheduled gains lose stability between design speeds: max Re λ = "
                           f"{worst:.3g} 1/s; use more design speeds")
-    # LTV closed loop, H and B frozen per step at the mid-point speed
-    vm = scenario.motion.v(0.5 * (t[1:] + t[:-1]))
-    Ks = np.stack([design.gain(v) for v in vm])  # (S, 2, 8)
-    Hs = A[None] + B2[None] @ Ks
-    Bs = np.broadcast_to(B1, (vm.size,) + B1.shape)
-    w = scenario.wheel_inputs()
-    tg = ptim.gauss_times(t)
-    ug = w.velocity(tg.ravel()).reshape(1, 2, *tg.shape)
-    X = ptim.ltv_gl3(Hs, Bs, t, ug)[0]  # (8, T)
-    Cb, Db = np.asarray(base.C), np.asarray(base.D)
-    out = list(base.output_labels)
-    # outputs at the grid times with the gain of each time
-    Kt = np.stack([design.gain(v) for v in v_all])  # (T, 2, 8)
-    u = np.einsum("tij,jt->it", Kt, X)
-    y = Cb @ X + Db[:, 2:] @ u
+    t, y, out = scheduled_response(car, design, scenario)
+    u = np.stack([y[out.index("u_f")], y[out.index("u_r")]])
     sf, sr = car.static_tire_loads
     stroke = max(np.abs(y[out.index("defl_f")]).max(), np.abs(y[out.index("defl_r")]).max())
     load = max(np.abs(y[out.index("tire_f")]).max() / sf,
