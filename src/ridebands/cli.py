@@ -416,6 +416,40 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from . import sweep
+    from .files import prepare_out, save_figure
+
+    if args.workers is not None and args.workers < 1:
+        from .errors import ParameterError
+
+        raise ParameterError("--workers", args.workers, "an integer >= 1")
+    out = prepare_out(args.out)
+    t0 = time.perf_counter()
+    counts = sweep.run_sweep(args.file, out, scheduler=args.scheduler, workers=args.workers,
+                             resume=args.resume, progress=True)
+    wall = time.perf_counter() - t0
+    _say(f"sweep: {counts['ok']} ok, {counts['error']} failed, {counts['skipped']} already done, "
+         f"{wall:.1f} s; results in {counts['results']}")
+    if counts.get("interrupted"):
+        _say(f"sweep: interrupted with {counts['remaining']} cases left; run again with --resume")
+        return 130
+    base, grid = sweep.load_sweep(args.file)
+    rows = sweep.read_results(out / "results.csv")
+    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
+                                                 not isinstance(x, bool) for x in v)]
+    if len(numeric) >= 2:
+        import matplotlib.pyplot as plt
+
+        fig, _ = sweep.plot_heatmap(rows, grid, "a_w")
+        save_figure(fig, out / "heatmap_a_w.png")
+        plt.close(fig)
+        _say(f"sweep: wrote heatmap_a_w.png to {out}")
+    if args.json:
+        print(json.dumps({**counts, "wall_time_s": wall}))
+    return 0
+
+
 def _int_arg(flag: str, value: str) -> int:
     from .errors import ParameterError
 
@@ -513,6 +547,17 @@ def build_parser() -> argparse.ArgumentParser:
                        "paper.md comparing them with the paper's statements")
     p.add_argument("--out", metavar="DIR", default="ridebands-paper", help="output folder")
     p.set_defaults(func=cmd_paper)
+
+    p = sub.add_parser("sweep", help="parameter sweep of a scenario: a [grid] of cases on local "
+                       "processes, threads or a Dask cluster, resumable")
+    p.add_argument("file", metavar="SWEEP.toml", help="scenario TOML with a [grid] table")
+    p.add_argument("--scheduler", default="processes",
+                   help="processes (default), threads, or tcp://HOST:PORT of a Dask scheduler")
+    p.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    p.add_argument("--out", metavar="DIR", default="ridebands-sweep", help="output folder")
+    p.add_argument("--resume", action="store_true", help="skip cases already in results.csv")
+    p.add_argument("--json", action="store_true", help="print the counts as JSON")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

@@ -186,12 +186,16 @@ def band_peak(sys: control.StateSpace, band_hz, outputs=("z_c_ddot",), points: i
     Returns (peak, frequency of the peak in Hz).
     """
     f = np.linspace(band_hz[0], band_hz[1], points)
-    H = np.asarray(sys[list(outputs), W_INPUTS](2j * np.pi * f))  # (p, 2, F)
-    if H.ndim == 2:
-        H = H[None]
-    sv = np.array([np.linalg.norm(H[:, :, k], 2) for k in range(f.size)])
+    sv = _sigma_max(sys[list(outputs), W_INPUTS], f)
     k = int(np.argmax(sv))
     return float(sv[k]), float(f[k])
+
+
+def _sigma_max(sub: control.StateSpace, f) -> np.ndarray:
+    """Largest singular value of sub(j2πf) at every f (one stacked SVD)."""
+    H = np.asarray(sub(2j * np.pi * np.atleast_1d(f)))
+    H = H.reshape(sub.noutputs, sub.ninputs, -1)
+    return np.linalg.svd(np.moveaxis(H, -1, 0), compute_uv=False)[:, 0]
 
 
 def hinf_norm(sys: control.StateSpace, outputs=("z_c_ddot",), fmax: float = 500.0) -> float:
@@ -201,10 +205,10 @@ def hinf_norm(sys: control.StateSpace, outputs=("z_c_ddot",), fmax: float = 500.
     sub = sys[list(outputs), W_INPUTS]
 
     def sv(f):
-        return float(np.linalg.norm(np.atleast_2d(sub(2j * np.pi * f)), 2))
+        return float(_sigma_max(sub, f)[0])
 
     f = np.geomspace(1e-3, fmax, 6000)
-    vals = np.array([sv(x) for x in f])
+    vals = _sigma_max(sub, f)
     k = int(np.argmax(vals))
     lo, hi = f[max(k - 1, 0)], f[min(k + 1, f.size - 1)]
     r = scipy.optimize.minimize_scalar(lambda x: -sv(x), bounds=(lo, hi), method="bounded",

@@ -1,0 +1,352 @@
+"""Parameter sweeps: a scenario plus a ``[grid]`` table, every combination a case, run on a
+local process pool (default), threads, or a ``dask.distributed`` cluster, resumable.
+
+Each finished case is appended at once to ``results.csv`` as one complete line (a single
+``write`` on a file opened for appending, then ``fsync``), so a killed sweep leaves every line
+whole; a trailing partial line, if the machine itself died mid-write, is dropped on resume.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import signal
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+from .errors import ConfigError, ParameterError
+from .files import prepare_out, write_text
+from .scenario import CONTROLLER_METHODS, Scenario
+
+__all__ = ["load_sweep", "expand", "run_case", "run_sweep", "read_results", "plot_heatmap"]
+
+_METRICS = ["a_w", "a_w_exact", "pitch_w", "vdv", "mtvv", "stroke_peak_f_m", "stroke_peak_r_m",
+            "tire_load_ratio_peak", "force_peak_n", "force_rms_n", "band_peak", "hinf"]
+_FIXED = ["case", "status", "wall_time_s", "error"]
+
+
+def _set(d: dict, dotted: str, value) -> None:
+    table, _, key = dotted.partition(".")
+    d.setdefault(table, {})[key] = value
+
+
+def load_sweep(path) -> tuple[dict, dict]:
+    """Read a sweep file: (base scenario dict, grid {key: [values]}). Validates both."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("sweep", str(path), "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError("sweep", str(path), f"valid TOML ({e})") from None
+    grid = data.pop("grid", None)
+    if not isinstance(grid, dict) or not grid:
+        raise ConfigError("grid", grid, "a non-empty [grid] table of key = [values]")
+    Scenario.from_dict(data)  # the base must be valid on its own
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"grid.{key}", values, "a non-empty list of values")
+        if key == "controller":
+            for v in values:
+                if v not in CONTROLLER_METHODS:
+                    raise ConfigError("grid.controller", v,
+                                      "one of " + ", ".join(CONTROLLER_METHODS))
+            continue
+        if "." not in key:
+            raise ConfigError(f"grid.{key}", values, "a dotted scenario field such as "
+                              "'vehicle.k_f' or 'road.class', or 'controller'")
+        for v in values:  # each value must make a valid scenario
+            trial = copy.deepcopy(data)
+            _set(trial, key, v)
+            Scenario.from_dict(trial)
+    return data, grid
+
+
+def expand(base: dict, grid: dict) -> list[dict]:
+    """Every combination of the grid: a list of {key: value}, in a stable order."""
+    keys = list(grid)
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values())]
+
+
+def case_hash(base: dict, params: dict) -> str:
+    blob = json.dumps({"base": base, "params": params}, sort_keys=True, default=str)
+    return hashlib.sha1(blob.encode()).hexdigest()[:16]
+
+
+def run_case(base: dict, params: dict) -> dict:
+    """One case: the scenario with ``params`` applied; the study's metrics of its controller
+    (no figures). Failures are returned as a row with status "error", never raised."""
+    t0 = time.perf_counter()
+    row = {"case": case_hash(base, params), **params}
+    try:
+        row.update(_metrics(base, params))
+        row["status"] = "ok"
+        row["error"] = ""
+    except Exception as e:  # noqa: BLE001 - a failed case is a result, not a crash
+        row["status"] = "error"
+        row["error"] = f"{type(e).__name__}: {e}".replace("\n", " ")[:500]
+    row["wall_time_s"] = round(time.perf_counter() - t0, 4)
+    return row
+
+
+def _metrics(base: dict, params: dict) -> dict:
+    import numpy as np
+
+    from . import stochastic
+    from .simulate import simulate
+    from .study import controller_metrics
+    from .vehicle import half_car_model
+
+    d = copy.deepcopy(base)
+    controller = params.get("controller", "passive")
+    for k, v in params.items():
+        if k != "controller":
+            _set(d, k, v)
+    sc = Scenario.from_dict(d)
+    car = sc.vehicle
+    passive = half_car_model(car, road_input="velocity")
+    band = tuple(sc.controllers["band"]) if sc.controllers["band"] != "auto" else (4.0, 7.0)
+    if controller == "passive":
+        from .synthesis.lmi import band_peak, hinf_norm
+
+        sys_, peak, hinf = passive, band_peak(passive, band)[0], hinf_norm(passive)
+    else:
+        from . import synthesis
+
+        c = synthesis.Constraints(**{k: sc.constraints[k] for k in
+                                     ("stroke", "tire_load_ratio", "force")})
+        makers = {"lqr": lambda: synthesis.design_lqr(car, c, report_band=band),
+                  "hinf": lambda: synthesis.design_hinf(car, c, report_band=band),
+                  "ffhinf": lambda: synthesis.design_ffhinf(car, c, band_hz=band),
+                  "scheduled": lambda: synthesis.design_scheduled(car, c, scenario=sc)}
+        design = makers[controller]()
+        sys_, peak, hinf = design.closed_loop, design.verified["band_peak"], \
+            design.verified["hinf"]
+    t = sc.time_grid()
+    r = simulate(sys_, sc.wheel_inputs(), t)
+    lab = list(r.output_labels)
+    y = {k: r.outputs[lab.index(k)] for k in lab}
+    y.setdefault("u_f", np.zeros(t.size))
+    y.setdefault("u_r", np.zeros(t.size))
+    t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))
+    aw = stochastic.weighted_rms(sys_, "z_c_ddot", "Wk", sc.road_class, sc.motion, t_rms,
+                                 delay=sc.delay, wheelbase=car.wheelbase)["overall"]
+    return controller_metrics(t, y, car, peak, hinf, aw)
+
+
+# -- the results file -----------------------------------------------------------------------
+
+def _columns(grid: dict) -> list[str]:
+    return ["case", *grid.keys(), "status", "wall_time_s", *_METRICS, "error"]
+
+
+def read_results(path) -> list[dict]:
+    """Rows of a results file; a trailing partial line (no newline) is ignored."""
+    p = Path(path)
+    if not p.exists():
+        return []
+    text = p.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def _repair(path: Path) -> None:
+    """Drop a trailing partial line left by a crash mid-write."""
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with path.open("r+b") as fh:
+            fh.truncate(data.rfind(b"\n") + 1)
+
+
+def _append_line(fd: int, row: dict, columns: list[str]) -> None:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(["" if row.get(c) is None else row.get(c, "")
+                                                   for c in columns])
+    os.write(fd, buf.getvalue().encode("utf-8"))  # one write: the line lands whole
+    os.fsync(fd)
+
+
+# -- running ----------------------------------------------------------------------------------
+
+def _sweep_id(base: dict, grid: dict) -> str:
+    return hashlib.sha1(json.dumps({"base": base, "grid": grid}, sort_keys=True,
+                                   default=str).encode()).hexdigest()[:16]
+
+
+_ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _executor(scheduler: str, workers: int | None):
+    if scheduler == "processes":
+        import concurrent.futures
+        import multiprocessing
+
+        # one BLAS thread per worker (as Dask's nanny does): N workers on N cores must not
+        # each start N BLAS threads. Spawned workers read this environment when they start;
+        # run_sweep restores it once every case is submitted (all workers started).
+        os.environ.update({k: v for k, v in _ONE_THREAD.items() if k not in os.environ})
+        return concurrent.futures.ProcessPoolExecutor(
+            max_workers=workers or os.cpu_count(), mp_context=multiprocessing.get_context("spawn"))
+    if scheduler == "threads":
+        import concurrent.futures
+
+        return concurrent.futures.ThreadPoolExecutor(max_workers=workers or os.cpu_count())
+    if scheduler.startswith("tcp://"):
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise ParameterError("--scheduler", scheduler, 'the distributed extra: pip install '
+                                 '"ridebands[distributed]"') from None
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise ParameterError("--scheduler", scheduler, f"a reachable Dask scheduler "
+                                 f"({type(e).__name__} within 10 s)") from None
+        return client.get_executor()
+    raise ParameterError("--scheduler", scheduler, "'processes', 'threads' or tcp://HOST:PORT")
+
+
+def run_sweep(path, out, scheduler: str = "processes", workers: int | None = None,
+              resume: bool = False, progress: bool = True) -> dict:
+    """Run (or resume) a sweep; returns counts and the results path."""
+    from tqdm import tqdm
+
+    base, grid = load_sweep(path)
+    out = prepare_out(out)
+    results = out / "results.csv"
+    meta = out / "sweep.json"
+    sid = _sweep_id(base, grid)
+    columns = _columns(grid)
+    if results.exists() and results.stat().st_size > 0:
+        old = json.loads(meta.read_text()) if meta.exists() else {}
+        if not resume:
+            raise ParameterError("--out", str(out), "a folder without results, or --resume "
+                                 "(it holds results of " + ("this" if old.get("id") == sid
+                                                            else "a different") + " sweep)")
+        if old.get("id") != sid:
+            raise ParameterError("--out", str(out), "the folder of this sweep: it holds results "
+                                 "of a different sweep")
+        _repair(results)
+    else:
+        write_text(meta, json.dumps({"id": sid, "base": base, "grid": grid}, indent=2,
+                                    default=str))
+        write_text(results, ",".join(columns) + "\n")
+    done = {r["case"] for r in read_results(results)}
+    cases = [p for p in expand(base, grid) if case_hash(base, p) not in done]
+    fd = os.open(results, os.O_WRONLY | os.O_APPEND)
+    stop = {"flag": False}
+
+    def on_term(signum, frame):  # finish cleanly: no half line, pool shut down
+        stop["flag"] = True
+        raise KeyboardInterrupt
+
+    old_handler = signal.signal(signal.SIGTERM, on_term) if _main_thread() else None
+    counts = {"total": len(done) + len(cases), "skipped": len(done), "ok": 0, "error": 0}
+    bar = tqdm(total=len(cases), desc="sweep", unit="case", disable=not progress,
+               file=sys.stderr)
+    ex = None
+    try:
+        if cases:
+            saved = {k: os.environ.get(k) for k in _ONE_THREAD}
+            ex = _executor(scheduler, workers)
+            futures = [ex.submit(run_case, base, p) for p in cases]
+            for k, v in saved.items():  # the workers have their environment; restore ours
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+            import concurrent.futures
+
+            for fut in concurrent.futures.as_completed(futures):
+                row = fut.result()
+                _append_line(fd, row, columns)
+                counts[row["status"]] += 1
+                bar.update(1)
+    except KeyboardInterrupt:
+        counts["interrupted"] = True
+    finally:
+        bar.close()
+        os.close(fd)
+        if ex is not None:
+            _shutdown(ex)
+        if old_handler is not None:
+            signal.signal(signal.SIGTERM, old_handler)
+    counts["results"] = str(results)
+    if counts.get("interrupted"):
+        counts["remaining"] = counts["total"] - counts["skipped"] - counts["ok"] - counts["error"]
+    return counts
+
+
+def _shutdown(ex) -> None:
+    """Stop an executor without waiting for queued cases (Dask's executor: close its client)."""
+    client = getattr(ex, "_client", None)
+    if client is not None:
+        ex.shutdown(wait=False)
+        client.close()
+        return
+    ex.shutdown(wait=False, cancel_futures=True)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+# -- the heat map ------------------------------------------------------------------------------
+
+def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", fig=None):
+    """Heat maps of ``metric`` over the first two numeric grid keys, one panel per combination
+    of the other keys (controller, road class, …)."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
+                                                 not isinstance(x, bool) for x in v)]
+    if len(numeric) < 2:
+        raise ParameterError("grid", list(grid), "two numeric keys for a heat map")
+    kx, ky = numeric[:2]
+    others = [k for k in grid if k not in (kx, ky)]
+    facets = list(itertools.product(*(grid[k] for k in others))) or [()]
+    n = len(facets)
+    cols = min(n, 3)
+    rws = math.ceil(n / cols)
+    if fig is None:
+        fig, axes = plt.subplots(rws, cols, figsize=(4.6 * cols, 3.8 * rws), squeeze=False,
+                                 constrained_layout=True)
+    else:
+        axes = np.atleast_2d(fig.subplots(rws, cols, squeeze=False))
+    xs, ys = sorted(grid[kx]), sorted(grid[ky])
+    vals = [float(r[metric]) for r in rows if r.get("status") == "ok" and r.get(metric)]
+    vmin, vmax = (min(vals), max(vals)) if vals else (0, 1)
+    for i, facet in enumerate(facets):
+        ax = axes[i // cols, i % cols]
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if r.get("status") != "ok" or any(str(r[k]) != str(v) for k, v in
+                                              zip(others, facet, strict=True)):
+                continue
+            Z[ys.index(float(r[ky])), xs.index(float(r[kx]))] = float(r[metric])
+        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis_r", vmin=vmin, vmax=vmax)
+        for (yi, xi), z in np.ndenumerate(Z):
+            if np.isfinite(z):  # dark text on the light (low) end of viridis_r
+                light = (z - vmin) / max(vmax - vmin, 1e-300) < 0.5
+                ax.text(xi, yi, f"{z:.3f}", ha="center", va="center", fontsize=8,
+                        color="k" if light else "w")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set(xlabel=kx, ylabel=ky, title=", ".join(f"{k}={v}" for k, v in
+                                                      zip(others, facet, strict=True)) or metric)
+    for j in range(n, rws * cols):
+        axes[j // cols, j % cols].axis("off")
+    fig.colorbar(im, ax=axes, label=metric)
+    return fig, axes

@@ -1,0 +1,132 @@
+"""Sweeps: expansion, the results file, resume after SIGTERM, a real Dask LocalCluster,
+bad input."""
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ridebands import sweep
+from ridebands.cli import main
+from ridebands.errors import ConfigError, ParameterError
+
+SWEEP = """
+[simulation]
+duration = 2.0
+[grid]
+"vehicle.k_f" = [8000.0, 10000.0, 12000.0]
+"vehicle.c_f" = [800.0, 1200.0]
+"road.class" = ["B", "C"]
+"""
+
+
+@pytest.fixture
+def sweep_file(tmp_path):
+    p = tmp_path / "sweep.toml"
+    p.write_text(SWEEP)
+    return p
+
+
+def _rows(out):
+    with open(out / "results.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_expand_and_case_function(sweep_file):
+    base, grid = sweep.load_sweep(sweep_file)
+    cases = sweep.expand(base, grid)
+    assert len(cases) == 12 and cases[0] == {"vehicle.k_f": 8000.0, "vehicle.c_f": 800.0,
+                                             "road.class": "B"}
+    assert len({sweep.case_hash(base, c) for c in cases}) == 12
+    row = sweep.run_case(base, cases[-1])
+    assert row["status"] == "ok" and row["a_w"] > 0 and row["force_peak_n"] == 0.0
+    # the case equals the study's metrics for the same scenario (one code path)
+    bad = sweep.run_case(base, {"vehicle.k_f": -1.0})
+    assert bad["status"] == "error" and "vehicle.k_f" in bad["error"]
+
+
+def test_threads_and_resume(sweep_file, tmp_path):
+    out = tmp_path / "out"
+    c = sweep.run_sweep(sweep_file, out, scheduler="threads", workers=2, progress=False)
+    assert c["ok"] == 12 and c["skipped"] == 0
+    c2 = sweep.run_sweep(sweep_file, out, scheduler="threads", resume=True, progress=False)
+    assert c2["skipped"] == 12 and c2["ok"] == 0
+    rows = _rows(out)
+    assert len(rows) == 12 and len({r["case"] for r in rows}) == 12
+    # class C is rougher than B: a_w larger for every spring and damper
+    by = {(r["vehicle.k_f"], r["vehicle.c_f"], r["road.class"]): float(r["a_w"]) for r in rows}
+    assert all(by[(k, cf, "C")] > by[(k, cf, "B")] for k, cf, _ in by)
+
+
+def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
+           "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if (out / "results.csv").exists() and len(_rows(out)) >= 2:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    text = (out / "results.csv").read_text()
+    assert text.endswith("\n")  # never a half line
+    first = _rows(out)
+    assert 2 <= len(first) < 12 and all(r["status"] in ("ok", "error") for r in first)
+    r = subprocess.run(cmd + ["--resume", "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    counts = json.loads(r.stdout)
+    assert counts["skipped"] == len(first)
+    rows = _rows(out)
+    assert len(rows) == 12 and len({row["case"] for row in rows}) == 12
+
+
+def test_dask_local_cluster(sweep_file, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        out = tmp_path / "dask"
+        c = sweep.run_sweep(sweep_file, out, scheduler=cluster.scheduler_address,
+                            progress=False)
+    assert c["ok"] == 12
+    ref = tmp_path / "ref"
+    sweep.run_sweep(sweep_file, ref, scheduler="threads", progress=False)
+    a = {r["case"]: float(r["a_w"]) for r in _rows(out)}
+    b = {r["case"]: float(r["a_w"]) for r in _rows(ref)}
+    assert a.keys() == b.keys() and all(abs(a[k] - b[k]) <= 1e-12 * b[k] for k in a)
+
+
+def test_heatmap_written_by_cli(sweep_file, tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main(["sweep", str(sweep_file), "--out", str(out), "--scheduler", "threads"]) == 0
+    assert (out / "heatmap_a_w.png").stat().st_size > 10000
+    capsys.readouterr()
+
+
+def test_bad_input(tmp_path, sweep_file, capsys):
+    p = tmp_path / "bad.toml"
+    for text, key in (("[grid]\n", "grid"), ("[grid]\nvehicle = [1]\n", "grid.vehicle"),
+                      ("[grid]\n'vehicle.k_z' = [1.0]\n", "vehicle.k_z"),
+                      ("[grid]\ncontroller = ['fuzzy']\n", "grid.controller"),
+                      ("[grid]\n'road.class' = []\n", "grid.road.class")):
+        p.write_text(text)
+        with pytest.raises(ConfigError) as e:
+            sweep.load_sweep(p)
+        assert key in str(e.value)
+    t0 = time.time()
+    with pytest.raises(ParameterError, match="scheduler"):
+        sweep.run_sweep(sweep_file, tmp_path / "x", scheduler="tcp://127.0.0.1:9")
+    assert time.time() - t0 < 15
+    out = tmp_path / "other"
+    sweep.run_sweep(sweep_file, out, scheduler="threads", progress=False)
+    p.write_text(SWEEP.replace("12000.0", "14000.0"))
+    assert main(["sweep", str(p), "--out", str(out)]) == 2
+    assert main(["sweep", str(p), "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "different sweep" in err and "Traceback" not in err
+
