@@ -312,8 +312,6 @@ def cmd_design(args) -> int:
 
     sc = _scenario(args)
     out = prepare_out(args.out) if args.out else None
-    constraints = synthesis.Constraints(**{k: v for k, v in sc.constraints.items()
-                                           if k in ("stroke", "tire_load_ratio", "force")})
     band = _band_arg(args.band)
     if band == "auto" and sc.controllers.get("band", "auto") != "auto":
         band = tuple(sc.controllers["band"])
@@ -321,14 +319,7 @@ def cmd_design(args) -> int:
         band = synthesis.tracked_band(sc)
         _say(f"design: band from the tracked DFD of the scenario: {band[0]}-{band[1]} Hz")
     t0 = time.perf_counter()
-    if args.method == "lqr":
-        d = synthesis.design_lqr(sc.vehicle, constraints, report_band=band)
-    elif args.method == "hinf":
-        d = synthesis.design_hinf(sc.vehicle, constraints, report_band=band)
-    elif args.method == "ffhinf":
-        d = synthesis.design_ffhinf(sc.vehicle, constraints, band_hz=band)
-    else:
-        d = synthesis.design_scheduled(sc.vehicle, constraints, scenario=sc, progress=_say)
+    d = synthesis.design(args.method, sc, band, progress=_say)
     v = d.verified
     _say(f"design: {args.method} in {time.perf_counter() - t0:.1f} s; bound {d.bound:.4g}; "
          f"in-band peak {v['band_peak']:.4g} (passive {v['passive_band_peak']:.4g}) over "
@@ -388,17 +379,10 @@ def cmd_bode(args) -> int:
     band = _band_arg(args.band)
     if band == "auto":
         band = synthesis.tracked_band(sc)
-    constraints = synthesis.Constraints(**{k: v for k, v in sc.constraints.items()
-                                           if k in ("stroke", "tire_load_ratio", "force")})
-    makers = {"lqr": lambda: synthesis.design_lqr(sc.vehicle, constraints, report_band=band),
-              "hinf": lambda: synthesis.design_hinf(sc.vehicle, constraints, report_band=band),
-              "ffhinf": lambda: synthesis.design_ffhinf(sc.vehicle, constraints, band_hz=band),
-              "scheduled": lambda: synthesis.design_scheduled(sc.vehicle, constraints,
-                                                              scenario=sc)}
     loops = {}
     for c in args.controller:
         _say(f"bode: designing {c} …")
-        loops[c] = makers[c]().closed_loop
+        loops[c] = synthesis.design(c, sc, band).closed_loop
     import matplotlib.pyplot as plt
 
     fig, _ = plotting.plot_design_bode(loops, half_car_model(sc.vehicle, road_input="velocity"),

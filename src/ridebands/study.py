@@ -105,8 +105,6 @@ def run_study(scenario: Scenario | None = None, progress=None, methods=None,
         methods.insert(0, "passive")
     car = sc.vehicle
     timings = {}
-    constraints = synthesis.Constraints(**{k: sc.constraints[k] for k in
-                                           ("stroke", "tire_load_ratio", "force")})
 
     t0 = time.perf_counter()
     t_pem = np.linspace(0.0, sc.duration, int(round(sc.duration / 0.1)) + 1)
@@ -125,17 +123,11 @@ def run_study(scenario: Scenario | None = None, progress=None, methods=None,
                    f"[{timings['dfd']:.1f} s]")
 
     designs = {}
-    makers = {
-        "lqr": lambda: synthesis.design_lqr(car, constraints, report_band=band),
-        "hinf": lambda: synthesis.design_hinf(car, constraints, report_band=band),
-        "ffhinf": lambda: synthesis.design_ffhinf(car, constraints, band_hz=band),
-        "scheduled": lambda: synthesis.design_scheduled(car, constraints, scenario=sc),
-    }
     for m in methods:
         if m == "passive":
             continue
         t0 = time.perf_counter()
-        designs[m] = makers[m]()
+        designs[m] = synthesis.design(m, sc, band)
         timings[f"design_{m}"] = time.perf_counter() - t0
         v = designs[m].verified
         _say(progress, f"study: {m} designed and verified: in-band peak {v['band_peak']:.3f}, "

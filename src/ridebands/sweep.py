@@ -121,13 +121,7 @@ def _metrics(base: dict, params: dict) -> dict:
     else:
         from . import synthesis
 
-        c = synthesis.Constraints(**{k: sc.constraints[k] for k in
-                                     ("stroke", "tire_load_ratio", "force")})
-        makers = {"lqr": lambda: synthesis.design_lqr(car, c, report_band=band),
-                  "hinf": lambda: synthesis.design_hinf(car, c, report_band=band),
-                  "ffhinf": lambda: synthesis.design_ffhinf(car, c, band_hz=band),
-                  "scheduled": lambda: synthesis.design_scheduled(car, c, scenario=sc)}
-        design = makers[controller]()
+        design = synthesis.design(controller, sc, band)
         sys_, peak, hinf = design.closed_loop, design.verified["band_peak"], \
             design.verified["hinf"]
     t = sc.time_grid()

@@ -10,6 +10,7 @@ Every design is verified independently of its certificate (:func:`verify`) and r
 :class:`Design`, or a :class:`ridebands.DesignError` is raised.
 """
 
+from .design import METHODS, design
 from .hinf import design_ffhinf, design_hinf
 from .lmi import Design, band_peak, closed_loop, hinf_norm, verify
 from .lqr import design_lqr
@@ -20,9 +21,11 @@ __all__ = [
     "Constraints",
     "Design",
     "ScheduledDesign",
+    "METHODS",
     "band_at_speed",
     "band_peak",
     "closed_loop",
+    "design",
     "design_ffhinf",
     "design_hinf",
     "design_lqr",

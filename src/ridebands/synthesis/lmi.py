@@ -263,25 +263,28 @@ def verify(car: HalfCar, K: np.ndarray, constraints: Constraints, band_hz, bound
     from ..simulate import simulate
 
     r = (simulate_fn or (lambda: simulate(cl, sc.wheel_inputs(), t)))()
-    y = {k: r.outputs[out.index(k)] for k in lim}
-    stroke_peak = max(np.max(np.abs(y["defl_f"])), np.max(np.abs(y["defl_r"])))
-    load_peak = max(np.max(np.abs(y["tire_f"])) / sf, np.max(np.abs(y["tire_r"])) / sr)
-    force_peak = max(np.max(np.abs(y["u_f"])), np.max(np.abs(y["u_r"])))
-    fig = {
-        "band_peak": peak, "band_peak_hz": f_peak, "passive_band_peak": ppeak, "hinf": hinf,
-        "max_real_eig": max_re, "stroke_peak_m": float(stroke_peak),
-        "tire_load_ratio_peak": float(load_peak), "force_peak_n": float(force_peak),
-        "gramian_bound_ratio": gram,
-    }
+    peaks = check_limits(car, constraints, {k: r.outputs[out.index(k)] for k in lim},
+                         "time-domain check of the paper's case failed")
+    return {"band_peak": peak, "band_peak_hz": f_peak, "passive_band_peak": ppeak, "hinf": hinf,
+            "max_real_eig": max_re, **peaks, "gramian_bound_ratio": gram}
+
+
+def check_limits(car: HalfCar, constraints: Constraints, y: dict, what: str) -> dict:
+    """Peak stroke, tire-load ratio and force of time series ``y`` (defl_f, defl_r, tire_f,
+    tire_r, u_f, u_r); DesignError naming every broken limit."""
+    sf, sr = car.static_tire_loads
+    stroke = float(max(np.max(np.abs(y["defl_f"])), np.max(np.abs(y["defl_r"]))))
+    load = float(max(np.max(np.abs(y["tire_f"])) / sf, np.max(np.abs(y["tire_r"])) / sr))
+    force = float(max(np.max(np.abs(y["u_f"])), np.max(np.abs(y["u_r"]))))
     broken = []
-    if stroke_peak > constraints.stroke:
-        broken.append(f"stroke {stroke_peak:.4f} m > {constraints.stroke} m")
-    if load_peak > constraints.tire_load_ratio:
-        broken.append(f"tire-load ratio {load_peak:.3f} > {constraints.tire_load_ratio}")
-    if force_peak > constraints.force:
-        broken.append(f"force {force_peak:.0f} N > {constraints.force} N")
+    if stroke > constraints.stroke:
+        broken.append(f"stroke {stroke:.4f} m > {constraints.stroke} m")
+    if load > constraints.tire_load_ratio:
+        broken.append(f"tire-load ratio {load:.3f} > {constraints.tire_load_ratio}")
+    if force > constraints.force:
+        broken.append(f"force {force:.0f} N > {constraints.force} N")
     if broken:
-        raise DesignError("time-domain check of the paper's case failed: " + "; ".join(broken)
+        raise DesignError(f"{what}: " + "; ".join(broken)
                           + " — tighten the energy bound or relax the band")
-    return fig
+    return {"stroke_peak_m": stroke, "tire_load_ratio_peak": load, "force_peak_n": force}
 

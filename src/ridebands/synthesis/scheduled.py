@@ -21,7 +21,7 @@ from ..road import N0, class_value
 from ..timefreq import TimeFrequency, track_band
 from ..vehicle import HalfCar, half_car_model
 from .hinf import design_ffhinf
-from .lmi import Design, band_peak, check_band, hinf_norm
+from .lmi import Design, band_peak, check_band, check_limits, hinf_norm
 from .plant import Constraints
 
 __all__ = ["band_at_speed", "design_scheduled", "ScheduledDesign"]
@@ -161,25 +161,11 @@ def _verify_scheduled(car, constraints, design, scenario) -> dict:
     if worst > -constraints.margin:
         raise DesignError(f"scheduled gains lose stability between design speeds: max Re λ = "
                           f"{worst:.3g} 1/s; use more design speeds")
-    t, y, out = scheduled_response(car, design, scenario)
-    u = np.stack([y[out.index("u_f")], y[out.index("u_r")]])
-    sf, sr = car.static_tire_loads
-    stroke = max(np.abs(y[out.index("defl_f")]).max(), np.abs(y[out.index("defl_r")]).max())
-    load = max(np.abs(y[out.index("tire_f")]).max() / sf,
-               np.abs(y[out.index("tire_r")]).max() / sr)
-    force = float(np.abs(u).max())
-    fig = {"max_real_eig": worst, "stroke_peak_m": float(stroke),
-           "tire_load_ratio_peak": float(load), "force_peak_n": force}
-    broken = []
-    if stroke > constraints.stroke:
-        broken.append(f"stroke {stroke:.4f} m")
-    if load > constraints.tire_load_ratio:
-        broken.append(f"tire-load ratio {load:.3f}")
-    if force > constraints.force:
-        broken.append(f"force {force:.0f} N")
-    if broken:
-        raise DesignError("scheduled LTV run breaks its limits: " + ", ".join(broken))
-    return fig
+    _, y, out = scheduled_response(car, design, scenario)
+    peaks = check_limits(car, constraints, {k: y[out.index(k)] for k in
+                                            ("defl_f", "defl_r", "tire_f", "tire_r", "u_f", "u_r")},
+                         "scheduled LTV run breaks its limits")
+    return {"max_real_eig": worst, **peaks}
 
 
 def tracked_band(scenario=None, weighting: str = "Wk") -> tuple[float, float]:
