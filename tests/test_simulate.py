@@ -112,3 +112,14 @@ def test_ensemble_equals_single_runs_and_is_chunk_independent():
         rb.simulate_ensemble(sys, sc, 2, outputs=["nope"])
     with pytest.raises(rb.ParameterError, match="n_runs"):
         rb.simulate_ensemble(sys, sc, 0)
+
+
+def test_product_gl3_agrees_on_the_half_car(paper):
+    """For the half-car (|λ|Δt <= 0.06 at 1 kHz) both GL3 forms agree to rounding."""
+    sc, w, t = paper
+    sys = rb.half_car_model(sc.vehicle)
+    a = rb.simulate(sys, w, t[:4001])
+    b = rb.simulate(sys, w, t[:4001], gl3_form="product")
+    assert np.max(np.abs(a.outputs - b.outputs)) < 1e-6 * np.abs(a.outputs).max()
+    with pytest.raises(rb.ParameterError, match="gl3_form"):
+        rb.simulate(sys, w, t[:100], gl3_form="simpson")

@@ -28,7 +28,8 @@ def min_sampling_rate(sys: control.StateSpace) -> float:
 
 
 def simulate(sys: control.StateSpace, inputs, t, method: str = "auto", x0="equilibrium",
-             return_x: bool = True, check_rate: bool = True) -> control.TimeResponseData:
+             return_x: bool = True, check_rate: bool = True,
+             gl3_form: str = "quadrature") -> control.TimeResponseData:
     """Simulate a continuous-time state-space system by PTIM.
 
     Parameters
@@ -55,6 +56,9 @@ def simulate(sys: control.StateSpace, inputs, t, method: str = "auto", x0="equil
         Keep the states in the result.
     check_rate : bool
         Refuse a sampling rate below 10 × the highest mode frequency.
+    gl3_form : {"quadrature", "product"}
+        GL3 kernels: the paper's quadrature (Eq. 8), or the product form that stays accurate
+        for stiff modes with |λ|·Δt ≫ 1 (see :func:`ridebands.ptim.gl3_kernels`).
 
     Returns
     -------
@@ -97,7 +101,8 @@ def simulate(sys: control.StateSpace, inputs, t, method: str = "auto", x0="equil
         tg = ptim.gauss_times(t)
         ug = _call(inputs, tg.ravel(), sys.ninputs).reshape(u_grid.shape[0], sys.ninputs,
                                                              *tg.shape)
-        X = ptim.lti_gl3(A, B, t, ug, x0=x0)
+        X = ptim.lti_gl3(A, B, t, ug, x0=x0, form=check_choice("gl3_form", gl3_form,
+                                                                ("quadrature", "product")))
     else:
         X = ptim.lti_linear(A, B, t, u_grid, x0=x0)
     Y = C @ X + D @ u_grid
