@@ -35,7 +35,6 @@ __all__ = [
     "gl3_kernels",
     "linear_kernels",
     "Recurrence",
-    "recur",
     "lti_gl3",
     "lti_linear",
     "ltv_gl3",
@@ -190,11 +189,6 @@ class Recurrence:
             X[k + 1] = x
         X = np.transpose(X, (2, 1, 0))
         return X if C is None else np.asarray(C, dtype=float) @ X
-
-
-def recur(T, x0, P, modal: bool | None = None) -> np.ndarray:
-    """x_{k+1} = T·x_k + P_k: x0 (R, n), P (n, R, S) → (R, n, S + 1); see :class:`Recurrence`."""
-    return Recurrence(T, modal)(x0, P)
 
 
 def _run_chunks(T, x0, R, S, particular, modal, C=None) -> np.ndarray:

@@ -287,10 +287,6 @@ class RoadProfile:
         return RoadProfile(self.n, self.coeffs[j], self.x_start, self.x_end, self.road_class,
                            self.oversample)
 
-    def psd(self, n) -> np.ndarray:
-        """The class's one-sided target PSD at ``n`` (m³), to plot against Welch estimates."""
-        return iso8608_psd(n, self.road_class or "C")
-
     def __repr__(self) -> str:
         return (f"RoadProfile(class={self.road_class!r}, x=[{self.x_start}, {self.x_end}] m, "
                 f"harmonics={self.n.size}, realisations={self.n_realisations})")

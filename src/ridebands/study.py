@@ -6,7 +6,6 @@ metrics — and ``write_study`` writes the tables, figures and the report.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -220,9 +219,6 @@ def _scheduled_ensemble(car, design, sc, n_runs: int):
                              info={"n_runs": n_runs})
     return r, float(np.sqrt(np.mean(zw**2)))
 
-
-def stderr_progress(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
 
 
 def write_study(result: StudyResult, out, progress=None) -> dict:
