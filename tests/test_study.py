@@ -133,3 +133,21 @@ def test_bode_command(tmp_path, capsys):
     assert main(["bode", "--controller", "lqr", "--band", "4", "7", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "bode.png").stat().st_size > 10000
 
+
+
+def test_default_study_from_the_command_line(tmp_path):
+    """The README's first command: the full default study (five controllers), end to end."""
+    out = tmp_path / "ridebands-study"
+    r = subprocess.run([sys.executable, "-m", "ridebands", "study", "--out", str(out)],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads((out / "summary.json").read_text())
+    assert set(s["controllers"]) == {"passive", "lqr", "hinf", "ffhinf", "scheduled"}
+    m = s["controllers"]
+    assert m["lqr"]["a_w_exact"] <= 0.6 * m["passive"]["a_w_exact"]  # the #6 comfort figure
+    for name in ("lqr", "hinf", "ffhinf", "scheduled"):
+        assert m[name]["stroke_peak_f_m"] <= 0.08 and m[name]["tire_load_ratio_peak"] <= 1.0
+        assert m[name]["force_peak_n"] <= 2500.0
+    assert "study: done in" in r.stderr
+    for png in ("bode.png", "rms.png", "spectrograms.png", "metrics.png", "dfd.png"):
+        assert (out / png).stat().st_size > 10000
