@@ -87,7 +87,7 @@ def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
 
 
 def test_dask_local_cluster(sweep_file, tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    import dask.distributed as distributed  # the dev extra installs it: never a silent skip
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         out = tmp_path / "dask"
