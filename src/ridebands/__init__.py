@@ -1,40 +1,126 @@
 """ridebands — ride dynamics and active-suspension control of vehicles whose speed changes.
 
 Built on python-control: models are ``control.StateSpace`` objects with named signals,
-responses are ``control.TimeResponseData``.
+responses are ``control.TimeResponseData``, controllers are ``control.StateSpace`` systems.
+The heavier subpackages (``synthesis`` with cvxpy, the jobs) load on first use.
+
+Examples
+--------
+>>> import ridebands as rb
+>>> sys = rb.half_car_model(rb.HalfCar())
+>>> sys.nstates, rb.synthesis.__name__
+(8, 'ridebands.synthesis')
 """
 
-from . import errors, motion, ptim, road
-from .errors import ConfigError, DesignError, ParameterError, RidebandsError, SimulationError
-from .excitation import WheelInputs, wheel_inputs
-from .motion import ConstantAcceleration, ConstantSpeed, SpeedTable
-from .road import RoadProfile, iso8608_psd, road_filter
-from .simulate import simulate, simulate_ensemble
-from .vehicle import HalfCar, half_car_model, modes_hz
+from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
+
+from . import (
+    comfort,
+    errors,
+    excitation,
+    motion,
+    ptim,
+    road,
+    simulation,
+    stochastic,
+    timefreq,
+    vehicles,
+)
+from .errors import (
+    ConfigError,
+    DesignError,
+    LimitViolation,
+    ParameterError,
+    ParameterTypeError,
+    ResourceError,
+    RidebandsError,
+    SimulationError,
+)
+from .excitation import RandomInputs, WheelInputs, road_subsystem, road_system, wheel_inputs
+from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
+from .road import FilteredNoiseRoad, ISORoad, RoadProfile, iso8608_psd, road_filter
+from .simulation import simulate, simulate_ensemble
+from .vehicles import (
+    FullCar,
+    HalfCar,
+    QuarterCar,
+    Wheels,
+    full_car_model,
+    half_car_model,
+    modes_hz,
+    quarter_car_model,
+    vehicle_model,
+)
+
+__version__ = "0.2.0"
+
+_LAZY_MODULES = ("synthesis", "beam", "scenario", "study", "sweep", "paper", "report",
+                 "plotting", "cache", "files", "checks")
+_LAZY_NAMES = {"Scenario": "scenario"}
 
 __all__ = [
     "ConfigError",
     "ConstantAcceleration",
     "ConstantSpeed",
     "DesignError",
+    "FilteredNoiseRoad",
+    "FullCar",
     "HalfCar",
+    "ISORoad",
+    "LimitViolation",
     "ParameterError",
+    "ParameterTypeError",
+    "QuarterCar",
+    "RandomInputs",
+    "ResourceError",
     "RidebandsError",
     "RoadProfile",
+    "Scenario",
     "SimulationError",
+    "SpeedProfile",
     "SpeedTable",
     "WheelInputs",
-    "errors",
+    "Wheels",
+    "full_car_model",
     "half_car_model",
     "iso8608_psd",
     "modes_hz",
+    "quarter_car_model",
+    "road_filter",
+    "road_subsystem",
+    "road_system",
+    "simulate",
+    "simulate_ensemble",
+    "vehicle_model",
+    "wheel_inputs",
+    # modules
+    "beam",
+    "comfort",
+    "errors",
+    "excitation",
     "motion",
     "ptim",
     "road",
-    "road_filter",
-    "simulate",
-    "simulate_ensemble",
-    "wheel_inputs",
+    "scenario",
+    "simulation",
+    "stochastic",
+    "study",
+    "sweep",
+    "synthesis",
+    "timefreq",
+    "vehicles",
 ]
+
+
+def __getattr__(name: str):
+    if name in _LAZY_MODULES:
+        return importlib.import_module(f".{name}", __name__)
+    if name in _LAZY_NAMES:
+        return getattr(importlib.import_module(f".{_LAZY_NAMES[name]}", __name__), name)
+    raise AttributeError(f"module 'ridebands' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -23,7 +23,8 @@ import scipy.linalg
 import scipy.optimize
 
 from . import ptim
-from .errors import ParameterError, SimulationError, check_positive
+from .checks import check_int, check_memory, check_positive, check_real
+from .errors import ParameterError, SimulationError
 
 __all__ = [
     "PAPER_FREQUENCIES_HZ",
@@ -390,7 +391,7 @@ def rayleigh_for(zeta: float, f1_hz: float, f2_hz: float) -> tuple[float, float]
     return 2 * zeta * w1 * w2 / (w1 + w2), 2 * zeta / (w1 + w2)
 
 
-def validate(load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2.0,
+def validate(*, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2.0,
              n_elements: int = 20, n_modes: int | None = 5, damping: float = 0.0,
              load_x: float = 0.3, response_x: float = 0.7, amplitude: float = 1.0,
              progress=None) -> Validation:
@@ -428,13 +429,25 @@ def validate(load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2.0,
         if not (math.isfinite(dt) and 0 < dt <= duration):
             raise SimulationError("dt", dt, f"a step with 0 < dt <= duration = {duration} s")
         steps.append(dt)
-    damping = check_positive("damping", damping, allow_zero=True)
+    damping = check_real("damping", damping, minimum=0.0)
+    if damping >= 1.0:
+        raise ParameterError("damping", damping, "a damping ratio in [0, 1) (Rayleigh damping "
+                             "of the first and fifth modes)")
+    n_elements = check_int("n_elements", n_elements, minimum=2)
+    n_dof = 2 * n_elements
+    check_memory("n_elements", 8.0 * 8 * n_dof**2, "fewer elements (20 reproduce Table 2 "
+                 "within 0.02 %)")
+    n_states = 2 * (n_dof if n_modes is None else min(check_int("n_modes", n_modes, minimum=1),
+                                                       n_dof))
+    for dt in steps:
+        check_memory("dt", 8.0 * 12 * n_states * (duration / dt + 1), "a larger step or a "
+                     "shorter duration")
     ray = rayleigh_for(damping, PAPER_FREQUENCIES_HZ[0], PAPER_FREQUENCIES_HZ[-1]) \
         if damping else (0.0, 0.0)
     beam = Cantilever(n_elements=n_elements, rayleigh=ray)
     for name, x in (("load_x", load_x), ("response_x", response_x)):
-        if not (isinstance(x, int | float) and 0.0 < x <= beam.length):
-            raise ParameterError(name, x, f"a point on the beam, 0 < x <= {beam.length} m")
+        if isinstance(x, bool) or not (isinstance(x, int | float) and 0.0 < x <= beam.length):
+            raise ParameterError(name, x, f"a point on the beam, 0 < x <= {beam.length:g} m")
     b_full = beam.shape_vector(load_x)
     r_full = beam.shape_vector(response_x)
     f_fe, _ = beam.modes()

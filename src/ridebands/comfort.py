@@ -21,11 +21,16 @@ import control
 import numpy as np
 import scipy.signal
 
-from .errors import ParameterError, check_positive
+from .checks import check_positive
+from .errors import ParameterError, ParameterTypeError
 
 __all__ = [
     "WEIGHTINGS",
     "PITCH_SEAT_FACTOR",
+    "ROLL_SEAT_FACTOR",
+    "seat_axes",
+    "point_vibration_total",
+    "weighting_zpk",
     "weighting",
     "weighting_magnitude",
     "weight",
@@ -45,7 +50,58 @@ WEIGHTINGS = {
     "We": (0.4, 100.0, 1.0, 1.0, 0.63, None, None, None, None),
     "Wf": (0.08, 0.63, math.inf, 0.25, 0.86, 0.0625, 0.80, 0.1, 0.80),
 }
-PITCH_SEAT_FACTOR = 0.40  #: m/rad, multiplying We-weighted pitch acceleration on a seat
+PITCH_SEAT_FACTOR = 0.40  #: m/rad, ry: multiplying We-weighted pitch acceleration on a seat
+ROLL_SEAT_FACTOR = 0.63  #: m/rad, rx: multiplying We-weighted roll acceleration on a seat
+
+#: the comfort axes of each vehicle kind at the body centre: (output, weighting, factor)
+_SEAT_AXES = {
+    "quarter": [("z_s_ddot", "Wk", 1.0)],
+    "half": [("z_c_ddot", "Wk", 1.0), ("phi_c_ddot", "We", PITCH_SEAT_FACTOR)],
+    "full": [("z_c_ddot", "Wk", 1.0), ("phi_c_ddot", "We", PITCH_SEAT_FACTOR),
+             ("theta_c_ddot", "We", ROLL_SEAT_FACTOR)],
+}
+
+
+def seat_axes(vehicle) -> list[tuple[str, str, float]]:
+    """The ISO 2631-1 (§8.2) comfort axes of a vehicle at the body centre: vertical z̈ with Wk
+    (k = 1), pitch with We × 0.40 m/rad (ry), roll with We × 0.63 m/rad (rx).
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar, FullCar or str
+        A vehicle or its kind ("quarter", "half", "full").
+
+    Returns
+    -------
+    list of (output, weighting, factor)
+
+    Examples
+    --------
+    >>> seat_axes("half")
+    [('z_c_ddot', 'Wk', 1.0), ('phi_c_ddot', 'We', 0.4)]
+    """
+    kind = vehicle if isinstance(vehicle, str) else getattr(vehicle, "kind", None)
+    if kind not in _SEAT_AXES:
+        raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar, FullCar or one "
+                                 "of 'quarter', 'half', 'full'")
+    return list(_SEAT_AXES[kind])
+
+
+def point_vibration_total(a_w) -> float:
+    """a_v = sqrt(Σ a_wi²) of axis values already multiplied by their factors k_i (m/s²).
+
+    Parameters
+    ----------
+    a_w : iterable of float
+        k_i·a_wi of every axis.
+
+    Examples
+    --------
+    >>> point_vibration_total([0.3, 0.4])
+    0.5
+    """
+    vals = [check_positive("a_w", v, allow_zero=True) for v in a_w]
+    return float(math.sqrt(sum(v * v for v in vals)))
 
 _REACTIONS = [  # Annex C: overlapping ranges, m/s²
     (0.0, 0.315, "not uncomfortable"),
@@ -102,11 +158,15 @@ def weighting_magnitude(name: str, f) -> np.ndarray:
     return np.abs(weighting(name)(2j * np.pi * f))
 
 
-def _check_signal(x, fs) -> tuple[np.ndarray, float]:
-    x = np.asarray(x, dtype=float)
+def _check_signal(x, fs, batch: bool = False) -> tuple[np.ndarray, float]:
+    try:
+        x = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("signal", x, "samples (real numbers)") from None
     fs = check_positive("fs", fs)
-    if x.ndim != 1 or x.size < 2:
-        raise ParameterError("signal", f"shape {x.shape}", "a 1-D signal of at least 2 samples")
+    if (x.ndim != 1 and not (batch and x.ndim >= 1)) or x.shape[-1] < 2:
+        raise ParameterError("signal", f"shape {x.shape}", "a 1-D signal of at least 2 samples"
+                             + (" (or signals along the last axis)" if batch else ""))
     if not np.all(np.isfinite(x)):
         raise ParameterError("signal", "NaN or inf", "finite samples")
     return x, fs
@@ -119,17 +179,37 @@ def weight(signal, fs: float, name: str = "Wk") -> np.ndarray:
     least 4 kHz, filtered by the bilinear transform of the analog weighting as second-order
     sections, and brought back to ``fs``. Its magnitude matches the analog within 2 % over
     0.5–80 Hz for fs >= 500 Hz (tested); the upsampling keeps the bilinear frequency warping
-    below 0.1 % there.
+    below 0.1 % there. Several signals can be weighted at once along the last axis.
+
+    Parameters
+    ----------
+    signal : array_like (..., N)
+        Acceleration samples.
+    fs : float
+        Sampling rate, Hz.
+    name : {"Wk", "Wd", "We", "Wf"}
+
+    Returns
+    -------
+    ndarray, shaped like ``signal``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 10, 1e-3)
+    >>> y = weight(np.sin(2 * np.pi * 1.0 * t), 1000.0, "Wk")
+    >>> round(float(np.abs(y[5000:]).max()), 2)   # |Wk| at 1 Hz
+    0.48
     """
-    x, fs = _check_signal(signal, fs)
+    x, fs = _check_signal(signal, fs, batch=True)
     z, p, k = weighting_zpk(name)
     up = max(1, math.ceil(4000.0 / fs))
     fs_int = fs * up
     zd, pd, kd = scipy.signal.bilinear_zpk(z, p, k, fs_int)
     sos = scipy.signal.zpk2sos(zd, pd, kd)
-    xu = scipy.signal.resample_poly(x, up, 1) if up > 1 else x
-    yu = scipy.signal.sosfilt(sos, xu)
-    return scipy.signal.resample_poly(yu, 1, up)[: x.size] if up > 1 else yu
+    xu = scipy.signal.resample_poly(x, up, 1, axis=-1) if up > 1 else x
+    yu = scipy.signal.sosfilt(sos, xu, axis=-1)
+    return scipy.signal.resample_poly(yu, 1, up, axis=-1)[..., : x.shape[-1]] if up > 1 else yu
 
 
 def a_w(signal, fs: float, name: str | None = "Wk", factor: float = 1.0) -> float:

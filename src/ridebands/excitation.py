@@ -1,115 +1,495 @@
-"""Front and rear wheel inputs from a road profile and a speed history (paper §2.1.1–2.1.2).
+"""Wheel inputs from a road and a speed history (layer 3; paper §2.1.1–2.1.2), for vehicles
+with one, two or four wheels.
 
-* front: ``q_f(t) = q(s(t))``
-* rear, ``delay="exact"``: ``q_r(t) = q(s(t) − L)`` — the true spatial delay, valid for any
-  v(t) including a start from rest;
-* rear, ``delay="pade"``: the paper's Eq. 14, ``q̇_r = −(2v/L)·q_r − q̇_f + (2v/L)·q_f``.
-  With ds = v·dt this is the speed-independent spatial filter ``(1 − iπnL)/(1 + iπnL)``
-  (first-order Padé of e^{−i2πnL}), evaluated at s(t); see
-  :meth:`ridebands.road.RoadProfile.pade_delayed`.
+* every wheel i runs in track j(i) at a distance d_i behind the front axle
+  (:class:`ridebands.vehicles.Wheels`): ``q_i(t) = q_j(s(t) − d_i)`` with ``delay="exact"`` —
+  the true spatial delay, valid for any v(t) including a start from rest;
+* ``delay="pade"``: the paper's Eq. 14 for every wheel behind the front axle,
+  ``q̇_r = −(2v/d)·q_r − q̇_f + (2v/d)·q_f``. With ds = v·dt this is the speed-independent
+  spatial filter ``(1 − iπnd)/(1 + iπnd)`` (first-order Padé of e^{−i2πnd}), evaluated at
+  s(t) (:meth:`ridebands.road.RoadProfile.pade_delayed`).
 
 Inputs are callables of time (for PTIM's Gauss points) and can be sampled on a grid.
-Velocities ``q̇ = v(t)·dq/dx(s(t))`` feed the synthesis (velocity-input) model.
+Velocities ``q̇ = v(t)·dq/dx(s(t))`` feed the velocity-input models.
+
+:func:`road_system` offers the filtered-noise road of Eq. 2 with the Padé rear wheels as a
+python-control system, linear in its state and time-varying through v(t), that
+``control.interconnect`` joins to any vehicle model; :func:`road_subsystem` is its
+frozen-speed ``StateSpace``.
+
+Examples
+--------
+>>> import numpy as np
+>>> import ridebands as rb
+>>> car = rb.HalfCar()
+>>> w = rb.wheel_inputs(rb.RoadProfile.iso8608("C", 100.0), rb.ConstantSpeed(20.0), car)
+>>> w.displacement(np.array([0.0, 0.1])).shape
+(2, 2)
 """
 
 from __future__ import annotations
 
+import control
 import numpy as np
 
-from .errors import check_choice, check_positive
+from .checks import check_choice, check_int, check_positive, check_seed
+from .errors import ParameterError, ParameterTypeError
 from .motion import SpeedProfile
-from .road import RoadProfile
+from .road import FilteredNoiseRoad, ISORoad, RoadProfile, as_road, filter_gain
+from .vehicles import VehicleParameters, Wheels
 
-__all__ = ["WheelInputs", "wheel_inputs"]
+__all__ = ["WheelInputs", "RandomInputs", "wheel_inputs", "as_wheels", "road_subsystem",
+           "road_system", "RoadSystem"]
+
+_MARGIN = 2.2  # m of road kept behind the last wheel's start (as in 0.1)
+
+
+def as_wheels(wheels, field: str = "wheels") -> Wheels:
+    """A :class:`Wheels` from a Wheels, a vehicle (its geometry) or a wheelbase in m
+    (a two-axle, one-track vehicle).
+
+    Examples
+    --------
+    >>> as_wheels(2.5).x
+    (0.0, -2.5)
+    """
+    if isinstance(wheels, Wheels):
+        return wheels
+    if isinstance(wheels, VehicleParameters):
+        return wheels.wheels
+    if isinstance(wheels, bool) or not isinstance(wheels, int | float | np.floating):
+        raise ParameterTypeError(field, wheels, "a ridebands Wheels, a vehicle, or a "
+                                 "wheelbase in m")
+    L = check_positive(field, wheels)
+    return Wheels(("f", "r"), (0.0, -L), (0.0, 0.0))
 
 
 class WheelInputs:
-    """Front and rear wheel inputs of one vehicle on one road (one or several realisations).
+    """The road inputs of every wheel of one vehicle on one road profile (one or several
+    realisations).
 
     Parameters
     ----------
     profile : RoadProfile
-        The road, defined at least from ``−L`` to the final distance.
+        The road, defined at least from ``−wheelbase`` to the final distance, with a track at
+        the lateral position of every wheel.
     motion : SpeedProfile
         The speed history.
-    wheelbase : float
-        L, m.
+    wheels : Wheels, vehicle or float
+        Wheel geometry (a wheelbase in m for a two-axle, one-track vehicle).
     delay : {"exact", "pade"}
-        Rear-wheel model.
+        Model of the wheels behind the front axle.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> car = rb.FullCar()
+    >>> p = rb.ISORoad("C").profile(60.0, tracks=car.wheels.tracks, x_start=-5.0)
+    >>> w = WheelInputs(p, rb.ConstantSpeed(10.0), car)
+    >>> w.velocity([0.0, 0.5]).shape
+    (4, 2)
     """
 
-    def __init__(self, profile: RoadProfile, motion: SpeedProfile, wheelbase: float,
+    def __init__(self, profile: RoadProfile, motion: SpeedProfile, wheels,
                  delay: str = "exact"):
         if not isinstance(profile, RoadProfile):
-            raise TypeError("profile must be a ridebands.road.RoadProfile")
+            raise ParameterTypeError("profile", profile, "a ridebands.RoadProfile")
         if not isinstance(motion, SpeedProfile):
-            raise TypeError("motion must be a ridebands.motion.SpeedProfile")
+            raise ParameterTypeError("motion", motion, "a ridebands SpeedProfile")
         self.profile = profile
         self.motion = motion
-        self.wheelbase = check_positive("wheelbase", wheelbase)
+        self.wheels = as_wheels(wheels)
         self.delay = check_choice("delay", delay, ("exact", "pade"))
-        self._rear_profile = profile.pade_delayed(self.wheelbase) if delay == "pade" else profile
-        self._rear_offset = self.wheelbase if delay == "exact" else 0.0
+        self._track = []
+        for y in self.wheels.y:
+            hits = [j for j, yt in enumerate(profile.tracks) if abs(yt - y) < 1e-9]
+            if not hits:
+                if profile.n_tracks == 1 and len(set(self.wheels.y)) == 1:
+                    hits = [0]  # one-track vehicle on a one-track profile
+                else:
+                    raise ParameterError("profile.tracks", list(profile.tracks),
+                                         f"a track at y = {y:g} m for every wheel (make the "
+                                         f"profile with tracks={self.wheels.tracks})")
+            self._track.append(hits[0])
+        lags = self.wheels.lags
+        if delay == "pade":
+            self._sources = [(profile if d == 0 else profile.pade_delayed(d), 0.0) for d in lags]
+        else:
+            self._sources = [(profile, float(d)) for d in lags]
 
     @property
     def n_realisations(self) -> int:
+        """Number of realisations of the profile."""
         return self.profile.n_realisations
 
-    def front(self, t) -> np.ndarray:
-        """q_f(t), m."""
-        return self.profile.height(self.motion.s(t))
+    @property
+    def wheelbase(self) -> float:
+        """The wheelbase of the geometry, m."""
+        return self.wheels.wheelbase
 
-    def rear(self, t) -> np.ndarray:
-        """q_r(t), m (exact delay or Padé, as chosen)."""
-        return self._rear_profile.height(self.motion.s(t) - self._rear_offset)
+    def wheel(self, i: int, t) -> np.ndarray:
+        """Height q_i(t) (m) under wheel i.
 
-    def front_velocity(self, t) -> np.ndarray:
-        """q̇_f(t) = v·dq/dx at the front wheel, m/s."""
-        return self.motion.v(t) * self.profile.slope(self.motion.s(t))
+        Parameters
+        ----------
+        i : int
+            Wheel index (order of ``wheels.names``).
+        t : array_like
+            Times, s.
+        """
+        prof, d = self._sources[i]
+        return prof.height(self.motion.s(t) - d, self._track[i])
 
-    def rear_velocity(self, t) -> np.ndarray:
-        """q̇_r(t), m/s."""
-        return self.motion.v(t) * self._rear_profile.slope(self.motion.s(t) - self._rear_offset)
+    def wheel_velocity(self, i: int, t) -> np.ndarray:
+        """Road velocity q̇_i(t) = v·dq/dx (m/s) under wheel i.
+
+        Parameters
+        ----------
+        i : int
+            Wheel index.
+        t : array_like
+            Times, s.
+        """
+        prof, d = self._sources[i]
+        return self.motion.v(t) * prof.slope(self.motion.s(t) - d, self._track[i])
 
     def displacement(self, t) -> np.ndarray:
-        """``[q_f, q_r]`` at times t: shape (2, len t), or (K, 2, len t) for K realisations."""
-        return np.stack([self.front(t), self.rear(t)], axis=-2)
+        """Heights of every wheel: shape (n_wheels, len t), or (K, n_wheels, len t).
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
+        return np.stack([self.wheel(i, t) for i in range(len(self.wheels.names))], axis=-2)
 
     def velocity(self, t) -> np.ndarray:
-        """``[q̇_f, q̇_r]`` at times t, shaped like :meth:`displacement`."""
-        return np.stack([self.front_velocity(t), self.rear_velocity(t)], axis=-2)
+        """Road velocities of every wheel, shaped like :meth:`displacement`.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
+        return np.stack([self.wheel_velocity(i, t) for i in range(len(self.wheels.names))],
+                        axis=-2)
 
     __call__ = displacement
 
     def for_inputs(self, names):
-        """A callable of t giving the signals ``names`` (q_f, q_r, q_f_dot, q_r_dot; other
-        names, such as actuator forces, are zero), shaped (len(names), len t) or (K, ·, ·)."""
+        """A callable of t giving the signals ``names`` of a system (its road inputs; any
+        other input, such as an actuator force, is zero), shaped (len(names), len t) or
+        (K, ·, ·).
+
+        Parameters
+        ----------
+        names : list of str
+            Input names of the system (``sys.input_labels``).
+        """
         names = list(names)
-        wanted = {"q_f": self.front, "q_r": self.rear,
-                  "q_f_dot": self.front_velocity, "q_r_dot": self.rear_velocity}
+        disp = self.wheels.inputs("displacement")
+        vel = self.wheels.inputs("velocity")
+        wanted = {}
+        for i, (d, v) in enumerate(zip(disp, vel, strict=True)):
+            wanted[d] = (self.wheel, i)
+            wanted[v] = (self.wheel_velocity, i)
         if not any(n in wanted for n in names):
-            raise ValueError(f"none of the inputs {names} is a road input "
-                             "(q_f, q_r, q_f_dot, q_r_dot)")
+            raise ParameterError("inputs", names, "a system with road inputs "
+                                 + ", ".join(disp) + " (or their _dot velocities)")
 
         def inputs(t):
             t = np.asarray(t, dtype=float)
             shape = (self.n_realisations,) if self.n_realisations > 1 else ()
-            rows = [wanted[n](t) if n in wanted else np.zeros(shape + t.shape) for n in names]
+            rows = [wanted[n][0](wanted[n][1], t) if n in wanted else np.zeros(shape + t.shape)
+                    for n in names]
             return np.stack(rows, axis=-2)
 
         return inputs
 
     def sample(self, t, kind: str = "displacement") -> np.ndarray:
-        """Samples on a time grid: ``kind`` is "displacement" or "velocity"."""
+        """Samples on a time grid.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        kind : {"displacement", "velocity"}
+        """
         check_choice("kind", kind, ("displacement", "velocity"))
         return self.displacement(t) if kind == "displacement" else self.velocity(t)
 
     def __repr__(self):
-        return (f"WheelInputs({self.profile!r}, {self.motion!r}, L={self.wheelbase}, "
+        return (f"WheelInputs({self.profile!r}, {self.motion!r}, wheels={self.wheels.names}, "
                 f"delay={self.delay!r})")
 
 
-def wheel_inputs(profile: RoadProfile, motion: SpeedProfile, wheelbase: float,
+def wheel_inputs(profile: RoadProfile, motion: SpeedProfile, wheels,
                  delay: str = "exact") -> WheelInputs:
-    """Front and rear wheel inputs; see :class:`WheelInputs`."""
-    return WheelInputs(profile, motion, wheelbase, delay)
+    """The wheel inputs of a vehicle on a profile; see :class:`WheelInputs`.
+
+    Parameters
+    ----------
+    profile : RoadProfile
+    motion : SpeedProfile
+    wheels : Wheels, vehicle or float
+    delay : {"exact", "pade"}
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> w = wheel_inputs(rb.RoadProfile.iso8608("C", 50.0), rb.ConstantSpeed(10.0), 2.8)
+    >>> w.wheels.names
+    ('f', 'r')
+    """
+    return WheelInputs(profile, motion, wheels, delay)
+
+
+class RandomInputs:
+    """Random ISO 8608 road inputs of a vehicle: realisations made on demand, in chunks.
+
+    Realisation j uses ``numpy.random.default_rng([seed, j])`` (see
+    :meth:`ridebands.road.ISORoad.profile`), so an ensemble does not depend on how it is
+    chunked.
+
+    Parameters
+    ----------
+    road : str or ISORoad
+        The road (a class letter means ``ISORoad(letter)``).
+    motion : SpeedProfile
+    wheels : Wheels, vehicle or float
+    delay : {"exact", "pade"}
+    seed : int
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> r = RandomInputs("C", rb.ConstantSpeed(20.0), rb.HalfCar(), seed=3)
+    >>> r.realise(2.0, n_realisations=4).n_realisations
+    4
+    """
+
+    def __init__(self, road, motion: SpeedProfile, wheels, *, delay: str = "exact",
+                 seed: int = 0):
+        self.road = as_road(road)
+        if not isinstance(self.road, ISORoad):
+            raise ParameterTypeError("road", road, "an ISO 8608 road (a class letter or an "
+                                     "ISORoad): profiles of the filtered-noise road are "
+                                     "not harmonic sums")
+        if not isinstance(motion, SpeedProfile):
+            raise ParameterTypeError("motion", motion, "a ridebands SpeedProfile")
+        self.motion = motion
+        self.wheels = as_wheels(wheels)
+        self.delay = check_choice("delay", delay, ("exact", "pade"))
+        self.seed = check_seed("seed", seed)
+
+    def profile(self, t_end: float, *, n_realisations: int = 1, first: int = 0) -> RoadProfile:
+        """Profiles long enough for every wheel up to ``t_end``.
+
+        Parameters
+        ----------
+        t_end : float
+            Last time, s.
+        n_realisations : int
+        first : int
+            Index of the first realisation.
+        """
+        x_end = float(self.motion.s(check_positive("t_end", t_end))) + 1.0
+        return self.road.profile(x_end, seed=self.seed, x_start=-(self.wheels.wheelbase + _MARGIN),
+                                 tracks=self.wheels.tracks, n_realisations=n_realisations,
+                                 first=first)
+
+    def realise(self, t_end: float, *, n_realisations: int = 1, first: int = 0) -> WheelInputs:
+        """Wheel inputs of realisations first … first + K − 1 up to ``t_end`` (s).
+
+        Parameters
+        ----------
+        t_end : float
+        n_realisations : int
+        first : int
+        """
+        prof = self.profile(t_end, n_realisations=check_int("n_realisations", n_realisations,
+                                                             minimum=1), first=first)
+        return WheelInputs(prof, self.motion, self.wheels, self.delay)
+
+    def __repr__(self):
+        return (f"RandomInputs({self.road.road_class!r}, {self.motion!r}, "
+                f"wheels={self.wheels.names}, delay={self.delay!r}, seed={self.seed})")
+
+
+# -- the filtered-noise road (Eq. 2) with Padé rear wheels (Eq. 14) as a system -----------------
+
+def _road_matrices(v, road: FilteredNoiseRoad, wheels: Wheels):
+    """A(v), B(v) of the road state q (one per wheel) driven by one white noise per track."""
+    v = np.asarray(v, dtype=float)
+    nw = len(wheels.names)
+    tracks = wheels.tracks
+    tix = wheels.track_index
+    lags = wheels.lags
+    alpha = 2 * np.pi * road.n_c * v
+    K = filter_gain(v, road.road_class, road.gain)
+    F = road.factor(np.zeros(1), tracks)[0]  # (T, T) noise mixing of the tracks
+    A = np.zeros(v.shape + (nw, nw))
+    B = np.zeros(v.shape + (nw, len(tracks)))
+    lead = {}
+    for i in range(nw):
+        if lags[i] == 0 and tix[i] not in lead:
+            lead[tix[i]] = i
+    for j in range(len(tracks)):
+        if j not in lead:
+            raise ParameterError("wheels", wheels.to_dict(), "a wheel on the front axle in "
+                                 "every track (the others follow it)")
+    for i in range(nw):
+        f = lead[tix[i]]
+        if i == f:  # Eq. 2: q̇ = −α·q + K·w
+            A[..., i, i] = -alpha
+            B[..., i, :] = K[..., None] * F[tix[i]]
+        else:  # Eq. 14 with L = d_i: q̇_r = −(2v/d)q_r − q̇_f + (2v/d)q_f
+            r = 2 * v / lags[i]
+            A[..., i, i] = -r
+            A[..., i, f] = alpha + r
+            B[..., i, :] = -K[..., None] * F[tix[i]]
+    return A, B
+
+
+def road_subsystem(v: float, road="C", wheels=2.8) -> control.StateSpace:
+    """Eq. 2 at every front wheel and Eq. 14 (Padé) behind it, at a frozen speed, as one
+    StateSpace.
+
+    States and outputs ``q_<wheel>`` (m); inputs one unit-intensity white noise per track,
+    ``w`` (one track) or ``w_1, w_2`` (left, right; mixed by the road's constant
+    correlation). For a half car: q̇_f = −α·q_f + K·w, q̇_r = −(2v/L)·q_r − q̇_f + (2v/L)·q_f,
+    α = 2π·n_c·v.
+
+    Parameters
+    ----------
+    v : float
+        Speed, m/s (>= 0).
+    road : str or FilteredNoiseRoad
+        A class letter means ``FilteredNoiseRoad(letter)``.
+    wheels : Wheels, vehicle or float
+        Geometry (default a 2.8 m wheelbase).
+
+    Examples
+    --------
+    >>> sub = road_subsystem(20.0, "C", 2.8)
+    >>> sub.state_labels, sub.input_labels
+    (['q_f', 'q_r'], ['w'])
+    """
+    v = check_positive("v", v, allow_zero=True)
+    road = _filtered(road)
+    wheels = as_wheels(wheels)
+    A, B = _road_matrices(np.array(v), road, wheels)
+    names = wheels.inputs("displacement")
+    w_names = _noise_names(wheels)
+    return control.ss(A, B, np.eye(len(names)), np.zeros((len(names), len(w_names))),
+                      states=names, inputs=w_names, outputs=names, name="road")
+
+
+def _noise_names(wheels: Wheels) -> list[str]:
+    T = len(wheels.tracks)
+    return ["w"] if T == 1 else [f"w_{j + 1}" for j in range(T)]
+
+
+def _filtered(road) -> FilteredNoiseRoad:
+    if isinstance(road, str):
+        return FilteredNoiseRoad(road)
+    if isinstance(road, FilteredNoiseRoad):
+        return road
+    raise ParameterTypeError("road", road, "a class letter or a FilteredNoiseRoad (the "
+                             "road of Eq. 2 has a finite shaping filter; ISO 8608's power "
+                             "law does not)")
+
+
+class RoadSystem(control.NonlinearIOSystem):
+    """The road of Eq. 2 + Eq. 14 on a speed history as a python-control I/O system: linear
+    in its state, time-varying through v(t). Made by :func:`road_system`.
+
+    ``matrices(t)`` gives A(t), B(t), C(t), D(t) (arrays with a leading time axis), which is
+    what ridebands' PTIM path integrates; ``control.input_output_response`` integrates the same
+    system through its update and output functions.
+
+    Parameters
+    ----------
+    motion : SpeedProfile
+    road : FilteredNoiseRoad
+    wheels : Wheels
+    output : {"displacement", "velocity"}
+    """
+
+    def __init__(self, motion: SpeedProfile, road: FilteredNoiseRoad, wheels: Wheels,
+                 output: str):
+        self.motion, self.road, self.road_wheels = motion, road, wheels
+        self.output = check_choice("output", output, ("displacement", "velocity"))
+        states = wheels.inputs("displacement")
+        outputs = wheels.inputs(output)
+        inputs = _noise_names(wheels)
+
+        def update(t, x, u, params):
+            A, B, _, _ = self.matrices(np.array(t))
+            return A @ np.asarray(x) + B @ np.atleast_1d(u)
+
+        def out(t, x, u, params):
+            _, _, C, D = self.matrices(np.array(t))
+            return C @ np.asarray(x) + D @ np.atleast_1d(u)
+
+        super().__init__(update, out, inputs=inputs, outputs=outputs, states=states,
+                         name="road", dt=0)
+
+    def matrices(self, t):
+        """A(t), B(t), C(t), D(t) at times t (s): leading axes like t.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
+        v = self.motion.v(t)
+        A, B = _road_matrices(v, self.road, self.road_wheels)
+        n = A.shape[-1]
+        if self.output == "displacement":
+            C = np.broadcast_to(np.eye(n), A.shape).copy()
+            D = np.zeros(B.shape)
+        else:  # q̇ = A q + B w
+            C, D = A.copy(), B.copy()
+        return A, B, C, D
+
+
+def road_system(motion: SpeedProfile, road="C", *, wheels=2.8,
+                output: str = "displacement") -> RoadSystem:
+    """The filtered-noise road (Eq. 2) with Padé rear wheels (Eq. 14) on a speed history, as
+    a python-control system (white-noise inputs, outputs the wheel inputs of a vehicle).
+
+    Join it to a vehicle with ``control.interconnect`` (its output names are the vehicle's
+    road inputs) and simulate with ``control.input_output_response``, or with
+    :func:`ridebands.simulate`, which integrates the same interconnection by PTIM (LTV).
+
+    Parameters
+    ----------
+    motion : SpeedProfile
+    road : str or FilteredNoiseRoad
+        A class letter means ``FilteredNoiseRoad(letter)``.
+    wheels : Wheels, vehicle or float
+        Geometry of the vehicle it drives.
+    output : {"displacement", "velocity"}
+        Outputs ``q_f, q_r …`` or ``q_f_dot, q_r_dot …``.
+
+    Returns
+    -------
+    RoadSystem
+        A ``control.NonlinearIOSystem``.
+
+    Examples
+    --------
+    >>> import control
+    >>> import ridebands as rb
+    >>> car = rb.HalfCar()
+    >>> road = road_system(rb.ConstantAcceleration(2.0, 5.0), "C", wheels=car)
+    >>> ic = control.interconnect([road, rb.half_car_model(car)], inputs=["w"],
+    ...                           outputs=["z_c_ddot"])
+    >>> ic.nstates
+    10
+    """
+    if not isinstance(motion, SpeedProfile):
+        raise ParameterTypeError("motion", motion, "a ridebands SpeedProfile")
+    return RoadSystem(motion, _filtered(road), as_wheels(wheels), output)
+

@@ -1,32 +1,62 @@
-"""Atomic file writing: a temporary file in the same folder, then a rename.
+"""Files (layer 1): atomic writes (a temporary file, then a rename), a staging folder swapped
+in whole, an exclusive lock, and errors that name the path and what went wrong (a full disk
+included) instead of a traceback.
 
-Nothing half-written is left behind when a run is interrupted.
+Examples
+--------
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> write_text(d / "a.txt", "hello").read_text()
+'hello'
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
-from .errors import ParameterError
+from .errors import ParameterError, ResourceError
 
-__all__ = ["prepare_out", "write_text", "save_figure"]
+__all__ = ["prepare_out", "write_text", "save_figure", "staging", "exclusive_lock",
+           "MARKER"]
+
+#: the file that marks a folder as written by ridebands (so it may be replaced whole)
+MARKER = ".ridebands"
 
 
-def prepare_out(out) -> Path:
-    """Create the output folder ``out`` (or check it); errors name the path."""
+def prepare_out(out, *, field: str = "--out") -> Path:
+    """Create the output folder ``out`` (or check it); errors name the path.
+
+    Parameters
+    ----------
+    out : str or Path
+    field : str
+        Name of the option, for messages.
+    """
+    if out is None or str(out).strip() == "":
+        raise ParameterError(field, out, "a folder name (not empty)")
     p = Path(out)
     if p.exists() and not p.is_dir():
-        raise ParameterError("--out", str(out), "a folder (this path is a file)")
+        raise ParameterError(field, str(out), "a folder (this path is a file)")
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise ParameterError("--out", str(out), f"a folder that can be created ({e.strerror})") \
-            from None
+        raise _os_error(field, str(out), e, "a folder that can be created") from None
     if not os.access(p, os.W_OK):
-        raise ParameterError("--out", str(out), "a writable folder")
+        raise ParameterError(field, str(out), "a writable folder")
     return p
+
+
+def _os_error(field: str, path: str, e: OSError, what: str):
+    if e.errno in (errno.ENOSPC, errno.EDQUOT):
+        return ResourceError(field, f"more disk space than is free at {path}",
+                             "free some space or choose another folder")
+    reason = e.strerror or type(e).__name__
+    return ParameterError(field, path, f"{what} ({reason})")
 
 
 def _umask() -> int:
@@ -37,12 +67,18 @@ def _umask() -> int:
 
 def _atomic(path: Path, write) -> Path:
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as e:
+        raise _os_error("--out", str(path.parent), e, "a writable folder") from None
     os.close(fd)
     try:
         write(tmp)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
         os.replace(tmp, path)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        raise _os_error("--out", str(path), e, "a file that can be written") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -50,12 +86,109 @@ def _atomic(path: Path, write) -> Path:
 
 
 def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically."""
+    """Write ``text`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+    """
     return _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def save_figure(fig, path, dpi: int = 120) -> Path:
-    """Save a matplotlib figure to ``path`` (format from the suffix) atomically."""
+    """Save a matplotlib figure to ``path`` (format from the suffix) atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+    dpi : int
+    """
     path = Path(path)
     fmt = path.suffix.lstrip(".") or "png"
     return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt, bbox_inches="tight"))
+
+
+@contextlib.contextmanager
+def staging(out, *, kind: str = "study", field: str = "--out"):
+    """Write a set of files into a staging folder beside ``out`` and swap it in whole.
+
+    Yields the staging folder. On success the previous ``out`` (if any) is replaced in one
+    rename, so a reader sees either the old set or the new one, never a mix; on an error or
+    an interrupt the staging folder is removed and ``out`` is left as it was. An existing
+    ``out`` is replaced only if ridebands wrote it (it holds :data:`MARKER`) or it is empty.
+
+    Parameters
+    ----------
+    out : str or Path
+    kind : str
+        What writes the folder (recorded in the marker).
+    field : str
+        Name of the option, for messages.
+    """
+    if out is None or str(out).strip() == "":
+        raise ParameterError(field, out, "a folder name (not empty)")
+    out = Path(out)
+    if out.exists():
+        if not out.is_dir():
+            raise ParameterError(field, str(out), "a folder (this path is a file)")
+        if any(out.iterdir()) and not (out / MARKER).exists():
+            raise ParameterError(field, str(out), "an empty folder or one ridebands wrote "
+                                 "(this one holds other files; choose another --out)")
+    parent = out.resolve().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=parent, prefix=f".{out.name}.staging-"))
+    except OSError as e:
+        raise _os_error(field, str(parent), e, "a folder where the results can be written") \
+            from None
+    try:
+        yield tmp
+        write_text(tmp / MARKER, f"written by ridebands {kind}\n")
+        os.chmod(tmp, 0o777 & ~_umask())
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(dir=parent, prefix=f".{out.name}.old-"))
+            os.rmdir(old)
+            os.replace(out, old)
+        os.replace(tmp, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise _os_error(field, str(out), e, "a folder that can be written") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+@contextlib.contextmanager
+def exclusive_lock(path, what: str, *, field: str = "--out"):
+    """Hold an exclusive advisory lock on ``path`` (created if needed) for the duration; a
+    second holder is refused at once with a message naming ``what``. The lock dies with the
+    process (a killed run leaves no stale lock).
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        What the lock protects, for the message.
+    field : str
+    """
+    import fcntl
+
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+    except OSError as e:
+        raise _os_error(field, str(path), e, "a lock file that can be created") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ParameterError(field, str(path.parent), f"a folder no other process is "
+                                 f"writing: {what} is already running there") from None
+        yield path
+    finally:
+        os.close(fd)

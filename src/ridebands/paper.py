@@ -1,51 +1,69 @@
-"""``ridebands paper``: every table and figure of the paper that can be computed (Table 1,
-Table 2, Figs. 4–10), by the same commands a user would run, and ``paper.md`` setting each
-beside what the paper states."""
+"""``ridebands paper`` (layer 7): every table and figure of the paper that can be computed
+(Table 1, Table 2, Figs. 4–10) by the same library functions the commands use, and
+``paper.md`` setting each beside what the paper states."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
-
 import numpy as np
 
-from .files import prepare_out, write_text
-from .vehicle import HalfCar
+from . import beam
+from .analyses import dfd_analysis, rms_cases, simulation_summary
+from .files import prepare_out, save_figure, write_text
+from .scenario import Scenario
+from .vehicles import HalfCar
 
 __all__ = ["write_paper"]
 
 
-def _run(argv) -> dict:
-    from .cli import main
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main(argv)
-    if code != 0:
-        raise RuntimeError(f"ridebands {' '.join(argv)} exited {code}")
-    return json.loads(buf.getvalue())
-
-
 def write_paper(out, progress=None) -> dict:
-    """Compute the paper's tables and figures into ``out`` and write ``paper.md``."""
+    """Compute the paper's tables and figures into ``out`` and write ``paper.md``.
+
+    Parameters
+    ----------
+    out : str or Path
+    progress : callable, optional
+
+    Returns
+    -------
+    dict
+        The JSON of each part (``simulate``, ``validate``, ``rms``, ``dfd_epsd``,
+        ``dfd_realisation``).
+    """
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+
     out = prepare_out(out)
     say = progress or (lambda _msg: None)
     car = HalfCar()
+    sc = Scenario()
     t1 = "\n".join(["| parameter | value |", "|---|---|"]
                    + [f"| {k} | {v:g} |" for k, v in car.to_dict().items()]
                    + [f"| wheelbase L | {car.wheelbase:g} |"])
     write_text(out / "table1.md", t1 + "\n")
     say("paper: Table 1")
-    sim = _run(["simulate", "--json", "--out", str(out / "simulate")])
+    s = simulation_summary(sc)
+    s.write(out / "simulate")
+    sim = s.to_dict()
     say("paper: Figs. 6-8")
-    val = _run(["validate", "--json", "--out", str(out / "validate")])
+    v = beam.validate()
+    (out / "validate").mkdir(exist_ok=True)
+    windows = {4.0: ((0.0, 2.0), (0.275, 0.345)), 23.9: ((0.0, 0.8), (0.21, 0.26))}
+    for hz in v.responses:
+        fig, _ = plotting.plot_beam_validation(v, hz, full=windows[hz][0], window=windows[hz][1])
+        save_figure(fig, out / "validate" / f"beam_response_{hz:g}hz.png")
+        plt.close(fig)
+    val = v.to_dict()
     say("paper: Table 2, Figs. 4-5")
-    rms = _run(["rms", "--json", "--out", str(out / "rms")])
+    rc = rms_cases(sc)
+    rc.write(out / "rms")
+    rms = rc.to_dict()
     say("paper: Fig. 9")
-    dfd_e = _run(["dfd", "--source", "epsd", "--json", "--out", str(out / "dfd_epsd")])
-    dfd_r = _run(["dfd", "--source", "realisation", "--json", "--out",
-                  str(out / "dfd_realisation")])
+    de = dfd_analysis(sc, source="epsd")
+    de.write(out / "dfd_epsd")
+    dr = dfd_analysis(sc, source="realisation")
+    dr.write(out / "dfd_realisation")
+    dfd_e, dfd_r = de.to_dict(), dr.to_dict()
     say("paper: Fig. 10")
     fr = val["natural_frequencies_hz"]
     t2 = "\n".join(["| mode | paper (Hz) | FE, 20 elements (Hz) | continuous beam (Hz) |",
@@ -60,6 +78,7 @@ def write_paper(out, progress=None) -> dict:
              if f is not None and 0.5 < t < 4.0]
     late = [f for t, f in zip(dfd_e["t"], dfd_e["f_peak"], strict=True)
             if f is not None and t > 10.0]
+    pade = [r for r in rms["pade_error"] if r["accel"] == 2.0]
     md = f"""# The paper's tables and figures, recomputed by ridebands
 
 Source: "Dynamic Resonant Frequency Bands of Suspension System of Vehicles with Varying Speeds
@@ -98,7 +117,9 @@ same class value, harmonic superposition by FFT; the Welch PSD of a 2 km profile
 
 The paper: 196 m in 14 s from rest at 2 m/s², rear lag varying with speed. ridebands:
 {sim["distance_m"]:.1f} m, {sim["final_speed_mps"]:.1f} m/s; exact rear delay q(s − L) (the paper's
-Eq. 14 is a Padé approximation: −24…−62 % error on the body-acceleration RMS, docs/statistics.md).
+Eq. 14 is a Padé approximation: at 2 m/s² its body-acceleration RMS error is
+{", ".join(f"{100 * r['z_c_ddot']:+.0f} % at {r['speed']:g} m/s" for r in pade)},
+docs/statistics.md).
 
 ## Fig. 8 — body and pitch accelerations (`simulate/fig8_body_response.png`)
 

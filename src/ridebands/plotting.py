@@ -1,4 +1,4 @@
-"""matplotlib figures. Every function takes an optional ``fig``/``ax``, returns the figure
+"""matplotlib figures (layer 5). Every function takes an optional ``fig``, returns the figure
 objects, never calls ``show()`` and works under the Agg backend."""
 
 from __future__ import annotations
@@ -10,9 +10,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
 
+from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
 
-__all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response"]
+__all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_validation",
+           "plot_rms", "plot_tf_surface", "plot_dfd", "plot_design_bode", "plot_metrics",
+           "plot_spectrogram_pair"]
 
 _LABELS = {
     "z_c_ddot": ("body acceleration $\\ddot z_c$", "m/s²"),
@@ -21,6 +24,8 @@ _LABELS = {
     "defl_r": ("rear suspension deflection", "m"),
     "tire_f": ("front dynamic tire load", "N"),
     "tire_r": ("rear dynamic tire load", "N"),
+    "z_s_ddot": ("body acceleration $\\ddot z_s$", "m/s²"),
+    "theta_c_ddot": ("roll acceleration $\\ddot\\theta_c$", "rad/s²"),
 }
 
 
@@ -65,11 +70,25 @@ def plot_road(profile: RoadProfile, x_range=None, fig=None):
     return fig, (ax1, ax2)
 
 
-def plot_wheel_inputs(t, q_f, q_r, speed=None, fig=None):
-    """Paper Fig. 7: front and rear wheel inputs against time (speed on a second axis)."""
+def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
+    """Paper Fig. 7: the wheel inputs against time (speed on a second axis).
+
+    Parameters
+    ----------
+    t : array_like
+        Times, s.
+    q : array_like (n_wheels, len t)
+        Road heights under the wheels, m.
+    names : sequence of str
+        Wheel names.
+    speed : array_like, optional
+        Speed at t, m/s.
+    fig : matplotlib Figure, optional
+    """
     fig, (ax,) = _figure(fig, 1, (8, 3.8))
-    ax.plot(t, 1e3 * np.asarray(q_f), lw=0.8, label="front $q_f$")
-    ax.plot(t, 1e3 * np.asarray(q_r), lw=0.8, label="rear $q_r$", alpha=0.8)
+    q = np.atleast_2d(np.asarray(q))
+    for i, (row, name) in enumerate(zip(q, names, strict=False)):
+        ax.plot(t, 1e3 * row, lw=0.8, alpha=1.0 if i == 0 else 0.8, label=f"{name}")
     ax.set(xlabel="time t (s)", ylabel="input (mm)", title="Wheel inputs")
     ax.grid(True, alpha=0.3)
     if speed is not None:
@@ -81,7 +100,16 @@ def plot_wheel_inputs(t, q_f, q_r, speed=None, fig=None):
 
 
 def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None, fig=None):
-    """Paper Fig. 8: body and pitch accelerations of a ``TimeResponseData`` against time."""
+    """Paper Fig. 8: body and pitch accelerations of a ``TimeResponseData`` against time.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+    outputs : sequence of str
+    speed : array_like, optional
+        Speed at the response's times, m/s.
+    fig : matplotlib Figure, optional
+    """
     fig, axes = _figure(fig, len(outputs), (8, 2.6 * len(outputs)))
     labels = list(response.output_labels)
     for ax, name in zip(axes, outputs, strict=True):
@@ -190,36 +218,54 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
 
 
 def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax: float = 30.0,
-                     fig=None, title: str | None = None):
-    """Bode magnitudes of z̈_c and φ̈_c per road velocity q̇_f and q̇_r (2×2 panels) for the
-    passive car and each design, with the design band shaded.
+                     fig=None, title: str | None = None, outputs=None, inputs=None):
+    """Bode magnitudes of the body accelerations per road velocity for the passive car and
+    each design, with the design band shaded: one panel per (output, input) for up to two
+    road inputs, σ̄ over the inputs otherwise (the full car).
 
     Parameters
     ----------
     designs : dict
-        Label → closed-loop StateSpace (inputs q_f_dot, q_r_dot).
+        Label → closed-loop StateSpace (road-velocity inputs).
     passive : control.StateSpace
-        Velocity-form passive car.
+        Velocity-form passive vehicle.
+    band : (float, float), optional
+        Band shaded, Hz.
+    fmin, fmax : float
+        Frequency range, Hz.
+    fig : matplotlib Figure, optional
+    title : str, optional
+    outputs : list of str, optional
+        Outputs (default: the passive car's accelerations).
+    inputs : list of str, optional
+        Road-velocity inputs (default: all of the passive car's).
     """
+    outs = list(outputs) if outputs is not None else [
+        o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
+    ins = list(inputs) if inputs is not None else list(passive.input_labels)
+    cols = len(ins) if len(ins) <= 2 else 1
     if fig is None:
-        fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, constrained_layout=True)
+        fig, axes = plt.subplots(len(outs), cols, figsize=(5 * cols + 0.5, 3.3 * len(outs)),
+                                 sharex=True, squeeze=False, constrained_layout=True)
     else:
-        axes = fig.subplots(2, 2, sharex=True)
+        axes = np.atleast_2d(fig.subplots(len(outs), cols, sharex=True, squeeze=False))
     f = np.geomspace(fmin, fmax, 600)
     systems = {"passive": passive, **designs}
-    for i, out in enumerate(("z_c_ddot", "phi_c_ddot")):
-        for j, inp in enumerate(("q_f_dot", "q_r_dot")):
+    for i, out in enumerate(outs):
+        for j in range(cols):
             ax = axes[i, j]
             for k, (label, sys) in enumerate(systems.items()):
-                H = np.abs(np.asarray(sys[[out], [inp]](2j * np.pi * f))).ravel()
+                use = [ins[j]] if cols > 1 or len(ins) == 1 else ins
+                H = sigma_max(sys, f, inputs=use, outputs=[out])
                 ax.loglog(f, H, color="k" if label == "passive" else f"C{k}",
                           lw=1.6 if label == "passive" else 1.2, label=label)
             if band is not None:
                 ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
-            unit = "(m/s²)/(m/s)" if out == "z_c_ddot" else "(rad/s²)/(m/s)"
+            unit = "(m/s²)/(m/s)" if out.startswith("z") else "(rad/s²)/(m/s)"
+            inp = ins[j] if (cols > 1 or len(ins) == 1) else "road velocities (σ̄)"
             ax.set(title=f"|{out} / {inp}|", ylabel=unit)
             ax.grid(True, which="both", alpha=0.3)
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
     if title:
@@ -228,23 +274,34 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
 
 
 def plot_metrics(metrics: dict, keys=None, fig=None):
-    """Bar chart of each controller's metrics relative to the passive car (passive = 1)."""
-    keys = keys or ["a_w", "pitch_w", "vdv", "mtvv", "stroke_peak_f_m", "stroke_peak_r_m",
-                    "tire_load_ratio_peak", "band_peak"]
+    """Bar chart of each controller's metrics relative to the passive car (passive = 1).
+
+    Parameters
+    ----------
+    metrics : dict
+        Controller → metrics (``"passive"`` included).
+    keys : list of str, optional
+        Metrics shown (default: the comfort values, the peaks and the in-band peak).
+    fig : matplotlib Figure, optional
+    """
+    base = metrics["passive"]
+    keys = keys or [k for k in ("a_v", "a_w", "pitch_w", "roll_w", "vdv", "mtvv",
+                                "stroke_peak_f_m", "stroke_peak_r_m", "stroke_peak_m",
+                                "tire_load_ratio_peak", "band_peak") if base.get(k)]
     fig, (ax,) = _figure(fig, 1, (10, 4.2))
     names = [n for n in metrics if n != "passive"]
     x = np.arange(len(keys))
     width = 0.8 / max(1, len(names))
-    base = metrics["passive"]
     for i, n in enumerate(names):
-        vals = [metrics[n][k] / base[k] if base[k] else np.nan for k in keys]
+        vals = [metrics[n][k] / base[k] if base.get(k) and metrics[n].get(k) is not None
+                else np.nan for k in keys]
         ax.bar(x + (i - (len(names) - 1) / 2) * width, vals, width, label=n, color=f"C{i + 1}")
     ax.axhline(1.0, color="k", lw=1.2, label="passive")
     ax.set_xticks(x, keys, rotation=20)
     ax.set(ylabel="relative to passive", title="Controllers against the passive car "
            "(lower is better)")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8, ncol=len(names) + 1)
+    ax.legend(fontsize=8, ncol=min(len(names) + 1, 6))
     return fig, ax
 
 
@@ -265,7 +322,7 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
         ax.plot(band.t, band.f_peak, "r-", lw=1.3)
         ax.plot(band.t, band.f_lo, "w--", lw=0.9)
         ax.plot(band.t, band.f_hi, "w--", lw=0.9)
-        ax.set(title=f"{label}: Wk-weighted z̈_c", xlabel="time (s)")
+        ax.set(title=f"{label}: Wk-weighted body acceleration", xlabel="time (s)")
     axes[0].set_ylabel("frequency (Hz)")
     fig.colorbar(mesh, ax=axes, label="PSD (dB)")
     return fig, axes

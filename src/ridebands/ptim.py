@@ -45,8 +45,14 @@ GL3_NODES = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])  #: Gauss–Legendr
 GL3_WEIGHTS = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])  #: and weights
 
 
-def expm_2n(H, dt: float, N: int = 20) -> np.ndarray:
+def expm_2n(H, dt: float, N: int | None = None) -> np.ndarray:
     """e^{H·dt} by the 2^N algorithm with incremental storage (REFERENCE.md §3).
+
+    The step τ = dt/2^N is taken so small that the 4th-order Taylor series of e^{Hτ} − I is
+    exact to rounding: N = 20 while ‖H·dt‖₁ <= 1 (the paper's choice), and one more squaring
+    for every doubling of ‖H·dt‖₁ beyond it, so that ‖H·τ‖₁ <= 2^−20 always (a fixed N = 20
+    leaves 2e-6 of error at ω·dt = 1e4). Beyond ‖H·dt‖₁ = 2^40 (or for a non-finite H) it
+    refuses: such a step resolves nothing of the dynamics.
 
     Parameters
     ----------
@@ -54,19 +60,35 @@ def expm_2n(H, dt: float, N: int = 20) -> np.ndarray:
         Matrix or stack of matrices (1/s).
     dt : float
         Step, s.
-    N : int
-        Number of squarings: τ = dt/2^N.
+    N : int, optional
+        Number of squarings; chosen from ‖H·dt‖ by default.
 
     Returns
     -------
     ndarray, shape (..., n, n)
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.linalg
+    >>> H = np.array([[0.0, 1.0], [-1e8, -20.0]])   # ω = 1e4 rad/s, ω·dt = 1e4
+    >>> err = np.abs(expm_2n(H, 1.0) - scipy.linalg.expm(H)).max()
+    >>> bool(err < 1e-9)
+    True
     """
     H = np.asarray(H, dtype=float)
+    if not np.all(np.isfinite(H)):
+        raise SimulationError("H", "NaN or inf", "a finite system matrix")
+    norm = float(np.max(np.sum(np.abs(H), axis=-2), initial=0.0)) * abs(float(dt))
+    if N is None:
+        N = 20 + max(0, math.ceil(math.log2(norm))) if norm > 1.0 else 20
+    if norm > 2.0**40:
+        raise SimulationError("dt", dt, f"a step with ‖H·dt‖ <= 2^40 (here {norm:.3g}): "
+                              "the fastest mode is far faster than the step")
     A = H * (dt / 2.0**N)
     A2 = A @ A
     # T_a = Aτ + (Aτ)²·[I + Aτ/3 + (Aτ)²/12]/2  (Taylor to 4th order, without the identity)
     Ta = A + (A2 + (A2 @ A) / 3.0 + (A2 @ A2) / 12.0) / 2.0
-    for _ in range(N):
+    for _ in range(int(N)):
         Ta = 2.0 * Ta + Ta @ Ta  # (I + Ta)² − I, never forming I + Ta
     return np.eye(H.shape[-1]) + Ta
 
@@ -78,7 +100,7 @@ def gauss_times(t) -> np.ndarray:
     return t[:-1, None] + 0.5 * dt * (1.0 + GL3_NODES)[None, :]
 
 
-def gl3_kernels(H, B, dt: float, N: int = 20, form: str = "quadrature"
+def gl3_kernels(H, B, dt: float, N: int | None = None, form: str = "quadrature"
                 ) -> tuple[np.ndarray, np.ndarray]:
     """T = e^{HΔt} and the kernels K_i of the particular solution Σ_i K_i·u(t_k + ξ_i).
 
@@ -104,7 +126,7 @@ def gl3_kernels(H, B, dt: float, N: int = 20, form: str = "quadrature"
     if form == "product":
         return _gl3_product(H, B, dt, N)
     if form != "quadrature":
-        raise ValueError(f"form = {form!r} is not allowed: 'quadrature' or 'product'")
+        raise SimulationError("form", form, "'quadrature' or 'product'")
     T = expm_2n(H, dt, N)
     Ks = []
     for z, w in zip(GL3_NODES, GL3_WEIGHTS, strict=True):
@@ -131,7 +153,8 @@ def _gl3_product(H, B, dt, N):
     return E[..., :n, :n], np.stack(K, axis=-3)
 
 
-def linear_kernels(H, B, dt: float, N: int = 20) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def linear_kernels(H, B, dt: float, N: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """T and the linear-load kernels (Γ0, Γ1): x_{k+1} = T·x_k + Γ0·u_k + Γ1·u_{k+1}."""
     H = np.asarray(H, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -255,7 +278,7 @@ def _x0(x0, R: int, n: int) -> np.ndarray:
     raise SimulationError("x0", f"shape {x0.shape}", f"shape ({n},) or ({R}, {n})")
 
 
-def lti_gl3(H, B, t, u_gauss, x0=None, N: int = 20, modal: bool | None = None,
+def lti_gl3(H, B, t, u_gauss, *, x0=None, N: int | None = None, modal: bool | None = None,
             C=None, form: str = "quadrature") -> np.ndarray:
     """PTIM with the GL3 particular solution for an LTI system.
 
@@ -284,7 +307,7 @@ def lti_gl3(H, B, t, u_gauss, x0=None, N: int = 20, modal: bool | None = None,
                        lambda sl: sum(_apply(K[i], u[sl, ..., i]) for i in range(3)), modal, C)
 
 
-def lti_linear(H, B, t, u, x0=None, N: int = 20, modal: bool | None = None,
+def lti_linear(H, B, t, u, *, x0=None, N: int | None = None, modal: bool | None = None,
                C=None) -> np.ndarray:
     """PTIM with the linear-load particular solution (u sampled on the grid, (R, m, S + 1)).
 
@@ -310,7 +333,7 @@ def _ltv_loop(T, x0, P):
     return np.transpose(X, (2, 1, 0))
 
 
-def ltv_gl3(H_steps, B_steps, t, u_gauss, x0=None, N: int = 20) -> np.ndarray:
+def ltv_gl3(H_steps, B_steps, t, u_gauss, *, x0=None, N: int | None = None) -> np.ndarray:
     """PTIM-GL3 for a linear time-varying system, H and B frozen over each step.
 
     Parameters
@@ -328,7 +351,7 @@ def ltv_gl3(H_steps, B_steps, t, u_gauss, x0=None, N: int = 20) -> np.ndarray:
     return _ltv_loop(T, _x0(x0, u.shape[0], T.shape[-1]), P)
 
 
-def ltv_linear(H_steps, B_steps, t, u, x0=None, N: int = 20) -> np.ndarray:
+def ltv_linear(H_steps, B_steps, t, u, *, x0=None, N: int | None = None) -> np.ndarray:
     """PTIM linear-load form for an LTV system with H and B frozen over each step."""
     t, dt = _check_grid(t)
     T, G0, G1 = linear_kernels(H_steps, B_steps, dt, N)

@@ -1,67 +1,99 @@
-"""The study's self-contained HTML report: figures embedded as base64 PNG, conclusions
-computed from the numbers."""
+"""The study's files (layer 8): ``write_study`` writes ``summary.json``, ``table.csv``, the
+figures and a self-contained ``report.html`` (figures embedded as base64 PNG, conclusions
+computed from the numbers) into a staging folder and swaps it in whole, so an interrupted
+run never leaves a mixed folder.
+"""
 
 from __future__ import annotations
 
 import base64
 import html
+import json
+import math
 from pathlib import Path
 
-__all__ = ["render_report", "conclusions"]
+from .study import StudyResult, metric_keys
+
+__all__ = ["render_report", "conclusions", "write_study"]
 
 _LABELS = {
-    "a_w": ("a_w (Wk, z̈_c)", "m/s²"), "a_w_exact": ("a_w exact (ensemble)", "m/s²"),
-    "pitch_w": ("pitch (We × 0.40)", "m/s²"), "vdv": ("VDV", "m/s^1.75"),
-    "mtvv": ("MTVV", "m/s²"), "stroke_peak_f_m": ("stroke front", "m"),
-    "stroke_peak_r_m": ("stroke rear", "m"), "tire_load_ratio_peak": ("tire-load ratio", "–"),
-    "force_peak_n": ("peak force", "N"), "force_rms_n": ("RMS force", "N"),
-    "band_peak": ("in-band peak", "(m/s²)/(m/s)"), "hinf": ("H∞", "(m/s²)/(m/s)"),
+    "a_v": ("a_v (ISO 2631-1 total)", "m/s²"), "a_v_exact": ("a_v exact", "m/s²"),
+    "a_w": ("a_w (Wk, vertical)", "m/s²"), "a_w_exact": ("a_w exact (ensemble)", "m/s²"),
+    "pitch_w": ("pitch (We × 0.40)", "m/s²"), "pitch_w_exact": ("pitch exact", "m/s²"),
+    "roll_w": ("roll (We × 0.63)", "m/s²"), "roll_w_exact": ("roll exact", "m/s²"),
+    "vdv": ("VDV", "m/s^1.75"), "mtvv": ("MTVV", "m/s²"),
+    "tire_load_ratio_peak": ("tire-load ratio", "–"), "force_peak_n": ("peak force", "N"),
+    "force_rms_n": ("RMS force", "N"), "band_peak": ("in-band peak", "(m/s²)/(m/s)"),
+    "hinf": ("H∞", "(m/s²)/(m/s)"),
 }
 
 
+def _label(key):
+    if key.startswith("stroke_peak"):
+        wheel = key[len("stroke_peak"):-2].strip("_") or "wheel"
+        return (f"stroke {wheel}", "m")
+    return _LABELS.get(key, (key, ""))
+
+
 def _fmt(v) -> str:
-    if v is None:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
     if isinstance(v, float):
         return f"{v:.4g}"
     return html.escape(str(v))
 
 
-def conclusions(result) -> list[str]:
-    """Sentences derived from the metrics (nothing written in advance)."""
+def conclusions(result: StudyResult) -> list[str]:
+    """Sentences derived from the metrics (nothing written in advance).
+
+    Parameters
+    ----------
+    result : StudyResult
+    """
     m = result.metrics
     p = m["passive"]
     out = []
-    active = [k for k in m if k != "passive"]
+    if not result.linear_model_valid:
+        out.append(f"Warning: the passive car lifts a wheel on this road (tire-load ratio "
+                   f"{p['tire_load_ratio_peak']:.2f} > 1); the linear model does not hold for "
+                   "this case.")
+    active = [k for k in result.status if k != "passive"]
     if not active:
-        return ["Only the passive car was studied."]
-    best = result.best_active()
-    change = m[best]["a_w"] / p["a_w"] - 1
-    out.append(f"The lowest Wk-weighted body acceleration comes from {best}: a_w "
-               f"{m[best]['a_w']:.3f} m/s² against {p['a_w']:.3f} m/s² passive "
-               f"({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
+        return out + ["Only the passive car was studied."]
+    best = result.recommended()
+    if best is None:
+        out.append("No active design stays within every limit on this scenario: none is "
+                   "recommended.")
+    else:
+        change = m[best]["a_v"] / p["a_v"] - 1
+        out.append(f"The lowest comfort value within every limit comes from {best}: a_v "
+                   f"{m[best]['a_v']:.3f} m/s² against {p['a_v']:.3f} m/s² passive "
+                   f"({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
     for k in active:
-        d = m[k]["a_w"] / p["a_w"] - 1
-        pitch = m[k]["pitch_w"] / p["pitch_w"] - 1
-        out.append(f"{k}: a_w {100 * d:+.0f} %, weighted pitch {100 * pitch:+.0f} %, "
-                   f"in-band peak {m[k]['band_peak']:.3f} (passive {p['band_peak']:.3f}), "
-                   f"peak force {m[k]['force_peak_n']:.0f} N, tire-load ratio "
-                   f"{m[k]['tire_load_ratio_peak']:.2f}.")
-    worse = [k for k in active if m[k]["a_w"] > p["a_w"]]
+        st = result.status[k]
+        if st["status"] != "ok":
+            out.append(f"{k}: {st['status']} on this scenario — {st['message']}; not "
+                       "recommended.")
+        if k not in m:
+            continue
+        d = m[k]["a_v"] / p["a_v"] - 1
+        parts = [f"a_v {100 * d:+.0f} %", f"a_w {100 * (m[k]['a_w'] / p['a_w'] - 1):+.0f} %"]
+        if p.get("pitch_w"):
+            parts.append(f"weighted pitch {100 * (m[k]['pitch_w'] / p['pitch_w'] - 1):+.0f} %")
+        if m[k].get("band_peak") is not None:
+            parts.append(f"in-band peak {m[k]['band_peak']:.3f} (passive {p['band_peak']:.3f})")
+        parts.append(f"peak force {m[k]['force_peak_n']:.0f} N")
+        parts.append(f"tire-load ratio {m[k]['tire_load_ratio_peak']:.2f}")
+        out.append(f"{k}: " + ", ".join(parts) + ".")
+    worse = [k for k in active if k in m and m[k]["a_v"] > p["a_v"]]
     if worse:
-        out.append("Worse than passive on a_w: " + ", ".join(worse) + ". An entire-frequency "
+        out.append("Worse than passive on a_v: " + ", ".join(worse) + ". An entire-frequency "
                    "bound is set by the tire-hop frequencies, which no controller moves much, "
                    "so such a design can lose body-mode damping without gaining a bound.")
     s = result.dfd["summary"]
     out.append(f"The passive car's dynamic frequency domain is {s['f_lo']:.2f}–{s['f_hi']:.2f} "
                f"Hz (centre {s['f_center']:.2f} Hz); the band designs aimed at "
                f"{result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz.")
-    inside = [f for f in (8.11, 8.26) if result.band_hz[0] <= f <= result.band_hz[1]]
-    if inside:
-        out.append("That band contains the tire-hop frequencies "
-                   + " and ".join(f"{f} Hz" for f in inside)
-                   + ", where the body acceleration can only be lowered through the other "
-                   "axle's tire: in-band reductions there stay modest.")
     return out
 
 
@@ -70,52 +102,150 @@ def _img(path: Path) -> str:
     return f'<img src="data:image/png;base64,{data}" alt="{html.escape(Path(path).stem)}">'
 
 
-def render_report(result, figures: dict) -> str:
-    """The HTML page. ``figures``: caption → PNG path."""
+def render_report(result: StudyResult, figures: dict) -> str:
+    """The HTML page.
+
+    Parameters
+    ----------
+    result : StudyResult
+    figures : dict
+        Caption → PNG path.
+    """
     sc = result.scenario
     m = result.metrics
+    keys = metric_keys(sc.vehicle)
     rows = "".join(
-        "<tr><th>" + html.escape(name) + "</th>" + "".join(
-            f"<td>{_fmt(m[name].get(k))}</td>" for k in _LABELS) + "</tr>" for name in m)
-    head = "".join(f"<th>{html.escape(a)}<br><small>{html.escape(u)}</small></th>"
-                   for a, u in _LABELS.values())
+        "<tr><th>" + html.escape(name) + "</th><td>" + html.escape(result.status[name]["status"])
+        + "</td>" + "".join(f"<td>{_fmt(m[name].get(k))}</td>" for k in keys) + "</tr>"
+        for name in m)
+    head = "".join(f"<th>{html.escape(_label(k)[0])}<br><small>{html.escape(_label(k)[1])}"
+                   "</small></th>" for k in keys)
     car = "".join(f"<tr><td>{k}</td><td>{v:g}</td></tr>" for k, v in sc.vehicle.to_dict().items())
     designs = "".join(
         f"<tr><td>{html.escape(k)}</td><td>{_fmt(d.bound)}</td>"
         f"<td>{html.escape(str(d.solver.get('status')))}</td>"
-        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified['max_real_eig'])}</td></tr>"
+        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified.get('max_real_eig'))}"
+        f"</td><td>{html.escape(result.status[k]['status'])}</td></tr>"
         for k, d in result.designs.items())
     figs = "".join(f"<figure>{_img(p)}<figcaption>{html.escape(c)}</figcaption></figure>"
                    for c, p in figures.items())
     concl = "".join(f"<li>{html.escape(c)}</li>" for c in conclusions(result))
-    mot = html.escape(str(sc.motion.to_dict()))
+    c = sc.constraints
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ridebands study</title>
 <style>
-body {{ font-family: sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }}
-table {{ border-collapse: collapse; font-size: 0.85em; margin: 1em 0; }}
+body {{ font-family: sans-serif; max-width: 1300px; margin: 2em auto; color: #222; }}
+table {{ border-collapse: collapse; font-size: 0.82em; margin: 1em 0; }}
 td, th {{ border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: right; }}
 figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 figcaption {{ color: #555; font-size: 0.9em; }}
+.warn {{ color: #a00; font-weight: bold; }}
 </style></head><body>
 <h1>ridebands study: passive against active suspension</h1>
 <h2>Scenario</h2>
-<p>Class {html.escape(sc.road_class)} road (ISO 8608, seed {sc.seed}), motion {mot},
-{sc.duration:g} s at {sc.fs:g} Hz, {html.escape(sc.delay)} rear-wheel delay. Limits: stroke
-{sc.constraints['stroke']} m, tire-load ratio {sc.constraints['tire_load_ratio']}, force
-{sc.constraints['force']} N.</p>
-<h2>Model</h2><p>4-DOF half-car (paper Table 1 unless the scenario changes it):</p>
+<p>{html.escape(sc.label())}. Limits: stroke {c.stroke:g} m, tire-load ratio
+{c.tire_load_ratio:g}, force {c.force:g} N.</p>
+{'' if result.linear_model_valid else '<p class="warn">The passive car lifts a wheel on this road: the linear model does not hold for this case.</p>'}
+<h2>Model</h2><p>{html.escape(sc.vehicle.kind)} car:</p>
 <table>{car}</table>
 <h2>Dynamic frequency domain and designs</h2>
-<p>Design band: {result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz.</p>
+<p>Design band: {result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz. Every design is verified
+on this scenario (its road realisation, car, motion and delay); a scheduled bank has no single
+band, so its in-band and H∞ cells are empty.</p>
 <table><tr><th>design</th><th>bound</th><th>solver status</th><th>solve time (s)</th>
-<th>max Re λ (1/s)</th></tr>{designs}</table>
+<th>max Re λ (1/s)</th><th>on this scenario</th></tr>{designs}</table>
 <h2>Comparison</h2>
-<p>Time-domain metrics from one road realisation shared by every controller; “exact” a_w from
-the pseudo-excitation method (scheduled: Monte Carlo).</p>
-<table><tr><th>controller</th>{head}</tr>{rows}</table>
+<p>Time-domain metrics from one road realisation shared by every controller; “exact” values
+from the pseudo-excitation method (scheduled: Monte Carlo).</p>
+<table><tr><th>controller</th><th>status</th>{head}</tr>{rows}</table>
 <h2>Conclusions</h2><ul>{concl}</ul>
 <h2>Figures</h2>{figs}
 <p><small>Generated by ridebands.</small></p>
 </body></html>
 """
+
+
+def write_study(result: StudyResult, out, progress=None) -> dict:
+    """Write ``summary.json``, ``table.csv``, the PNGs and ``report.html`` into ``out``, all
+    at once (a staging folder swapped in whole; :func:`ridebands.files.staging`).
+
+    Parameters
+    ----------
+    result : StudyResult
+    out : str or Path
+    progress : callable, optional
+
+    Returns
+    -------
+    dict
+        Name → path written.
+    """
+    import matplotlib.pyplot as plt
+
+    from . import plotting, timefreq
+    from .files import save_figure, staging, write_text
+
+    sc = result.scenario
+    keys = metric_keys(sc.vehicle)
+    with staging(out, kind="study") as tmp:
+        names = {}
+        write_text(tmp / "summary.json", json.dumps(result.to_dict(), indent=2,
+                                                    default=_json_default))
+        names["summary"] = "summary.json"
+        lines = ["controller,status," + ",".join(keys)]
+        for name, m in result.metrics.items():
+            lines.append(f"{name},{result.status[name]['status']}," + ",".join(
+                "" if m.get(k) is None else f"{m[k]:.6g}" for k in keys))
+        write_text(tmp / "table.csv", "\n".join(lines) + "\n")
+        names["table"] = "table.csv"
+        figures = {}
+        passive = sc.model(road_input="velocity")
+        loops = {k: d.closed_loop for k, d in result.designs.items()}
+        fig, _ = plotting.plot_design_bode(
+            loops, passive, band=result.band_hz,
+            title="Frequency responses (scheduled: gain at the mean speed); design band shaded")
+        figures["Bode magnitudes of every controller, design band shaded"] = \
+            save_figure(fig, tmp / "bode.png")
+        plt.close(fig)
+        fig, _ = plotting.plot_rms(result.rms, outputs=list(result.rms["passive"].rms), x="time")
+        figures["RMS(t) of the body accelerations (PEM; scheduled: Monte Carlo, 99 % band)"] = \
+            save_figure(fig, tmp / "rms.png")
+        plt.close(fig)
+        best = result.recommended() or "passive"
+        z = list(result.rms["passive"].rms)[0]
+        tf = {k: timefreq.spectrogram(result.responses[k][z], sc.fs, speed=sc.motion.v)
+              for k in {"passive", best}}
+        bands = {k: timefreq.track_band(v) for k, v in tf.items()}
+        fig, _ = plotting.plot_spectrogram_pair(tf["passive"].weighted("Wk"), bands["passive"],
+                                                tf[best].weighted("Wk"), bands[best],
+                                                labels=("passive", best))
+        figures[f"Spectrograms of the realisation, passive and the recommended design ({best}), "
+                "with the tracked DFD"] = save_figure(fig, tmp / "spectrograms.png")
+        plt.close(fig)
+        fig, _ = plotting.plot_metrics(result.metrics)
+        figures["Metrics relative to the passive car"] = save_figure(fig, tmp / "metrics.png")
+        plt.close(fig)
+        fig, _ = plotting.plot_dfd(result.dfd["tfr"].weighted("Wk"), result.dfd["band"],
+                                   title="Passive car: evolutionary PSD (Wk) and its DFD")
+        figures["Dynamic frequency domain of the passive car (evolutionary PSD)"] = \
+            save_figure(fig, tmp / "dfd.png")
+        plt.close(fig)
+        names.update({p.stem: p.name for p in figures.values()})
+        write_text(tmp / "report.html", render_report(result, figures))
+        names["report"] = "report.html"
+    out = Path(out)
+    paths = {k: out / v for k, v in names.items()}
+    if progress:
+        progress(f"study: wrote summary.json, table.csv, {len(figures)} figures and report.html "
+                 f"to {out}")
+    return paths
+
+
+def _json_default(v):
+    import numpy as np
+
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return str(v)

@@ -1,8 +1,16 @@
-"""The scenario: one TOML format for every command's ``--config`` (DESIGN.md, "Scenario file").
+"""The scenario (layer 7): one TOML format for every command's ``--config`` (DESIGN.md,
+"Scenario file"), and the pieces built from it — vehicle model, road, wheel inputs, the
+time-domain check every design is verified on.
 
-Every table and key is optional; the defaults are the paper's case (Table 1 car, class C
-road, seed 0, from rest at 2 m/s² for 14 s, 1000 Hz, exact rear delay). Unknown tables
-and keys are errors that name them.
+Every table and key is optional; the defaults are the paper's case (Table 1 half car,
+class C road, seed 0, from rest at 2 m/s² for 14 s, 1000 Hz, exact rear delay). Unknown
+tables and keys are errors that name them.
+
+Examples
+--------
+>>> sc = Scenario.from_dict({"road": {"class": "E", "seed": 3}, "vehicle": {"kind": "quarter"}})
+>>> sc.road_class, sc.vehicle.kind, sc.time_grid().size
+('E', 'quarter', 14001)
 """
 
 from __future__ import annotations
@@ -10,21 +18,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from .checks import check_memory
 from .errors import ConfigError, ParameterError
-from .excitation import WheelInputs
+from .excitation import RandomInputs, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
-from .road import ISO8608, RoadProfile
-from .vehicle import HalfCar, _read_toml
+from .road import ISO8608, ISORoad, RoadProfile
+from .synthesis import METHODS as DESIGN_METHODS
+from .synthesis import Constraints, TimeDomainCheck
+from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
 
-__all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS"]
+__all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion"]
 
-CONTROLLER_METHODS = ("passive", "lqr", "hinf", "ffhinf", "scheduled")
+CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers")
-_CONSTRAINT_DEFAULTS = {"stroke": 0.08, "tire_load_ratio": 1.0, "force": 2500.0}
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
@@ -32,12 +41,12 @@ def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False)
         raise ConfigError(key, value, "a number")
     x = float(value)
     if not math.isfinite(x) or (positive and (x < 0 or (x == 0 and not allow_zero))):
-        raise ConfigError(key, value, "a finite number " + (">= 0" if allow_zero else "> 0")
+        raise ConfigError(key, value, ("a finite number " + (">= 0" if allow_zero else "> 0"))
                           if positive else "a finite number")
     return x
 
 
-def _check_keys(table: str, data: dict, allowed) -> None:
+def _check_keys(table: str, data, allowed) -> None:
     if not isinstance(data, dict):
         raise ConfigError(table, data, "a TOML table")
     for key in data:
@@ -47,7 +56,22 @@ def _check_keys(table: str, data: dict, allowed) -> None:
 
 
 def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
-    """A speed profile from a ``[motion]`` table."""
+    """A speed profile from a ``[motion]`` table.
+
+    Parameters
+    ----------
+    data : dict
+        ``kind`` ("constant_acceleration" with ``a``, ``v0``; "constant_speed" with ``v``;
+        "table" with ``t = [...]``, ``v = [...]``).
+    table : str
+        Name of the table, for messages.
+
+    Examples
+    --------
+    >>> motion_from_dict({"kind": "constant_speed", "v": 15.0})
+    ConstantSpeed(v=15)
+    """
+    _check_keys(table, data, ("kind", "a", "v0", "v", "t"))
     kind = data.get("kind", "constant_acceleration")
     kinds = {"constant_acceleration": ("kind", "a", "v0"), "constant_speed": ("kind", "v"),
              "table": ("kind", "t", "v")}
@@ -63,11 +87,30 @@ def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
             return ConstantSpeed(_number(f"{table}.v", data.get("v", 20.0)))
         if "t" not in data or "v" not in data:
             raise ConfigError(f"{table}.t", None, "both t = [...] and v = [...] for kind 'table'")
+        for key in ("t", "v"):
+            if not isinstance(data[key], list) or not all(
+                    isinstance(x, int | float) and not isinstance(x, bool) for x in data[key]):
+                raise ConfigError(f"{table}.{key}", data[key], "a list of numbers")
         return SpeedTable(data["t"], data["v"])
     except ConfigError:
         raise
     except ParameterError as e:
         raise ConfigError(f"{table}.{e.field}", e.value, e.allowed) from None
+
+
+def describe_motion(motion: SpeedProfile) -> str:
+    """The speed history in words ("from rest at 2 m/s²", "at 20 m/s", …).
+
+    Parameters
+    ----------
+    motion : SpeedProfile
+    """
+    if isinstance(motion, ConstantSpeed):
+        return f"at a constant {motion.v0:g} m/s"
+    if isinstance(motion, ConstantAcceleration):
+        start = "from rest" if motion.v0 == 0 else f"from {motion.v0:g} m/s"
+        return f"{start} at {motion.acc:g} m/s²"
+    return f"on a speed table ({motion!r})"
 
 
 @dataclass(frozen=True)
@@ -76,11 +119,13 @@ class Scenario:
 
     Parameters
     ----------
-    vehicle : HalfCar
+    vehicle : QuarterCar, HalfCar or FullCar
     road_class : str
         ISO 8608 class.
     seed : int
         Road seed.
+    coherence : str or float
+        Left–right coherence of a two-track road (see :class:`ridebands.ISORoad`).
     motion : SpeedProfile
     duration : float
         Simulated time, s.
@@ -88,133 +133,242 @@ class Scenario:
         Sampling rate, Hz.
     delay : {"exact", "pade"}
         Rear-wheel model.
-    constraints : dict
-        Hard limits for active designs: stroke (m), tire_load_ratio (–), force (N).
+    constraints : Constraints
+        Hard limits of the active designs.
     controllers : dict
-        ``methods`` (list) and ``band`` ("auto" or [f1, f2] Hz).
+        ``methods`` (list) and ``band`` ("auto": the tracked DFD band of the passive car on
+        this scenario, everywhere it is used; or [f1, f2] Hz).
+
+    Examples
+    --------
+    >>> sc = Scenario()
+    >>> sc.label()  # doctest: +NORMALIZE_WHITESPACE
+    'class C road (seed 0), Table 1 half car, from rest at 2 m/s², 14 s at 1000 Hz,
+     exact rear delay'
     """
 
-    vehicle: HalfCar = field(default_factory=HalfCar)
+    vehicle: VehicleParameters = field(default_factory=HalfCar)
     road_class: str = "C"
     seed: int = 0
+    coherence: str | float = "isotropic"
     motion: SpeedProfile = field(default_factory=lambda: ConstantAcceleration(2.0, 0.0))
     duration: float = 14.0
     fs: float = 1000.0
     delay: str = "exact"
-    constraints: dict = field(default_factory=lambda: dict(_CONSTRAINT_DEFAULTS))
+    constraints: Constraints = field(default_factory=Constraints)
     controllers: dict = field(default_factory=lambda: {"methods": list(CONTROLLER_METHODS),
                                                        "band": "auto"})
 
     def __post_init__(self):
+        if not isinstance(self.vehicle, VehicleParameters):
+            raise ConfigError("vehicle", self.vehicle, "a QuarterCar, HalfCar or FullCar")
         if not isinstance(self.road_class, str) or self.road_class.upper() not in ISO8608:
             raise ConfigError("road.class", self.road_class, "an ISO 8608 class A..H")
         object.__setattr__(self, "road_class", self.road_class.upper())
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) \
                 or self.seed < 0:
             raise ConfigError("road.seed", self.seed, "an integer >= 0")
+        try:
+            ISORoad(self.road_class, coherence=self.coherence)
+        except ParameterError as e:
+            raise ConfigError("road.coherence", self.coherence, e.allowed) from None
+        if not isinstance(self.motion, SpeedProfile):
+            raise ConfigError("motion", self.motion, "a speed history")
         object.__setattr__(self, "duration", _number("simulation.duration", self.duration))
         object.__setattr__(self, "fs", _number("simulation.fs", self.fs))
         if self.delay not in ("exact", "pade"):
             raise ConfigError("simulation.delay", self.delay, "'exact' or 'pade'")
         if self.duration * self.fs < 2:
             raise ConfigError("simulation.duration", self.duration,
-                              f"at least two samples at fs = {self.fs} Hz")
+                              f"at least two samples at fs = {self.fs:g} Hz")
+        if not isinstance(self.constraints, Constraints):
+            raise ConfigError("constraints", self.constraints, "a Constraints")
         if self.motion.s(self.duration) <= 0:
             raise ConfigError("motion", self.motion.to_dict(),
                               "a speed history that moves within the duration")
+        object.__setattr__(self, "controllers", _controllers(self.controllers))
 
     # -- reading ------------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict) -> Scenario:
-        """Build from the parsed TOML of a scenario file (unknown keys are errors)."""
+        """Build from the parsed TOML of a scenario file (unknown keys are errors).
+
+        Parameters
+        ----------
+        data : dict
+        """
+        if not isinstance(data, dict):
+            raise ConfigError("config", data, "a TOML document of tables")
         for key in data:
             if key not in _TABLES:
                 raise ConfigError(key, data[key], "a scenario table: " + ", ".join(_TABLES))
         kw: dict = {}
         if "vehicle" in data:
-            _check_keys("vehicle", data["vehicle"], [f.name for f in dataclasses.fields(HalfCar)])
-            kw["vehicle"] = HalfCar.from_dict(data["vehicle"])
+            v = data["vehicle"]
+            if not isinstance(v, dict):
+                raise ConfigError("vehicle", v, "a TOML table")
+            v = dict(v)
+            kind = v.pop("kind", "half")
+            try:
+                cls_ = vehicle_class(kind)
+            except ParameterError:
+                raise ConfigError("vehicle.kind", kind, "'quarter', 'half' or 'full'") from None
+            kw["vehicle"] = cls_.from_dict(v)
         road = data.get("road", {})
-        _check_keys("road", road, ("class", "seed"))
+        _check_keys("road", road, ("class", "seed", "coherence"))
         if "class" in road:
             kw["road_class"] = road["class"]
         if "seed" in road:
             kw["seed"] = road["seed"]
+        if "coherence" in road:
+            kw["coherence"] = road["coherence"]
         if "motion" in data:
-            _check_keys("motion", data["motion"], ("kind", "a", "v0", "v", "t"))
             kw["motion"] = motion_from_dict(data["motion"])
         sim = data.get("simulation", {})
         _check_keys("simulation", sim, ("duration", "fs", "delay"))
         kw.update({k: sim[k] for k in sim})
         if "constraints" in data:
-            c = data["constraints"]
-            _check_keys("constraints", c, tuple(_CONSTRAINT_DEFAULTS))
-            merged = dict(_CONSTRAINT_DEFAULTS)
-            merged.update({k: _number(f"constraints.{k}", v) for k, v in c.items()})
-            kw["constraints"] = merged
+            kw["constraints"] = Constraints.from_dict(data["constraints"])
         if "controllers" in data:
-            kw["controllers"] = _controllers(data["controllers"])
+            kw["controllers"] = data["controllers"]
         return cls(**kw)
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> Scenario:
-        """Read a scenario file."""
-        return cls.from_dict(_read_toml(path))
+    def from_toml(cls, path) -> Scenario:
+        """Read a scenario file.
+
+        Parameters
+        ----------
+        path : str or Path
+        """
+        return cls.from_dict(read_toml(path))
 
     def replace(self, **changes) -> Scenario:
-        """A copy with some fields changed (validated)."""
+        """A copy with some fields changed (validated).
+
+        Parameters
+        ----------
+        **changes
+            Field = value.
+        """
+        names = {f.name for f in dataclasses.fields(self)}
+        for k in changes:
+            if k not in names:
+                raise ParameterError(k, changes[k], "a Scenario field: " + ", ".join(sorted(names)))
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """The scenario in the TOML layout, JSON-ready."""
+        """The scenario in the TOML layout, JSON-ready (``from_dict`` reads it back)."""
         return {
-            "vehicle": self.vehicle.to_dict(),
-            "road": {"class": self.road_class, "seed": int(self.seed)},
+            "vehicle": {"kind": self.vehicle.kind, **self.vehicle.to_dict()},
+            "road": {"class": self.road_class, "seed": int(self.seed),
+                     "coherence": self.coherence},
             "motion": self.motion.to_dict(),
             "simulation": {"duration": self.duration, "fs": self.fs, "delay": self.delay},
-            "constraints": dict(self.constraints),
+            "constraints": self.constraints.to_dict(),
             "controllers": {"methods": list(self.controllers["methods"]),
                             "band": self.controllers["band"]},
         }
 
+    def label(self) -> str:
+        """The scenario in words, for messages and reports."""
+        car = {"half": "half car", "quarter": "quarter car", "full": "full car"}[
+            self.vehicle.kind]
+        defaults = type(self.vehicle)() == self.vehicle
+        car = ("Table 1 " if defaults and self.vehicle.kind == "half" else
+               "default " if defaults else "custom ") + car
+        return (f"class {self.road_class} road (seed {self.seed}), {car}, "
+                f"{describe_motion(self.motion)}, {self.duration:g} s at {self.fs:g} Hz, "
+                f"{self.delay} rear delay")
+
     # -- building the pieces ------------------------------------------------------------------
+    @property
+    def road(self) -> ISORoad:
+        """The ISO 8608 road of the scenario."""
+        return ISORoad(self.road_class, coherence=self.coherence)
+
+    def model(self, *, actuators: bool = False, road_input: str = "displacement"):
+        """The vehicle's StateSpace.
+
+        Parameters
+        ----------
+        actuators : bool
+        road_input : {"displacement", "velocity"}
+        """
+        return vehicle_model(self.vehicle, actuators=actuators, road_input=road_input)
+
     def time_grid(self) -> np.ndarray:
-        """Evenly spaced times 0 … duration at fs, s."""
+        """Evenly spaced times 0 … duration at fs, s (refused when it would not fit in
+        memory)."""
         n = int(round(self.duration * self.fs))
+        check_memory("simulation.duration × simulation.fs", 8.0 * 40 * (n + 1),
+                     "a shorter duration or a lower rate")
         return np.arange(n + 1) / self.fs
+
+    def random_inputs(self, seed: int | None = None) -> RandomInputs:
+        """The scenario's random road inputs (its road, motion, geometry, delay and seed).
+
+        Parameters
+        ----------
+        seed : int, optional
+            Another seed.
+        """
+        return RandomInputs(self.road, self.motion, self.vehicle, delay=self.delay,
+                            seed=self.seed if seed is None else seed)
 
     def road_profile(self, n_realisations: int = 1, seed: int | None = None,
                      first: int = 0) -> RoadProfile:
-        """The scenario's road, long enough for both wheels over the whole duration.
+        """The scenario's road, long enough for every wheel over the whole duration.
 
-        ``n_realisations`` and ``first`` select realisations first … first + K − 1 of the seed.
+        Parameters
+        ----------
+        n_realisations : int
+        seed : int, optional
+        first : int
         """
-        x_end = float(self.motion.s(self.duration)) + 1.0
-        return RoadProfile.iso8608(self.road_class, x_end,
-                                   seed=self.seed if seed is None else seed,
-                                   x_start=-(self.vehicle.wheelbase + 2.2),
-                                   n_realisations=n_realisations, first=first)
+        return self.random_inputs(seed).profile(self.duration, n_realisations=n_realisations,
+                                                first=first)
 
     def wheel_inputs(self, profile: RoadProfile | None = None) -> WheelInputs:
-        """Front and rear inputs of the scenario."""
+        """The wheel inputs of the scenario (its first realisation, or ``profile``).
+
+        Parameters
+        ----------
+        profile : RoadProfile, optional
+        """
         profile = self.road_profile() if profile is None else profile
-        return WheelInputs(profile, self.motion, self.vehicle.wheelbase, self.delay)
+        return WheelInputs(profile, self.motion, self.vehicle, self.delay)
+
+    def check(self, profile: RoadProfile | None = None) -> TimeDomainCheck:
+        """The time-domain check of a design on this scenario (its road realisation, car,
+        motion and delay).
+
+        Parameters
+        ----------
+        profile : RoadProfile, optional
+        """
+        return TimeDomainCheck(self.wheel_inputs(profile), self.time_grid(), self.label())
 
 
-def _controllers(c: dict) -> dict:
+def _controllers(c) -> dict:
     _check_keys("controllers", c, ("methods", "band"))
     methods = c.get("methods", list(CONTROLLER_METHODS))
     if not isinstance(methods, list) or not methods:
         raise ConfigError("controllers.methods", methods, "a non-empty list")
+    seen = set()
     for m in methods:
         if m not in CONTROLLER_METHODS:
             raise ConfigError("controllers.methods", m, "one of " + ", ".join(CONTROLLER_METHODS))
+        if m in seen:
+            raise ConfigError("controllers.methods", m, "each method once")
+        seen.add(m)
     band = c.get("band", "auto")
     if band != "auto":
-        ok = (isinstance(band, list) and len(band) == 2
+        ok = (isinstance(band, list | tuple) and len(band) == 2
               and all(isinstance(b, int | float) and not isinstance(b, bool) for b in band)
-              and 0 < band[0] < band[1])
+              and all(math.isfinite(b) for b in band) and 0 < band[0] < band[1] <= 50.0)
         if not ok:
-            raise ConfigError("controllers.band", band, "'auto' or [f1, f2] with 0 < f1 < f2 Hz")
+            raise ConfigError("controllers.band", band,
+                              "'auto' or [f1, f2] with 0 < f1 < f2 <= 50 Hz")
         band = [float(band[0]), float(band[1])]
     return {"methods": list(methods), "band": band}

@@ -1,19 +1,31 @@
-"""Non-stationary statistics of the response: pseudo-excitation (PEM), covariance propagation
-and Monte Carlo (REFERENCE.md §4; paper Fig. 9).
+"""Non-stationary statistics of the response (layer 5): pseudo-excitation (PEM), covariance
+propagation and Monte Carlo (REFERENCE.md §4; paper Fig. 9). One argument order throughout:
+``(sys, road, motion, timepts, *, options)``.
 
-* :func:`pem` — for each spatial frequency n the vehicle is driven by the deterministic
-  pseudo-inputs ``q̃_f = sqrt(G(n))·e^{i2πn·s(t)}`` and ``q̃_r = q̃_f·c(n)`` (c = e^{−i2πnL} for
-  the exact delay, the Padé factor (1 − iπnL)/(1 + iπnL) for Eq. 14), and
-  ``E[y²(t)] = ∫ |ỹ(n, t)|² dn``. Exact for any speed history, including a start from rest.
-  ``|ỹ(n, t)|²`` read at f = n·v(t) is the evolutionary PSD.
-* :func:`covariance` — the paper's own model: the filtered-white-noise road (Eq. 2) with the
-  Padé rear wheel (Eq. 14) as a road subsystem interconnected with the half-car, and
-  ``P_{k+1} = Φ·P_k·Φᵀ + Q_d`` with Φ, Q_d from Van Loan's block exponential per step.
-* :func:`monte_carlo` — the ensemble RMS of simulated realisations with confidence bands.
+* :func:`pem` — for each spatial frequency n and each column c of the tracks' coherence
+  factor L(n) (one column for one track), every wheel i of track j(i), d_i behind the front
+  axle, is driven by the deterministic pseudo-input
+  ``q̃_i = sqrt(G(n))·L_{j(i),c}(n)·r_i(n)·e^{i2πn·s(t)}`` with r_i = e^{−i2πn·d_i} (exact delay)
+  or the Padé factor (1 − iπnd_i)/(1 + iπnd_i) (Eq. 14), and
+  ``E[y²(t)] = ∫ Σ_c |ỹ_c(n, t)|² dn``. ``|ỹ|²`` read at f = n·v(t) is the evolutionary PSD.
+* :func:`covariance` — the filtered-white-noise road (Eq. 2) with Padé rear wheels (Eq. 14)
+  as a road subsystem interconnected with the vehicle, and ``P_{k+1} = Φ·P_k·Φᵀ + Q_d`` with
+  Φ, Q_d from Van Loan's block exponential per step.
+* :func:`monte_carlo` — the ensemble RMS of simulated realisations with χ² confidence bands.
 
-Integration of the pseudo-excitation (PTIM-GL3, product form, per mode): with A = VΛV⁻¹,
-each modal coordinate obeys ż = λz + β·m(t)·e^{iθ(t)}, θ = 2πn·s(t). Over a step the phase is
-split into its secant part ω̄·τ, integrated exactly against e^{λ(Δt−τ)}, and a smooth remainder
+**The start.** Every method starts in the *steady state of the speed at the first time*:
+the pseudo-responses in their steady harmonic state at v(t0), with the phase e^{i2πn·s(t0)}
+of where the car stands; covariance in the stationary state at v(t0); Monte Carlo from rest
+on its road (v(t0) = 0) — so at constant speed every method gives the stationary RMS from any
+t0, and a start from rest has no spurious transient. Under acceleration from v(t0) > 0 this
+is an *assumption* (the car drove at v(t0) before t0), not the state of one particular speed
+history; past the slowest mode's decay (a few seconds) it is forgotten. From rest (v0 = 0)
+the start is exact: the car stands on the road.
+
+Integration of the pseudo-excitation (PTIM-GL3, product form, per mode,
+:func:`harmonic_modal_response`): with A = VΛV⁻¹ each modal coordinate obeys
+ż = λz + β·m(t)·e^{iθ(t)}, θ = 2πn·s(t). Over a step the phase is split into its secant part
+ω̄·τ, integrated exactly against e^{λ(Δt−τ)}, and a smooth remainder
 g(τ) = m·e^{i(θ − θ_k − ω̄τ)} read at the three Gauss points and integrated exactly through its
 quadratic interpolant (φ-functions). The homogeneous part is exact, so the step is limited only
 by how fast the speed changes (remainder phase ≤ 2πn·|a|·Δt²/8), not by the oscillation.
@@ -23,30 +35,47 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import control
 import numpy as np
 import scipy.optimize
+import scipy.signal
 import scipy.stats
 
 from . import ptim
-from .errors import ParameterError, SimulationError, check_choice, check_positive
+from .checks import (
+    check_choice,
+    check_finite_array,
+    check_int,
+    check_memory,
+    check_positive,
+    check_real,
+)
+from .errors import ParameterError, ParameterTypeError, SimulationError
+from .excitation import RandomInputs, road_subsystem
 from .motion import SpeedProfile
-from .road import N0, N_C, class_value, filter_gain
-from .vehicle import HalfCar
+from .response import frequency_response
+from .road import FilteredNoiseRoad, as_road
+from .vehicles import Wheels, wheels_of
 
 __all__ = [
     "RMSResult",
     "EvolutionarySpectrum",
     "frequency_grid",
+    "harmonic_modal_response",
     "pem",
     "stationary_rms",
-    "road_subsystem",
+    "stationary_psd",
     "covariance",
     "monte_carlo",
+    "weighted_system",
+    "weighted_rms",
+    "comfort_value",
+    "chi2_band",
 ]
 
-_SPECTRA = ("iso", "filtered")
+Delay = Literal["exact", "pade"]
 
 
 # -- results ------------------------------------------------------------------------------------
@@ -55,8 +84,27 @@ _SPECTRA = ("iso", "filtered")
 class EvolutionarySpectrum:
     """Evolutionary spectrum of the outputs from PEM.
 
-    ``density[name][i, k]`` is |ỹ(n_i, t_k)|²: the contribution to E[y²(t_k)] per unit spatial
-    frequency (units of y² per cycle/m). :meth:`psd` maps it to temporal frequency.
+    ``density[name][i, k]`` is Σ_c |ỹ_c(n_i, t_k)|²: the contribution to E[y²(t_k)] per unit
+    spatial frequency (units of y² per cycle/m). :meth:`psd` maps it to temporal frequency.
+
+    Attributes
+    ----------
+    n, weights : ndarray
+        Spatial frequencies (cycles/m) and quadrature weights.
+    t, speed : ndarray
+        Times (s) and speeds (m/s).
+    density : dict
+        Output name → (len n, len t) array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = pem(rb.half_car_model(), "C", rb.ConstantSpeed(20.0), np.linspace(0, 1, 11),
+    ...         outputs=["z_c_ddot"])
+    >>> S = r.epsd.psd("z_c_ddot", np.arange(0.1, 30.0, 0.01))
+    >>> bool(abs(np.trapezoid(S[:, -1], dx=0.01) / r.rms["z_c_ddot"][-1] ** 2 - 1) < 0.01)
+    True
     """
 
     n: np.ndarray
@@ -66,21 +114,46 @@ class EvolutionarySpectrum:
     density: dict
 
     def variance(self, name: str) -> np.ndarray:
-        """E[y²(t)] = ∫ |ỹ|² dn (the quadrature used by :func:`pem`)."""
-        return self.weights @ self.density[name]
+        """E[y²(t)] = ∫ |ỹ|² dn (the quadrature used by :func:`pem`).
+
+        Parameters
+        ----------
+        name : str
+            Output name.
+        """
+        return self.weights @ self._get(name)
+
+    def _get(self, name):
+        if name not in self.density:
+            raise ParameterError("output", name, "an output of the spectrum: "
+                                 + ", ".join(self.density))
+        return self.density[name]
 
     def psd(self, name: str, f) -> np.ndarray:
-        """One-sided evolutionary PSD S_y(f, t) = |ỹ(f/v, t)|²/v(t) on a frequency grid (Hz).
+        """One-sided evolutionary PSD S_y(f, t) = |ỹ(f/v, t)|²/v(t) on a frequency grid.
 
-        Returns (len f, len t); zero where v = 0 (all power then sits at f = 0) and where
-        f/v lies outside the spatial band.
+        Parameters
+        ----------
+        name : str
+            Output name.
+        f : array_like
+            Frequencies, Hz.
+
+        Returns
+        -------
+        ndarray (len f, len t)
+            Zero where v = 0 (all power then sits at f = 0) and where f/v lies outside the
+            spatial band.
         """
         f = np.asarray(f, dtype=float)
+        dens = self._get(name)
         out = np.zeros((f.size, self.t.size))
-        dens = self.density[name]
+        logn = np.log(self.n)
         for k, v in enumerate(self.speed):
-            if v > 0:
-                out[:, k] = np.interp(f / v, self.n, dens[:, k], left=0.0, right=0.0) / v
+            if v > 0:  # interpolate in log n, where the grid is (nearly) uniform
+                nk = f / v
+                inside = (nk >= self.n[0]) & (nk <= self.n[-1])
+                out[inside, k] = np.interp(np.log(nk[inside]), logn, dens[:, k]) / v
         return out
 
 
@@ -94,13 +167,24 @@ class RMSResult:
         Times (s) and speed (m/s).
     rms : dict
         Output name → RMS(t).
-    method, delay : str
+    method : str
+        "pem", "covariance" or "montecarlo".
+    delay : str
+        Rear-wheel model.
     lower, upper : dict
         Confidence band of the RMS (Monte Carlo only).
     epsd : EvolutionarySpectrum, optional
         PEM only.
     info : dict
         Method details (grid, convergence estimate, runs, confidence …).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = pem(rb.quarter_car_model(), "B", rb.ConstantSpeed(20.0), np.linspace(0, 1, 5))
+    >>> sorted(r.to_dict()["rms"])
+    ['defl', 'tire', 'z_s_ddot']
     """
 
     t: np.ndarray
@@ -114,33 +198,55 @@ class RMSResult:
     info: dict = field(default_factory=dict)
 
     def to_dict(self, max_points: int = 200) -> dict:
-        """JSON-ready: the RMS on at most ``max_points`` evenly chosen time points."""
+        """JSON-ready: the RMS on at most ``max_points`` evenly chosen time points.
+
+        Parameters
+        ----------
+        max_points : int
+        """
         idx = np.unique(np.linspace(0, self.t.size - 1, min(max_points, self.t.size))
                         .round().astype(int))
-        d = {"t": self.t[idx].tolist(), "speed": self.speed[idx].tolist(),
+        d = {"method": self.method, "delay": self.delay, "t": self.t[idx].tolist(),
+             "speed": self.speed[idx].tolist(),
              "rms": {k: v[idx].tolist() for k, v in self.rms.items()}}
         if self.lower:
             d["lower"] = {k: v[idx].tolist() for k, v in self.lower.items()}
             d["upper"] = {k: v[idx].tolist() for k, v in self.upper.items()}
         return d
 
+    def plot(self, outputs=None, x: str = "time", ax=None):
+        """RMS against time or speed (one panel per output), with the band if any.
 
-# -- spectra and the spatial frequency grid -----------------------------------------------------
+        Parameters
+        ----------
+        outputs : list of str, optional
+        x : {"time", "speed"}
+        ax : sequence of matplotlib Axes, optional
 
-def _spectrum(kind: str, road_class: str, gain: str, n_c: float):
-    check_choice("spectrum", kind, _SPECTRA)
-    G0 = class_value(road_class)
-    if kind == "iso":
-        return lambda n: G0 * (n / N0) ** -2.0
-    scale = 1.0 if check_choice("gain", gain, ("iso", "paper")) == "iso" else 1.0 / math.pi
-    return lambda n: scale * G0 * N0**2 / (n * n + n_c * n_c)
+        Returns
+        -------
+        list of matplotlib Axes
+        """
+        import matplotlib.pyplot as plt
+
+        check_choice("x", x, ("time", "speed"))
+        names = list(self.rms) if outputs is None else list(outputs)
+        if ax is None:
+            _, ax = plt.subplots(len(names), 1, figsize=(7, 2.6 * len(names)), squeeze=False,
+                                 constrained_layout=True)
+            ax = ax[:, 0]
+        xs = self.t if x == "time" else self.speed
+        for a, k in zip(ax, names, strict=True):
+            a.plot(xs, self.rms[k], lw=1.4, label=f"{self.method} ({self.delay})")
+            if k in self.lower:
+                a.fill_between(xs, self.lower[k], self.upper[k], alpha=0.25, lw=0)
+            a.set(xlabel="time t (s)" if x == "time" else "speed v (m/s)", ylabel=f"RMS {k}")
+            a.grid(True, alpha=0.3)
+        ax[0].legend(fontsize=8)
+        return list(ax)
 
 
-def _default_band(kind: str):
-    # "filtered": wide enough that a start from rest keeps its high spatial frequencies (at
-    # 0.01 s the wheel hop sits at n ≈ 400 cycles/m)
-    return (0.011, 11.0) if kind == "iso" else (1e-4, 2e4)
-
+# -- the spatial frequency grid -------------------------------------------------------------
 
 def _grid_steps(n_lo: float, n_hi: float, kappa: float, h_max: float) -> float:
     """Number of steps of the grid with spacing min(κ·n, h_max) over [n_lo, n_hi]."""
@@ -156,15 +262,29 @@ def frequency_grid(n_lo: float, n_hi: float, n_freq: int, h_max: float = math.in
     so that the grid has ``n_freq`` points (odd; Simpson's rule in the mapped variable
     u = ∫ dn/h).
 
+    Parameters
+    ----------
+    n_lo, n_hi : float
+        Band, cycles/m.
+    n_freq : int
+        Number of points (made odd).
+    h_max : float
+        Largest spacing, cycles/m.
+
     Returns
     -------
     n, weights : ndarray
     kappa : float
         The relative step achieved.
+
+    Examples
+    --------
+    >>> n, w, kappa = frequency_grid(0.011, 11.0, 401)
+    >>> round(float(w.sum()), 9)
+    10.989
     """
-    if not (isinstance(n_freq, int | np.integer) and n_freq >= 5):
-        raise ParameterError("n_freq", n_freq, "an integer >= 5")
-    n_freq = int(n_freq) | 1  # odd for Simpson
+    n_freq = check_int("n_freq", n_freq, minimum=5)
+    n_freq = n_freq | 1  # odd for Simpson
     steps = n_freq - 1
     kappa_max = 2.0
     if _grid_steps(n_lo, n_hi, kappa_max, h_max) > steps:
@@ -185,10 +305,11 @@ def frequency_grid(n_lo: float, n_hi: float, n_freq: int, h_max: float = math.in
     return n, simpson * du / 3.0 * h, kappa
 
 
-def _required_kappa(sys) -> float:
+def _required_kappa(A) -> float:
     """Four points per modal half-power bandwidth (2ζ in log frequency)."""
-    lam = np.linalg.eigvals(np.asarray(sys.A))
-    lam = lam[np.abs(lam) > 0]
+    lam = np.linalg.eigvals(np.asarray(A))
+    scale = max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)
+    lam = lam[np.abs(lam) > 1e-9 * scale]
     zeta = np.clip(-lam.real / np.abs(lam), 0.01, 1.0)
     return float(np.min(zeta)) / 2.0
 
@@ -202,7 +323,7 @@ def _phi3(z):
     which loses at most about two digits to cancellation there.
     """
     z = np.asarray(z, dtype=complex)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         out = (np.expm1(z) - z - 0.5 * z * z) / (z * z * z)
     small = np.abs(z) < 0.2
     if small.any():
@@ -216,13 +337,16 @@ def _phi3(z):
 
 # -- the pseudo-excitation method ---------------------------------------------------------------
 
-def _road_columns(sys):
-    names = list(sys.input_labels)
-    if "q_f" in names and "q_r" in names:
-        return names.index("q_f"), names.index("q_r"), "displacement"
-    if "q_f_dot" in names and "q_r_dot" in names:
-        return names.index("q_f_dot"), names.index("q_r_dot"), "velocity"
-    raise ParameterError("sys.inputs", names, "a system with inputs q_f, q_r or q_f_dot, q_r_dot")
+def _check_times(motion, timepts):
+    if not isinstance(motion, SpeedProfile):
+        raise ParameterTypeError("motion", motion, "a ridebands SpeedProfile")
+    t = check_finite_array("timepts", timepts)
+    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or t[0] < 0:
+        raise SimulationError("timepts", "grid", "increasing times >= 0 s, at least two")
+    if float(motion.s(t[-1]) - motion.s(t[0])) <= 0:
+        raise ParameterError("motion", repr(motion), "a speed history that moves within "
+                             "the times asked for")
+    return t
 
 
 def _output_rows(sys, outputs):
@@ -234,54 +358,175 @@ def _output_rows(sys, outputs):
     return names, [labels.index(n) for n in names]
 
 
-def _check_motion(motion, t):
-    if not isinstance(motion, SpeedProfile):
-        raise ParameterError("motion", motion, "a ridebands SpeedProfile")
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
-        raise SimulationError("t", "grid", "increasing times, at least two")
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    if np.max(np.abs(np.diff(t) - dt)) > 1e-9 * max(1.0, t[-1]):
-        raise SimulationError("t", "uneven", "evenly spaced times")
-    if float(motion.s(t[-1]) - motion.s(t[0])) <= 0:
-        raise ParameterError("motion", repr(motion), "a speed history that moves within t")
-    return t, dt
+def _road_columns(sys, wheels: Wheels):
+    """Input columns of the wheels and the kind of road input the system takes."""
+    names = list(sys.input_labels)
+    for kind in ("displacement", "velocity"):
+        want = wheels.inputs(kind)
+        if all(w in names for w in want):
+            return [names.index(w) for w in want], kind
+    raise ParameterError("sys.inputs", names, "a system with the road inputs "
+                         + ", ".join(wheels.inputs("displacement")) + " (or their _dot "
+                         "velocities)")
 
 
-def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outputs=None,
-        delay: str = "exact", n_freq: int | None = None, wheelbase: float | None = None,
-        spectrum: str = "iso", band: tuple[float, float] | None = None, gain: str = "iso",
-        n_c: float = N_C, keep_spectrum: bool = True) -> RMSResult:
+def _rear_factor(n, d, delay):
+    if d == 0:
+        return np.ones_like(n, dtype=complex)
+    if delay == "exact":
+        return np.exp(-2j * np.pi * n * d)
+    return (1 - 1j * np.pi * n * d) / (1 + 1j * np.pi * n * d)
+
+
+def _directions(B, D, cols, kind, road, wheels, n, delay):
+    """Input and feedthrough directions (Cc, N, n) and (Cc, N, p) per coherence column."""
+    L = road.factor(n, wheels.tracks)  # (N, T, T)
+    amp = np.sqrt(road.psd(n))
+    tix = wheels.track_index
+    fac = [_rear_factor(n, d, delay) for d in wheels.lags]
+    T = L.shape[-1]
+    bdir = np.zeros((T, n.size, B.shape[0]), dtype=complex)
+    ddir = np.zeros((T, n.size, D.shape[0]), dtype=complex)
+    for c in range(T):
+        for i, col in enumerate(cols):
+            w = amp * L[:, tix[i], c] * fac[i]
+            bdir[c] += w[:, None] * B[:, col][None, :]
+            ddir[c] += w[:, None] * D[:, col][None, :]
+    if kind == "velocity":  # q̇ = i2πn·v·q: the factor i2πn here, v(t) in the modulation
+        bdir *= (2j * np.pi * n)[None, :, None]
+        ddir *= (2j * np.pi * n)[None, :, None]
+    return bdir, ddir
+
+
+def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
+                            velocity: bool = False) -> np.ndarray:
+    """Modal responses to the harmonic inputs β_j·m(t)·e^{i2πn·s(t)} by the exact-phase GL3
+    integrator (module docstring), started in their steady state at v(t0).
+
+    Each modal coordinate obeys ż_j = λ_j·z_j + β_{j,n}·m(t)·e^{i2πn·s(t)} with m = v(t) for a
+    road-velocity input (``velocity=True``) and m = 1 for a height input. The start is the
+    frozen-speed steady state z_j(t0) = m(t0)·β/(i2πn·v(t0) − λ_j)·e^{i2πn·s(t0)} (for λ = 0
+    in velocity form its v → 0 limit β/(i2πn)).
+
+    Parameters
+    ----------
+    lam : ndarray (J,)
+        Eigenvalues, 1/s.
+    beta : ndarray (N, J)
+        Modal input of every frequency.
+    n : ndarray (N,)
+        Spatial frequencies, cycles/m.
+    motion : SpeedProfile
+    timepts : array_like (K + 1,)
+        Increasing times, s (uneven steps allowed).
+    velocity : bool
+        Road-velocity input (m = v(t)).
+
+    Returns
+    -------
+    ndarray (J, K + 1, N), complex
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> lam = np.array([-1.0 + 5.0j]); beta = np.array([[1.0 + 0j]]); n = np.array([0.1])
+    >>> z = harmonic_modal_response(lam, beta, n, rb.ConstantSpeed(10.0), [0.0, 0.5, 1.0])
+    >>> w = 2 * np.pi * 0.1 * 10.0
+    >>> steady = 1 / (1j * w - lam[0]) * np.exp(1j * w * 1.0)
+    >>> bool(abs(z[0, -1, 0] - steady) < 1e-12)
+    True
+    """
+    t = np.asarray(timepts, dtype=float)
+    lam = np.asarray(lam, dtype=complex)
+    beta = np.asarray(beta, dtype=complex)
+    n = np.asarray(n, dtype=float)
+    J, N, K = lam.size, n.size, t.size - 1
+    dts = np.diff(t)
+    uniform = np.max(np.abs(dts - dts[0])) <= 1e-12 * max(1.0, t[-1])
+    # distance along the step at the Gauss points, and its deviation from the secant
+    tg = t[:-1, None] + 0.5 * dts[:, None] * (1.0 + ptim.GL3_NODES)[None, :]  # (K, 3)
+    s = motion.s(t)
+    sg = motion.s(tg)
+    sig = 0.5 * (1.0 + ptim.GL3_NODES)
+    ds = s[1:] - s[:-1]
+    dev = sg - s[:-1, None] - sig[None, :] * ds[:, None]  # (K, 3)
+    mod = motion.v(tg) if velocity else np.ones_like(tg)
+    Vand = np.linalg.inv(np.vander(sig, 3, increasing=True))  # samples -> σ^j coefficients
+    z = np.empty((J, K + 1, N), dtype=complex)
+    v0 = float(motion.v(t[0]))
+    w0 = 2 * np.pi * n[:, None] * v0  # (N, 1)
+    den = 1j * w0 - lam[None, :]  # (N, J)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        start = (v0 if velocity else 1.0) * beta / den
+    if velocity:  # λ = 0: the v → 0 limit of v·β/(i2πnv)
+        zero = np.abs(lam) <= 1e-9 * max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)
+        start[:, zero] = beta[:, zero] / (2j * np.pi * n[:, None])
+    z[:, 0] = (start * np.exp(2j * np.pi * n * s[0])[:, None]).T
+    block = max(1, int(1.5e5 // (N * J)))  # cache-sized blocks of steps
+    for k0 in range(0, K, block):
+        k1 = min(K, k0 + block)
+        dt = dts[k0:k1, None]  # (b, 1)
+        wbar = 2 * np.pi * n[None, :] * (ds[k0:k1, None] / dt)  # (b, N) secant frequency
+        zz = (lam[:, None, None] - 1j * wbar[None]) * dt[None]  # (J, b, N)
+        g = mod[k0:k1, None, :] * np.exp(2j * np.pi * n[None, :, None] * dev[k0:k1, None, :])
+        c0, c1, c2 = np.einsum("ji,bni->jbn", Vand, g)  # g(σ) ≈ c0 + c1·σ + c2·σ²
+        # ∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ = c0φ1 + c1φ2 + 2c2φ3, written with φ3 alone
+        u = c0 * zz + c1
+        integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz)
+        theta1 = 2 * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]  # θ_{k+1}
+        z[:, k0 + 1:k1 + 1] = beta.T[:, None, :] * (dt * np.exp(1j * theta1))[None] * integ
+    if uniform:  # z_{k+1} = a_j·z_k + p_k, one C loop per mode
+        a = np.exp(lam * dts[0])
+        for j in range(J):
+            z[j] = scipy.signal.lfilter([1.0], [1.0, -a[j]], z[j], axis=0)
+    else:
+        a = np.exp(lam[:, None] * dts[None, :])  # (J, K)
+        for k in range(K):
+            z[:, k + 1] += a[:, k, None] * z[:, k]
+    return z
+
+
+def _setup(sys, road, wheels, outputs):
+    if not isinstance(sys, control.StateSpace) or not sys.isctime():
+        raise ParameterTypeError("sys", sys, "a continuous control.StateSpace")
+    road = as_road(road)
+    wheels = wheels_of(sys, wheels)
+    names, rows = _output_rows(sys, outputs)
+    cols, kind = _road_columns(sys, wheels)
+    return road, wheels, names, rows, cols, kind
+
+
+def pem(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs=None,
+        wheels=None, delay: Delay = "exact", n_freq: int | None = None,
+        keep_spectrum: bool = True) -> RMSResult:
     """Time-varying RMS and evolutionary spectrum by the pseudo-excitation method.
 
     Parameters
     ----------
     sys : control.StateSpace
-        Continuous system with road inputs ``q_f, q_r`` or ``q_f_dot, q_r_dot`` (any other
-        inputs, e.g. actuator forces of an open loop, are zero).
-    road_class : str
-        ISO 8608 class.
+        Continuous system with the road inputs of its wheels (``q_f, q_r`` … or their
+        ``_dot`` velocities; any other inputs, such as the actuator forces of an open loop,
+        are zero).
+    road : str, ISORoad or FilteredNoiseRoad
+        The road: a class letter means ``ISORoad(letter)`` (ISO 8608 line on 0.011–11
+        cycles/m); a :class:`ridebands.FilteredNoiseRoad` gives the spectrum of Eq. 2.
     motion : SpeedProfile
         Speed history (t = 0 at s = 0).
-    t : array_like
-        Evenly spaced output times, s; also the integration step (a 10 ms step is enough for
-        the paper's case to 1e-4, see docs/statistics.md).
+    timepts : array_like
+        Increasing output times, s; also the integration steps (a 10 ms step is enough for
+        the paper's case to 1e-4, docs/statistics.md). See the module docstring for what a
+        start at timepts[0] > 0 means.
     outputs : list of str, optional
         Outputs wanted (all by default).
+    wheels : Wheels, vehicle or float, optional
+        Geometry, for a system that does not carry it (``sys.wheels``).
     delay : {"exact", "pade"}
-        Rear-wheel model.
+        Model of the wheels behind the front axle.
     n_freq : int, optional
         Number of spatial frequencies (odd; see :func:`frequency_grid`). Too few to resolve
         the modes (4 points per half-power bandwidth) or the wheelbase ripple (8 per 1/L) is
         an error. Default: 401, or more where the system's damping needs it.
-    wheelbase : float, optional
-        L, m; Table 1's 2.8 m by default.
-    spectrum : {"iso", "filtered"}
-        ``"iso"``: G_d(n) of ISO 8608 on ``band`` (default 0.011–11 cycles/m, the band of
-        :class:`ridebands.RoadProfile`). ``"filtered"``: the spectrum of the Eq. 2 road,
-        G_d(n0)·n0²/(n² + n_c²) (× 1/π for ``gain="paper"``), on 1e-4–2e4 cycles/m.
-    band : (float, float), optional
-        Spatial band, cycles/m.
     keep_spectrum : bool
         Keep |ỹ(n, t)|² (the evolutionary spectrum) in the result.
 
@@ -290,29 +535,33 @@ def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outpu
     RMSResult
         With ``epsd`` and ``info["convergence"]``: the largest relative change of the RMS when
         every other frequency is dropped (an estimate of the grid error, pessimistic).
-    """
-    t, dt = _check_motion(motion, t)
-    check_choice("delay", delay, ("exact", "pade"))
-    L = HalfCar().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
-    G = _spectrum(spectrum, road_class, gain, n_c)
-    n_lo, n_hi = _default_band(spectrum) if band is None else band
-    n_lo, n_hi = check_positive("band[0]", n_lo), check_positive("band[1]", n_hi)
-    if n_hi <= n_lo:
-        raise ParameterError("band", band, "(n_lo, n_hi) with 0 < n_lo < n_hi cycles/m")
-    h_max = 1.0 / (8.0 * L) if delay == "exact" else math.inf
-    need = _required_kappa(sys)
-    if n_freq is None:
-        n_freq = max(401, (math.ceil(_grid_steps(n_lo, n_hi, need, h_max)) + 1) | 1)
-    n, w, kappa = frequency_grid(n_lo, n_hi, n_freq, h_max)
-    if kappa > need:
-        required = (math.ceil(_grid_steps(n_lo, n_hi, need, h_max)) + 1) | 1
-        raise ParameterError("n_freq", n_freq, f">= {required}"
-                             f" to resolve the modes (relative step <= {need:.3f}) and the "
-                             f"wheelbase ripple over {n_lo:g}-{n_hi:g} cycles/m")
-    names, rows = _output_rows(sys, outputs)
-    i_f, i_r, kind = _road_columns(sys)
 
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.HalfCar()
+    >>> t = np.linspace(0.0, 14.0, 141)
+    >>> r = pem(rb.half_car_model(car), "C", rb.ConstantAcceleration(2.0), t,
+    ...         outputs=["z_c_ddot"])
+    >>> bool(r.rms["z_c_ddot"][-1] > r.rms["z_c_ddot"][10])   # grows with speed
+    True
+    """
+    road, wheels, names, rows, cols, kind = _setup(sys, road, wheels, outputs)
+    t = _check_times(motion, timepts)
+    check_choice("delay", delay, ("exact", "pade"))
+    n_lo, n_hi = road.band
+    L = wheels.wheelbase
+    h_max = 1.0 / (8.0 * L) if (delay == "exact" and L > 0) else math.inf
     A = np.asarray(sys.A, dtype=float)
+    need = _required_kappa(A)
+    required = (math.ceil(_grid_steps(n_lo, n_hi, need, h_max)) + 1) | 1
+    n_freq = max(401, required) if n_freq is None else check_int("n_freq", n_freq, minimum=5)
+    n, w, kappa = frequency_grid(n_lo, n_hi, n_freq, h_max)
+    if kappa > need * (1 + 1e-9):
+        raise ParameterError("n_freq", n_freq, f">= {required} to resolve the modes (relative "
+                             f"step <= {need:.3f}) and the wheelbase ripple over "
+                             f"{n_lo:g}-{n_hi:g} cycles/m")
     B = np.asarray(sys.B, dtype=float)
     C = np.asarray(sys.C, dtype=float)[rows]
     D = np.asarray(sys.D, dtype=float)[rows]
@@ -320,58 +569,24 @@ def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outpu
     Vinv = np.linalg.inv(V)
     if np.linalg.norm((V * lam) @ Vinv - A) > 1e-9 * np.linalg.norm(A):
         raise ParameterError("sys.A", "defective", "a diagonalisable system matrix")
-    rear = np.exp(-2j * np.pi * n * L) if delay == "exact" else \
-        (1 - 1j * np.pi * n * L) / (1 + 1j * np.pi * n * L)
-    amp = np.sqrt(G(n))
-    # input direction per frequency: b(n) = sqrt(G)·[1, c(n)] on the road columns
-    bdir = (B[:, i_f][None, :] + B[:, i_r][None, :] * rear[:, None]) * amp[:, None]  # (N, n)
-    ddir = (D[:, i_f][None, :] + D[:, i_r][None, :] * rear[:, None]) * amp[:, None]  # (N, p)
-    if kind == "velocity":  # q̇ = i2πn·v·q: factor i2πn here, v(t) in the modulation m(t)
-        bdir = bdir * (2j * np.pi * n)[:, None]
-        ddir = ddir * (2j * np.pi * n)[:, None]
-    beta = bdir @ Vinv.T  # (N, J) modal input of each frequency
+    check_memory("pem", 16.0 * lam.size * n.size * t.size + 24.0 * len(names) * n.size * t.size,
+                 "ask for fewer times or outputs")
+    bdir, ddir = _directions(B, D, cols, kind, road, wheels, n, delay)
     CV = C @ V  # (p, J)
-
-    # distance along the step at the Gauss points, and its deviation from the secant
-    tg = ptim.gauss_times(t)  # (K, 3)
-    s = motion.s(t)
-    sg = motion.s(tg)
-    sig = 0.5 * (1.0 + ptim.GL3_NODES)
-    ds = s[1:] - s[:-1]
-    dev = sg - s[:-1, None] - sig[None, :] * ds[:, None]  # (K, 3)
-    mod = motion.v(tg) if kind == "velocity" else np.ones_like(tg)
-    Vand = np.linalg.inv(np.vander(sig, 3, increasing=True))  # samples -> σ^j coefficients
-    K = t.size - 1
-    J = lam.size
-    N = n.size
-    a = np.exp(lam * dt)
-    # modal coordinates z (J, K+1, N): initial steady harmonic state, then the particular terms
-    zk = np.empty((J, K + 1, N), dtype=complex)
-    v0 = float(motion.v(t[0]))
-    m0 = v0 if kind == "velocity" else 1.0
-    zk[:, 0] = (m0 * beta / (2j * np.pi * n[:, None] * v0 - lam[None, :])).T
-    block = max(1, int(1.5e5 // (N * J)))  # cache-sized blocks of steps
-    for k0 in range(0, K, block):
-        k1 = min(K, k0 + block)
-        wbar = 2 * np.pi * n[None, :] * (ds[k0:k1, None] / dt)  # (b, N) secant frequency
-        zz = (lam[:, None, None] - 1j * wbar[None]) * dt  # (J, b, N)
-        g = mod[k0:k1, None, :] * np.exp(2j * np.pi * n[None, :, None] * dev[k0:k1, None, :])
-        c0, c1, c2 = np.einsum("ji,bni->jbn", Vand, g)  # g(σ) ≈ c0 + c1·σ + c2·σ²
-        # ∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ = c0φ1 + c1φ2 + 2c2φ3, written with φ3 alone
-        u = c0 * zz + c1
-        integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz)
-        theta1 = 2 * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]  # θ_{k+1}
-        zk[:, k0 + 1:k1 + 1] = beta.T[:, None, :] * (dt * np.exp(1j * theta1))[None] * integ
-    for j in range(J):  # z_{k+1} = a_j·z_k + p_k
-        zk[j] = _lfilter(a[j], zk[j])
-    theta = 2 * np.pi * n[None, :] * s[:, None]  # (K+1, N)
+    theta = 2 * np.pi * n[None, :] * motion.s(t)[:, None]  # (K+1, N)
     m_grid = motion.v(t) if kind == "velocity" else np.ones_like(t)
-    y = np.einsum("jkn,pj->pnk", zk, CV, optimize=True)
-    if np.any(ddir != 0):  # direct feedthrough (tire loads in displacement form)
-        y += ddir.T[:, :, None] * (np.exp(1j * theta) * m_grid[:, None]).T[None]
-    dens = (y.real**2 + y.imag**2)  # (p, N, K+1)
+    dens = np.zeros((len(names), n.size, t.size))
+    for c in range(bdir.shape[0]):
+        beta = bdir[c] @ Vinv.T  # (N, J) modal input of each frequency
+        if not np.any(beta) and not np.any(ddir[c]):
+            continue
+        z = harmonic_modal_response(lam, beta, n, motion, t, velocity=kind == "velocity")
+        y = np.einsum("jkn,pj->pnk", z, CV, optimize=True)
+        if np.any(ddir[c] != 0):  # direct feedthrough (tire loads in displacement form)
+            y += ddir[c].T[:, :, None] * (np.exp(1j * theta) * m_grid[:, None]).T[None]
+        dens += y.real**2 + y.imag**2
     var = np.einsum("n,pnk->pk", w, dens)
-    w_half, _ = _half_weights(n, kappa, h_max)
+    w_half = _half_weights(n, kappa, h_max)
     var_half = np.einsum("n,pnk->pk", w_half, dens[:, ::2])
     scale = np.maximum(var.max(axis=1, keepdims=True), 1e-300)
     conv = float(np.max(np.abs(np.sqrt(var_half) - np.sqrt(var)) /
@@ -381,8 +596,9 @@ def pem(sys: control.StateSpace, road_class: str, motion: SpeedProfile, t, outpu
         if keep_spectrum else None
     return RMSResult(t, speed, {nm: np.sqrt(np.maximum(var[i], 0.0)) for i, nm in enumerate(names)},
                      "pem", delay, epsd=epsd,
-                     info={"n_freq": int(N), "band": [n_lo, n_hi], "spectrum": spectrum,
-                           "gain": gain, "relative_step": kappa, "convergence": conv})
+                     info={"n_freq": int(n.size), "band": [n_lo, n_hi], "road": road.to_dict(),
+                           "relative_step": kappa, "convergence": conv,
+                           "start": "steady state at the first speed"})
 
 
 def _half_weights(n, kappa, h_max):
@@ -393,69 +609,109 @@ def _half_weights(n, kappa, h_max):
     h = np.minimum(kappa * sub, h_max)
     u = np.concatenate([[0.0], np.cumsum(np.diff(sub) * 2.0 / (h[1:] + h[:-1]))])
     du = u[-1] / (m - 1)
-    if (m - 1) % 2 == 0:
-        c = np.ones(m)
-        c[1:-1:2], c[2:-1:2] = 4.0, 2.0
-        return c * du / 3.0 * h, sub
     c = np.ones(m)
+    if (m - 1) % 2 == 0:
+        c[1:-1:2], c[2:-1:2] = 4.0, 2.0
+        return c * du / 3.0 * h
     c[0] = c[-1] = 0.5
-    return c * du * h, sub
+    return c * du * h
 
 
-def _lfilter(a: complex, x: np.ndarray) -> np.ndarray:
-    """y_k = a·y_{k−1} + x_k along axis 0 (x_0 is the initial value)."""
-    import scipy.signal
+def stationary_psd(sys: control.StateSpace, road, v: float, f, *, outputs=None, wheels=None,
+                   delay: Delay = "exact") -> dict:
+    """One-sided stationary PSD of the outputs at constant speed v (units²/Hz):
+    ``S_y(f) = Σ_c |Σ_i H_i(j2πf)·r_i(f/v)·L_{j(i),c}(f/v)|²·G(f/v)/v`` on the road's band
+    (zero outside it), from python-control's frequency response.
 
-    return scipy.signal.lfilter([1.0], [1.0, -a], x, axis=0)
+    Parameters
+    ----------
+    sys : control.StateSpace
+    road : str, ISORoad or FilteredNoiseRoad
+    v : float
+        Speed, m/s (> 0).
+    f : array_like
+        Frequencies, Hz (> 0).
+    outputs : list of str, optional
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
 
+    Returns
+    -------
+    dict
+        Output name → PSD (len f).
 
-def stationary_rms(sys: control.StateSpace, road_class: str, v: float, outputs=None,
-                   delay: str = "exact", wheelbase: float | None = None,
-                   spectrum: str = "iso", band=None, gain: str = "iso", n_c: float = N_C,
-                   points: int = 200001) -> dict:
-    """Stationary RMS at constant speed from the frequency response (the reference for PEM).
-
-    ``E[y²] = ∫ |H_f(j2πnv) + H_r(j2πnv)·c(n)|²·G(n) dn`` evaluated with python-control's
-    ``frequency_response`` on a very fine logarithmic grid (trapezoid in log n).
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> f = np.linspace(0.1, 20.0, 2000)
+    >>> S = stationary_psd(rb.quarter_car_model(), "B", 20.0, f, outputs=["z_s_ddot"])
+    >>> ref = stationary_rms(rb.quarter_car_model(), "B", 20.0, outputs=["z_s_ddot"])
+    >>> bool(abs(np.trapezoid(S["z_s_ddot"], f) ** 0.5 / ref["z_s_ddot"] - 1) < 0.02)
+    True
     """
+    road, wheels, names, rows, cols, kind = _setup(sys, road, wheels, outputs)
     v = check_positive("v", v)
-    L = HalfCar().wheelbase if wheelbase is None else wheelbase
-    G = _spectrum(spectrum, road_class, gain, n_c)
-    n_lo, n_hi = _default_band(spectrum) if band is None else band
-    names, rows = _output_rows(sys, outputs)
-    i_f, i_r, kind = _road_columns(sys)
-    n = np.geomspace(n_lo, n_hi, points)
-    resp = control.frequency_response(sys, 2 * np.pi * n * v)
-    H = np.asarray(resp.complex)  # (p, m, len)
-    rear = np.exp(-2j * np.pi * n * L) if delay == "exact" else \
-        (1 - 1j * np.pi * n * L) / (1 + 1j * np.pi * n * L)
+    f = check_finite_array("f", f)
+    if np.any(f <= 0):
+        raise ParameterError("f", float(f.min()), "frequencies > 0 Hz")
+    n = f / v
+    H = np.moveaxis(frequency_response(sys, f), 0, -1)  # (p, m, len f)
     fac = (2j * np.pi * n * v) if kind == "velocity" else 1.0
+    Lf = road.factor(n, wheels.tracks)
+    tix = wheels.track_index
+    rear = [_rear_factor(n, d, delay) for d in wheels.lags]
+    inside = (n >= road.band[0]) & (n <= road.band[1])
     out = {}
     for name, r in zip(names, rows, strict=True):
-        Y = (H[r, i_f] + H[r, i_r] * rear) * fac
-        integrand = np.abs(Y) ** 2 * G(n) * n  # d(log n)
-        out[name] = float(np.sqrt(np.trapezoid(integrand, np.log(n))))
+        power = np.zeros(n.size)
+        for c in range(Lf.shape[-1]):
+            Y = sum(H[r, col] * rear[i] * Lf[:, tix[i], c] for i, col in enumerate(cols)) * fac
+            power += np.abs(Y) ** 2
+        out[name] = np.where(inside, power * road.psd(n) / v, 0.0)
     return out
 
 
-# -- covariance propagation of the paper's model ------------------------------------------------
+def stationary_rms(sys: control.StateSpace, road, v: float, *, outputs=None, wheels=None,
+                   delay: Delay = "exact", points: int = 200001) -> dict:
+    """Stationary RMS at constant speed from the frequency response (the reference for PEM).
 
-def road_subsystem(v: float, road_class: str = "C", wheelbase: float = 2.8, gain: str = "iso",
-                   n_c: float = N_C) -> control.StateSpace:
-    """Eq. 2 (front) and Eq. 14 (Padé rear) at a frozen speed as one StateSpace.
+    ``E[y²] = ∫ Σ_c |Σ_i H_i(j2πnv)·r_i(n)·L_{j(i),c}(n)|²·G(n) dn`` with python-control's
+    ``frequency_response`` on a very fine logarithmic grid (trapezoid in log n).
 
-    States ``q_f, q_r``; input ``w`` (unit-intensity white noise); outputs ``q_f, q_r``:
-    q̇_f = −α·q_f + K·w, q̇_r = −(2v/L)·q_r − q̇_f + (2v/L)·q_f, α = 2π·n_c·v.
+    Parameters
+    ----------
+    sys : control.StateSpace
+    road : str, ISORoad or FilteredNoiseRoad
+    v : float
+        Speed, m/s (> 0).
+    outputs : list of str, optional
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+    points : int
+        Frequencies of the grid.
+
+    Returns
+    -------
+    dict
+        Output name → RMS.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> ref = stationary_rms(rb.quarter_car_model(), "B", 20.0, outputs=["z_s_ddot"])
+    >>> round(ref["z_s_ddot"], 3)
+    0.537
     """
-    v = check_positive("v", v, allow_zero=True)
-    alpha = 2 * np.pi * n_c * v
-    K = float(filter_gain(v, road_class, gain))
-    r = 2 * v / wheelbase
-    A = np.array([[-alpha, 0.0], [alpha + r, -r]])
-    B = np.array([[K], [-K]])
-    return control.ss(A, B, np.eye(2), np.zeros((2, 1)), states=["q_f", "q_r"], inputs=["w"],
-                      outputs=["q_f", "q_r"], name="road")
+    road_, wheels_, names, _, _, _ = _setup(sys, road, wheels, outputs)
+    v = check_positive("v", v)
+    points = check_int("points", points, minimum=101)
+    n = np.geomspace(*road_.band, points)
+    S = stationary_psd(sys, road_, v, n * v, outputs=names, wheels=wheels_, delay=delay)
+    return {k: float(np.sqrt(np.trapezoid(S[k] * n * v, np.log(n)))) for k in names}
 
+
+# -- covariance propagation of the paper's model ------------------------------------------------
 
 def _van_loan(A, BBt, dt):
     """Φ = e^{AΔt} and Q_d = ∫ e^{Aτ}BBᵀe^{Aᵀτ}dτ from expm([[−A, BBᵀ], [0, Aᵀ]]Δt) (stacked)."""
@@ -469,33 +725,69 @@ def _van_loan(A, BBt, dt):
     return Phi, Phi @ E[..., :n, n:]
 
 
-def covariance(car: HalfCar | None, road_class: str, motion: SpeedProfile, t, outputs=None,
-               gain: str = "iso", n_c: float = N_C, sys: control.StateSpace | None = None
-               ) -> RMSResult:
-    """Exact RMS(t) of the paper's model by Lyapunov (covariance) propagation.
+def covariance(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs=None,
+               wheels=None) -> RMSResult:
+    """Exact RMS(t) of a vehicle on the filtered-noise road (Eq. 2) with Padé rear wheels
+    (Eq. 14), by Lyapunov (covariance) propagation.
 
-    The road subsystem (:func:`road_subsystem`) is interconnected with the half-car
-    (``sys``, displacement inputs q_f, q_r; :func:`ridebands.half_car_model` of ``car`` by
-    default) with ``control.interconnect``; per step the speed is frozen at the step midpoint
-    and Φ, Q_d come from Van Loan's block exponential — exact for that piecewise-constant speed,
-    second order in the speed change within a step. The start is the stationary state of the
-    road (in distance) with the vehicle at rest on it (equilibrium), or the stationary state
-    of the whole system when v(0) > 0.
+    The road subsystem (:func:`ridebands.road_subsystem`) is interconnected with ``sys``
+    (displacement inputs ``q_f, q_r`` …) by ``control.interconnect``; per step the speed is
+    frozen at the step midpoint and Φ, Q_d come from Van Loan's block exponential — exact for
+    that piecewise-constant speed, second order in the speed change within a step. The start:
+    at rest, the road states have their stationary law in distance and the vehicle stands on
+    them in equilibrium; with v(t0) > 0, the stationary state of the whole system.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Vehicle with road *height* inputs.
+    road : str or FilteredNoiseRoad
+        A class letter means ``FilteredNoiseRoad(letter)`` (the ISO gain). Two tracks are
+        mixed by the road's constant ``correlation``.
+    motion : SpeedProfile
+    timepts : array_like
+        Evenly spaced times, s (also the propagation step).
+    outputs : list of str, optional
+    wheels : Wheels, vehicle or float, optional
+        Geometry, for a system that does not carry it.
+
+    Returns
+    -------
+    RMSResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = covariance(rb.half_car_model(), "C", rb.ConstantSpeed(15.0),
+    ...                np.linspace(0.0, 1.0, 101), outputs=["z_c_ddot"])
+    >>> ref = stationary_rms(rb.half_car_model(), rb.FilteredNoiseRoad("C"), 15.0,
+    ...                      outputs=["z_c_ddot"], delay="pade")
+    >>> bool(abs(r.rms["z_c_ddot"][-1] / ref["z_c_ddot"] - 1) < 1e-3)
+    True
     """
-    from .vehicle import half_car_model
-
-    t, dt = _check_motion(motion, t)
-    car = HalfCar() if car is None else car
-    sys = half_car_model(car) if sys is None else sys
-    if not {"q_f", "q_r"} <= set(sys.input_labels):
-        raise ParameterError("sys.inputs", sys.input_labels, "displacement inputs q_f, q_r")
+    if isinstance(road, str):
+        road = FilteredNoiseRoad(road)
+    if not isinstance(road, FilteredNoiseRoad):
+        raise ParameterTypeError("road", road, "a class letter or a FilteredNoiseRoad: the "
+                                 "ISO 8608 power law has no finite shaping filter (use pem)")
+    if not isinstance(sys, control.StateSpace):
+        raise ParameterTypeError("sys", sys, "a continuous control.StateSpace")
+    wheels = wheels_of(sys, wheels)
+    t = _check_times(motion, timepts)
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    if np.max(np.abs(np.diff(t) - dt)) > 1e-9 * max(1.0, t[-1]):
+        raise SimulationError("timepts", "uneven", "evenly spaced times")
+    q_names = wheels.inputs("displacement")
+    if not set(q_names) <= set(sys.input_labels):
+        raise ParameterError("sys.inputs", list(sys.input_labels), "displacement inputs "
+                             + ", ".join(q_names))
     names, _ = _output_rows(sys, outputs)
-    L = car.wheelbase
+    w_names = road_subsystem(1.0, road, wheels).input_labels
 
     def closed(v):
-        road = road_subsystem(v, road_class, L, gain, n_c)
-        return control.interconnect([road, sys], inputs=["w"], outputs=names,
-                                    name="road+car", check_unused=False)
+        return control.interconnect([road_subsystem(v, road, wheels), sys], inputs=w_names,
+                                    outputs=names, name="road+vehicle", check_unused=False)
 
     base = closed(1.0)
     # the road part is linear in (v, sqrt(v)): A(v) = A0 + v·A1, B(v) = sqrt(v)·B1
@@ -507,8 +799,7 @@ def covariance(car: HalfCar | None, road_class: str, motion: SpeedProfile, t, ou
     As = A0[None] + vm[:, None, None] * A1[None]
     BBt = vm[:, None, None] * (B1 @ B1.T)[None]
     Phi, Qd = _van_loan(As, BBt, dt)
-    P = _initial_covariance(base, A0, A1, B1, float(motion.v(t[0])), road_class, L, gain, n_c,
-                            sys)
+    P = _initial_covariance(base, A0, A1, B1, float(motion.v(t[0])), road, wheels, sys)
     var = np.empty((len(names), t.size))
     var[:, 0] = np.einsum("pi,ij,pj->p", Cy, P, Cy)
     for k in range(t.size - 1):
@@ -517,85 +808,238 @@ def covariance(car: HalfCar | None, road_class: str, motion: SpeedProfile, t, ou
         var[:, k + 1] = np.einsum("pi,ij,pj->p", Cy, P, Cy)
     return RMSResult(t, motion.v(t), {nm: np.sqrt(np.maximum(var[i], 0.0))
                                       for i, nm in enumerate(names)},
-                     "covariance", "pade", info={"gain": gain, "states": base.state_labels})
+                     "covariance", "pade", info={"road": road.to_dict(),
+                                                 "states": list(base.state_labels)})
 
 
-def _initial_covariance(base, A0, A1, B1, v0, road_class, L, gain, n_c, sys):
+def _initial_covariance(base, A0, A1, B1, v0, road, wheels, sys):
     labels = list(base.state_labels)
     road_idx = [i for i, s in enumerate(labels) if s.startswith("road")]
     car_idx = [i for i, s in enumerate(labels) if not s.startswith("road")]
     if v0 > 0:  # stationary state of the whole system at the initial speed
-        A = A0 + v0 * A1
-        return control.lyap(A, v0 * B1 @ B1.T)
-    # at rest: the road states have their stationary law in distance (the v = 1 system), the car
-    # stands on the road in equilibrium
-    road1 = road_subsystem(1.0, road_class, L, gain, n_c)
+        return control.lyap(A0 + v0 * A1, v0 * B1 @ B1.T)
+    # at rest: the road states have their stationary law in distance (the v = 1 system), the
+    # vehicle stands on the road in equilibrium
+    road1 = road_subsystem(1.0, road, wheels)
     S = control.lyap(np.asarray(road1.A), np.asarray(road1.B) @ np.asarray(road1.B).T)
     Acar, Bcar = np.asarray(sys.A), np.asarray(sys.B)
-    cols = [list(sys.input_labels).index("q_f"), list(sys.input_labels).index("q_r")]
+    cols = [list(sys.input_labels).index(q) for q in wheels.inputs("displacement")]
     Tcar = -np.linalg.solve(Acar, Bcar[:, cols])
-    T = np.zeros((len(labels), 2))
-    T[road_idx, :] = np.eye(2)
+    T = np.zeros((len(labels), len(cols)))
+    T[road_idx, :] = np.eye(len(cols))
     T[car_idx, :] = Tcar
     return T @ S @ T.T
 
 
 # -- Monte Carlo --------------------------------------------------------------------------------
 
-def monte_carlo(sys: control.StateSpace, scenario, n_runs: int, seed: int | None = None,
-                outputs=None, confidence: float = 0.99, progress: bool = True,
-                method: str = "linear") -> RMSResult:
-    """Ensemble RMS(t) of ``n_runs`` ISO 8608 road realisations, with a confidence band.
-
-    Built on :func:`ridebands.simulate_ensemble` (batched PTIM). The band for the RMS comes
-    from the χ² law of the mean of y² over N Gaussian samples:
+def chi2_band(rms: dict, n_runs: int, confidence: float) -> tuple[dict, dict]:
+    """The χ² confidence band of an ensemble RMS from ``n_runs`` Gaussian samples per time:
     RMS·sqrt(N/χ²_{N, 1−α/2}) … RMS·sqrt(N/χ²_{N, α/2}).
-    """
-    from .simulate import simulate_ensemble
 
-    if not (isinstance(n_runs, int | np.integer) and n_runs >= 2):
-        raise ParameterError("n_runs", n_runs, "an integer >= 2")
-    if not 0 < confidence < 1:
+    Parameters
+    ----------
+    rms : dict
+        Output name → RMS(t).
+    n_runs : int
+    confidence : float
+        In (0, 1).
+
+    Returns
+    -------
+    lower, upper : dict
+
+    Examples
+    --------
+    >>> lo, hi = chi2_band({"y": 1.0}, 2000, 0.99)
+    >>> round(lo["y"], 3), round(hi["y"], 3)
+    (0.96, 1.043)
+    """
+    N = check_int("n_runs", n_runs, minimum=2)
+    c = check_real("confidence", confidence)
+    if not 0 < c < 1:
         raise ParameterError("confidence", confidence, "a probability in (0, 1)")
+    lo_q, hi_q = scipy.stats.chi2.ppf([(1 + c) / 2, (1 - c) / 2], N)
+    return ({k: v * math.sqrt(N / lo_q) for k, v in rms.items()},
+            {k: v * math.sqrt(N / hi_q) for k, v in rms.items()})
+
+
+def monte_carlo(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, n_runs: int,
+                seed: int = 0, wheels=None, delay: Delay = "exact", outputs=None,
+                confidence: float = 0.99, progress: bool = False,
+                method: Literal["linear", "gl3"] = "linear") -> RMSResult:
+    """Ensemble RMS(t) of ``n_runs`` ISO 8608 road realisations, with a χ² confidence band.
+
+    Built on :func:`ridebands.simulate_ensemble` (batched PTIM; each run starts at rest on its
+    road) and :func:`chi2_band`.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    road : str or ISORoad
+    motion : SpeedProfile
+    timepts : array_like
+        Evenly spaced times from 0, s.
+    n_runs : int
+        Realisations (>= 2).
+    seed : int
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+    outputs : list of str, optional
+    confidence : float
+        Of the band, in (0, 1).
+    progress : bool
+        Progress bar on stderr.
+    method : {"linear", "gl3"}
+
+    Returns
+    -------
+    RMSResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = monte_carlo(rb.half_car_model(), "C", rb.ConstantSpeed(20.0),
+    ...                 np.arange(0, 1.0, 1e-3), n_runs=20, outputs=["z_c_ddot"])
+    >>> bool(np.all(r.lower["z_c_ddot"] < r.rms["z_c_ddot"]))
+    True
+    """
+    from .simulation import simulate_ensemble
+
+    n_runs = check_int("n_runs", n_runs, minimum=2)
     names, _ = _output_rows(sys, outputs)
-    r = simulate_ensemble(sys, scenario, int(n_runs), outputs=names, seed=seed,
+    inputs = RandomInputs(as_road(road), motion, wheels_of(sys, wheels), delay=delay, seed=seed)
+    r = simulate_ensemble(sys, timepts, inputs, n_runs=n_runs, outputs=names,
                           progress=progress, method=method)
     ms = np.mean(r.outputs**2, axis=1)  # (p, T)
-    N = int(n_runs)
-    lo_q, hi_q = scipy.stats.chi2.ppf([(1 + confidence) / 2, (1 - confidence) / 2], N)
     t = np.asarray(r.time)
     rms = {nm: np.sqrt(ms[i]) for i, nm in enumerate(names)}
-    return RMSResult(t, scenario.motion.v(t), rms, "montecarlo", scenario.delay,
-                     lower={nm: rms[nm] * math.sqrt(N / lo_q) for nm in names},
-                     upper={nm: rms[nm] * math.sqrt(N / hi_q) for nm in names},
-                     info={"n_runs": N, "confidence": confidence,
-                           "seed": scenario.seed if seed is None else seed})
+    lower, upper = chi2_band(rms, n_runs, confidence)
+    return RMSResult(t, motion.v(t), rms, "montecarlo", delay, lower=lower, upper=upper,
+                     info={"n_runs": n_runs, "confidence": confidence, "seed": inputs.seed})
 
 
-def weighted_system(sys: control.StateSpace, output: str, weighting: str,
-                    factor: float = 1.0) -> control.StateSpace:
-    """``sys`` followed by the ISO 2631-1 weighting ``weighting`` on ``output``: a StateSpace
-    with the road inputs of ``sys`` and the single output ``"<output>_w"`` (× ``factor``)."""
+# -- ISO 2631-1 weighted statistics ---------------------------------------------------------------
+
+def weighted_system(sys: control.StateSpace, output: str, weighting: str, *,
+                    factor: float = 1.0, name: str | None = None) -> control.StateSpace:
+    """``sys`` followed by the ISO 2631-1 weighting on one output: a StateSpace with the road
+    inputs of ``sys`` (and the geometry it carries) and the single output ``"<output>_w"``
+    (× ``factor``, e.g. 0.40 m/rad for pitch on a seat).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    output : str
+        Output to weight.
+    weighting : {"Wk", "Wd", "We", "Wf"}
+    factor : float
+        Multiplying factor.
+    name : str, optional
+        Name of the weighted output (default ``"<output>_w"``).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> weighted_system(rb.half_car_model(), "z_c_ddot", "Wk").output_labels
+    ['z_c_ddot_w']
+    """
     from .comfort import weighting as iso_weighting
 
-    names, _ = _output_rows(sys, [output])
-    W = control.ss(iso_weighting(weighting) * factor)
-    W = control.ss(W.A, W.B, W.C, W.D, inputs=[output], outputs=[f"{output}_w"],
-                   name=f"{weighting}")
-    road = [n for n in sys.input_labels if n in ("q_f", "q_r", "q_f_dot", "q_r_dot")]
-    return control.interconnect([sys, W], inputs=road, outputs=[f"{output}_w"],
-                                name=f"{sys.name}_{weighting}", check_unused=False)
+    _output_rows(sys, [output])
+    out = name or f"{output}_w"
+    W = control.ss(iso_weighting(weighting) * check_real("factor", factor))
+    W = control.ss(W.A, W.B, W.C, W.D, inputs=[output], outputs=[out], name=weighting)
+    road = [n for n in sys.input_labels if n.startswith("q")]
+    ws = control.interconnect([sys, W], inputs=road, outputs=[out],
+                              name=f"{sys.name}_{weighting}", check_unused=False)
+    if getattr(sys, "wheels", None) is not None:
+        ws.wheels = sys.wheels
+    return ws
 
 
-def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road_class: str,
-                 motion: SpeedProfile, t, factor: float = 1.0, **pem_options) -> dict:
-    """Exact ISO-weighted RMS of ``output`` over a speed history, by PEM on the system with
+def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road,
+                 motion: SpeedProfile, timepts, *, factor: float = 1.0, wheels=None,
+                 delay: Delay = "exact", n_freq: int | None = None) -> dict:
+    """Exact ISO-weighted RMS of one output over a speed history, by PEM on the system with
     the weighting filter in series (no stationarity assumption).
 
-    Returns ``{"t", "rms_t"}`` (RMS(t) of the weighted signal) and ``"overall"``: the RMS
-    over the whole run, sqrt(mean_t E[a_w²(t)]) — the ensemble a_w of the manoeuvre.
+    Parameters
+    ----------
+    sys : control.StateSpace
+    output : str
+    weighting : {"Wk", "Wd", "We", "Wf"}
+    road : str, ISORoad or FilteredNoiseRoad
+    motion : SpeedProfile
+    timepts : array_like
+    factor : float
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+    n_freq : int, optional
+
+    Returns
+    -------
+    dict
+        ``"t"``, ``"rms_t"`` (RMS(t) of the weighted signal) and ``"overall"``: the RMS over
+        the whole run, sqrt(mean_t E[a_w²(t)]) — the ensemble a_w of the manoeuvre.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = weighted_rms(rb.half_car_model(), "z_c_ddot", "Wk", "C", rb.ConstantSpeed(20.0),
+    ...                  np.linspace(0.0, 1.0, 21))
+    >>> round(r["overall"], 3)
+    0.478
     """
-    ws = weighted_system(sys, output, weighting, factor)
-    r = pem(ws, road_class, motion, t, [f"{output}_w"], keep_spectrum=False, **pem_options)
+    ws = weighted_system(sys, output, weighting, factor=factor)
+    if wheels is not None:
+        ws.wheels = wheels_of(sys, wheels)
+    r = pem(ws, road, motion, timepts, outputs=[f"{output}_w"], keep_spectrum=False,
+            delay=delay, n_freq=n_freq)
     y = r.rms[f"{output}_w"]
     return {"t": r.t, "rms_t": y, "overall": float(np.sqrt(np.mean(y**2)))}
+
+
+def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, timepts, *,
+                  wheels=None, delay: Delay = "exact") -> dict:
+    """ISO 2631-1 point vibration total value a_v = sqrt(Σ k_i²·a_wi²) over a speed history,
+    every a_wi exact by PEM.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    axes : sequence of (output, weighting, factor)
+        E.g. ``[("z_c_ddot", "Wk", 1.0), ("phi_c_ddot", "We", 0.40)]``
+        (:func:`ridebands.comfort.seat_axes` gives a vehicle's).
+    road : str, ISORoad or FilteredNoiseRoad
+    motion : SpeedProfile
+    timepts : array_like
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+
+    Returns
+    -------
+    dict
+        ``"a_v"`` and, per axis output, its weighted RMS ``a_w`` (× factor) over the run.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> axes = [("z_c_ddot", "Wk", 1.0), ("phi_c_ddot", "We", 0.40)]
+    >>> r = comfort_value(rb.half_car_model(), axes, "C", rb.ConstantSpeed(20.0),
+    ...                   np.linspace(0.0, 1.0, 21))
+    >>> bool(r["a_v"] >= r["z_c_ddot"])
+    True
+    """
+    out = {}
+    total = 0.0
+    for output, wname, k in axes:
+        r = weighted_rms(sys, output, wname, road, motion, timepts, factor=k, wheels=wheels,
+                         delay=delay)
+        out[output] = r["overall"]
+        total += r["overall"] ** 2
+    out["a_v"] = math.sqrt(total)
+    return out

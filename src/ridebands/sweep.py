@@ -1,9 +1,15 @@
-"""Parameter sweeps: a scenario plus a ``[grid]`` table, every combination a case, run on a
-local process pool (default), threads, or a ``dask.distributed`` cluster, resumable.
+"""Parameter sweeps (layer 7): a scenario plus a ``[grid]`` table, every combination a case,
+run on a local process pool (default), threads, or a ``dask.distributed`` cluster, resumable.
 
 Each finished case is appended at once to ``results.csv`` as one complete line (a single
 ``write`` on a file opened for appending, then ``fsync``), so a killed sweep leaves every line
 whole; a trailing partial line, if the machine itself died mid-write, is dropped on resume.
+One sweep writes a folder at a time (an exclusive lock on ``results.csv.lock``, released by
+the operating system if the process dies). At most a few cases per worker are in flight, so a
+huge grid costs no memory up front; local workers exit when the sweep's process goes away.
+
+A case's ``band = "auto"`` means what it means everywhere: the tracked DFD band of that
+case's passive car (``ridebands.analyses.tracked_band``).
 """
 
 from __future__ import annotations
@@ -18,19 +24,19 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
-import tomllib
 from pathlib import Path
 
+import numpy as np
+
 from .errors import ConfigError, ParameterError
-from .files import prepare_out, write_text
+from .files import exclusive_lock, prepare_out, write_text
 from .scenario import CONTROLLER_METHODS, Scenario
+from .study import metric_keys
 
-__all__ = ["load_sweep", "expand", "run_case", "run_sweep", "read_results", "plot_heatmap"]
-
-_METRICS = ["a_w", "a_w_exact", "pitch_w", "vdv", "mtvv", "stroke_peak_f_m", "stroke_peak_r_m",
-            "tire_load_ratio_peak", "force_peak_n", "force_rms_n", "band_peak", "hinf"]
-_FIXED = ["case", "status", "wall_time_s", "error"]
+__all__ = ["load_sweep", "expand", "case_hash", "run_case", "run_sweep", "read_results",
+           "plot_heatmap"]
 
 
 def _set(d: dict, dotted: str, value) -> None:
@@ -40,13 +46,9 @@ def _set(d: dict, dotted: str, value) -> None:
 
 def load_sweep(path) -> tuple[dict, dict]:
     """Read a sweep file: (base scenario dict, grid {key: [values]}). Validates both."""
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("sweep", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError("sweep", str(path), f"valid TOML ({e})") from None
+    from .vehicles import read_toml
+
+    data = read_toml(Path(path))
     grid = data.pop("grid", None)
     if not isinstance(grid, dict) or not grid:
         raise ConfigError("grid", grid, "a non-empty [grid] table of key = [values]")
@@ -54,6 +56,15 @@ def load_sweep(path) -> tuple[dict, dict]:
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise ConfigError(f"grid.{key}", values, "a non-empty list of values")
+        seen = []
+        for v in values:
+            if any(v == w and type(v) is type(w) for w in seen):
+                raise ConfigError(f"grid.{key}", v, "each value once (a duplicate would run "
+                                  "the same case twice)")
+            seen.append(v)
+        if key == "vehicle.kind":
+            raise ConfigError("grid.vehicle.kind", values, "one vehicle kind per sweep (run a "
+                              "sweep per kind: their metrics differ)")
         if key == "controller":
             for v in values:
                 if v not in CONTROLLER_METHODS:
@@ -70,10 +81,17 @@ def load_sweep(path) -> tuple[dict, dict]:
     return data, grid
 
 
-def expand(base: dict, grid: dict) -> list[dict]:
-    """Every combination of the grid: a list of {key: value}, in a stable order."""
+def expand(base: dict, grid: dict):
+    """Every combination of the grid, {key: value} one at a time, in a stable order (an
+    iterator: a huge grid is never held in memory).
+
+    Parameters
+    ----------
+    base : dict
+    grid : dict
+    """
     keys = list(grid)
-    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values())]
+    return (dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values()))
 
 
 def case_hash(base: dict, params: dict) -> str:
@@ -83,13 +101,22 @@ def case_hash(base: dict, params: dict) -> str:
 
 def run_case(base: dict, params: dict) -> dict:
     """One case: the scenario with ``params`` applied; the study's metrics of its controller
-    (no figures). Failures are returned as a row with status "error", never raised."""
+    (no figures). Failures are returned as a row with status "error" (or "breaks limits"),
+    never raised.
+
+    Parameters
+    ----------
+    base : dict
+        The base scenario (parsed TOML).
+    params : dict
+        Grid key → value of this case.
+    """
     t0 = time.perf_counter()
     row = {"case": case_hash(base, params), **params}
     try:
         row.update(_metrics(base, params))
-        row["status"] = "ok"
-        row["error"] = ""
+        row.setdefault("status", "ok")
+        row.setdefault("error", "")
     except Exception as e:  # noqa: BLE001 - a failed case is a result, not a crash
         row["status"] = "error"
         row["error"] = f"{type(e).__name__}: {e}".replace("\n", " ")[:500]
@@ -98,12 +125,16 @@ def run_case(base: dict, params: dict) -> dict:
 
 
 def _metrics(base: dict, params: dict) -> dict:
-    import numpy as np
-
     from . import stochastic
-    from .simulate import simulate
+    from .analyses import tracked_band
+    from .comfort import seat_axes
+    from .errors import LimitViolation
+    from .simulation import simulate
     from .study import controller_metrics
-    from .vehicle import half_car_model
+    from .synthesis import ScheduledDesign, design, scheduled_response
+    from .synthesis.norms import band_peak, hinf_norm
+    from .synthesis.plants import performance_outputs, road_velocity_inputs
+    from .synthesis.verify import deflate_kinematic
 
     d = copy.deepcopy(base)
     controller = params.get("controller", "passive")
@@ -112,38 +143,58 @@ def _metrics(base: dict, params: dict) -> dict:
             _set(d, k, v)
     sc = Scenario.from_dict(d)
     car = sc.vehicle
-    passive = half_car_model(car, road_input="velocity")
-    band = tuple(sc.controllers["band"]) if sc.controllers["band"] != "auto" else (4.0, 7.0)
+    cfg = sc.controllers["band"]
+    band = tuple(cfg) if cfg != "auto" else tracked_band(sc)
+    passive = sc.model(road_input="velocity")
+    check = sc.check()
+    extra = {}
+    perf = performance_outputs(car)
     if controller == "passive":
-        from .synthesis.lmi import band_peak, hinf_norm
-
-        sys_, peak, hinf = passive, band_peak(passive, band)[0], hinf_norm(passive)
+        pd = deflate_kinematic(passive)
+        w = road_velocity_inputs(car)
+        sys_, peak, hinf = passive, band_peak(pd, band, inputs=w, outputs=perf[:1])[0], \
+            hinf_norm(pd, inputs=w, outputs=perf[:1])
+        dsg = None
     else:
-        from . import synthesis
-
-        design = synthesis.design(controller, sc, band)
-        sys_, peak, hinf = design.closed_loop, design.verified["band_peak"], \
-            design.verified["hinf"]
+        try:
+            dsg = design(controller, car, sc.constraints, band_hz=band, check=check,
+                         road=sc.road)
+        except LimitViolation as e:
+            if getattr(e, "design", None) is None:
+                raise
+            dsg = e.design
+            extra = {"status": "breaks limits", "error": str(e)[:500]}
+        sys_, peak, hinf = dsg.closed_loop, dsg.verified.get("band_peak"), \
+            dsg.verified.get("hinf")
     t = sc.time_grid()
-    r = simulate(sys_, sc.wheel_inputs(), t)
-    lab = list(r.output_labels)
-    y = {k: r.outputs[lab.index(k)] for k in lab}
-    y.setdefault("u_f", np.zeros(t.size))
-    y.setdefault("u_r", np.zeros(t.size))
-    t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))
-    aw = stochastic.weighted_rms(sys_, "z_c_ddot", "Wk", sc.road_class, sc.motion, t_rms,
-                                 delay=sc.delay, wheelbase=car.wheelbase)["overall"]
-    return controller_metrics(t, y, car, peak, hinf, aw)
+    if isinstance(dsg, ScheduledDesign):
+        y = scheduled_response(dsg, check.inputs, t)
+        exact = None
+    else:
+        r = simulate(sys_, t, check.inputs)
+        lab = list(r.output_labels)
+        y = {k: r.outputs[lab.index(k)] for k in lab}
+        t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))
+        exact = stochastic.comfort_value(sys_, seat_axes(car), sc.road, sc.motion, t_rms,
+                                         delay=sc.delay)
+    m = controller_metrics(t, y, car, band_peak_value=peak, hinf_value=hinf, exact=exact)
+    return {**m, **extra}
 
 
 # -- the results file -----------------------------------------------------------------------
 
-def _columns(grid: dict) -> list[str]:
-    return ["case", *grid.keys(), "status", "wall_time_s", *_METRICS, "error"]
+def _columns(base: dict, grid: dict) -> list[str]:
+    return ["case", *grid.keys(), "status", "wall_time_s", *metric_keys(
+        Scenario.from_dict(base).vehicle), "error"]
 
 
 def read_results(path) -> list[dict]:
-    """Rows of a results file; a trailing partial line (no newline) is ignored."""
+    """Rows of a results file; a trailing partial line (no newline) is ignored.
+
+    Parameters
+    ----------
+    path : str or Path
+    """
     p = Path(path)
     if not p.exists():
         return []
@@ -179,17 +230,29 @@ def _sweep_id(base: dict, grid: dict) -> str:
 _ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+def _watch_parent(parent: int) -> None:
+    """Worker initializer: exit when the sweep's process is gone (a SIGKILLed sweep leaves
+    no orphan workers running)."""
+    def watch():
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(1.0)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _executor(scheduler: str, workers: int | None):
     if scheduler == "processes":
         import concurrent.futures
         import multiprocessing
 
         # one BLAS thread per worker (as Dask's nanny does): N workers on N cores must not
-        # each start N BLAS threads. Spawned workers read this environment when they start;
-        # run_sweep restores it once every case is submitted (all workers started).
+        # each start N BLAS threads. Spawned workers read this environment when they start.
         os.environ.update({k: v for k, v in _ONE_THREAD.items() if k not in os.environ})
         return concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers or os.cpu_count(), mp_context=multiprocessing.get_context("spawn"))
+            max_workers=workers or os.cpu_count(), mp_context=multiprocessing.get_context("spawn"),
+            initializer=_watch_parent, initargs=(os.getpid(),))
     if scheduler == "threads":
         import concurrent.futures
 
@@ -209,75 +272,123 @@ def _executor(scheduler: str, workers: int | None):
     raise ParameterError("--scheduler", scheduler, "'processes', 'threads' or tcp://HOST:PORT")
 
 
-def run_sweep(path, out, scheduler: str = "processes", workers: int | None = None,
+def run_sweep(path, out, *, scheduler: str = "processes", workers: int | None = None,
               resume: bool = False, progress: bool = True) -> dict:
-    """Run (or resume) a sweep; returns counts and the results path."""
+    """Run (or resume) a sweep; returns the counts and the results path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep file (a scenario with a ``[grid]`` table).
+    out : str or Path
+        Output folder (``results.csv``, ``sweep.json``).
+    scheduler : str
+        "processes", "threads" or ``tcp://HOST:PORT`` of a Dask scheduler.
+    workers : int, optional
+        Local workers (default: one per core).
+    resume : bool
+        Skip the cases already in ``results.csv``.
+    progress : bool
+        Progress bar on stderr.
+
+    Returns
+    -------
+    dict
+        ``total``, ``skipped``, ``ok``, ``error``, ``results`` and, if interrupted,
+        ``interrupted`` and ``remaining``.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
     from tqdm import tqdm
 
+    from .checks import check_int
+
+    if workers is not None:
+        workers = check_int("--workers", workers, minimum=1)
     base, grid = load_sweep(path)
     out = prepare_out(out)
     results = out / "results.csv"
     meta = out / "sweep.json"
     sid = _sweep_id(base, grid)
-    columns = _columns(grid)
-    if results.exists() and results.stat().st_size > 0:
-        old = json.loads(meta.read_text()) if meta.exists() else {}
-        if not resume:
-            raise ParameterError("--out", str(out), "a folder without results, or --resume "
-                                 "(it holds results of " + ("this" if old.get("id") == sid
-                                                            else "a different") + " sweep)")
-        if old.get("id") != sid:
-            raise ParameterError("--out", str(out), "the folder of this sweep: it holds results "
-                                 "of a different sweep")
-        _repair(results)
-    else:
-        write_text(meta, json.dumps({"id": sid, "base": base, "grid": grid}, indent=2,
-                                    default=str))
-        write_text(results, ",".join(columns) + "\n")
-    done = {r["case"] for r in read_results(results)}
-    cases = [p for p in expand(base, grid) if case_hash(base, p) not in done]
-    fd = os.open(results, os.O_WRONLY | os.O_APPEND)
-    stop = {"flag": False}
-
-    def on_term(signum, frame):  # finish cleanly: no half line, pool shut down
-        stop["flag"] = True
-        raise KeyboardInterrupt
-
-    old_handler = signal.signal(signal.SIGTERM, on_term) if _main_thread() else None
-    counts = {"total": len(done) + len(cases), "skipped": len(done), "ok": 0, "error": 0}
-    bar = tqdm(total=len(cases), desc="sweep", unit="case", disable=not progress,
-               file=sys.stderr)
-    ex = None
-    try:
-        if cases:
+    columns = _columns(base, grid)
+    with exclusive_lock(out / "results.csv.lock", "another ridebands sweep"):
+        if results.exists() and results.stat().st_size > 0:
+            try:
+                old = json.loads(meta.read_text()) if meta.exists() else {}
+            except (OSError, ValueError):
+                old = {}
+            if not resume:
+                raise ParameterError("--out", str(out), "a folder without results, or --resume "
+                                     "(it holds results of " + ("this" if old.get("id") == sid
+                                                                else "a different") + " sweep)")
+            if old.get("id") != sid:
+                raise ParameterError("--out", str(out), "the folder of this sweep: it holds "
+                                     "results of a different sweep")
+            _repair(results)
+        else:
+            write_text(meta, json.dumps({"id": sid, "base": base, "grid": grid}, indent=2,
+                                        default=str))
+            write_text(results, ",".join(columns) + "\n")
+        done = {r["case"] for r in read_results(results)}
+        total = math.prod(len(v) for v in grid.values())
+        pending = (p for p in expand(base, grid) if case_hash(base, p) not in done)
+        counts = {"total": total, "skipped": len(done), "ok": 0, "error": 0,
+                  "breaks limits": 0}
+        fd = os.open(results, os.O_WRONLY | os.O_APPEND)
+        old_handler = signal.signal(signal.SIGTERM, _on_term) if _main_thread() else None
+        bar = tqdm(total=total - len(done), desc="sweep", unit="case", disable=not progress,
+                   file=sys.stderr)
+        ex = None
+        try:
             saved = {k: os.environ.get(k) for k in _ONE_THREAD}
             ex = _executor(scheduler, workers)
-            futures = [ex.submit(run_case, base, p) for p in cases]
-            for k, v in saved.items():  # the workers have their environment; restore ours
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
-            import concurrent.futures
-
-            for fut in concurrent.futures.as_completed(futures):
-                row = fut.result()
-                _append_line(fd, row, columns)
-                counts[row["status"]] += 1
-                bar.update(1)
-    except KeyboardInterrupt:
-        counts["interrupted"] = True
-    finally:
-        bar.close()
-        os.close(fd)
-        if ex is not None:
-            _shutdown(ex)
-        if old_handler is not None:
-            signal.signal(signal.SIGTERM, old_handler)
+            window = 2 * (workers or os.cpu_count() or 1)
+            inflight = set()
+            started = False
+            while True:
+                while len(inflight) < window:
+                    p = next(pending, None)
+                    if p is None:
+                        break
+                    inflight.add(ex.submit(run_case, base, p))
+                if not started:  # the workers have their environment; restore ours
+                    started = True
+                    for k, v in saved.items():
+                        if v is None:
+                            os.environ.pop(k, None)
+                        else:
+                            os.environ[k] = v
+                if not inflight:
+                    break
+                finished, inflight = wait(inflight, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    row = fut.result()
+                    _append_line(fd, row, columns)
+                    counts[row["status"]] = counts.get(row["status"], 0) + 1
+                    bar.update(1)
+        except KeyboardInterrupt:
+            counts["interrupted"] = True
+        except BrokenProcessPool:
+            raise ParameterError("--workers", workers, "workers that stay alive: a sweep worker "
+                                 "died (killed, or out of memory); the cases done are kept, "
+                                 "run again with --resume") from None
+        finally:
+            bar.close()
+            os.close(fd)
+            if ex is not None:
+                _shutdown(ex)
+            if old_handler is not None:
+                signal.signal(signal.SIGTERM, old_handler)
     counts["results"] = str(results)
+    finished_n = counts["ok"] + counts["error"] + counts["breaks limits"]
     if counts.get("interrupted"):
-        counts["remaining"] = counts["total"] - counts["skipped"] - counts["ok"] - counts["error"]
+        counts["remaining"] = counts["total"] - counts["skipped"] - finished_n
     return counts
+
+
+def _on_term(signum, frame):  # finish cleanly: no half line, pool shut down
+    raise KeyboardInterrupt
 
 
 def _shutdown(ex) -> None:

@@ -16,10 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.signal
 
+from .checks import check_choice, check_int, check_positive
 from .comfort import weighting_magnitude
-from .errors import ParameterError, check_choice, check_positive
+from .errors import ParameterError
 
-__all__ = ["TimeFrequency", "DynamicBand", "spectrogram", "cwt", "from_epsd", "track_band"]
+__all__ = ["TimeFrequency", "DynamicBand", "spectrogram", "cwt", "from_epsd", "track_band",
+           "band_at_speed", "dfd_band"]
 
 
 @dataclass
@@ -164,8 +166,8 @@ def _check_signal(x, fs):
     return x, fs
 
 
-def spectrogram(x, fs: float, window: float = 2.0, hop: float = 0.1, mfft: int | None = None,
-                t0: float = 0.0, speed=None) -> TimeFrequency:
+def spectrogram(x, fs: float, *, window: float = 2.0, hop: float = 0.1,
+                mfft: int | None = None, t0: float = 0.0, speed=None) -> TimeFrequency:
     """One-sided PSD over time by ``scipy.signal.ShortTimeFFT`` with a Hann window.
 
     Parameters
@@ -216,13 +218,43 @@ def _speed_at(speed, t, t0, fs, n):
     return np.interp(t, t0 + np.arange(n) / fs, sp)
 
 
-def cwt(x, fs: float, f, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed=None,
+def cwt(x, fs: float, f, *, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed=None,
         decimate: int = 10) -> TimeFrequency:
-    """Complex-Morlet scalogram through PyWavelets (``pip install "ridebands[wavelets]"``).
+    """Complex-Morlet scalogram through PyWavelets (``pip install "ridebands[wavelets]"``),
+    calibrated to a one-sided PSD (units²/Hz) so that CWT and STFT band powers compare.
 
-    Scaled to a PSD-like density: |W|²·2/fs per scale, so the time average of a stationary
-    signal's scalogram follows its PSD shape. The bandwidth parameter (1.5 here) sets the
-    trade-off: time resolution ∝ sqrt(B)/f, frequency resolution ∝ f/sqrt(B).
+    Calibration: at each scale a the squared coefficients are multiplied by
+    ``c(a) = 2/(fs·Σ_k |h_a[k]|²)``, with h_a the discrete filter PyWavelets applies at that
+    scale (its response to a unit impulse). For white noise of one-sided PSD S0 the expected
+    value of c(a)·|W|² is then exactly S0 at every scale (tested within 5 % from 1 to 40 Hz);
+    for a coloured signal it is the PSD smoothed by the wavelet's band, whose relative width
+    is fixed (time resolution ∝ sqrt(B)/f, frequency resolution ∝ f/sqrt(B), B the bandwidth
+    parameter, 1.5 here).
+
+    Parameters
+    ----------
+    x : array_like
+        Signal sampled at ``fs`` Hz.
+    fs : float
+        Sampling rate, Hz.
+    f : array_like
+        Analysis frequencies, Hz, in (0, fs/2).
+    wavelet : str
+        PyWavelets complex-Morlet name.
+    t0 : float
+        Time of the first sample, s.
+    speed : callable or array, optional
+        Speed at the slice times.
+    decimate : int
+        Keep every ``decimate``-th time.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal(20000)      # PSD 2/fs = 0.01 per Hz
+    >>> P = cwt(x, 200.0, [5.0, 20.0]).power
+    >>> [round(float(v), 2) for v in P[:, 50:-50].mean(axis=1)]
+    [0.01, 0.01]
     """
     try:
         import pywt
@@ -230,15 +262,27 @@ def cwt(x, fs: float, f, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed=No
         raise ParameterError("cwt", "PyWavelets missing",
                              'the wavelets extra: pip install "ridebands[wavelets]"') from None
     x, fs = _check_signal(x, fs)
-    f = np.asarray(f, dtype=float)
-    if np.any(f <= 0) or np.any(f >= fs / 2):
-        raise ParameterError("f", float(f.min()), f"frequencies in (0, {fs / 2}) Hz")
+    decimate = check_int("decimate", decimate, minimum=1)
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    if not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f >= fs / 2):
+        raise ParameterError("f", float(np.nanmax(f)), f"frequencies in (0, {fs / 2:g}) Hz "
+                             "(below Nyquist)")
     scales = pywt.central_frequency(wavelet) * fs / f
     coef, _ = pywt.cwt(x, scales, wavelet, sampling_period=1 / fs)
-    P = (np.abs(coef) ** 2 * 2 / fs)[:, ::decimate]
+    P = np.abs(coef) ** 2 * _cwt_calibration(pywt, scales, wavelet, fs)[:, None]
+    P = P[:, ::decimate]
     t = t0 + np.arange(x.size)[::decimate] / fs
     return TimeFrequency(t, f, P, "cwt", _speed_at(speed, t, t0, fs, x.size),
-                         {"wavelet": wavelet})
+                         {"wavelet": wavelet, "calibration": "white-noise PSD per scale"})
+
+
+def _cwt_calibration(pywt, scales, wavelet, fs):
+    """2/(fs·Σ|h_a|²) per scale, from PyWavelets' response to a unit impulse."""
+    n = int(2 * np.ceil(12 * np.max(scales))) + 1
+    imp = np.zeros(n)
+    imp[n // 2] = 1.0
+    h, _ = pywt.cwt(imp, scales, wavelet, sampling_period=1 / fs)
+    return 2.0 / (fs * np.sum(np.abs(h) ** 2, axis=1))
 
 
 def from_epsd(epsd, name: str, f) -> TimeFrequency:
@@ -250,7 +294,7 @@ def from_epsd(epsd, name: str, f) -> TimeFrequency:
     return TimeFrequency(epsd.t, f, epsd.psd(name, f), "epsd", epsd.speed)
 
 
-def track_band(tfr: TimeFrequency, weighting: str | None = "Wk", fmin: float = 0.5,
+def track_band(tfr: TimeFrequency, *, weighting: str | None = "Wk", fmin: float = 0.5,
                fmax: float = 20.0, rule: str = "half-power", energy: float = 0.5,
                jump_penalty: float = 1.0) -> DynamicBand:
     """Track the dynamic frequency domain of a time–frequency distribution.
@@ -278,6 +322,9 @@ def track_band(tfr: TimeFrequency, weighting: str | None = "Wk", fmin: float = 0
     if not 0 < energy < 1:
         raise ParameterError("energy", energy, "a fraction in (0, 1)")
     jump_penalty = check_positive("jump_penalty", jump_penalty, allow_zero=True)
+    if fmax > tfr.f[-1] * (1 + 1e-9):
+        raise ParameterError("fmax", fmax, f"<= {tfr.f[-1]:g} Hz, the highest frequency of "
+                             f"the distribution (for a spectrogram, Nyquist = fs/2)")
     w = tfr.weighted(weighting)
     sel = (w.f >= fmin) & (w.f <= fmax)
     if sel.sum() < 3:
@@ -370,3 +417,91 @@ def _energy_band(f, p, i, energy):
             lo -= 1
             acc += e[lo]
     return f[lo], f[hi]
+
+
+def band_at_speed(sys, road, v: float, *, output: str | None = None, wheels=None,
+                  delay: str = "exact", weighting: str | None = "Wk", fmin: float = 0.5,
+                  fmax: float = 20.0) -> tuple[float, float]:
+    """The DFD band (half-power, ISO-weighted) of a system at constant speed v: its
+    stationary PSD (:func:`ridebands.stochastic.stationary_psd`), tracked like any
+    time–frequency distribution (one slice).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Typically the passive vehicle.
+    road : str, ISORoad or FilteredNoiseRoad
+    v : float
+        Speed, m/s.
+    output : str, optional
+        Output tracked (default the first).
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+    weighting : str or None
+    fmin, fmax : float
+        Tracked range, Hz.
+
+    Returns
+    -------
+    (f_lo, f_hi) in Hz
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> lo, hi = band_at_speed(rb.half_car_model(), "C", 14.0)
+    >>> round(lo, 2), round(hi, 2)
+    (0.66, 1.09)
+    """
+    from .stochastic import stationary_psd
+
+    out = output or sys.output_labels[0]
+    f = np.arange(0.02, max(25.0, fmax) + 1e-9, 0.02)
+    S = stationary_psd(sys, road, v, f, outputs=[out], wheels=wheels, delay=delay)[out]
+    b = track_band(TimeFrequency(np.array([0.0]), f, S[:, None], "stationary"),
+                   weighting=weighting, fmin=fmin, fmax=fmax)
+    return float(b.f_lo[0]), float(b.f_hi[0])
+
+
+def dfd_band(sys, road, motion, duration: float, *, output: str | None = None, wheels=None,
+             delay: str = "exact", weighting: str | None = "Wk", step: float = 0.1
+             ) -> tuple[DynamicBand, TimeFrequency]:
+    """The dynamic frequency domain of a system over a manoeuvre from its evolutionary PSD
+    (PEM, no single-realisation noise): the tracked band and the distribution it came from.
+    ``band.summary()`` gives the power-weighted band a controller should target (docs/dfd.md).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    road : str, ISORoad or FilteredNoiseRoad
+    motion : SpeedProfile
+    duration : float
+        s.
+    output : str, optional
+        Output tracked (default the first).
+    wheels : Wheels, vehicle or float, optional
+    delay : {"exact", "pade"}
+    weighting : str or None
+    step : float
+        Time step of the PEM grid, s.
+
+    Returns
+    -------
+    DynamicBand, TimeFrequency
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> band, tfr = dfd_band(rb.half_car_model(), "C", rb.ConstantAcceleration(2.0), 14.0)
+    >>> s = band.summary()
+    >>> round(s["f_lo"], 2), round(s["f_hi"], 2)
+    (6.55, 9.25)
+    """
+    from .stochastic import pem
+
+    out = output or sys.output_labels[0]
+    duration = check_positive("duration", duration)
+    t = np.linspace(0.0, duration, max(3, int(round(duration / check_positive("step", step))))
+                    + 1)
+    r = pem(sys, road, motion, t, outputs=[out], wheels=wheels, delay=delay)
+    tfr = from_epsd(r.epsd, out, np.arange(0.05, 25.0 + 1e-9, 0.05))
+    return track_band(tfr, weighting=weighting), tfr

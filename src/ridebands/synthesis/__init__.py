@@ -1,37 +1,63 @@
-"""Active-suspension synthesis with cvxpy LMIs solved by Clarabel (docs/control.md).
+"""Active-suspension synthesis with cvxpy LMIs solved by Clarabel (layer 6; docs/control.md).
 
-* :func:`plant` and :class:`Constraints` — the generalized plant and its hard limits;
-* :func:`design_lqr` — LQR as the H2 LMI (checked against ``control.lqr``);
-* :func:`design_hinf` — entire-frequency H∞ with the constraints;
-* :func:`design_ffhinf` — finite-frequency H∞ on a band (generalized KYP, real gain);
-* :func:`design_scheduled` — FF-H∞ gains per speed on the band tracked there, scheduled.
+The engine (plant-agnostic, python-control's conventions):
 
-Every design is verified independently of its certificate (:func:`verify`) and returned as a
-:class:`Design`, or a :class:`ridebands.DesignError` is raised.
+* :func:`hinfsyn` — H∞ (entire band) or finite-frequency H∞ (``band_hz``), state or
+  output feedback, hard limits (:class:`OutputLimit`), robust over vertex plants;
+* :func:`h2syn` — H2 (LQG/LQR), the same options;
+* :func:`lft` — the closed loop u = K·y; :mod:`~ridebands.synthesis.norms` — the
+  independent norms; :mod:`~ridebands.synthesis.riccati` — the Riccati references.
+
+Its first client, the vehicle family: :func:`suspension_plant` and :class:`Constraints`, the
+designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
+:func:`design_scheduled`, each a verified :class:`Design`; :func:`design` dispatches by name;
+:func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
 """
 
-from .design import METHODS, design
-from .hinf import design_ffhinf, design_hinf
-from .lmi import Design, band_peak, closed_loop, hinf_norm, verify
-from .lqr import design_lqr
-from .plant import Constraints, plant
-from .scheduled import ScheduledDesign, band_at_speed, design_scheduled, tracked_band
+from . import norms, riccati
+from .designs import (
+    DEFAULT_LQR_WEIGHTS,
+    Design,
+    design_ffhinf,
+    design_hinf,
+    design_lqr,
+    state_feedback_loop,
+)
+from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
+from .methods import METHODS, design
+from .norms import band_peak, h2_norm, hinf_norm, peak_gains
+from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
+from .scheduled import ScheduledDesign, design_scheduled, scheduled_response
+from .verify import TimeDomainCheck, check_limits, verify_design
 
 __all__ = [
     "Constraints",
+    "DEFAULT_LQR_WEIGHTS",
     "Design",
-    "ScheduledDesign",
     "METHODS",
-    "band_at_speed",
+    "OutputLimit",
+    "ScheduledDesign",
+    "SynthesisInfo",
+    "TimeDomainCheck",
     "band_peak",
-    "closed_loop",
+    "check_limits",
     "design",
     "design_ffhinf",
     "design_hinf",
     "design_lqr",
     "design_scheduled",
+    "h2_norm",
+    "h2syn",
     "hinf_norm",
-    "plant",
-    "tracked_band",
-    "verify",
+    "hinfsyn",
+    "lft",
+    "limit_outputs",
+    "norms",
+    "peak_gains",
+    "performance_outputs",
+    "riccati",
+    "scheduled_response",
+    "state_feedback_loop",
+    "suspension_plant",
+    "verify_design",
 ]

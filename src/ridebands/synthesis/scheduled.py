@@ -1,11 +1,13 @@
-"""Speed-scheduled finite-frequency H∞: one FF-H∞ gain per speed, aimed at the DFD band
-tracked at that speed, interpolated in speed and run as a linear time-varying closed loop.
+"""Speed-scheduled finite-frequency H∞ (layer 6): one FF-H∞ gain per speed, aimed at the DFD
+band tracked there, interpolated in speed and run as a linear time-varying closed loop.
 
 Rule: K(v) is the entry-wise linear interpolation of the designed gains between the two
-neighbouring design speeds, held constant below the lowest and above the highest. Every
-frozen closed loop A + B2·K(v) is checked on a 0.25 m/s grid over the run's speed range
-(stable with the margin), and the LTV closed loop is simulated on the paper's case with PTIM
-(H and B frozen over each 1 ms step at the step's mid-point speed).
+neighbouring design speeds, held constant below the lowest and above the highest
+(vectorised: one ``searchsorted`` for all speeds). Every frozen closed loop A + B2·K(v) is
+checked on a 0.25 m/s grid over the run's speed range (stable with the margin), and the LTV
+closed loop is simulated on the caller's case with PTIM (H and B frozen over each step at the
+step's mid-point speed). A bank has no single band: its rows in a comparison carry no
+in-band peak or H∞ norm; its figures are the time-varying ones.
 """
 
 from __future__ import annotations
@@ -16,48 +18,46 @@ import time
 import numpy as np
 
 from .. import ptim
+from ..checks import check_band
 from ..errors import DesignError, ParameterError
-from ..road import N0, class_value
-from ..timefreq import TimeFrequency, track_band
-from ..vehicle import HalfCar, half_car_model
-from .hinf import design_ffhinf
-from .lmi import Design, band_peak, check_band, check_limits, hinf_norm
-from .plant import Constraints
+from ..timefreq import band_at_speed
+from ..vehicles import VehicleParameters, vehicle_model
+from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
+from .plants import Constraints, control_inputs, road_velocity_inputs
+from .verify import TimeDomainCheck, check_limits
 
-__all__ = ["band_at_speed", "design_scheduled", "ScheduledDesign"]
+__all__ = ["ScheduledDesign", "design_scheduled", "scheduled_response", "DEFAULT_SPEEDS"]
 
-
-def band_at_speed(car: HalfCar, v: float, road_class: str = "C", weighting: str = "Wk",
-                  fmin: float = 0.5, fmax: float = 20.0) -> tuple[float, float]:
-    """The DFD band (half-power, ``weighting``-weighted z̈_c) of the passive car at constant
-    speed v: the stationary PSD |H_f + H_r·e^{−i2πfL/v}|²·G_d(f/v)/v from the frequency
-    response, tracked like any time–frequency distribution (one slice)."""
-    sys = half_car_model(car)
-    f = np.arange(0.02, 25.0, 0.02)
-    H = np.asarray(sys[["z_c_ddot"], ["q_f", "q_r"]](2j * np.pi * f))[0]
-    L = car.wheelbase
-    Y = H[0] + H[1] * np.exp(-2j * np.pi * f * L / v)
-    n = f / v
-    S = np.abs(Y) ** 2 * class_value(road_class) * (n / N0) ** -2.0 / v
-    S = np.where((n >= 0.011) & (n <= 11.0), S, 0.0)  # the ISO band of the profiles
-    b = track_band(TimeFrequency(np.array([0.0]), f, S[:, None], "stationary"),
-                   weighting=weighting, fmin=fmin, fmax=fmax)
-    return float(b.f_lo[0]), float(b.f_hi[0])
+DEFAULT_SPEEDS = (3.5, 7.0, 10.5, 14.0, 17.5, 21.0, 24.5, 28.0)
 
 
 class ScheduledDesign(Design):
-    """A bank of FF-H∞ gains K_i at speeds v_i; ``gain(v)`` interpolates (see module)."""
+    """A bank of FF-H∞ gains K_i at speeds v_i; :meth:`gain` interpolates (module docstring).
 
-    def gain(self, v: float | None = None) -> np.ndarray:
+    ``K`` and ``closed_loop`` are those of the gain at the reference speed
+    (``extra["reference_speed"]``, the mean speed of the checked case).
+    """
+
+    def gain(self, v=None) -> np.ndarray:
+        """K(v): (nu, nx) for a scalar speed, (len v, nu, nx) for an array of speeds.
+
+        Parameters
+        ----------
+        v : float or array_like, optional
+            Speed(s), m/s (the reference gain when None).
+        """
         if v is None:
             return self.K
-        speeds = self.extra["speeds"]
-        bank = np.asarray(self.extra["gains"])
-        v = float(np.clip(v, speeds[0], speeds[-1]))
-        return np.array([[np.interp(v, speeds, bank[:, i, j]) for j in range(bank.shape[2])]
-                         for i in range(bank.shape[1])])
+        speeds = np.asarray(self.extra["speeds"], dtype=float)
+        bank = np.asarray(self.extra["gains"], dtype=float)
+        vv = np.clip(np.atleast_1d(np.asarray(v, dtype=float)), speeds[0], speeds[-1])
+        i = np.clip(np.searchsorted(speeds, vv, side="right") - 1, 0, speeds.size - 2)
+        a = ((vv - speeds[i]) / (speeds[i + 1] - speeds[i]))[:, None, None]
+        K = (1 - a) * bank[i] + a * bank[i + 1]
+        return K[0] if np.ndim(v) == 0 else K
 
     def to_dict(self) -> dict:
+        """The JSON interface, with the bank."""
         d = super().to_dict()
         d["speeds"] = list(self.extra["speeds"])
         d["bands_hz"] = [list(b) for b in self.extra["bands"]]
@@ -65,119 +65,155 @@ class ScheduledDesign(Design):
         return d
 
 
-def design_scheduled(car: HalfCar | None = None, constraints: Constraints | None = None,
-                     speeds=(3.5, 7.0, 10.5, 14.0, 17.5, 21.0, 24.5, 28.0),
-                     road_class: str = "C", scenario=None, progress=None,
-                     sigmas=(1.0,), deltas=(1.0,), budget: int = 5) -> ScheduledDesign:
+def design_scheduled(car: VehicleParameters | None = None,
+                     constraints: Constraints | None = None, *, road="C",
+                     speeds=DEFAULT_SPEEDS, check: TimeDomainCheck | None = None,
+                     search: dict | None = None, progress=None) -> ScheduledDesign:
     """FF-H∞ gains for the band tracked at each speed, scheduled by speed and verified as an
-    LTV closed loop on the paper's case.
+    LTV closed loop on the caller's case.
 
-    ``design.K`` is the gain at the paper case's mean speed (for the JSON interface);
-    ``design.gain(v)`` the scheduled gain. Each speed's FF-H∞ search gets ``budget`` solves
-    (fewer than a single design's 8, to keep a bank of 8 speeds within a minute).
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar, optional
+    constraints : Constraints, optional
+    road : str or ISORoad
+        The road whose stationary response sets the band at each speed.
+    speeds : sequence of float
+        Design speeds, m/s (at least two).
+    check : TimeDomainCheck, optional
+        The case of the LTV run (its motion sets the speed range of the frozen-stability
+        grid and the reference speed); without it only the frozen grid over the design
+        speeds is checked.
+    search : dict, optional
+        Scalar search of each FF-H∞ design (default σ = 1, δ = 1, 5 solves).
+    progress : callable, optional
+        Called with a line per design speed.
+
+    Returns
+    -------
+    ScheduledDesign
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = design_scheduled(rb.QuarterCar(), speeds=(10.0, 20.0))
+    >>> d.gain([10.0, 15.0, 20.0]).shape
+    (3, 1, 4)
     """
-    from ..scenario import Scenario
-
-    car = HalfCar() if car is None else car
-    constraints = Constraints() if constraints is None else constraints
+    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
     speeds = np.sort(np.asarray(speeds, dtype=float))
-    if speeds.size < 2 or np.any(speeds <= 0):
+    if speeds.size < 2 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise ParameterError("speeds", speeds.tolist(), "at least two speeds > 0 m/s")
+    search = {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5, **(search or {})}
+    passive = vehicle_model(car)
     t0 = time.perf_counter()
-    bands, gains, designs = [], [], []
+    bands, gains, designs, statuses = [], [], [], []
     cache: dict = {}
     for v in speeds:
-        lo, hi = band_at_speed(car, v, road_class)
-        band = check_band((round(lo, 2), round(hi, 2)))
+        lo, hi = band_at_speed(passive, road, float(v))
+        band = check_band("band", (round(lo, 2), round(hi, 2)))
         if band not in cache:
-            cache[band] = design_ffhinf(car, constraints, band_hz=band, sigmas=sigmas,
-                                        deltas=deltas, budget=budget)
+            cache[band] = design_ffhinf(car, c, band_hz=band, search=search)
         d = cache[band]
         bands.append(band)
         gains.append(d.K)
         designs.append(d)
+        statuses.append(d.solver["status"])
         if progress:
             progress(f"scheduled: v = {v:g} m/s, band {band[0]:.2f}-{band[1]:.2f} Hz, "
                      f"in-band peak {d.verified['band_peak']:.3f} "
                      f"(passive {d.verified['passive_band_peak']:.3f})")
     elapsed = time.perf_counter() - t0
-    sc = Scenario() if scenario is None else scenario
-    extra = {"speeds": speeds.tolist(), "bands": bands, "gains": np.array(gains)}
-    mean_v = float(np.mean(sc.motion.v(sc.time_grid())))
-    tmp = ScheduledDesign(np.asarray(gains[0]), designs[0].closed_loop, 0.0, "scheduled",
-                          None, {}, extra=extra)
-    K_mean = tmp.gain(mean_v)
-    verified = _verify_scheduled(car, constraints, tmp, sc)
-    from .lmi import closed_loop
+    if check is not None:
+        v_all = check.inputs.motion.v(check.timepts)
+        ref_v = float(np.mean(v_all))
+        v_range = (float(v_all.min()), float(v_all.max()))
+    else:
+        ref_v = float(np.mean(speeds))
+        v_range = (float(speeds[0]), float(speeds[-1]))
+    extra = {"speeds": speeds.tolist(), "bands": bands, "gains": np.array(gains),
+             "reference_speed": ref_v}
+    tmp = ScheduledDesign("scheduled", car, designs[0].controller, designs[0].closed_loop,
+                          0.0, None, {}, extra=extra)
+    K_ref = tmp.gain(ref_v)
+    verified = _verify_scheduled(car, c, tmp, v_range, check)
+    import control
 
-    cl = closed_loop(car, K_mean, name="scheduled")
-    summary_band = (float(np.median([b[0] for b in bands])),
-                    float(np.median([b[1] for b in bands])))
-    verified["band_peak"], _ = band_peak(cl, summary_band)
-    verified["passive_band_peak"], _ = band_peak(half_car_model(car, road_input="velocity"),
-                                                 summary_band)
-    verified["hinf"] = hinf_norm(cl)
-    bound = max(d.bound for d in designs)
-    solver = {"name": "CLARABEL", "status": "optimal", "time_s": elapsed,
-              "designs": len(cache)}
-    return ScheduledDesign(K_mean, cl, bound, "scheduled", summary_band, solver, verified,
-                           extra=extra)
+    Kss = control.ss([], [], [], K_ref, inputs=designs[0].controller.input_labels,
+                     outputs=control_inputs(car), name="K_scheduled")
+    cl = state_feedback_loop(car, K_ref, name="scheduled")
+    info = {"name": "CLARABEL", "status": _worst(statuses), "statuses": statuses,
+            "time_s": elapsed, "designs": len(cache)}
+    return ScheduledDesign("scheduled", car, Kss, cl, max(d.bound for d in designs), None,
+                           info, verified, extra)
 
 
-def scheduled_response(car: HalfCar, design, scenario, profile=None):
-    """The LTV closed loop of a scheduled design on a scenario's road (PTIM-GL3, H and B frozen
+def _worst(statuses) -> str:
+    return "optimal" if all(s == "optimal" for s in statuses) else \
+        next(s for s in statuses if s != "optimal")
+
+
+def scheduled_response(design: ScheduledDesign, inputs, timepts):
+    """The LTV closed loop of a scheduled design on wheel inputs (PTIM-GL3, H and B frozen
     over each step at the mid-point speed).
 
-    Returns (t, y, names): outputs ``z_c_ddot, phi_c_ddot, defl_f, defl_r, tire_f, tire_r,
-    u_f, u_r`` over t.
+    Parameters
+    ----------
+    design : ScheduledDesign
+    inputs : WheelInputs
+        One or several realisations.
+    timepts : array_like
+        Evenly spaced times, s.
+
+    Returns
+    -------
+    dict
+        Signal name → (len t) array, or (R, len t) for R realisations: the vehicle's outputs
+        and the forces.
     """
-    base = half_car_model(car, actuators=True, road_input="velocity")
+    car = design.vehicle
+    base = vehicle_model(car, actuators=True, road_input="velocity")
     A, B = np.asarray(base.A), np.asarray(base.B)
-    B1, B2 = B[:, :2], B[:, 2:]
-    t = scenario.time_grid()
-    vm = scenario.motion.v(0.5 * (t[1:] + t[:-1]))
-    Ks = np.stack([design.gain(v) for v in vm])  # (S, 2, 8)
-    Hs = A[None] + B2[None] @ Ks
+    nw = len(road_velocity_inputs(car))
+    B1, B2 = B[:, :nw], B[:, nw:]
+    t = np.asarray(timepts, dtype=float)
+    motion = inputs.motion
+    vm = motion.v(0.5 * (t[1:] + t[:-1]))
+    Hs = A[None] + B2[None] @ design.gain(vm)
     Bs = np.broadcast_to(B1, (vm.size,) + B1.shape)
-    w = scenario.wheel_inputs(profile)
     tg = ptim.gauss_times(t)
-    ug = w.velocity(tg.ravel()).reshape(1, 2, *tg.shape)
-    X = ptim.ltv_gl3(Hs, Bs, t, ug)[0]  # (8, T)
-    Kt = np.stack([design.gain(v) for v in scenario.motion.v(t)])  # (T, 2, 8)
-    u = np.einsum("tij,jt->it", Kt, X)
-    y = np.asarray(base.C) @ X + np.asarray(base.D)[:, 2:] @ u
-    return t, np.vstack([y, u]), list(base.output_labels) + ["u_f", "u_r"]
+    R = inputs.n_realisations
+    ug = inputs.velocity(tg.ravel()).reshape(R, nw, *tg.shape)
+    X = ptim.ltv_gl3(Hs, Bs, t, ug)  # (R, n, T)
+    Kt = design.gain(motion.v(t))  # (T, nu, n)
+    u = np.einsum("tij,rjt->rit", Kt, X)
+    ut = inputs.velocity(t).reshape(R, nw, t.size)
+    y = np.einsum("pn,rnt->rpt", np.asarray(base.C), X) + \
+        np.einsum("pm,rmt->rpt", np.asarray(base.D)[:, :nw], ut) + \
+        np.einsum("pm,rmt->rpt", np.asarray(base.D)[:, nw:], u)
+    names = list(base.output_labels) + control_inputs(car)
+    Y = np.concatenate([y, u], axis=1)
+    return {k: (Y[0, i] if R == 1 else Y[:, i]) for i, k in enumerate(names)}
 
 
-def _verify_scheduled(car, constraints, design, scenario) -> dict:
-    """Frozen stability on a speed grid and the LTV run of the scenario (PTIM)."""
-    base = half_car_model(car, actuators=True, road_input="velocity")
-    A, B2 = np.asarray(base.A), np.asarray(base.B)[:, 2:]
-    v_all = scenario.motion.v(scenario.time_grid())
-    worst = -math.inf
-    for v in np.arange(max(0.0, v_all.min()), v_all.max() + 0.25, 0.25):
-        lam = np.linalg.eigvals(A + B2 @ design.gain(v))
-        worst = max(worst, float(lam.real.max()))
-    if worst > -constraints.margin:
+def _verify_scheduled(car, c, design, v_range, check) -> dict:
+    """Frozen stability on a speed grid and the LTV run of the caller's case (PTIM)."""
+    base = vehicle_model(car, actuators=True, road_input="velocity")
+    nw = len(road_velocity_inputs(car))
+    A, B2 = np.asarray(base.A), np.asarray(base.B)[:, nw:]
+    grid = np.arange(max(0.0, v_range[0]), v_range[1] + 0.25, 0.25)
+    lam = np.linalg.eigvals(A[None] + B2[None] @ design.gain(grid))
+    mags = np.abs(lam)
+    scale = max(float(mags.max()), 1e-300)
+    lam = np.where(mags <= 1e-9 * scale, -np.inf, lam.real)  # the full car's kinematic mode
+    worst = float(lam.max())
+    if worst > -c.margin:
         raise DesignError(f"scheduled gains lose stability between design speeds: max Re λ = "
                           f"{worst:.3g} 1/s; use more design speeds")
-    _, y, out = scheduled_response(car, design, scenario)
-    peaks = check_limits(car, constraints, {k: y[out.index(k)] for k in
-                                            ("defl_f", "defl_r", "tire_f", "tire_r", "u_f", "u_r")},
-                         "scheduled LTV run breaks its limits")
-    return {"max_real_eig": worst, **peaks}
-
-
-def tracked_band(scenario=None, weighting: str = "Wk") -> tuple[float, float]:
-    """The DFD summary band (Hz) of a scenario's passive car, from its evolutionary PSD (PEM):
-    the default band of the FF-H∞ design (docs/dfd.md)."""
-    from .. import stochastic, timefreq
-    from ..scenario import Scenario
-
-    sc = Scenario() if scenario is None else scenario
-    t = np.linspace(0.0, sc.duration, int(round(sc.duration / 0.1)) + 1)
-    r = stochastic.pem(half_car_model(sc.vehicle), sc.road_class, sc.motion, t, ["z_c_ddot"],
-                       delay=sc.delay, wheelbase=sc.vehicle.wheelbase)
-    tfr = timefreq.from_epsd(r.epsd, "z_c_ddot", np.arange(0.05, 25.0 + 1e-9, 0.05))
-    s = timefreq.track_band(tfr, weighting=weighting).summary()
-    return round(s["f_lo"], 2), round(s["f_hi"], 2)
+    out = {"max_real_eig": worst, "band_peak": math.nan, "band_peak_hz": math.nan,
+           "passive_band_peak": math.nan, "hinf": math.nan, "time_domain": None}
+    if check is not None:
+        y = scheduled_response(design, check.inputs, check.timepts)
+        out.update(check_limits(car, c, y, f"the scheduled LTV run on {check.label}"))
+        out["time_domain"] = check.label
+    return out

@@ -1,0 +1,484 @@
+"""The library behind each command (layer 7): one function per command returning a result
+object with ``to_dict()`` (the command's JSON), ``plot()`` (its figures) and ``write(out)``
+(its files). The command line, ``ridebands paper`` and the tests call these; the CLI only
+parses, calls one of them, writes and prints.
+
+* :func:`simulation_summary` — ``ridebands simulate`` (paper Figs. 6–8);
+* :func:`rms_cases` — ``ridebands rms`` (Fig. 9 and the Padé-error table);
+* :func:`dfd_analysis` — ``ridebands dfd`` (Fig. 10);
+* :func:`design_for` — ``ridebands design`` (a design verified on the scenario);
+* :func:`bode_figure` — ``ridebands bode``.
+
+Examples
+--------
+>>> from ridebands.scenario import Scenario
+>>> s = simulation_summary(Scenario(duration=2.0))
+>>> sorted(s.to_dict())[:3]
+['distance_m', 'duration_s', 'final_speed_mps']
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import stochastic, timefreq
+from .checks import check_choice, check_int, check_positive
+from .errors import ParameterError
+from .motion import ConstantAcceleration
+from .scenario import Scenario
+from .simulation import simulate
+from .synthesis import Design, design
+from .synthesis.plants import performance_outputs
+from .vehicles import modes_hz
+
+__all__ = ["SimulationSummary", "simulation_summary", "RMSCases", "rms_cases",
+           "DFDAnalysis", "dfd_analysis", "tracked_band", "design_for", "bode_figure",
+           "PADE_SPEEDS"]
+
+#: speeds of the Padé-error table, m/s
+PADE_SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0)
+
+
+def _check_scenario(scenario) -> Scenario:
+    if not isinstance(scenario, Scenario):
+        raise ParameterError("scenario", scenario, "a ridebands Scenario")
+    return scenario
+
+
+# -- simulate -------------------------------------------------------------------------------
+
+@dataclass
+class SimulationSummary:
+    """One realisation of a scenario: response, inputs and summary figures.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    t : ndarray
+    response : control.TimeResponseData
+    inputs : WheelInputs
+    wall_time_s : float
+    """
+
+    scenario: Scenario
+    t: np.ndarray
+    response: object
+    inputs: object
+    wall_time_s: float
+
+    def to_dict(self) -> dict:
+        """The JSON of ``ridebands simulate --json``."""
+        sc, y = self.scenario, self.response.outputs
+        labels = list(self.response.output_labels)
+        return {
+            "distance_m": float(sc.motion.s(sc.duration)),
+            "final_speed_mps": float(sc.motion.v(sc.duration)),
+            "duration_s": float(sc.duration), "fs_hz": float(sc.fs),
+            "n_samples": int(self.t.size), "vehicle": sc.vehicle.kind,
+            "rms": {k: float(np.sqrt(np.mean(y[i] ** 2))) for i, k in enumerate(labels)},
+            "peak": {k: float(np.max(np.abs(y[i]))) for i, k in enumerate(labels)},
+            "modes_hz": [float(f) for f in modes_hz(sc.model())],
+        }
+
+    def plot(self) -> dict:
+        """Paper Figs. 6–8: file name → matplotlib Figure."""
+        from . import plotting
+
+        sc = self.scenario
+        q = self.inputs.displacement(self.t)
+        v = sc.motion.v(self.t)
+        perf = performance_outputs(sc.vehicle)[:2]
+        return {
+            "fig6_road.png": plotting.plot_road(self.inputs.profile.realisation(0),
+                                                x_range=(0, float(sc.motion.s(sc.duration))))[0],
+            "fig7_wheel_inputs.png": plotting.plot_wheel_inputs(self.t, q,
+                                                                self.inputs.wheels.names,
+                                                                speed=v)[0],
+            "fig8_body_response.png": plotting.plot_body_response(self.response, perf,
+                                                                  speed=v)[0],
+        }
+
+    def write(self, out) -> list[Path]:
+        """``response.csv`` and the figures into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import matplotlib.pyplot as plt
+
+        from .files import prepare_out, save_figure, write_text
+
+        out = prepare_out(out)
+        labels = list(self.response.output_labels)
+        q = self.inputs.displacement(self.t)
+        v = self.scenario.motion.v(self.t)
+        y = self.response.outputs
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        qn = self.inputs.wheels.inputs("displacement")
+        w.writerow(["t", "speed", *qn, *labels])
+        for k in range(self.t.size):
+            w.writerow([f"{self.t[k]:.6g}", f"{v[k]:.8g}", *(f"{q[j, k]:.8g}" for j in
+                                                              range(len(qn))),
+                        *(f"{y[i, k]:.8g}" for i in range(len(labels)))])
+        paths = [write_text(out / "response.csv", buf.getvalue())]
+        for name, fig in self.plot().items():
+            paths.append(save_figure(fig, out / name))
+            plt.close(fig)
+        return paths
+
+
+def simulation_summary(scenario: Scenario) -> SimulationSummary:
+    """One road realisation of a scenario simulated by PTIM.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    SimulationSummary
+    """
+    sc = _check_scenario(scenario)
+    t = sc.time_grid()
+    t0 = time.perf_counter()
+    inputs = sc.wheel_inputs()
+    r = simulate(sc.model(), t, inputs)
+    return SimulationSummary(sc, t, r, inputs, time.perf_counter() - t0)
+
+
+# -- rms ------------------------------------------------------------------------------------
+
+@dataclass
+class RMSCases:
+    """RMS(t) of the body accelerations for several accelerations, and the Padé error.
+
+    Attributes
+    ----------
+    method : str
+    delay : str
+    results : dict
+        Label ("2 m/s²") → RMSResult.
+    pade_rows : list of dict
+        ``accel``, ``speed`` and the relative error of the Padé rear against the exact delay
+        per output, each at the exact time the speed is reached.
+    outputs : list of str
+    """
+
+    method: str
+    delay: str
+    results: dict
+    pade_rows: list
+    outputs: list
+    accels: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The JSON of ``ridebands rms --json``."""
+        cases = []
+        for a, r in zip(self.accels, self.results.values(), strict=True):
+            d = r.to_dict(200)
+            cases.append({"accel": a, "t": d["t"], "speed": d["speed"], "rms": d["rms"]})
+        return {"method": self.method, "delay": self.delay, "cases": cases,
+                "pade_error": self.pade_rows}
+
+    def plot(self) -> dict:
+        """Fig. 9 against time and against speed: file name → Figure."""
+        from . import plotting
+
+        return {f"fig9_rms_{x}.png": plotting.plot_rms(self.results, self.outputs, x=x)[0]
+                for x in ("time", "speed")}
+
+    def write(self, out) -> list[Path]:
+        """The figures, ``rms.csv`` and ``pade_error.csv`` into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import matplotlib.pyplot as plt
+
+        from .files import prepare_out, save_figure, write_text
+
+        out = prepare_out(out)
+        paths = []
+        for name, fig in self.plot().items():
+            paths.append(save_figure(fig, out / name))
+            plt.close(fig)
+        lines = ["accel_mps2,speed_mps," + ",".join(f"pade_error_{k}" for k in self.outputs)]
+        lines += [f"{r['accel']:g},{r['speed']:g}," + ",".join(f"{r[k]:.4f}" for k in
+                                                               self.outputs)
+                  for r in self.pade_rows]
+        paths.append(write_text(out / "pade_error.csv", "\n".join(lines) + "\n"))
+        rows = [",".join(["accel_mps2", "t_s", "speed_mps", *self.outputs])]
+        for a, r in zip(self.accels, self.results.values(), strict=True):
+            rows += [f"{a:g},{r.t[k]:.6g},{r.speed[k]:.6g}," + ",".join(
+                f"{r.rms[o][k]:.6g}" for o in self.outputs) for k in range(r.t.size)]
+        paths.append(write_text(out / "rms.csv", "\n".join(rows) + "\n"))
+        return paths
+
+
+def _speed_times(motion, speeds, t_end):
+    """The first time each speed is reached within [0, t_end] (bisection on v(t))."""
+    out = {}
+    tt = np.linspace(0.0, t_end, 4001)
+    vv = motion.v(tt)
+    for v in speeds:
+        idx = np.flatnonzero(vv >= v)
+        if idx.size == 0 or (idx[0] == 0 and vv[0] != v):
+            continue
+        i = idx[0]
+        lo, hi = (tt[i - 1], tt[i]) if i > 0 else (tt[0], tt[0])
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if motion.v(mid) >= v:
+                hi = mid
+            else:
+                lo = mid
+        out[v] = hi
+    return out
+
+
+def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem",
+              runs: int = 200, delay: str | None = None) -> RMSCases:
+    """Paper Fig. 9: RMS(t) of the body accelerations for constant accelerations from the
+    scenario's initial speed, and the Padé rear's error against the exact delay at given
+    speeds, each computed at the exact time that speed is reached.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Vehicle, road, duration and initial speed.
+    accels : sequence of float
+        Accelerations, m/s².
+    method : {"pem", "covariance", "montecarlo"}
+    runs : int
+        Monte Carlo runs.
+    delay : {"exact", "pade"}, optional
+        Rear-wheel model (default the scenario's; covariance needs "pade").
+
+    Returns
+    -------
+    RMSCases
+    """
+    sc = _check_scenario(scenario)
+    check_choice("method", method, ("pem", "covariance", "montecarlo"))
+    delay = sc.delay if delay is None else check_choice("delay", delay, ("exact", "pade"))
+    if method == "covariance" and delay != "pade":
+        raise ParameterError("delay", delay, "'pade' with the covariance method (an exact "
+                             "delay is infinite-dimensional; use pem for it)")
+    runs = check_int("runs", runs, minimum=2)
+    v0 = float(sc.motion.v(0.0))
+    accels = [check_positive("accel", a) for a in accels]
+    model = sc.model()
+    outputs = performance_outputs(sc.vehicle)[:2]
+    t_curve = np.linspace(0.0, sc.duration, 701)
+    results, rows = {}, []
+    for a in accels:
+        motion = ConstantAcceleration(a, v0)
+        case = sc.replace(motion=motion, delay=delay)
+        targets = _speed_times(motion, PADE_SPEEDS, sc.duration)
+        t = np.unique(np.concatenate([t_curve, list(targets.values())]))
+        if method == "covariance":
+            r = stochastic.covariance(model, sc.road_class, motion, case.time_grid(),
+                                      outputs=outputs)
+        elif method == "montecarlo":
+            r = stochastic.monte_carlo(model, sc.road, motion, case.time_grid(), n_runs=runs,
+                                       seed=sc.seed, delay=delay, outputs=outputs)
+        # the Padé table: two PEM runs, at the exact times of the speeds
+        exact = stochastic.pem(model, sc.road, motion, t, outputs=outputs, delay="exact",
+                               keep_spectrum=False)
+        pade = stochastic.pem(model, sc.road, motion, t, outputs=outputs, delay="pade",
+                              keep_spectrum=False)
+        if method == "pem":
+            pick = exact if delay == "exact" else pade
+            keep = np.isin(t, t_curve)
+            r = stochastic.RMSResult(t[keep], pick.speed[keep],
+                                     {k: v[keep] for k, v in pick.rms.items()}, "pem", delay,
+                                     info=pick.info)
+        results[f"{a:g} m/s²"] = r
+        for v, tv in targets.items():
+            k = int(np.argmin(np.abs(t - tv)))
+            rows.append({"accel": a, "speed": v, **{o: float(pade.rms[o][k] / exact.rms[o][k]
+                                                             - 1) for o in outputs}})
+    return RMSCases(method, delay, results, rows, outputs, accels)
+
+
+# -- dfd ------------------------------------------------------------------------------------
+
+@dataclass
+class DFDAnalysis:
+    """The dynamic frequency domain of a scenario's passive car.
+
+    Attributes
+    ----------
+    source : str
+        "realisation" or "epsd".
+    weighting : str
+    tfr : TimeFrequency
+    band : DynamicBand
+    """
+
+    source: str
+    weighting: str
+    tfr: object
+    band: object
+    fmax: float = 20.0
+
+    def to_dict(self) -> dict:
+        """The JSON of ``ridebands dfd --json``."""
+        return {"source": self.source, "weighting": self.weighting, **self.band.to_dict(200)}
+
+    def plot(self) -> dict:
+        """Fig. 10 (surface and heat map with the band): file name → Figure."""
+        from . import plotting
+
+        w = None if self.weighting == "none" else self.weighting
+        wt = self.tfr.weighted(w)
+        label = f"{self.weighting}-weighted body acceleration ({self.source})"
+        return {"fig10a_surface.png": plotting.plot_tf_surface(wt, fmax=self.fmax,
+                                                               title=label)[0],
+                "fig10b_dfd.png": plotting.plot_dfd(wt, self.band, fmax=self.fmax,
+                                                    title=label)[0]}
+
+    def write(self, out) -> list[Path]:
+        """The figures and ``dfd.csv`` into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import matplotlib.pyplot as plt
+
+        from .files import prepare_out, save_figure, write_text
+
+        out = prepare_out(out)
+        paths = []
+        for name, fig in self.plot().items():
+            paths.append(save_figure(fig, out / name))
+            plt.close(fig)
+        d = self.band.to_dict(max_points=10**9)
+        sp = self.band.speed if self.band.speed is not None else np.full(len(d["t"]), np.nan)
+        rows = ["t_s,speed_mps,f_peak_hz,f_lo_hz,f_hi_hz"] + [
+            f"{d['t'][k]:.4g},{sp[k]:.4g},{d['f_peak'][k]},{d['f_lo'][k]},{d['f_hi'][k]}"
+            for k in range(len(d["t"]))]
+        paths.append(write_text(out / "dfd.csv", "\n".join(rows) + "\n"))
+        return paths
+
+
+def dfd_analysis(scenario: Scenario, *, source: str = "realisation", weighting: str = "Wk",
+                 fmin: float = 0.5, fmax: float = 20.0) -> DFDAnalysis:
+    """Time–frequency analysis and the DFD of the scenario's passive body acceleration, from
+    one simulated realisation (spectrogram) or from the evolutionary PSD (PEM).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    source : {"realisation", "epsd"}
+    weighting : {"Wk", "Wd", "We", "none"}
+    fmin, fmax : float
+        Tracked range, Hz (fmax at most Nyquist for a realisation).
+
+    Returns
+    -------
+    DFDAnalysis
+    """
+    sc = _check_scenario(scenario)
+    check_choice("source", source, ("realisation", "epsd"))
+    check_choice("weighting", weighting, ("Wk", "Wd", "We", "none"))
+    w = None if weighting == "none" else weighting
+    model = sc.model()
+    z = performance_outputs(sc.vehicle)[0]
+    if source == "realisation":
+        if fmax > sc.fs / 2:
+            raise ParameterError("fmax", fmax, f"<= {sc.fs / 2:g} Hz, the Nyquist frequency of "
+                                 f"fs = {sc.fs:g} Hz")
+        r = simulate(model, sc.time_grid(), sc.wheel_inputs())
+        y = r.outputs[list(r.output_labels).index(z)]
+        tfr = timefreq.spectrogram(y, sc.fs, speed=sc.motion.v)
+    else:
+        if fmax > 25.0:
+            raise ParameterError("fmax", fmax, "<= 25 Hz for the evolutionary PSD")
+        t = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.1))) + 1)
+        r = stochastic.pem(model, sc.road, sc.motion, t, outputs=[z], delay=sc.delay)
+        tfr = timefreq.from_epsd(r.epsd, z, np.arange(0.05, 25.0 + 1e-9, 0.05))
+    band = timefreq.track_band(tfr, weighting=w, fmin=fmin, fmax=fmax)
+    return DFDAnalysis(source, weighting, tfr, band, fmax)
+
+
+# -- design and bode ------------------------------------------------------------------------
+
+def tracked_band(scenario: Scenario) -> tuple[float, float]:
+    """The DFD summary band (Hz, rounded to 0.01) of the scenario's passive car: what
+    ``band = "auto"`` means everywhere (study, design, bode, sweeps).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    """
+    sc = _check_scenario(scenario)
+    model = sc.model(road_input="velocity")
+    band, _ = timefreq.dfd_band(model, sc.road, sc.motion, sc.duration,
+                                output=performance_outputs(sc.vehicle)[0], delay=sc.delay)
+    s = band.summary()
+    return round(s["f_lo"], 2), round(s["f_hi"], 2)
+
+
+def _band(scenario, band):
+    if band is None or band == "auto":
+        cfg = scenario.controllers["band"]
+        return tuple(cfg) if cfg != "auto" and band is None else tracked_band(scenario)
+    return tuple(band)
+
+
+def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> Design:
+    """A design for the scenario's vehicle and limits, verified on the scenario (its road
+    realisation, motion and delay).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : str
+        One of :data:`ridebands.synthesis.METHODS`.
+    band : (float, float) or "auto", optional
+        The band; None takes the scenario's ``[controllers] band``; "auto" the tracked DFD.
+    progress : callable, optional
+
+    Returns
+    -------
+    Design
+    """
+    sc = _check_scenario(scenario)
+    b = _band(sc, band)
+    return design(method, sc.vehicle, sc.constraints, band_hz=b, check=sc.check(),
+                  road=sc.road, progress=progress)
+
+
+def bode_figure(scenario: Scenario, controllers, *, band=None):
+    """Frequency responses of chosen controllers against the passive car.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controllers : sequence of str
+    band : (float, float) or "auto", optional
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    from . import plotting
+
+    sc = _check_scenario(scenario)
+    b = _band(sc, band)
+    loops = {c: design(c, sc.vehicle, sc.constraints, band_hz=b, check=sc.check(),
+                       road=sc.road).closed_loop for c in controllers}
+    fig, _ = plotting.plot_design_bode(loops, sc.model(road_input="velocity"), band=b,
+                                       title="Frequency responses; band shaded")
+    return fig

@@ -1,0 +1,221 @@
+"""Validation at the boundary (layer 1): numbers, integers, choices, seeds, bands, arrays,
+keyword aliases, and a memory estimate before a large allocation.
+
+Every helper returns the cleaned value or raises a :mod:`ridebands.errors` exception that
+names the field, the value and what is allowed.
+
+Examples
+--------
+>>> from ridebands.checks import check_positive, check_int
+>>> check_positive("fs", "1000")
+1000.0
+>>> check_int("n_runs", 3.0, minimum=1)
+3
+>>> check_int("seed", 1.5)
+Traceback (most recent call last):
+...
+ridebands.errors.ParameterError: seed = 1.5 is not allowed: an integer
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+
+import numpy as np
+
+from .errors import ParameterError, ParameterTypeError, ResourceError
+
+__all__ = [
+    "check_positive",
+    "check_real",
+    "check_int",
+    "check_seed",
+    "check_choice",
+    "check_band",
+    "check_bool",
+    "check_finite_array",
+    "pop_aliases",
+    "memory_limit",
+    "check_memory",
+]
+
+
+def check_real(field: str, value, *, minimum: float | None = None,
+               maximum: float | None = None, allow_inf: bool = False) -> float:
+    """A finite real number (bools refused), optionally within [minimum, maximum]."""
+    if isinstance(value, bool) or value is None:
+        raise ParameterError(field, value, "a real number")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(field, value, "a real number") from None
+    if math.isnan(x) or (math.isinf(x) and not allow_inf):
+        raise ParameterError(field, value, "a finite real number")
+    if minimum is not None and x < minimum:
+        raise ParameterError(field, value, f"a number >= {minimum:g}")
+    if maximum is not None and x > maximum:
+        raise ParameterError(field, value, f"a number <= {maximum:g}")
+    return x
+
+
+def check_positive(field: str, value, *, allow_zero: bool = False) -> float:
+    """``float(value)`` if finite and > 0 (or >= 0 with ``allow_zero``), else ParameterError."""
+    if isinstance(value, bool) or value is None:
+        raise ParameterError(field, value, "a real number")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(field, value, "a real number") from None
+    ok = x >= 0.0 if allow_zero else x > 0.0
+    if not (math.isfinite(x) and ok):
+        raise ParameterError(field, value, "a finite number >= 0" if allow_zero
+                             else "a finite number > 0")
+    return x
+
+
+def check_int(field: str, value, *, minimum: int | None = None,
+              maximum: int | None = None) -> int:
+    """An integer (an integral float such as 3.0 is accepted; 1.5, True and "3" are not)."""
+    if isinstance(value, bool) or value is None:
+        raise ParameterError(field, value, "an integer")
+    if isinstance(value, numbers.Integral):
+        n = int(value)
+    elif isinstance(value, numbers.Real) and math.isfinite(float(value)) \
+            and float(value).is_integer():
+        n = int(value)
+    else:
+        raise ParameterError(field, value, "an integer")
+    if minimum is not None and n < minimum:
+        raise ParameterError(field, value, f"an integer >= {minimum}")
+    if maximum is not None and n > maximum:
+        raise ParameterError(field, value, f"an integer <= {maximum}")
+    return n
+
+
+def check_seed(field: str, value) -> int:
+    """A random seed: an integer >= 0."""
+    return check_int(field, value, minimum=0)
+
+
+def check_bool(field: str, value) -> bool:
+    """A real ``bool`` (not 0/1, not a string)."""
+    if not isinstance(value, bool | np.bool_):
+        raise ParameterTypeError(field, value, "True or False")
+    return bool(value)
+
+
+def check_choice(field: str, value, choices):
+    """``value`` if it is one of ``choices``, else ParameterError naming them."""
+    try:
+        ok = value in choices
+    except TypeError:
+        ok = False
+    if not ok:
+        raise ParameterError(field, value, "one of " + ", ".join(repr(c) for c in choices))
+    return value
+
+
+def check_band(field: str, band, *, fmax: float = math.inf, allow_edges: bool = False
+               ) -> tuple[float, float]:
+    """A frequency band (f1, f2) in Hz with 0 < f1 < f2 (<= fmax). With ``allow_edges``,
+    f1 = 0 (a low band) and f2 = inf (a high band) are accepted."""
+    try:
+        f1, f2 = band
+        f1, f2 = float(f1), float(f2)
+    except (TypeError, ValueError):
+        raise ParameterError(field, band, "two frequencies (f1, f2) in Hz") from None
+    low_ok = f1 >= 0 if allow_edges else f1 > 0
+    high_ok = (f2 <= fmax or (allow_edges and math.isinf(f2))) and not math.isnan(f2)
+    if not (math.isfinite(f1) and low_ok and f2 > f1 and high_ok):
+        edges = "0 <= f1 < f2 (f2 may be inf)" if allow_edges else "0 < f1 < f2"
+        cap = f" <= {fmax:g} Hz" if math.isfinite(fmax) else " Hz"
+        raise ParameterError(field, (f1, f2), f"{edges}{cap}")
+    if allow_edges and f1 == 0 and math.isinf(f2):
+        raise ParameterError(field, (f1, f2), "a band narrower than (0, inf): use band_hz=None "
+                             "for the entire frequency range")
+    return f1, f2
+
+
+def check_finite_array(field: str, value, *, shape=None, ndim: int | None = None) -> np.ndarray:
+    """A float array with no NaN or inf (and a given shape or number of dimensions)."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(field, value, "an array of real numbers") from None
+    if ndim is not None and a.ndim != ndim:
+        raise ParameterError(field, f"shape {a.shape}", f"a {ndim}-D array")
+    if shape is not None and a.shape != tuple(shape):
+        raise ParameterError(field, f"shape {a.shape}", f"shape {tuple(shape)}")
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(field, "NaN or inf values", "finite numbers")
+    return a
+
+
+def pop_aliases(kwargs: dict, aliases: dict, given: dict, defaults: dict,
+                function: str) -> dict:
+    """Map accepted aliases onto their parameters, python-control style.
+
+    ``aliases`` maps a parameter name to its alias names, ``given`` holds the parameters'
+    values as passed and ``defaults`` their signature defaults. An alias and its parameter
+    both given, or an unknown keyword, is a :class:`TypeError` as for any Python function.
+
+    Examples
+    --------
+    >>> pop_aliases({"x0": None}, {"initial_state": ["x0"]}, {"initial_state": "equilibrium"},
+    ...             {"initial_state": "equilibrium"}, "simulate")
+    {'initial_state': None}
+    """
+    out = dict(given)
+    for name, names in aliases.items():
+        for alias in names:
+            if alias in kwargs:
+                if not _is_default(out[name], defaults[name]):
+                    raise ParameterTypeError(alias, kwargs[alias],
+                                             f"only one of '{name}' and its alias '{alias}'")
+                out[name] = kwargs.pop(alias)
+    if kwargs:
+        key = sorted(kwargs)[0]
+        raise TypeError(f"{function}() got an unexpected keyword argument '{key}'")
+    return out
+
+
+def _is_default(value, default) -> bool:
+    if value is default:
+        return True
+    simple = (str, bool, int, float, type(None))
+    return isinstance(value, simple) and isinstance(default, simple) and value == default
+
+
+def memory_limit() -> int:
+    """Bytes one array may take: ``RIDEBANDS_MAX_MEMORY`` (bytes) if set, else half of the
+    physical memory."""
+    env = os.environ.get("RIDEBANDS_MAX_MEMORY")
+    if env:
+        try:
+            return int(float(env))
+        except ValueError:
+            raise ParameterError("RIDEBANDS_MAX_MEMORY", env, "a number of bytes") from None
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
+        total = 8 << 30
+    return int(total // 2)
+
+
+def check_memory(what: str, n_bytes: float, hint: str) -> None:
+    """Refuse an allocation of ``n_bytes`` above :func:`memory_limit`, naming the estimate,
+    the limit and what to change (``hint``)."""
+    limit = memory_limit()
+    if n_bytes > limit:
+        raise ResourceError(what, _size(n_bytes), f"at most {_size(limit)} of memory "
+                            f"(RIDEBANDS_MAX_MEMORY); {hint}")
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if abs(n) < 1000 or unit == "TB":
+            return f"{n:.3g} {unit}"
+        n /= 1000.0
+    return f"{n:.3g} PB"  # pragma: no cover

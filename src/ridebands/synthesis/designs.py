@@ -1,0 +1,437 @@
+"""The active-suspension designs of the vehicle family on the engine (layer 6): LQR/H2,
+entire-frequency H∞ and finite-frequency H∞ state feedback with the hard limits, each a
+verified :class:`Design`.
+
+* :func:`design_lqr` — the H2-optimal full-information gain of weighted outputs (LQR),
+  through :func:`ridebands.synthesis.h2syn`, cross-checked against ``control.lqr``;
+* :func:`design_hinf` — entire-frequency H∞ of road velocity → z̈ with the limits (dilated
+  family with Q̂ = 0, the same structure as FF-H∞, for a like-for-like comparison);
+* :func:`design_ffhinf` — finite-frequency H∞ on a band (generalized KYP, real gain).
+
+Every design is verified on the closed loop (:func:`ridebands.synthesis.verify_design`) and,
+when the caller passes a :class:`TimeDomainCheck`, in the time domain on its case: a broken
+limit tightens the synthesis' disturbance energy (×0.6, at most twice) and designs again —
+the worst-case energy bound is a proxy for the road, the time-domain run is the judge — and
+a design still breaking a limit raises :class:`ridebands.LimitViolation`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from ..checks import check_band
+from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
+from ..vehicles import HalfCar, VehicleParameters, vehicle_model
+from .engine import SynthesisInfo, h2syn, hinfsyn
+from .plants import (
+    Constraints,
+    control_inputs,
+    limit_outputs,
+    performance_outputs,
+    road_velocity_inputs,
+    suspension_plant,
+)
+from .verify import TimeDomainCheck, verify_design
+
+__all__ = ["Design", "design_lqr", "design_hinf", "design_ffhinf", "state_feedback_loop",
+           "DEFAULT_LQR_WEIGHTS", "with_tightening"]
+
+#: LQR weights on the normalised outputs (the first performance output has weight 1)
+DEFAULT_LQR_WEIGHTS = {"pitch": 0.5, "roll": 0.5, "stroke": 1.0, "load": 1.0, "force": 0.1}
+
+
+@dataclass
+class Design:
+    """A verified active-suspension design.
+
+    Attributes
+    ----------
+    method : str
+        "lqr", "hinf", "ffhinf", "scheduled", "h2-of", … .
+    vehicle : QuarterCar, HalfCar or FullCar
+    controller : control.StateSpace
+        u = K·y: static on the states for state feedback (``K`` gives the matrix), dynamic
+        on the measurements for output feedback.
+    closed_loop : control.StateSpace
+        Inputs: the road velocities (and the sensor noises of an output-feedback design);
+        outputs: the vehicle's outputs and the forces; ``closed_loop.wheels``.
+    bound : float
+        The certified bound of the synthesis (γ for H∞ designs, the H2 norm for LQR).
+    band_hz : tuple or None
+        Band the design aims at (FF-H∞) or is reported on.
+    info : SynthesisInfo or dict
+        The engine's account of the synthesis (solver statuses, times, scaling).
+    verified : dict
+        Figures of :func:`ridebands.synthesis.verify_design`.
+    extra : dict
+        Method-specific data (the bank of a scheduled design, the weights …).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = rb.synthesis.design_lqr(rb.QuarterCar())
+    >>> d.K.shape, d.closed_loop.input_labels
+    ((1, 4), ['q_dot'])
+    """
+
+    method: str
+    vehicle: VehicleParameters
+    controller: control.StateSpace
+    closed_loop: control.StateSpace
+    bound: float
+    band_hz: tuple | None
+    info: SynthesisInfo | dict
+    verified: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def K(self) -> np.ndarray | None:
+        """The gain matrix of a static state-feedback design (rows: forces, columns: states),
+        None for a dynamic controller."""
+        if self.controller.nstates:
+            return None
+        return np.asarray(self.controller.D, dtype=float)
+
+    @property
+    def states(self) -> list:
+        """Columns of :attr:`K` (the vehicle's velocity-form states)."""
+        return list(self.controller.input_labels)
+
+    @property
+    def inputs(self) -> list:
+        """Rows of :attr:`K` (the forces)."""
+        return list(self.controller.output_labels)
+
+    @property
+    def solver(self) -> dict:
+        """Solver name, status (as Clarabel gave it) and time."""
+        info = self.info
+        if isinstance(info, SynthesisInfo):
+            return {"name": "CLARABEL", "status": info.status, "time_s": info.time_s}
+        return dict(info)
+
+    def gain(self, v: float | None = None) -> np.ndarray | None:
+        """The gain (for a scheduled design, interpolated at speed v).
+
+        Parameters
+        ----------
+        v : float, optional
+            Speed, m/s.
+        """
+        return self.K
+
+    def to_dict(self) -> dict:
+        """The JSON interface of ``ridebands design --json``."""
+        info = self.info.to_dict() if isinstance(self.info, SynthesisInfo) else dict(self.info)
+        d = {"method": self.method, "vehicle": self.vehicle.kind,
+             "band_hz": list(self.band_hz) if self.band_hz else None,
+             "bound": float(self.bound),
+             "controller": {"states": self.controller.nstates,
+                            "inputs": list(self.controller.input_labels),
+                            "outputs": list(self.controller.output_labels)},
+             "verified": {k: _json(v) for k, v in self.verified.items()},
+             "solve_time_s": float(info.get("time_s", 0.0)),
+             "solver": {"name": "CLARABEL", "status": info.get("status")},
+             "synthesis": _json(info)}
+        if self.K is not None:
+            d.update({"states": self.states, "inputs": self.inputs, "K": self.K.tolist()})
+        d.update({k: _json(v) for k, v in self.extra.items()})
+        return d
+
+
+def _json(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, dict):
+        return {str(k): _json(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
+                        ) -> control.StateSpace:
+    """The closed loop u = K·x of a vehicle with ``control.interconnect`` (names kept).
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+    K : array_like or control.StateSpace
+        Static gain on the velocity-form states (forces × states).
+    name : str
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: the road velocities; outputs: the vehicle's outputs and the forces.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> cl = state_feedback_loop(rb.HalfCar(), np.zeros((2, 8)))
+    >>> cl.output_labels[-2:]
+    ['u_f', 'u_r']
+    """
+    base = vehicle_model(car, actuators=True, road_input="velocity")
+    Kd = np.asarray(K.D if isinstance(K, control.StateSpace) else K, dtype=float)
+    n = base.nstates
+    u = control_inputs(car)
+    if Kd.shape != (len(u), n):
+        raise ParameterError("K", f"shape {Kd.shape}", f"shape ({len(u)}, {n}): forces × states")
+    with_states = control.ss(base.A, base.B, np.vstack([base.C, np.eye(n)]),
+                             np.vstack([base.D, np.zeros((n, base.ninputs))]),
+                             states=base.state_labels, inputs=base.input_labels,
+                             outputs=list(base.output_labels) + [f"x_{s}" for s in
+                                                                  base.state_labels],
+                             name="car")
+    gain = control.ss([], [], [], Kd, inputs=[f"x_{s}" for s in base.state_labels], outputs=u,
+                      name="K")
+    w = road_velocity_inputs(car)
+    cl = control.interconnect([with_states, gain], inputs=w,
+                              outputs=list(base.output_labels) + u, name=name,
+                              check_unused=False)
+    nw = len(w)
+    A_ref = np.asarray(base.A) + np.asarray(base.B)[:, nw:] @ Kd
+    if not np.allclose(np.asarray(cl.A), A_ref, rtol=1e-9, atol=1e-9 * np.abs(A_ref).max()):
+        raise DesignError("closed loop from control.interconnect disagrees with A + B2·K")
+    cl.wheels = car.wheels
+    return cl
+
+
+def _vehicle(car) -> VehicleParameters:
+    car = HalfCar() if car is None else car
+    if not isinstance(car, VehicleParameters):
+        raise ParameterTypeError("car", car, "a QuarterCar, HalfCar or FullCar")
+    return car
+
+
+def _constraints(c) -> Constraints:
+    c = Constraints() if c is None else c
+    if not isinstance(c, Constraints):
+        raise ParameterTypeError("constraints", c, "a ridebands.synthesis.Constraints")
+    return c
+
+
+def with_tightening(design_once, constraints: Constraints, check, attempts: int = 3):
+    """Run ``design_once(constraints)``; on a :class:`LimitViolation` in the time-domain
+    check, tighten the disturbance energy by 0.6 and design again (at most ``attempts``
+    designs). The last violation is raised with the last design attached (``e.design``).
+
+    Parameters
+    ----------
+    design_once : callable
+        ``design_once(constraints) -> Design``.
+    constraints : Constraints
+    check : TimeDomainCheck or None
+    attempts : int
+    """
+    energy = constraints.energy
+    last = None
+    for attempt in range(attempts):
+        c = dataclasses.replace(constraints, energy=energy)
+        try:
+            d = design_once(c)
+            d.extra["energy"] = energy
+            d.extra["energy_tightened"] = attempt
+            return d
+        except LimitViolation as e:
+            last = e
+            if check is None:
+                raise
+            energy *= 0.6
+    limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
+                       for k, (v, lim) in last.broken.items())
+    err = LimitViolation(f"{last} — after tightening the energy bound {attempts - 1} times; "
+                         f"relax {limits} or choose another design", last.broken, last.peaks)
+    err.design = getattr(last, "design", None)
+    raise err
+
+
+def _finish(method, car, c, K, info, band, check, bound, extra=None):
+    cl = state_feedback_loop(car, K, name=method)
+    design = Design(method, car, K, cl, bound, band, info, {}, dict(extra or {}))
+    try:
+        design.verified = verify_design(cl, car, c, band_hz=band, check=check)
+    except LimitViolation as e:
+        design.verified = {"time_domain": check.label if check else None, **e.peaks,
+                           "broken": {k: list(v) for k, v in e.broken.items()}}
+        e.design = design
+        raise
+    return design
+
+
+def _check(check):
+    if check is not None and not isinstance(check, TimeDomainCheck):
+        raise ParameterTypeError("check", check, "a ridebands.synthesis.TimeDomainCheck")
+    return check
+
+
+def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | None = None,
+               *, weights: dict | None = None, report_band=(4.0, 7.0),
+               check: TimeDomainCheck | None = None) -> Design:
+    """LQR/H2 state feedback through the engine's H2 LMI, cross-checked against
+    ``control.lqr``.
+
+    Performance output (the normalised outputs of :func:`suspension_plant` with weights):
+    ``z = [z̈, ρ_φ·φ̈, ρ_θ·θ̈, ρ_s·stroke, ρ_t·load, ρ_u·force]``; the H2-optimal full-information
+    gain is the LQR gain for Q = C1ᵀC1, R = D12ᵀD12, N = C1ᵀD12 whatever the disturbance.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar, optional
+        Table 1's half car by default.
+    constraints : Constraints, optional
+        The limits that normalise the outputs (and are checked).
+    weights : dict, optional
+        ``pitch``, ``roll``, ``stroke``, ``load``, ``force`` (defaults
+        :data:`DEFAULT_LQR_WEIGHTS`).
+    report_band : (float, float)
+        Band of the reported in-band peak, Hz.
+    check : TimeDomainCheck, optional
+        The case the limits are checked on in the time domain.
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = design_lqr(rb.HalfCar())
+    >>> d.solver["status"], d.extra["lqr_relative_difference"] < 1e-3
+    ('optimal', True)
+    """
+    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
+    band = check_band("report_band", report_band)
+    w = dict(DEFAULT_LQR_WEIGHTS)
+    if weights:
+        unknown = set(weights) - set(w)
+        if unknown:
+            raise ParameterError("weights", sorted(unknown)[0], "one of " + ", ".join(w))
+        w.update(weights)
+
+    def once(cc):
+        P, rho = _weighted_plant(car, cc, w)
+        nu = len(control_inputs(car))
+        K, _, norm, info = h2syn(P, 0, nu, state_feedback=True, name="K_lqr")
+        # an independent reference: the Riccati solution of python-control (u = −K_lqr·x)
+        A, B2 = np.asarray(P.A), np.asarray(P.B)[:, -nu:]
+        C1 = np.asarray(P.C)
+        D12 = np.asarray(P.D)[:, -nu:]
+        K_lqr, _, _ = control.lqr(A, B2, C1.T @ C1, D12.T @ D12, C1.T @ D12)
+        rel = float(np.linalg.norm(K.D + K_lqr) / np.linalg.norm(K_lqr))
+        if rel > 1e-3:
+            raise DesignError(f"the H2 LMI gain differs from control.lqr by {rel:.2e} "
+                              "(relative): the solver result is not trustworthy")
+        return _finish("lqr", car, cc, K, info, band, check, info.certificate,
+                       {"weights": w, "lqr_relative_difference": rel, "h2_norm": norm})
+
+    return with_tightening(once, c, check)
+
+
+def _weighted_plant(car, c, w):
+    P = suspension_plant(car, c)
+    perf = performance_outputs(car)
+    rho = {"phi_c_ddot": w["pitch"], "theta_c_ddot": w["roll"]}
+    scale = [1.0 if i == 0 else rho.get(p, 1.0) for i, p in enumerate(perf)]
+    for name in limit_outputs(car):
+        scale.append(w[name.split("_")[0]])
+    # the LQR plant: every output weighted, the road velocities as disturbance (H2 = LQR)
+    Pw = control.ss(P.A, P.B, np.asarray(P.C) * np.array(scale)[:, None],
+                    np.asarray(P.D) * np.array(scale)[:, None], states=P.state_labels,
+                    inputs=P.input_labels, outputs=P.output_labels, name="lqr_plant")
+    return Pw, scale
+
+
+def _sf_hinf(method, car, c, band, report_band, check, search, time_scale):
+    P = suspension_plant(car, c)
+    nu = len(control_inputs(car))
+    perf = performance_outputs(car)[:1]
+    K, _, gamma, info = hinfsyn(P, 0, nu, band_hz=band, objective=perf,
+                                constraints=c.limits(limit_outputs(car)),
+                                state_feedback=True, margin=c.margin, family="dilated",
+                                time_scale=time_scale, search=search, name=f"K_{method}")
+    return _finish(method, car, c, K, info, report_band, check, info.certificate,
+                   {"gamma_verified": gamma})
+
+
+def design_hinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
+                *, report_band=(4.0, 7.0), check: TimeDomainCheck | None = None,
+                search: dict | None = None) -> Design:
+    """Entire-frequency H∞ state feedback (road velocity → z̈) with the hard limits.
+
+    The scalar search is wider than FF-H∞'s (its real LMI is cheaper), so that comparisons
+    with it are not flattered by a poorly tuned EF design.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar, optional
+    constraints : Constraints, optional
+    report_band : (float, float)
+        Band of the reported in-band peak, Hz.
+    check : TimeDomainCheck, optional
+    search : dict, optional
+        ``sigmas``, ``deltas``, ``budget`` of the scalar search (default 0.3, 1, 3 each and
+        14 solves).
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = design_hinf(rb.QuarterCar())
+    >>> bool(d.verified["hinf"] <= d.bound * 1.002)
+    True
+    """
+    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
+    rb_ = check_band("report_band", report_band)
+    search = {"sigmas": (0.3, 1.0, 3.0), "deltas": (0.3, 1.0, 3.0), "budget": 14,
+              **(search or {})}
+    return with_tightening(lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, search,
+                                               2 * math.pi * 5.0), c, check)
+
+
+def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
+                  *, band_hz=(4.0, 7.0), check: TimeDomainCheck | None = None,
+                  search: dict | None = None) -> Design:
+    """Finite-frequency H∞ state feedback on ``band_hz`` (generalized KYP, real gain) with the
+    hard limits; σ and δ searched from a small grid by a pattern search.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar, optional
+    constraints : Constraints, optional
+    band_hz : (float, float)
+        Design band, Hz.
+    check : TimeDomainCheck, optional
+    search : dict, optional
+        ``sigmas``, ``deltas``, ``budget`` (default (1, 3), (1,), 8 solves).
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = design_ffhinf(rb.QuarterCar(), band_hz=(1.0, 3.0))
+    >>> bool(d.verified["band_peak"] < d.verified["passive_band_peak"])
+    True
+    """
+    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
+    band = check_band("band_hz", band_hz, fmax=50.0)
+    search = {"sigmas": (1.0, 3.0), "deltas": (1.0,), "budget": 8, **(search or {})}
+    return with_tightening(lambda cc: _sf_hinf("ffhinf", car, cc, band, band, check, search,
+                                               None), c, check)

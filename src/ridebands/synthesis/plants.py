@@ -1,0 +1,289 @@
+"""Adapters from the vehicle family to generalized plants (layer 6), and the hard limits of an
+active suspension.
+
+The ideal plant (:func:`suspension_plant`) is the velocity-form vehicle with corner
+actuators: disturbance w = the road velocities (white in time for an ISO road, which is why
+they are the natural H∞/H2 input), control u = the corner forces (N), performance outputs the
+body accelerations, and the limited outputs, each normalised by its limit so that |·| <= 1 is
+allowed:
+
+* ``stroke_<w> = defl_<w>/stroke``, ``load_<w> = tire_<w>/(ratio·static tire load)``,
+  ``force_<w> = u_<w>/force``.
+
+State feedback uses P's states; the realistic plants of :mod:`ridebands.synthesis.realistic`
+add actuator dynamics, sensors with noise and comfort weights.
+
+The full car's velocity form holds the kinematic warp mode (λ = 0, driven by the road's warp,
+reached by no force, docs/model.md): no controller can stabilise it, so the synthesis plant
+moves that one eigenvalue to −``warp_leak`` (a spectral shift A − ε·v·wᵀ/(wᵀv) with its right
+and left eigenvectors; every other eigenvalue and eigenvector unchanged) — the road's warp
+below ε/2π Hz is treated as quasi-static. The verification runs on the exact model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import control
+import numpy as np
+
+from ..checks import check_positive
+from ..errors import ParameterError, ParameterTypeError
+from ..vehicles import FullCar, VehicleParameters, vehicle_model
+from .engine import OutputLimit
+
+__all__ = ["Constraints", "suspension_plant", "limit_outputs", "performance_outputs",
+           "road_velocity_inputs", "control_inputs", "kinematic_modes", "WARP_LEAK"]
+
+WARP_LEAK = 0.5  #: rad/s, where the full car's warp mode sits in the synthesis plant
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Hard limits of an active design.
+
+    Parameters
+    ----------
+    stroke : float
+        Suspension stroke limit |defl| <= stroke, m (default 0.08).
+    tire_load_ratio : float
+        |dynamic tire load| <= ratio × static tire load (default 1.0: the tire never lifts).
+    force : float
+        Actuator force limit, N (default 2500).
+    energy : float
+        Disturbance energy ∫Σq̇²dt, m²/s, for which the energy-to-peak bounds of the synthesis
+        must hold (default 0.01). A worst-case bound is conservative against a random road
+        (the paper case's road velocity carries 8 m²/s, mostly above the wheel hop): with
+        0.01 m²/s the passive car's bounds on its tire loads equal its simulated peaks on the
+        paper case (docs/control.md). The time-domain check on the user's scenario is the
+        judge.
+    margin : float
+        Required stability margin: every closed-loop eigenvalue has Re λ <= −margin, 1/s.
+
+    Examples
+    --------
+    >>> Constraints(stroke=0.1).to_dict()["stroke"]
+    0.1
+    >>> Constraints.DEFAULTS["force"]
+    2500.0
+    """
+
+    stroke: float = 0.08
+    tire_load_ratio: float = 1.0
+    force: float = 2500.0
+    energy: float = 0.01
+    margin: float = 0.1
+
+    def __post_init__(self):
+        for name in ("stroke", "tire_load_ratio", "force", "energy", "margin"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+
+    def to_dict(self) -> dict:
+        """JSON-ready."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict, *, source: str = "constraints") -> Constraints:
+        """From a dict such as a scenario's ``[constraints]`` table (unknown keys refused).
+
+        Parameters
+        ----------
+        d : dict
+        source : str
+            Name of the table, for messages.
+        """
+        from ..errors import ConfigError
+
+        if not isinstance(d, dict):
+            raise ConfigError(source, d, "a table of limits")
+        for k in d:
+            if k not in cls.DEFAULTS:
+                raise ConfigError(f"{source}.{k}", d[k], "one of " + ", ".join(cls.DEFAULTS))
+        try:
+            return cls(**d)
+        except ParameterError as e:
+            raise ConfigError(f"{source}.{e.field}", e.value, e.allowed) from None
+
+    def limits(self, names) -> list[OutputLimit]:
+        """Peak limits (bound 1, energy E) on the normalised outputs ``names``.
+
+        Parameters
+        ----------
+        names : list of str
+        """
+        return [OutputLimit(n, 1.0, "peak", self.energy) for n in names]
+
+    def physical(self, vehicle: VehicleParameters) -> dict:
+        """Limit of every limited signal of a vehicle, in its own units (m, N).
+
+        Parameters
+        ----------
+        vehicle : QuarterCar, HalfCar or FullCar
+        """
+        out = {}
+        for s, load in zip(_suffixes(vehicle), vehicle.static_tire_loads, strict=True):
+            out[f"defl{s}"] = self.stroke
+            out[f"tire{s}"] = self.tire_load_ratio * load
+            out[f"u{s}"] = self.force
+        return out
+
+
+Constraints.DEFAULTS = {f: getattr(Constraints, f) for f in
+                        ("stroke", "tire_load_ratio", "force", "energy", "margin")}
+
+
+def _suffixes(vehicle) -> list[str]:
+    return [("_" + w if w else "") for w in vehicle.wheels.names]
+
+
+def performance_outputs(vehicle: VehicleParameters) -> list[str]:
+    """The body accelerations of a vehicle (z̈ and the rotations).
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> performance_outputs(rb.FullCar())
+    ['z_c_ddot', 'phi_c_ddot', 'theta_c_ddot']
+    """
+    return {"quarter": ["z_s_ddot"], "half": ["z_c_ddot", "phi_c_ddot"],
+            "full": ["z_c_ddot", "phi_c_ddot", "theta_c_ddot"]}[_kind(vehicle)]
+
+
+def limit_outputs(vehicle: VehicleParameters) -> list[str]:
+    """Names of the normalised limited outputs: strokes, tire loads, forces per wheel.
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> limit_outputs(rb.HalfCar())
+    ['stroke_f', 'stroke_r', 'load_f', 'load_r', 'force_f', 'force_r']
+    """
+    s = _suffixes(vehicle)
+    return [f"stroke{x}" for x in s] + [f"load{x}" for x in s] + [f"force{x}" for x in s]
+
+
+def road_velocity_inputs(vehicle: VehicleParameters) -> list[str]:
+    """The road-velocity input names of a vehicle (w of its plants).
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+    """
+    return vehicle.wheels.inputs("velocity")
+
+
+def control_inputs(vehicle: VehicleParameters) -> list[str]:
+    """The actuator force names of a vehicle (u of its plants).
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+    """
+    return [f"u{s}" for s in _suffixes(vehicle)]
+
+
+def _kind(vehicle) -> str:
+    if not isinstance(vehicle, VehicleParameters):
+        raise ParameterTypeError("car", vehicle, "a QuarterCar, HalfCar or FullCar")
+    return vehicle.kind
+
+
+def kinematic_modes(A, B_u, tol: float = 1e-8):
+    """Right and left eigenvectors (v, w) of the eigenvalues at 0 that no control reaches
+    (w·B_u = 0): the full car's warp mode. Empty for the quarter and half car.
+
+    Parameters
+    ----------
+    A : array_like
+    B_u : array_like
+        Control input matrix.
+    tol : float
+        Relative size of an eigenvalue counted as 0.
+    """
+    A = np.asarray(A, dtype=float)
+    lam, V = np.linalg.eig(A)
+    scale = max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)
+    out = []
+    Wl = np.linalg.inv(V)  # rows: left eigenvectors
+    for i in np.flatnonzero(np.abs(lam) <= tol * scale):
+        v = V[:, i].real
+        w = Wl[i].real
+        if np.linalg.norm(w @ np.asarray(B_u)) <= 1e-9 * np.linalg.norm(w) * \
+                max(np.linalg.norm(B_u), 1.0):
+            out.append((v, w))
+    return out
+
+
+def suspension_plant(car: VehicleParameters, constraints: Constraints | None = None, *,
+                     performance=None, warp_leak: float = WARP_LEAK) -> control.StateSpace:
+    """The ideal generalized plant of a vehicle (module docstring) as a named StateSpace.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+    constraints : Constraints, optional
+        The limits that normalise the limited outputs.
+    performance : list of str, optional
+        Performance outputs (default: the body accelerations).
+    warp_leak : float
+        Full car: where the kinematic warp mode is placed, rad/s.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: road velocities, then the forces; outputs: the performance outputs, then
+        :func:`limit_outputs`; no measurements (state feedback); ``sys.wheels``.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> P = suspension_plant(rb.HalfCar())
+    >>> P.input_labels, P.output_labels[:2]
+    (['q_f_dot', 'q_r_dot', 'u_f', 'u_r'], ['z_c_ddot', 'phi_c_ddot'])
+    """
+    c = Constraints() if constraints is None else constraints
+    if not isinstance(c, Constraints):
+        raise ParameterTypeError("constraints", c, "a ridebands.synthesis.Constraints")
+    base = vehicle_model(car, actuators=True, road_input="velocity")
+    A, B = np.asarray(base.A), np.asarray(base.B)
+    C, D = np.asarray(base.C), np.asarray(base.D)
+    nw = len(car.wheels.names)
+    rows = {name: i for i, name in enumerate(base.output_labels)}
+    perf = performance_outputs(car) if performance is None else list(performance)
+    for name in perf:
+        if name not in rows:
+            raise ParameterError("performance", name, "outputs of the vehicle: "
+                                 + ", ".join(base.output_labels))
+    s = _suffixes(car)
+    loads = car.static_tire_loads
+    Cz = [C[rows[p]] for p in perf]
+    Dz = [D[rows[p]] for p in perf]
+    for x in s:
+        Cz.append(C[rows[f"defl{x}"]] / c.stroke)
+        Dz.append(D[rows[f"defl{x}"]] / c.stroke)
+    for x, load in zip(s, loads, strict=True):
+        Cz.append(C[rows[f"tire{x}"]] / (c.tire_load_ratio * load))
+        Dz.append(D[rows[f"tire{x}"]] / (c.tire_load_ratio * load))
+    for j in range(nw):
+        Cz.append(np.zeros(A.shape[0]))
+        d = np.zeros(B.shape[1])
+        d[nw + j] = 1.0 / c.force
+        Dz.append(d)
+    if isinstance(car, FullCar):
+        eps = check_positive("warp_leak", warp_leak)
+        for v, w in kinematic_modes(A, B[:, nw:]):
+            A = A - eps * np.outer(v, w) / float(w @ v)
+    sys = control.ss(A, B, np.array(Cz), np.array(Dz), states=base.state_labels,
+                     inputs=base.input_labels, outputs=perf + limit_outputs(car),
+                     name="generalized_plant")
+    sys.wheels = car.wheels
+    return sys
+
