@@ -5,7 +5,7 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
-from ridebands.errors import ParameterError
+from ridebands.errors import ParameterError, ParameterTypeError
 from ridebands.motion import ConstantAcceleration, ConstantSpeed, SpeedTable
 
 
@@ -29,6 +29,21 @@ def test_lag_closed_form_and_excess_over_L_over_v():
     # before the front wheel has covered L the rear stands on road it never crossed
     assert np.isinf(m.rear_lag(1.0, L))
     assert ConstantSpeed(14.0).rear_lag(3.0, L) == pytest.approx(L / 14.0)
+
+
+def test_time_at_has_no_cancellation():
+    """With |a·x| ≪ v0² the textbook root (sqrt(v0² + 2ax) − v0)/a loses every digit; the
+    stable form keeps full precision (reference: the series x/v0 − a·x²/(2v0³) + ...)."""
+    m = ConstantAcceleration(1e-9, v0=30.0)
+    x = 1e-3
+    ref = x / 30.0 - 1e-9 * x**2 / (2 * 30.0**3)
+    assert float(m.time_at(x)) == pytest.approx(ref, rel=1e-14)
+    naive = (np.sqrt(30.0**2 + 2e-9 * x) - 30.0) / 1e-9
+    assert abs(naive / ref - 1) > 1e-6  # what the old form gave
+    # and the inverse is exact over the paper case
+    p = ConstantAcceleration(2.0, 3.0)
+    t = np.linspace(0.0, 14.0, 57)
+    np.testing.assert_allclose(p.time_at(p.s(t)), t, rtol=1e-13, atol=1e-13)
 
 
 def test_braking_stops():
@@ -77,3 +92,13 @@ def test_never_moving_and_negative_speed():
         ConstantAcceleration(1.0, -1.0)
     with pytest.raises(ParameterError, match="v"):
         ConstantSpeed(0.0)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ParameterError):
+            ConstantAcceleration(bad)
+    for bad in ("2", None, [1.0]):
+        with pytest.raises(ParameterTypeError):
+            ConstantAcceleration(bad)
+    with pytest.raises(ParameterError, match="t"):
+        ConstantAcceleration(1.0).v(float("nan"))
+    with pytest.raises(ParameterError, match="t"):
+        SpeedTable(["a", "b"], [1, 2])

@@ -133,3 +133,66 @@ def test_ltv_with_constant_h_equals_lti():
 def test_bad_grid():
     with pytest.raises(rb.SimulationError, match="t"):
         ptim.lti_linear(A, B, [0.0, 0.1, 0.3], np.zeros((1, 2, 3)))
+
+
+@pytest.mark.parametrize("w_dt", [1e2, 1e4, 1e6])
+def test_expm_2n_chooses_the_squarings_from_the_norm(w_dt):
+    """An undamped oscillator with ω·Δt up to 1e6 against its exact rotation matrix: the
+    adaptive number of squarings keeps the error at rounding level (about 1e-16·ω·Δt, what
+    any method loses representing the phase), where the fixed N = 20 of 0.1 leaves 7e-7 at
+    ω·Δt = 1e4 (the issue's figure) and everything at 1e6."""
+    w = 1e4
+    H = np.array([[0.0, w], [-w, 0.0]])
+    dt = w_dt / w
+    exact = np.array([[np.cos(w_dt), np.sin(w_dt)], [-np.sin(w_dt), np.cos(w_dt)]])
+    err = np.abs(ptim.expm_2n(H, dt) - exact).max()
+    assert err < 2e-15 * w_dt + 1e-14, err
+    fixed = np.abs(ptim.expm_2n(H, dt, N=20) - exact).max()
+    if w_dt >= 1e4:
+        assert fixed > 1e-7 and err < fixed / 1e4
+
+
+def test_expm_2n_refuses_a_hopeless_step():
+    with pytest.raises(rb.SimulationError, match="dt"):
+        ptim.expm_2n(np.array([[-1e13]]), 1.0)
+    with pytest.raises(rb.SimulationError, match="H"):
+        ptim.expm_2n(np.array([[np.nan]]), 1.0)
+
+
+def test_ltv_cf4_has_order_four():
+    """A smoothly time-varying oscillator with a smooth input against scipy's DOP853 at
+    rtol 1e-13: the commutator-free Magnus integrator converges at order 4 (the midpoint-
+    frozen stepper at order 2)."""
+    import scipy.integrate
+
+    def Hf(t):
+        w = 20.0 + 5.0 * np.sin(t)
+        return np.array([[0.0, 1.0], [-w * w, -0.5 - 0.2 * np.cos(2 * t)]])
+
+    def Bf(t):
+        return np.array([[0.0], [1.0 + 0.3 * t]])
+
+    def uf(t):
+        return np.sin(7.0 * t)
+
+    T = 2.0
+    sol = scipy.integrate.solve_ivp(lambda t, x: Hf(t) @ x + Bf(t)[:, 0] * uf(t), (0, T),
+                                    [0.1, 0.0], method="DOP853", rtol=1e-13, atol=1e-15)
+    ref = sol.y[:, -1]
+    errs4, errs2 = [], []
+    for dt in (8e-3, 4e-3, 2e-3):
+        t = np.arange(int(round(T / dt)) + 1) * dt
+        tn = t[:-1, None] + dt * ptim.GL2_NODES[None, :]
+        H = np.stack([[Hf(x) for x in row] for row in tn])
+        B = np.stack([[Bf(x) for x in row] for row in tn])
+        u = uf(tn)[None, None]
+        X = ptim.ltv_cf4(H, B, t, u, x0=[0.1, 0.0])[0]
+        errs4.append(np.linalg.norm(X[:, -1] - ref))
+        tm = 0.5 * (t[1:] + t[:-1])
+        X2 = ptim.ltv_linear(np.stack([Hf(x) for x in tm]), np.stack([Bf(x) for x in tm]), t,
+                             uf(t)[None, None], x0=[0.1, 0.0])[0]
+        errs2.append(np.linalg.norm(X2[:, -1] - ref))
+    o4 = np.log2(np.array(errs4[:-1]) / errs4[1:])
+    o2 = np.log2(np.array(errs2[:-1]) / errs2[1:])
+    assert np.all(o4 > 3.7), (errs4, o4)
+    assert np.all((o2 > 1.7) & (o2 < 2.5)), (errs2, o2)

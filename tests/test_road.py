@@ -175,3 +175,80 @@ def test_pade_profile_solves_eq14():
     assert np.max(np.abs(got - ref)) < 1e-6 * np.max(np.abs(ref)) * 10
     # same PSD: every harmonic keeps its amplitude
     np.testing.assert_allclose(np.abs(pade.coeffs), np.abs(p.coeffs), rtol=1e-14)
+
+
+# -- two tracks ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("w", [2.0, 2.5])
+def test_isotropic_coherence_against_the_2d_integral(w):
+    """Kamash & Robson: for an isotropic surface with the n^(−w) track spectrum the 2-D
+    spectrum is ∝ κ^(−(w+1)), so γ(n, B) = ∫S2(√(n²+m²))cos(2πmB)dm / ∫S2(√(n²+m²))dm —
+    computed here by quadrature, independently of the Bessel-function closed form."""
+    import scipy.integrate
+
+    for n in (0.02, 0.1, 0.4):
+        for B in (0.5, 1.5):
+            def s2(m, n=n):
+                return (n * n + m * m) ** (-(w + 1) / 2)
+            num = scipy.integrate.quad(s2, 0, np.inf, weight="cos", wvar=2 * np.pi * B)[0]
+            den = scipy.integrate.quad(s2, 0, np.inf)[0]
+            assert road.isotropic_coherence(n, B, w) == pytest.approx(num / den, rel=1e-7)
+
+
+def test_two_track_first_track_is_the_one_track_road():
+    one = RoadProfile.iso8608("C", 100.0, seed=9)
+    two = road.ISORoad("C").profile(100.0, seed=9, tracks=(0.75, -0.75))
+    x = np.linspace(0, 100, 200)
+    np.testing.assert_array_equal(two.height(x, track=0), one.height(x))
+    assert not np.allclose(two.height(x, track=1), one.height(x))
+    same = road.ISORoad("C", coherence="identical").profile(100.0, seed=9, tracks=(0.75, -0.75))
+    np.testing.assert_allclose(same.height(x, track=1), same.height(x, track=0), atol=1e-15)
+
+
+def test_two_track_cross_spectrum_matches_the_coherence_per_octave():
+    """Welch cross-spectrum of long two-track profiles (1.5 m apart) against G(n)·γ(n) of the
+    isotropic model: within 10 % per octave wherever γ > 0.25 (where a cross-spectrum of this
+    many averages is resolved); the estimate's own PSD normalises out the PSD's noise."""
+    B = 1.5
+    r = road.ISORoad("C")
+    dx = 0.05
+    x = np.arange(0, 4000.0, dx)
+    cross, auto = [], []
+    for seed in range(3):
+        p = r.profile(4000.0, seed=seed, x_start=0.0, tracks=(B / 2, -B / 2))
+        n, Gxy = scipy.signal.csd(p.height(x, 0), p.height(x, 1), fs=1 / dx, nperseg=8192)
+        _, Gxx = scipy.signal.welch(p.height(x, 0), fs=1 / dx, nperseg=8192)
+        cross.append(Gxy.real)
+        auto.append(Gxx)
+    Gxy, Gxx = np.mean(cross, axis=0), np.mean(auto, axis=0)
+    lo, checked = 0.0125, 0
+    while lo < 0.4:
+        sel = (n >= lo) & (n < 2 * lo)
+        gamma = road.isotropic_coherence(n[sel], B)
+        if np.mean(gamma) > 0.25:
+            ratio = np.mean(Gxy[sel]) / np.mean(r.psd(n[sel]) * gamma)
+            assert ratio == pytest.approx(1.0, abs=0.10), (lo, ratio)
+            G = r.psd(n[sel])
+            assert np.mean(Gxy[sel]) / np.mean(Gxx[sel]) == pytest.approx(
+                np.mean(G * gamma) / np.mean(G), rel=0.10)
+            checked += 1
+        lo *= 2
+    assert checked >= 4
+
+
+def test_road_objects_and_bad_input():
+    assert road.as_road("d") == road.ISORoad("D")
+    with pytest.raises(ParameterError, match="coherence"):
+        road.ISORoad("C", coherence=1.5)
+    with pytest.raises(ParameterError, match="coherence"):
+        road.ISORoad("C", coherence="anisotropic")
+    from ridebands.errors import ParameterTypeError
+
+    with pytest.raises(ParameterTypeError):
+        road.as_road(3)
+    with pytest.raises(ParameterError, match="track"):
+        RoadProfile.iso8608("C", 10.0).height([1.0], track=1)
+    with pytest.raises(ParameterError, match="x"):
+        RoadProfile.iso8608("C", 10.0).height([float("nan")])
+    f = road.FilteredNoiseRoad("C", gain="paper")
+    assert f.variance == pytest.approx(road.road_filter_variance("C") / np.pi)

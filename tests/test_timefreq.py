@@ -49,19 +49,40 @@ def test_ridge_tracks_a_known_moving_resonance():
     assert np.median(errs) <= 0.2 and np.percentile(errs, 95) <= 0.5
 
 
+def _two_resonances(seed, fs=100.0, T=120.0):
+    """Noise through two fixed resonators of equal peak level at 3 and 8 Hz: which bin is
+    highest in a periodogram slice is a coin toss, so an unpenalised ridge flickers."""
+    rng = np.random.default_rng(seed)
+    x = rng.standard_normal(int(T * fs))
+    out = 0.0
+    for f0 in (3.0, 8.0):
+        w0 = 2 * np.pi * f0
+        b, a = scipy.signal.bilinear([w0 * w0 * 0.1], [1.0, 0.1 * w0, w0 * w0], fs)
+        out = out + scipy.signal.lfilter(b, a, x) / f0
+    return out, fs
+
+
 def test_jump_penalty_removes_flicker():
-    t, x, fs, fr = _moving_resonance(4)
-    S = timefreq.spectrogram(x, fs, window=4.0, hop=0.25)
+    """A case where the unpenalised ridge flickers (two equal resonances): the default
+    penalty cuts the number of jumps of more than 1 Hz by at least 5×, and the ridge still
+    sits on one of the two resonances."""
+    x, fs = _two_resonances(4)
+    S = timefreq.spectrogram(x, fs, window=2.0, hop=0.25)
     free = timefreq.track_band(S, weighting=None, jump_penalty=0.0)
     tied = timefreq.track_band(S, weighting=None)
-    assert np.sum(np.abs(np.diff(tied.f_peak)) > 1.0) <= np.sum(np.abs(np.diff(free.f_peak)) > 1.0)
+    jumps_free = int(np.sum(np.abs(np.diff(free.f_peak)) > 1.0))
+    jumps_tied = int(np.sum(np.abs(np.diff(tied.f_peak)) > 1.0))
+    assert jumps_free >= 20, jumps_free
+    assert jumps_tied * 5 <= jumps_free, (jumps_tied, jumps_free)
+    near = np.minimum(np.abs(tied.f_peak - 3.0), np.abs(tied.f_peak - 8.0))
+    assert np.median(near) < 0.5
 
 
 @pytest.fixture(scope="module")
 def paper_epsd():
     sys = rb.half_car_model()
     m = rb.ConstantAcceleration(2.0)
-    return [stochastic.pem(sys, "C", m, np.linspace(0, 14, n), ["z_c_ddot"]).epsd
+    return [stochastic.pem(sys, "C", m, np.linspace(0, 14, n), outputs=["z_c_ddot"]).epsd
             for n in (141, 281)]
 
 
@@ -129,6 +150,9 @@ def test_bad_input():
     with pytest.raises(ParameterError, match="signal"):
         timefreq.spectrogram(np.array([0.0, np.nan] * 200), 100.0, window=2.0)
     assert main(["dfd", "--fmin", "30"]) == 2
+    with pytest.raises(ParameterError, match="Nyquist"):
+        timefreq.track_band(S, fmax=60.0)  # fs/2 = 50 Hz
+    assert main(["dfd", "--fmax", "600"]) == 2  # above Nyquist at 1000 Hz
 
 
 def test_cwt_finds_a_tone_and_tracks_a_chirp():
@@ -137,7 +161,30 @@ def test_cwt_finds_a_tone_and_tracks_a_chirp():
     C = timefreq.cwt(np.sin(2 * np.pi * 5 * t), fs, np.linspace(1, 15, 113))
     assert C.f[np.argmax(C.power[:, C.t.size // 2])] == pytest.approx(5.0, abs=0.15)
     chirp = scipy.signal.chirp(t, 2.0, 30.0, 10.0)
-    band = timefreq.track_band(timefreq.cwt(chirp, fs, np.linspace(1, 15, 113)), weighting=None)
+    band = timefreq.track_band(timefreq.cwt(chirp, fs, np.linspace(1, 15, 113)), weighting=None,
+                               fmax=15.0)
     mid = (band.t > 3) & (band.t < 27)
     truth = 2.0 + 8.0 * band.t[mid] / 30.0
     assert np.median(np.abs(band.f_peak[mid] - truth)) < 0.2
+
+
+def test_cwt_is_calibrated_to_a_psd():
+    """Unit white noise at 200 Hz (one-sided PSD 2/fs): the calibrated scalogram averaged
+    over time is within 5 % of 2/fs in every octave from 1 to 40 Hz and flat across it (0.1
+    gave 0.3× with a tilt), so CWT and STFT band powers compare."""
+    pytest.importorskip("pywt")
+    fs = 200.0
+    x = np.random.default_rng(5).standard_normal(int(1200 * fs))
+    f = np.geomspace(1.0, 40.0, 64)
+    C = timefreq.cwt(x, fs, f, decimate=5)
+    edge = int(40 * fs / 5)  # leave the wavelets' reach at both ends
+    mean = C.power[:, edge:-edge].mean(axis=1) / (2 / fs)
+    lo = 1.0
+    while lo < 40.0 - 1e-9:
+        sel = (f >= lo) & (f < min(2 * lo, 40.0 + 1e-9))
+        assert np.mean(mean[sel]) == pytest.approx(1.0, abs=0.05), (lo, mean[sel])
+        lo *= 2
+    S = timefreq.spectrogram(x, fs, window=4.0, hop=1.0)
+    band = (S.f >= 2.0) & (S.f <= 20.0)
+    cw = (f >= 2.0) & (f <= 20.0)
+    assert np.mean(S.power[band]) == pytest.approx(np.mean(C.power[cw, edge:-edge]), rel=0.05)

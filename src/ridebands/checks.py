@@ -7,7 +7,7 @@ names the field, the value and what is allowed.
 Examples
 --------
 >>> from ridebands.checks import check_positive, check_int
->>> check_positive("fs", "1000")
+>>> check_positive("fs", 1000)
 1000.0
 >>> check_int("n_runs", 3.0, minimum=1)
 3
@@ -42,15 +42,22 @@ __all__ = [
 ]
 
 
+def _to_float(field: str, value) -> float:
+    """float(value) for a real number; a wrong type (str, bool, None, a sequence) is a
+    :class:`ParameterTypeError`."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        if isinstance(value, np.ndarray) and value.ndim == 0 and \
+                np.issubdtype(value.dtype, np.number) and value.dtype != bool:
+            return float(value)
+        raise ParameterTypeError(field, value, "a real number")
+    return float(value)
+
+
 def check_real(field: str, value, *, minimum: float | None = None,
                maximum: float | None = None, allow_inf: bool = False) -> float:
-    """A finite real number (bools refused), optionally within [minimum, maximum]."""
-    if isinstance(value, bool) or value is None:
-        raise ParameterError(field, value, "a real number")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(field, value, "a real number") from None
+    """A finite real number, optionally within [minimum, maximum]; a wrong type is a
+    :class:`ParameterTypeError`, a bad value a :class:`ParameterError`."""
+    x = _to_float(field, value)
     if math.isnan(x) or (math.isinf(x) and not allow_inf):
         raise ParameterError(field, value, "a finite real number")
     if minimum is not None and x < minimum:
@@ -61,13 +68,9 @@ def check_real(field: str, value, *, minimum: float | None = None,
 
 
 def check_positive(field: str, value, *, allow_zero: bool = False) -> float:
-    """``float(value)`` if finite and > 0 (or >= 0 with ``allow_zero``), else ParameterError."""
-    if isinstance(value, bool) or value is None:
-        raise ParameterError(field, value, "a real number")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(field, value, "a real number") from None
+    """``float(value)`` if finite and > 0 (or >= 0 with ``allow_zero``); a wrong type is a
+    :class:`ParameterTypeError`, a bad value a :class:`ParameterError`."""
+    x = _to_float(field, value)
     ok = x >= 0.0 if allow_zero else x > 0.0
     if not (math.isfinite(x) and ok):
         raise ParameterError(field, value, "a finite number >= 0" if allow_zero
@@ -77,9 +80,10 @@ def check_positive(field: str, value, *, allow_zero: bool = False) -> float:
 
 def check_int(field: str, value, *, minimum: int | None = None,
               maximum: int | None = None) -> int:
-    """An integer (an integral float such as 3.0 is accepted; 1.5, True and "3" are not)."""
-    if isinstance(value, bool) or value is None:
-        raise ParameterError(field, value, "an integer")
+    """An integer (an integral float such as 3.0 is accepted; 1.5 is a bad value, True and
+    "3" a wrong type)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ParameterTypeError(field, value, "an integer")
     if isinstance(value, numbers.Integral):
         n = int(value)
     elif isinstance(value, numbers.Real) and math.isfinite(float(value)) \

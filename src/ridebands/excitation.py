@@ -336,8 +336,10 @@ def _road_matrices(v, road: FilteredNoiseRoad, wheels: Wheels):
             lead[tix[i]] = i
     for j in range(len(tracks)):
         if j not in lead:
-            raise ParameterError("wheels", wheels.to_dict(), "a wheel on the front axle in "
-                                 "every track (the others follow it)")
+            raise ParameterError("wheels", f"a track at y = {tracks[j]:g} m without a front "
+                                 "wheel", "every wheel behind a front wheel on its track (Eq. "
+                                 "14 delays the front wheel's road; equal front and rear "
+                                 "tracks)")
     for i in range(nw):
         f = lead[tix[i]]
         if i == f:  # Eq. 2: q̇ = −α·q + K·w

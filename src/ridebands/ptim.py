@@ -15,7 +15,9 @@
   where V is ill-conditioned the plain loop is used instead.
 * LTV — H and B frozen over each step (given per step): exact for piecewise-constant
   systems (scheduled gains updated per step, the filtered-noise road over a step), second
-  order in the variation of H within a step otherwise.
+  order in the variation of H within a step otherwise; and :func:`ltv_cf4`, the fourth-order
+  commutator-free Magnus integrator (two exponentials per step from H, B and u at the two
+  Gauss points), for smoothly varying systems.
 """
 
 from __future__ import annotations
@@ -39,7 +41,12 @@ __all__ = [
     "lti_linear",
     "ltv_gl3",
     "ltv_linear",
+    "ltv_cf4",
+    "GL2_NODES",
 ]
+
+#: 2-point Gauss–Legendre nodes on [0, 1] (the sample points of :func:`ltv_cf4`)
+GL2_NODES = np.array([0.5 - math.sqrt(3) / 6, 0.5 + math.sqrt(3) / 6])
 
 GL3_NODES = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])  #: Gauss–Legendre nodes on [−1, 1]
 GL3_WEIGHTS = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])  #: and weights
@@ -48,11 +55,12 @@ GL3_WEIGHTS = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])  #: and weights
 def expm_2n(H, dt: float, N: int | None = None) -> np.ndarray:
     """e^{H·dt} by the 2^N algorithm with incremental storage (REFERENCE.md §3).
 
-    The step τ = dt/2^N is taken so small that the 4th-order Taylor series of e^{Hτ} − I is
-    exact to rounding: N = 20 while ‖H·dt‖₁ <= 1 (the paper's choice), and one more squaring
-    for every doubling of ‖H·dt‖₁ beyond it, so that ‖H·τ‖₁ <= 2^−20 always (a fixed N = 20
-    leaves 2e-6 of error at ω·dt = 1e4). Beyond ‖H·dt‖₁ = 2^40 (or for a non-finite H) it
-    refuses: such a step resolves nothing of the dynamics.
+    The number of squarings N is chosen from x = ‖H·dt‖₁: the 4th-order Taylor series of
+    e^{Hτ} − I, τ = dt/2^N, leaves a relative error of about (x/2^N)⁴/120 per step, which the
+    N squarings multiply by 2^N; N = max(20, ⌈(4·log2 x + 50)/3⌉) keeps the total below
+    1e-17 — N = 20 (the paper's choice) up to x ≈ 7, one more squaring per factor 1.7 of x
+    beyond (a fixed N = 20 leaves 2e-6 of error at ω·dt = 1e4). Beyond x = 2^40 (or for a
+    non-finite H) it refuses: such a step resolves nothing of the dynamics.
 
     Parameters
     ----------
@@ -80,7 +88,7 @@ def expm_2n(H, dt: float, N: int | None = None) -> np.ndarray:
         raise SimulationError("H", "NaN or inf", "a finite system matrix")
     norm = float(np.max(np.sum(np.abs(H), axis=-2), initial=0.0)) * abs(float(dt))
     if N is None:
-        N = 20 + max(0, math.ceil(math.log2(norm))) if norm > 1.0 else 20
+        N = max(20, math.ceil((4 * math.log2(norm) + 50) / 3)) if norm > 0 else 20
     if norm > 2.0**40:
         raise SimulationError("dt", dt, f"a step with ‖H·dt‖ <= 2^40 (here {norm:.3g}): "
                               "the fastest mode is far faster than the step")
@@ -359,3 +367,58 @@ def ltv_linear(H_steps, B_steps, t, u, *, x0=None, N: int | None = None) -> np.n
     P = (np.einsum("snm,rms->nrs", G0, u[:, :, :-1], optimize=True)
          + np.einsum("snm,rms->nrs", G1, u[:, :, 1:], optimize=True))
     return _ltv_loop(T, _x0(x0, u.shape[0], T.shape[-1]), P)
+
+
+def _phi_blocks(M, dt):
+    """e^{M·dt} and dt·φ1(M·dt) from one exponential of [[M·dt, dt·I], [0, 0]] (stacked)."""
+    n = M.shape[-1]
+    Z = np.zeros(M.shape[:-2] + (2 * n, 2 * n))
+    Z[..., :n, :n] = M * dt
+    Z[..., :n, n:] = dt * np.eye(n)
+    E = expm_2n(Z, 1.0)
+    return E[..., :n, :n], E[..., :n, n:]
+
+
+def ltv_cf4(H_nodes, B_nodes, t, u_nodes, *, x0=None) -> np.ndarray:
+    """Fourth-order commutator-free Magnus integrator for ẋ = H(t)·x + B(t)·u(t).
+
+    With H_i, f_i = B_i·u_i at the Gauss points t_k + c_i·Δt (c = 1/2 ∓ √3/6) and
+    α1 = 1/4 + √3/6, α2 = 1/4 − √3/6, each step applies the augmented exponentials
+    ``exp(Δt·[[α1H1 + α2H2, α1f1 + α2f2], [0, 0]])`` and then
+    ``exp(Δt·[[α2H1 + α1H2, α2f1 + α1f2], [0, 0]])`` (Blanes & Moan's CF4 of the system with
+    the forcing as an extra state): O(Δt⁴) for smooth H, B and u, exact for constant ones.
+
+    Parameters
+    ----------
+    H_nodes : (S, 2, n, n)
+    B_nodes : (S, 2, n, m)
+    t : (S + 1,) uniform grid, s
+    u_nodes : (R, m, S, 2)
+        Inputs at the two Gauss points of every step.
+    x0 : (n,) or (R, n), optional
+
+    Returns
+    -------
+    ndarray (R, n, S + 1)
+    """
+    t, dt = _check_grid(t)
+    H = np.asarray(H_nodes, dtype=float)
+    B = np.asarray(B_nodes, dtype=float)
+    u = np.asarray(u_nodes, dtype=float)
+    a1, a2 = 0.25 + math.sqrt(3) / 6, 0.25 - math.sqrt(3) / 6
+    E1, F1 = _phi_blocks(a1 * H[:, 0] + a2 * H[:, 1], dt)
+    E2, F2 = _phi_blocks(a2 * H[:, 0] + a1 * H[:, 1], dt)
+    f = np.einsum("sinm,rmsi->isnr", B, u, optimize=True)  # (2, S, n, R)
+    g1 = a1 * f[0] + a2 * f[1]
+    g2 = a2 * f[0] + a1 * f[1]
+    S, n, R = g1.shape
+    X = np.empty((S + 1, n, R))
+    X[0] = _x0(x0, R, n).T
+    x = X[0]
+    p1 = F1 @ g1  # (S, n, R)
+    p2 = F2 @ g2
+    T2 = E2
+    for k in range(S):
+        x = T2[k] @ (E1[k] @ x + p1[k]) + p2[k]
+        X[k + 1] = x
+    return np.transpose(X, (2, 1, 0))

@@ -97,6 +97,10 @@ def conclusions(result: StudyResult) -> list[str]:
     return out
 
 
+_LIFT_OFF = ('<p class="warn">The passive car lifts a wheel on this road: the linear model '
+             'does not hold for this case.</p>')
+
+
 def _img(path: Path) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
     return f'<img src="data:image/png;base64,{data}" alt="{html.escape(Path(path).stem)}">'
@@ -145,7 +149,7 @@ figcaption {{ color: #555; font-size: 0.9em; }}
 <h2>Scenario</h2>
 <p>{html.escape(sc.label())}. Limits: stroke {c.stroke:g} m, tire-load ratio
 {c.tire_load_ratio:g}, force {c.force:g} N.</p>
-{'' if result.linear_model_valid else '<p class="warn">The passive car lifts a wheel on this road: the linear model does not hold for this case.</p>'}
+{_LIFT_OFF if not result.linear_model_valid else ''}
 <h2>Model</h2><p>{html.escape(sc.vehicle.kind)} car:</p>
 <table>{car}</table>
 <h2>Dynamic frequency domain and designs</h2>

@@ -769,7 +769,7 @@ def filtered_noise_road(motion, t, road_class: str = "C", *, seed: int = 0, n_ru
     xi = np.random.default_rng(seed).standard_normal((n_runs, t.size))
     q = np.empty((n_runs, t.size))
     q[:, 0] = sigma * xi[:, 0]
-    if np.ptp(phi, initial=0.0) == 0.0 and phi.size:  # constant step: one lfilter
+    if phi.size and np.ptp(phi) == 0.0 and np.ptp(std) == 0.0:  # constant step: one lfilter
         zi = (phi[0] * q[:, :1])
         q[:, 1:] = scipy.signal.lfilter([1.0], [1.0, -phi[0]], std[0] * xi[:, 1:], axis=-1,
                                         zi=zi)[0]

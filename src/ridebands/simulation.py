@@ -155,8 +155,10 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
     ----------
     sys : control.StateSpace or control.InterconnectedSystem
         A continuous-time system (e.g. :func:`ridebands.half_car_model`), or an
-        interconnection of one with a :func:`ridebands.road_system` (integrated as a linear
-        time-varying system, H and B frozen at each step's midpoint).
+        interconnection of one with a :func:`ridebands.road_system`, integrated as a linear
+        time-varying system: by the fourth-order commutator-free Magnus scheme
+        (:func:`ridebands.ptim.ltv_cf4`) for a callable input, with the matrices frozen at
+        each step's midpoint for sampled inputs.
     timepts : array_like
         Evenly spaced times, s.
     inputs : WheelInputs, callable or array_like
@@ -242,12 +244,15 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
         else:
             X = ptim.lti_linear(A, B, t, u_grid, x0=x0)
         Y = C @ X + D @ u_grid
-    else:  # linear time-varying: matrices frozen at each step's midpoint
+    elif method == "gl3":  # linear time-varying, smooth input: fourth-order CF Magnus
+        tn = t[:-1, None] + dt * ptim.GL2_NODES[None, :]  # (S, 2)
+        A, B, _, _ = mats(tn)
+        un = _call(inputs, tn.ravel(), m).reshape(u_grid.shape[0], m, *tn.shape)
+        X = ptim.ltv_cf4(A, B, t, un, x0=x0)
+    else:  # linear time-varying, sampled input: matrices frozen at each step's midpoint
         A, B, _, _ = mats(0.5 * (t[1:] + t[:-1]))
-        if method == "gl3":
-            X = ptim.ltv_gl3(A, B, t, _gauss_inputs(inputs, t, m, u_grid.shape[0]), x0=x0)
-        else:
-            X = ptim.ltv_linear(A, B, t, u_grid, x0=x0)
+        X = ptim.ltv_linear(A, B, t, u_grid, x0=x0)
+    if not isinstance(sys, control.StateSpace):
         _, _, C, D = mats(t)
         Y = np.einsum("tpn,rnt->rpt", C, X) + np.einsum("tpm,rmt->rpt", D, u_grid)
     return _response(sys, t, Y, X if return_states else None, u_grid, single)

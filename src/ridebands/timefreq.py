@@ -268,7 +268,7 @@ def cwt(x, fs: float, f, *, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed
         raise ParameterError("f", float(np.nanmax(f)), f"frequencies in (0, {fs / 2:g}) Hz "
                              "(below Nyquist)")
     scales = pywt.central_frequency(wavelet) * fs / f
-    coef, _ = pywt.cwt(x, scales, wavelet, sampling_period=1 / fs)
+    coef, _ = pywt.cwt(x, scales, wavelet, sampling_period=1 / fs, method="fft")
     P = np.abs(coef) ** 2 * _cwt_calibration(pywt, scales, wavelet, fs)[:, None]
     P = P[:, ::decimate]
     t = t0 + np.arange(x.size)[::decimate] / fs
@@ -281,7 +281,7 @@ def _cwt_calibration(pywt, scales, wavelet, fs):
     n = int(2 * np.ceil(12 * np.max(scales))) + 1
     imp = np.zeros(n)
     imp[n // 2] = 1.0
-    h, _ = pywt.cwt(imp, scales, wavelet, sampling_period=1 / fs)
+    h, _ = pywt.cwt(imp, scales, wavelet, sampling_period=1 / fs, method="fft")
     return 2.0 / (fs * np.sum(np.abs(h) ** 2, axis=1))
 
 

@@ -89,6 +89,7 @@ from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
 __all__ = ["OutputLimit", "SynthesisInfo", "hinfsyn", "h2syn", "closed_loop_of", "lft"]
 
 _EPS = 1e-7  # strictness of the LMIs in scaled units
+_RESCALES = 6  # at most this many solves while the scaling is refined
 
 
 @dataclass(frozen=True)
@@ -909,7 +910,7 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
 
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
           state_feedback: bool | None = None, margin: float = 0.0,
-          time_scale: float | None = None, name: str = "K"):
+          time_scale: float | None = None, conditioning: float = 1e-3, name: str = "K"):
     """H2 (LQG-optimal) synthesis by LMIs, verified: state feedback (LQR) or full-order output
     feedback, with hard limits and over vertex plants.
 
@@ -926,6 +927,9 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
         Stability margin, 1/s.
     time_scale : float, optional
         ω_s, rad/s.
+    conditioning : float
+        Output feedback: the controller is taken with an H2 certificate (1 + conditioning)
+        above the optimum, from the most interior certificate (a well-conditioned controller).
     name : str
 
     Returns
@@ -959,7 +963,7 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
         AK, BK, CK, DK, cert2, diag = _robust_of(sparts, limits, alpha / ws, info, "h2")
     else:
         previous = math.inf
-        for it in range(8):  # re-scale from each solution until the optimum settles
+        for it in range(_RESCALES):  # re-scale from each solution until the optimum settles
             sparts = [_scaled(p, sc, limits) for p in parts]
             v = _Vars(parts[0].A.shape[0], parts[0].B2.shape[1], parts[0].C2.shape[0], sf,
                       False)
@@ -968,16 +972,41 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
             cons = _classic_constraints(v, sparts, limits, alpha / ws, Zobj=Z,
                                         Zlim=_limit_slacks(limits))
             prob = cp.Problem(cp.Minimize(cp.trace(Z)), cons)
-            res = solve(prob, "H2 LMI", "relax the limits or check the weights")
+            try:
+                res = solve(prob, "H2 LMI", "relax the limits or check the weights")
+            except DesignError as e:
+                culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
+                    pp, lims, alpha / ws, sf, "h2"), limits, sparts)
+                raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") \
+                    from None
             tr = max(float(prob.value), 1e-300)
             info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it})
             value = tr * sc.g**2
-            if math.isfinite(previous) and abs(value - previous) <= 1e-6 * previous:
-                break
+            if (math.isfinite(previous) and abs(value - previous) <= 2e-5 * previous) \
+                    or it == _RESCALES - 1:
+                break  # the scaling of this last solve is the one the controller uses
             previous = value
             _rescale(sc, v, math.sqrt(tr))
-        info.solves[-1]["chosen"] = True
         cert2 = tr * sc.g**2
+        if not sf and conditioning > 0:
+            # the most interior certificate with tr Z <= (1 + c)²·optimum: the H2 optimum of
+            # output feedback also sits where S − Y·X is singular
+            R = 10.0 * max(1.0, float(np.linalg.eigvalsh(v.X.value).max()),
+                           float(np.linalg.eigvalsh(v.Y.value).max()))
+            t = cp.Variable()
+            n = v.n
+            cons2 = list(cons) + [cp.trace(Z) <= (1 + conditioning) ** 2 * tr,
+                                  v.XX() >> t * np.eye(2 * n), v.X << R * np.eye(n),
+                                  v.Y << R * np.eye(n)]
+            try:
+                res2 = solve(cp.Problem(cp.Maximize(t), cons2), "H2 LMI (conditioning)",
+                             "relax the limits")
+                info.solves.append({**res2.to_dict(), "step": "conditioning"})
+                cert2 = (1 + conditioning) ** 2 * tr * sc.g**2
+            except DesignError as e:
+                info.diagnostics.append(f"conditioning re-solve failed ({e})")
+                solve(prob, "H2 LMI", "relax the limits")
+        info.solves[-1]["chosen"] = True
         if not sf:
             v.Dh.value = np.zeros(v.Dh.shape)
         AK, BK, CK, DK, diag = _controller(v.bind(sparts[0]), sparts[0])
@@ -1017,7 +1046,7 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
     if robust_of:
         return _robust_of(scale_parts(), limits, alpha, info, "hinf") + (scale_parts(),)
     previous = math.inf
-    for it in range(8):
+    for it in range(_RESCALES):
         sparts = scale_parts()
         p0 = sparts[0]
         v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], sf, False)
@@ -1025,12 +1054,18 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
         cons = _classic_constraints(v, sparts, limits, alpha, gamma=gamma,
                                     Zlim=_limit_slacks(limits))
         prob = cp.Problem(cp.Minimize(gamma), cons)
-        res = solve(prob, "H∞ LMI", "relax the limits or the margin")
+        try:
+            res = solve(prob, "H∞ LMI", "relax the limits or the margin")
+        except DesignError as e:
+            culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
+                pp, lims, alpha, sf, "hinf"), limits, sparts)
+            raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") from None
         g_s = float(gamma.value)
         info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it,
                             "gamma": g_s * sc.g})
-        if math.isfinite(previous) and abs(g_s * sc.g - previous) <= 1e-5 * previous:
-            break
+        if (math.isfinite(previous) and abs(g_s * sc.g - previous) <= 1e-5 * previous) \
+                or it == _RESCALES - 1:
+            break  # the scaling of this last solve is the one the controller uses
         previous = g_s * sc.g
         _rescale(sc, v, g_s)
     cert = g_s
@@ -1110,14 +1145,69 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
             break
     info.solves.extend(tried)
     if best is None:
-        last = tried[-1].get("error", "") if tried else ""
+        culprits = _blocking_limits(lambda pp, lims: any(
+            _dilated_feasible(pp, band_w, lims, alpha, sf, s_, d_)
+            for s_ in sigmas for d_ in deltas), limits, parts)
         raise DesignError(f"the LMIs are infeasible for every scalar tried ({len(tried)}): "
-                          "relax the limits (the tightest first), the band or the margin. "
-                          + last)
+                          + _relax_message(culprits, "the band or the margin"))
     best[4]["chosen"] = True
     AK, BK, CK, DK, diag = best[3]
     diag = {**diag, "sigma": best[1], "delta": best[2]}
     return AK, BK, CK, DK, best[0], diag
+
+
+def _classic_feasible(parts, limits, alpha, sf, kind) -> bool:
+    p0 = parts[0]
+    v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], sf, False)
+    if kind == "hinf":
+        gamma = cp.Variable(nonneg=True)
+        cons = _classic_constraints(v, parts, limits, alpha, gamma=gamma,
+                                    Zlim=_limit_slacks(limits))
+        obj = gamma
+    else:
+        Z = cp.Variable((p0.C1.shape[0],) * 2, symmetric=True)
+        cons = _classic_constraints(v, parts, limits, alpha, Zobj=Z, Zlim=_limit_slacks(limits))
+        obj = cp.trace(Z)
+    try:
+        solve(cp.Problem(cp.Minimize(obj), cons), "feasibility", "")
+        return True
+    except DesignError:
+        return False
+
+
+def _dilated_feasible(parts, band_w, limits, alpha, sf, sigma, delta) -> bool:
+    p0 = parts[0]
+    v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], sf, True)
+    g2 = cp.Variable(nonneg=True)
+    cons = _dilated_constraints(v, parts, band_w, limits, alpha, g2, sigma, delta)
+    try:
+        solve(cp.Problem(cp.Minimize(g2), cons), "feasibility", "")
+        return True
+    except DesignError:
+        return False
+
+
+def _without(parts, i):
+    """The scaled parts without limited output i (its rows removed)."""
+    keep = [j for j in range(parts[0].Cl.shape[0]) if j != i]
+    return [_Parts(p.A, p.B1, p.B2, p.C1, p.D11, p.D12, p.Cl[keep], p.Dl1[keep], p.Dl2[keep],
+                   p.C2, p.D21, p.D22) for p in parts]
+
+
+def _blocking_limits(feasible, limits, parts) -> list[str]:
+    """The limits whose removal alone makes the problem feasible (empty: none alone);
+    ``feasible(parts, limits)`` tests a problem."""
+    if not limits:
+        return []
+    return [lim.output for i, lim in enumerate(limits)
+            if feasible(_without(parts, i), tuple(x for j, x in enumerate(limits) if j != i))]
+
+
+def _relax_message(culprits, other: str) -> str:
+    if culprits:
+        return ("relax the limit on " + " or on ".join(culprits) +
+                " (each alone makes it infeasible)")
+    return f"relax the limits (the tightest first), {other}"
 
 
 # -- robust output feedback: the V–K iteration ----------------------------------------------
@@ -1125,24 +1215,41 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
 def _robust_of(parts, limits, alpha, info, kind, iterations: int = 6):
     """Output feedback robust over vertices (module docstring). Scaled units throughout."""
     p0 = parts[0]
-    # a nominal start: the design on the vertex mean
+    # a nominal start: the design on the vertex mean, with a small extra stability margin
+    # (a tenth of the slowest plant mode) so that no closed-loop mode sits next to the
+    # imaginary axis, where one certificate for every vertex cannot exist
     mean = _Parts(*[np.mean([getattr(p, f) for p in parts], axis=0)
                     for f in _Parts.__annotations__])
+    lam = np.abs(np.linalg.eigvals(mean.A))
+    alpha0 = alpha + 0.1 * float(lam[lam > 0].min(initial=1.0))
     v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], False, False)
     if kind == "hinf":
         gam = cp.Variable(nonneg=True)
-        cons = _classic_constraints(v, [mean], limits, alpha, gamma=gam,
+        cons = _classic_constraints(v, [mean], limits, alpha0, gamma=gam,
                                     Zlim=_limit_slacks(limits))
         objective = gam
     else:
         nzo = p0.C1.shape[0]
         Zo = cp.Variable((nzo, nzo), symmetric=True)
-        cons = _classic_constraints(v, [mean], limits, alpha, Zobj=Zo,
+        cons = _classic_constraints(v, [mean], limits, alpha0, Zobj=Zo,
                                     Zlim=_limit_slacks(limits))
         objective = cp.trace(Zo)
     res = solve(cp.Problem(cp.Minimize(objective), cons), "robust start (vertex mean)",
                 "relax the limits")
     info.solves.append({**res.to_dict(), "step": "start"})
+    # an interior certificate 5 % above the optimum: a well-conditioned start
+    best0 = float(objective.value)
+    t = cp.Variable()
+    n = v.n
+    R = 10.0 * max(1.0, float(np.linalg.eigvalsh(v.X.value).max()),
+                   float(np.linalg.eigvalsh(v.Y.value).max()))
+    res = solve(cp.Problem(cp.Maximize(t), cons + [objective <= 1.05 * best0,
+                                                   v.XX() >> t * np.eye(2 * n),
+                                                   v.X << R * np.eye(n), v.Y << R * np.eye(n)]),
+                "robust start (conditioning)", "relax the limits")
+    info.solves.append({**res.to_dict(), "step": "start"})
+    if kind == "h2":
+        v.Dh.value = np.zeros(v.Dh.shape)
     ctrl = _controller(v.bind(mean), mean)[:4]
     best = None
     for it in range(iterations):
@@ -1210,22 +1317,30 @@ def _robust_lmis(P, Acl, Bcl, C1, D1, Cl, Dl, limits, alpha, kind, gam, Zo):
 
 
 def _robust_analysis(parts, ctrl, limits, alpha, kind, info, it):
+    """Common certificate of a fixed controller at every vertex, computed in balanced
+    closed-loop coordinates (x = T·x_b; the controller's states can span decades) and
+    returned in the original ones, P = T⁻ᵀ·P_b·T⁻¹."""
     N = parts[0].A.shape[0] * 2
+    mats = [_cl_matrices(p, ctrl) for p in parts]
+    A0, B0, C0 = mats[0][0], mats[0][1], np.vstack([mats[0][2], mats[0][4]])
+    T = _balance(A0, B0, C0)
+    Ti = 1.0 / T
     P = cp.Variable((N, N), symmetric=True)
     gam = cp.Variable(nonneg=True) if kind == "hinf" else None
     nzo = parts[0].C1.shape[0]
     Zo = cp.Variable((nzo, nzo), symmetric=True) if kind == "h2" else None
     cons = [P >> _EPS * np.eye(N)]
-    for p in parts:
-        A, B, C1, D1, Cl, Dl = _cl_matrices(p, ctrl)
+    for A, B, C1, D1, Cl, Dl in mats:
         if kind == "h2" and np.any(np.abs(D1) > 1e-9):
             raise DesignError("H2 objective with feedthrough")
-        cons += _robust_lmis(P, A, B, C1, D1, Cl, Dl, limits, alpha, kind, gam, Zo)
+        cons += _robust_lmis(P, A * T[None, :] * Ti[:, None], B * Ti[:, None], C1 * T[None, :],
+                             D1, Cl * T[None, :], Dl, limits, alpha, kind, gam, Zo)
     obj = gam if kind == "hinf" else cp.trace(Zo)
     res = solve(cp.Problem(cp.Minimize(obj), cons), "robust analysis (common certificate)",
                 "narrow the vertices")
     info.solves.append({**res.to_dict(), "step": "analysis", "iteration": it})
-    return P.value, float(obj.value)
+    Pb = P.value
+    return Pb * Ti[:, None] * Ti[None, :], float(obj.value)
 
 
 def _robust_controller_step(parts, P_cl, limits, alpha, kind, info, it):

@@ -196,8 +196,6 @@ class VehicleParameters:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool):
-                raise ParameterError(f.name, value, "a real number, not a boolean")
             x = check_positive(f.name, value, allow_zero=f.name in self._ZERO_OK)
             object.__setattr__(self, f.name, x)
 
