@@ -9,7 +9,7 @@ import ridebands as rb
 from ridebands import stochastic, timefreq
 
 m = rb.ConstantAcceleration(2.0)
-r = stochastic.pem(rb.half_car_model(), "C", m, np.linspace(0, 14, 141), ["z_c_ddot"])
+r = stochastic.pem(rb.half_car_model(), "C", m, np.linspace(0, 14, 141), outputs=["z_c_ddot"])
 tfr = timefreq.from_epsd(r.epsd, "z_c_ddot", np.arange(0.05, 25, 0.05))
 band = timefreq.track_band(tfr, weighting="Wk")
 for t in (1, 4, 8, 12):

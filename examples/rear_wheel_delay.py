@@ -20,6 +20,6 @@ for v in (5.0, 10.0, 20.0):
 model = rb.half_car_model(car)
 road = sc.road_profile()
 for delay in ("exact", "pade"):
-    r = rb.simulate(model, rb.wheel_inputs(road, sc.motion, car.wheelbase, delay), t)
+    r = rb.simulate(model, t, rb.wheel_inputs(road, sc.motion, car, delay))
     rms = np.sqrt(np.mean(r.outputs[:2] ** 2, axis=1))
     print(f"{delay:5s}: RMS z_c_ddot {rms[0]:.4f} m/s², phi_c_ddot {rms[1]:.4f} rad/s²")

@@ -14,8 +14,8 @@ model = rb.half_car_model(car)  # control.StateSpace, named signals
 motion = rb.ConstantAcceleration(a=2.0, v0=0.0)
 t = np.arange(0, 14.0 + 1e-9, 1e-3)
 road = rb.RoadProfile.iso8608("C", x_end=float(motion.s(t[-1])) + 1, seed=0)
-inputs = rb.wheel_inputs(road, motion, car.wheelbase, delay="exact")
-response = rb.simulate(model, inputs, t)  # control.TimeResponseData, PTIM-GL3
+inputs = rb.wheel_inputs(road, motion, car, delay="exact")
+response = rb.simulate(model, t, inputs)  # control.TimeResponseData, PTIM-GL3
 
 for name in ("z_c_ddot", "phi_c_ddot"):
     y = response.outputs[list(response.output_labels).index(name)]

@@ -22,4 +22,4 @@ duration = 2.0
 counts = sweep.run_sweep(spec, out, scheduler="threads", workers=2, progress=False)
 print(counts)
 for row in sweep.read_results(out / "results.csv"):
-    print(row["vehicle.c_f"], row["road.class"], f"a_w = {float(row['a_w']):.4f} m/s²")
+    print(row["vehicle.c_f"], row["road.class"], f"a_v = {float(row['a_v']):.4f} m/s²")

@@ -89,6 +89,7 @@ def default_run():
     return beam.validate()
 
 
+@pytest.mark.slow
 def test_paper_figures(default_run):
     v = default_run
     err = {(c["load_hz"], c["dt"]): c["errors"] for c in v.cases}

@@ -21,7 +21,7 @@ def test_simulate_json_paper_case(capsys):
     assert code == 0
     d = json.loads(out)
     assert set(d) == {"distance_m", "final_speed_mps", "duration_s", "fs_hz", "n_samples", "rms",
-                      "peak", "modes_hz"}
+                      "peak", "modes_hz", "vehicle"}
     assert d["distance_m"] == pytest.approx(196.0) and d["final_speed_mps"] == pytest.approx(28.0)
     assert d["n_samples"] == 14001
     assert d["modes_hz"] == pytest.approx([0.822, 0.911, 8.309, 8.537], abs=0.002)
@@ -75,3 +75,13 @@ def test_module_entry_point_help():
     r = subprocess.run([sys.executable, "-m", "ridebands", "simulate", "--fs", "10"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("vehicle,inputs", [("quarter", ["q"]),
+                                            ("full", ["q_fl", "q_fr", "q_rl", "q_rr"])])
+def test_simulate_other_vehicles(capsys, tmp_path, vehicle, inputs):
+    code, out, _ = run(capsys, "simulate", "--vehicle", vehicle, "--duration", "2", "--json",
+                       "--out", str(tmp_path))
+    assert code == 0 and json.loads(out)["vehicle"] == vehicle
+    head = (tmp_path / "response.csv").read_text().splitlines()[0].split(",")
+    assert head[2:2 + len(inputs)] == inputs

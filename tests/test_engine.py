@@ -29,6 +29,7 @@ def _sweep_norm(sys, f, inputs=None, outputs=None):
 
 # -- norms ----------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_hinf_norm_against_a_dense_sweep():
     sys = rb.half_car_model(road_input="velocity")
     f = np.geomspace(0.01, 500, 200000)
@@ -174,6 +175,7 @@ def test_robust_state_feedback_over_payload_vertices():
             info.certificate * (1 + 2e-3)
 
 
+@pytest.mark.slow
 def test_robust_output_feedback_over_vertices():
     """V–K iteration: one controller with one quadratic certificate at every vertex; the
     certificate holds at the vertices and on a grid between them."""
@@ -260,6 +262,7 @@ def test_bad_arguments():
         hinfsyn("P", 1, 1)
 
 
+@pytest.mark.slow
 def test_no_solver_warning_reaches_the_user():
     """Every cvxpy/Clarabel warning is captured into info.solves; none is emitted."""
     P, nmeas, ncon = examples.half_car_measured_plant()

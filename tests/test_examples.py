@@ -10,7 +10,12 @@ import pytest
 EXAMPLES = sorted((pathlib.Path(__file__).parent.parent / "examples").glob("*.py"))
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+# each example is a subprocess of 2-15 s: all of them run in CI, none in the quick loop
+SLOW = {p.stem for p in EXAMPLES}
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW
+                                  else p for p in EXAMPLES], ids=[p.stem for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
     r = subprocess.run([sys.executable, str(path), str(tmp_path)], capture_output=True,
                        text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})

@@ -1,5 +1,6 @@
 import pytest
 
+import ridebands as rb
 from ridebands.errors import ConfigError
 from ridebands.motion import SpeedTable
 from ridebands.scenario import Scenario
@@ -38,7 +39,7 @@ band = [1.0, 6.0]
     sc = Scenario.from_toml(p)
     assert sc.vehicle.m_c == 700.0 and sc.road_class == "B" and sc.seed == 3
     assert isinstance(sc.motion, SpeedTable) and sc.delay == "pade"
-    assert sc.constraints == {"stroke": 0.1, "tire_load_ratio": 1.0, "force": 2500.0}
+    assert sc.constraints == rb.synthesis.Constraints(stroke=0.1)
     assert sc.controllers == {"methods": ["passive", "lqr"], "band": [1.0, 6.0]}
 
 
@@ -60,3 +61,24 @@ def test_bad_files_name_the_key(tmp_path, text, key):
     with pytest.raises(ConfigError) as e:
         Scenario.from_toml(p)
     assert e.value.field == key, str(e.value)
+
+
+def test_vehicle_kinds_and_roundtrip(tmp_path):
+    for kind, cls in (("quarter", rb.QuarterCar), ("full", rb.FullCar)):
+        p = tmp_path / f"{kind}.toml"
+        p.write_text(f"[vehicle]\nkind = '{kind}'\n[road]\ncoherence = 0.5\n")
+        sc = Scenario.from_toml(p)
+        assert isinstance(sc.vehicle, cls) and sc.road.coherence == 0.5
+        assert Scenario.from_dict(sc.to_dict()) == sc
+    full = Scenario(vehicle=rb.FullCar())
+    w = full.wheel_inputs()
+    assert w.wheels.names == ("fl", "fr", "rl", "rr")
+    assert w.profile.tracks == (0.75, -0.75)
+
+
+def test_check_runs_on_the_scenario():
+    sc = Scenario(road_class="E", seed=3, vehicle=rb.HalfCar(a=0.9, b=1.1))
+    c = sc.check()
+    assert "class E" in c.label and "seed 3" in c.label
+    assert c.inputs.wheels.wheelbase == pytest.approx(2.0)
+    assert c.timepts.size == 14001

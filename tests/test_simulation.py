@@ -178,6 +178,7 @@ def test_product_gl3_agrees_on_the_half_car(paper):
 
 # -- the time-varying road as a python-control system -----------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("car", [rb.HalfCar(a=0.9, b=1.1), rb.FullCar()])
 def test_road_system_with_python_control_and_ptim(car):
     """Eq. 2 + Eq. 14 as a NonlinearIOSystem joined to the vehicle by control.interconnect:

@@ -318,6 +318,7 @@ def test_rms_cli(capsys, tmp_path):
     capsys.readouterr()
 
 
+@pytest.mark.slow
 def test_pade_table_at_the_speeds_it_names(tmp_path):
     """A long run with a coarse curve grid: the Padé table is computed at the exact time each
     speed is reached, not interpolated between far-apart curve points (0.1 printed −3.2 %

@@ -1,15 +1,19 @@
-"""The main job: run_study, summary.json against the API, the report in headless Chromium,
-ridebands paper and bode, bad input."""
+"""The main job: run_study, summary.json against the API, honesty on a rough road, the
+report in headless Chromium, interrupts (SIGINT and SIGTERM) that leave the output folder
+whole, ridebands paper and bode, the vehicle family."""
 
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
-from ridebands import comfort, study
+import ridebands as rb
+from ridebands import comfort, report, study
 from ridebands.cli import main
 from ridebands.scenario import Scenario
 
@@ -19,38 +23,67 @@ def small_study(tmp_path_factory):
     """A short study (passive, LQR, FF-H∞): the same code path as the default one."""
     sc = Scenario(duration=8.0)
     r = study.run_study(sc, methods=["passive", "lqr", "ffhinf"])
-    out = tmp_path_factory.mktemp("study")
-    paths = study.write_study(r, out)
+    out = tmp_path_factory.mktemp("study") / "out"
+    paths = report.write_study(r, out)
     return r, out, paths
 
 
+@pytest.mark.slow
 def test_summary_json_equals_the_api(small_study):
     r, out, _ = small_study
     s = json.loads((out / "summary.json").read_text())
     assert set(s["controllers"]) == {"passive", "lqr", "ffhinf"}
     assert s["scenario"] == r.scenario.to_dict()
+    keys = set(study.metric_keys(r.scenario.vehicle))
     for name, m in s["controllers"].items():
-        assert set(m) == set(study.METRIC_KEYS)
-        assert m == pytest.approx(r.metrics[name], rel=1e-12)
-    # and the metrics are what the underlying calls give
+        assert keys | {"status", "message"} <= set(m)
+        assert {k: m[k] for k in keys} == pytest.approx(r.metrics[name], rel=1e-12)
+        assert m["status"] == "ok"
     y = r.responses["lqr"]
     fs = r.scenario.fs
     assert s["controllers"]["lqr"]["a_w"] == pytest.approx(comfort.a_w(y["z_c_ddot"], fs, "Wk"),
                                                            rel=1e-12)
+    av = comfort.point_vibration_total([comfort.a_w(y["z_c_ddot"], fs, "Wk"),
+                                        comfort.a_w(y["phi_c_ddot"], fs, "We", factor=0.4)])
+    assert s["controllers"]["lqr"]["a_v"] == pytest.approx(av, rel=1e-12)
     assert s["controllers"]["ffhinf"]["band_peak"] == pytest.approx(
         r.designs["ffhinf"].verified["band_peak"], rel=1e-12)
     assert s["controllers"]["passive"]["force_peak_n"] == 0.0
+    assert s["recommended"] == r.recommended() and s["linear_model_valid"] is True
     lines = (out / "table.csv").read_text().splitlines()
-    assert lines[0].split(",")[0] == "controller" and len(lines) == 4
+    assert lines[0].split(",")[:2] == ["controller", "status"] and len(lines) == 4
 
 
+@pytest.mark.slow
 def test_report_is_self_contained_with_computed_conclusions(small_study):
     r, out, _ = small_study
     page = (out / "report.html").read_text()
     assert page.count("data:image/png;base64,") == 5 and "src=\"http" not in page
-    best = r.best_active()
+    best = r.recommended()
     assert f"comes from {best}" in page
-    assert f"{r.metrics[best]['a_w']:.3f}" in page
+    assert f"{r.metrics[best]['a_v']:.3f}" in page
+    assert not list(out.parent.glob(".out.*"))  # no staging folder left behind
+
+
+@pytest.mark.slow
+def test_a_rough_road_study_reports_its_breaks_honestly():
+    """Class E: the passive car lifts a wheel (the linear model does not hold — said in the
+    JSON and the report), LQR breaks its stroke and tire-load limits on this road and is
+    reported as failing with the value, never recommended."""
+    sc = Scenario(road_class="E", duration=14.0)
+    r = study.run_study(sc, methods=["passive", "lqr"])
+    assert r.linear_model_valid is False
+    assert any("lifts a wheel" in n for n in r.notes)
+    st = r.status["lqr"]
+    assert st["status"] == "breaks limits"
+    assert st["broken"]["stroke"][0] > 0.08 and st["broken"]["tire_load_ratio"][0] > 1.0
+    assert r.recommended() is None
+    d = r.to_dict()
+    assert d["recommended"] is None and d["linear_model_valid"] is False
+    assert d["controllers"]["lqr"]["status"] == "breaks limits"
+    text = " ".join(report.conclusions(r))
+    assert "lifts a wheel" in text and "none is recommended" in text
+    assert "lqr: breaks limits" in text
 
 
 def _chromium():
@@ -60,6 +93,7 @@ def _chromium():
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(_chromium() is None and not os.environ.get("CI"),
                     reason="headless Chromium not installed (CI installs Debian's chromium)")
 def test_report_opens_in_headless_chromium(small_study, tmp_path):
@@ -82,7 +116,7 @@ def test_report_opens_in_headless_chromium(small_study, tmp_path):
     sizes = json.loads(title.replace("&quot;", '"'))
     assert len(sizes) == 5
     assert all(ok and w > 300 and h > 200 for ok, w, h in sizes), sizes
-    shot = out / "report_screenshot.png"
+    shot = tmp_path / "report_screenshot.png"
     subprocess.run([chromium, *flags, "--window-size=1300,2600", f"--screenshot={shot}",
                     (out / "report.html").as_uri()], capture_output=True, timeout=120)
     assert shot.stat().st_size > 50000
@@ -96,25 +130,62 @@ def test_study_cli_bad_input(capsys, tmp_path):
     assert main(["study", "--config", str(p), "--out", str(tmp_path / "o")]) == 2
     f = tmp_path / "file"
     f.write_text("x")
-    assert main(["study", "--out", str(f)]) == 2
+    assert main(["study", "--out", str(f), "--duration", "2"]) == 2
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "thesis.tex").write_text("do not delete")
+    assert main(["study", "--out", str(other), "--duration", "2",
+                 "--config", str(tmp_path / "none.toml")]) == 2
     err = capsys.readouterr().err
     assert "controllers.methods" in err and "vehicle.m_c" in err and "--out" in err
     assert "Traceback" not in err
+    assert (other / "thesis.tex").read_text() == "do not delete"
 
 
-def test_study_interrupt_leaves_no_report(monkeypatch, capsys, tmp_path):
+def test_study_interrupt_leaves_the_folder_as_it_was(monkeypatch, capsys, tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / ".ridebands").write_text("written by ridebands study\n")
+    (out / "summary.json").write_text('{"old": true}')
+
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(study, "write_study", boom)
     monkeypatch.setattr(study, "run_study", lambda sc, progress=None: progress(
         "study: DFD of the passive car [0.1 s]") or object())
-    code = main(["study", "--out", str(tmp_path / "o")])
+    monkeypatch.setattr(report, "write_study", boom)
+    code = main(["study", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 130 and "completed stages: DFD of the passive car" in err
-    assert not (tmp_path / "o" / "report.html").exists()
+    assert (out / "summary.json").read_text() == '{"old": true}'
+    assert not (out / "report.html").exists()
 
 
+@pytest.mark.slow
+def test_sigterm_is_an_interrupt_and_leaves_no_mixed_folder(tmp_path):
+    """SIGTERM during a study exits 130 like Ctrl-C, leaves no temporary file, and the old
+    results stay whole (the new set is swapped in only when complete)."""
+    out = tmp_path / "o"
+    def args(duration):
+        return [sys.executable, "-m", "ridebands", "study", "--duration", duration, "--out",
+                str(out), "--vehicle", "quarter"]
+
+    assert subprocess.run(args("3"), capture_output=True, timeout=600).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = subprocess.Popen(args("6"), stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-1500:]
+    assert "interrupted" in err
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert after == before
+    leftovers = [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")
+                 or ".staging-" in p.name or ".old-" in p.name]
+    assert leftovers == []
+
+
+@pytest.mark.slow
 def test_paper_command(tmp_path):
     r = subprocess.run([sys.executable, "-m", "ridebands", "paper", "--out", str(tmp_path)],
                        capture_output=True, text=True, timeout=600)
@@ -134,20 +205,37 @@ def test_bode_command(tmp_path, capsys):
     assert (tmp_path / "bode.png").stat().st_size > 10000
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.FullCar()])
+def test_study_of_the_other_vehicles(car, tmp_path):
+    methods = ["passive", "lqr", "ffhinf"] if isinstance(car, rb.QuarterCar) else \
+        ["passive", "lqr", "hinf"]
+    sc = Scenario(vehicle=car, duration=5.0, controllers={"methods": methods, "band": "auto"})
+    r = study.run_study(sc)
+    keys = set(study.metric_keys(car))
+    assert keys <= set(r.metrics["lqr"])
+    if isinstance(car, rb.FullCar):
+        assert "roll_w" in keys and r.metrics["passive"]["roll_w"] > 0
+    assert r.metrics["lqr"]["a_v"] < r.metrics["passive"]["a_v"]
+    report.write_study(r, tmp_path / "o")
+    assert (tmp_path / "o" / "report.html").stat().st_size > 50000
 
+
+@pytest.mark.slow
 def test_default_study_from_the_command_line(tmp_path):
-    """The README's first command: the full default study (five controllers), end to end."""
+    """The README's first command: the full default study, end to end."""
     out = tmp_path / "ridebands-study"
     r = subprocess.run([sys.executable, "-m", "ridebands", "study", "--out", str(out)],
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads((out / "summary.json").read_text())
-    assert set(s["controllers"]) == {"passive", "lqr", "hinf", "ffhinf", "scheduled"}
     m = s["controllers"]
-    assert m["lqr"]["a_w_exact"] <= 0.6 * m["passive"]["a_w_exact"]  # the #6 comfort figure
-    for name in ("lqr", "hinf", "ffhinf", "scheduled"):
-        assert m[name]["stroke_peak_f_m"] <= 0.08 and m[name]["tire_load_ratio_peak"] <= 1.0
-        assert m[name]["force_peak_n"] <= 2500.0
-    assert "study: done in" in r.stderr
+    assert {"passive", "lqr"} <= set(m)
+    assert m["lqr"]["a_w_exact"] <= 0.6 * m["passive"]["a_w_exact"]
+    for name, c in m.items():
+        if name != "passive" and c["status"] == "ok":
+            assert c["stroke_peak_f_m"] <= 0.08 and c["tire_load_ratio_peak"] <= 1.0
+            assert c["force_peak_n"] <= 2500.0
+    assert "study: done in" in r.stderr and "Warning" not in r.stderr
     for png in ("bode.png", "rms.png", "spectrograms.png", "metrics.png", "dfd.png"):
         assert (out / png).stat().st_size > 10000

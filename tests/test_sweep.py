@@ -38,12 +38,13 @@ def _rows(out):
 
 def test_expand_and_case_function(sweep_file):
     base, grid = sweep.load_sweep(sweep_file)
-    cases = sweep.expand(base, grid)
+    cases = list(sweep.expand(base, grid))
     assert len(cases) == 12 and cases[0] == {"vehicle.k_f": 8000.0, "vehicle.c_f": 800.0,
                                              "road.class": "B"}
     assert len({sweep.case_hash(base, c) for c in cases}) == 12
     row = sweep.run_case(base, cases[-1])
     assert row["status"] == "ok" and row["a_w"] > 0 and row["force_peak_n"] == 0.0
+    assert row["a_v"] >= row["a_w"] and row["a_w_exact"] > 0
     # the case equals the study's metrics for the same scenario (one code path)
     bad = sweep.run_case(base, {"vehicle.k_f": -1.0})
     assert bad["status"] == "error" and "vehicle.k_f" in bad["error"]
@@ -62,11 +63,12 @@ def test_threads_and_resume(sweep_file, tmp_path):
     assert all(by[(k, cf, "C")] > by[(k, cf, "B")] for k, cf, _ in by)
 
 
+@pytest.mark.slow
 def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
            "--workers", "2"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline:
         if (out / "results.csv").exists() and len(_rows(out)) >= 2:
@@ -86,6 +88,7 @@ def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
     assert len(rows) == 12 and len({row["case"] for row in rows}) == 12
 
 
+@pytest.mark.slow
 def test_dask_local_cluster(sweep_file, tmp_path):
     import dask.distributed as distributed  # the dev extra installs it: never a silent skip
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -104,16 +107,19 @@ def test_dask_local_cluster(sweep_file, tmp_path):
 def test_heatmap_written_by_cli(sweep_file, tmp_path, capsys):
     out = tmp_path / "cli"
     assert main(["sweep", str(sweep_file), "--out", str(out), "--scheduler", "threads"]) == 0
-    assert (out / "heatmap_a_w.png").stat().st_size > 10000
+    assert (out / "heatmap_a_v.png").stat().st_size > 10000
     capsys.readouterr()
 
 
+@pytest.mark.slow
 def test_bad_input(tmp_path, sweep_file, capsys):
     p = tmp_path / "bad.toml"
     for text, key in (("[grid]\n", "grid"), ("[grid]\nvehicle = [1]\n", "grid.vehicle"),
                       ("[grid]\n'vehicle.k_z' = [1.0]\n", "vehicle.k_z"),
                       ("[grid]\ncontroller = ['fuzzy']\n", "grid.controller"),
-                      ("[grid]\n'road.class' = []\n", "grid.road.class")):
+                      ("[grid]\n'road.class' = []\n", "grid.road.class"),
+                      ("[grid]\n'road.class' = ['C', 'C']\n", "grid.road.class"),
+                      ("[grid]\n'vehicle.kind' = ['half', 'full']\n", "vehicle.kind")):
         p.write_text(text)
         with pytest.raises(ConfigError) as e:
             sweep.load_sweep(p)
@@ -130,3 +136,122 @@ def test_bad_input(tmp_path, sweep_file, capsys):
     err = capsys.readouterr().err
     assert "different sweep" in err and "Traceback" not in err
 
+
+
+@pytest.mark.slow
+def test_a_second_writer_is_refused(sweep_file, tmp_path):
+    """Two sweeps on one --out: the second is refused at once (0.1 wrote 72 rows for 40
+    cases); the first finishes with every case once."""
+    out = tmp_path / "shared"
+    cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
+           "--workers", "1"]
+    first = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "results.csv").exists():
+        time.sleep(0.1)
+    time.sleep(0.5)
+    second = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
+    assert second.returncode == 2
+    assert "already running" in second.stderr and "Traceback" not in second.stderr
+    assert first.wait(timeout=300) == 0
+    rows = _rows(out)
+    assert len(rows) == 12 and len({r["case"] for r in rows}) == 12
+
+
+def _running(pid: int) -> bool:
+    """A process that exists and is not a zombie."""
+    from pathlib import Path
+
+    try:
+        return "zombie" not in Path(f"/proc/{pid}/status").read_text().lower()
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.slow
+def test_sigkill_leaves_no_orphan_workers(sweep_file, tmp_path):
+    import os
+
+    out = tmp_path / "kill9"
+    cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
+           "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    children = []
+    while time.time() < deadline and len(children) < 2:
+        time.sleep(0.3)
+        children = [int(p) for p in subprocess.run(
+            ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()]
+    assert children, "the sweep started no workers"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 20
+    alive = children
+    while time.time() < deadline and alive:
+        time.sleep(0.5)
+        alive = [c for c in alive if _running(c)]
+    assert alive == [], f"orphan workers still running: {alive}"
+
+
+def test_a_huge_grid_is_not_submitted_up_front(tmp_path, monkeypatch):
+    """10⁶ cases: at most a few per worker are in flight at any time (0.1 submitted every
+    future up front: 2.4 GB in 40 s). The run is interrupted after 200 cases."""
+    p = tmp_path / "huge.toml"
+    p.write_text("[grid]\n'vehicle.k_f' = [" + ", ".join(f"{8000.0 + i}" for i in range(1000))
+                 + "]\n'vehicle.c_f' = [" + ", ".join(f"{800.0 + i}" for i in range(1000))
+                 + "]\n")
+    state = {"running": 0, "peak": 0, "done": 0}
+    import threading
+
+    lock = threading.Lock()
+
+    def fake(base, params):
+        with lock:
+            state["running"] += 1
+            state["peak"] = max(state["peak"], state["running"])
+        time.sleep(0.001)
+        with lock:
+            state["running"] -= 1
+            state["done"] += 1
+            if state["done"] >= 200:
+                raise KeyboardInterrupt
+        return {"case": sweep.case_hash(base, params), **params, "status": "ok", "error": ""}
+
+    monkeypatch.setattr(sweep, "run_case", fake)
+    submitted = {"n": 0}
+    real = sweep._executor
+
+    def counting(scheduler, workers):
+        ex = real(scheduler, workers)
+        orig = ex.submit
+
+        def submit(*a, **k):
+            submitted["n"] += 1
+            return orig(*a, **k)
+
+        ex.submit = submit
+        return ex
+
+    monkeypatch.setattr(sweep, "_executor", counting)
+    c = sweep.run_sweep(p, tmp_path / "o", scheduler="threads", workers=2, progress=False)
+    assert c["total"] == 10**6
+    assert submitted["n"] <= 200 + 4 * 2
+
+
+def test_a_dead_worker_is_a_clear_error(sweep_file, tmp_path, monkeypatch, capsys):
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    class Dead:
+        def submit(self, *a, **k):
+            f = Future()
+            f.set_exception(BrokenProcessPool("a child process terminated abruptly"))
+            return f
+
+        def shutdown(self, wait=True, cancel_futures=False):
+            pass
+
+    monkeypatch.setattr(sweep, "_executor", lambda scheduler, workers: Dead())
+    assert main(["sweep", str(sweep_file), "--out", str(tmp_path / "dead")]) == 2
+    err = capsys.readouterr().err
+    assert "worker died" in err and "--resume" in err and "Traceback" not in err

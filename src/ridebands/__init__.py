@@ -58,7 +58,7 @@ __version__ = "0.2.0"
 
 _LAZY_MODULES = ("synthesis", "beam", "scenario", "study", "sweep", "paper", "report",
                  "plotting", "cache", "files", "checks")
-_LAZY_NAMES = {"Scenario": "scenario"}
+_LAZY_NAMES = {"Scenario": "scenario", "run_study": "study"}
 
 __all__ = [
     "ConfigError",
@@ -78,6 +78,7 @@ __all__ = [
     "RidebandsError",
     "RoadProfile",
     "Scenario",
+    "run_study",
     "SimulationError",
     "SpeedProfile",
     "SpeedTable",

@@ -64,6 +64,13 @@ class SimulationSummary:
     response : control.TimeResponseData
     inputs : WheelInputs
     wall_time_s : float
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> s = simulation_summary(Scenario(duration=2.0))
+    >>> s.to_dict()["n_samples"], sorted(s.plot())[0]
+    (2001, 'fig6_road.png')
     """
 
     scenario: Scenario
@@ -145,6 +152,12 @@ def simulation_summary(scenario: Scenario) -> SimulationSummary:
     Returns
     -------
     SimulationSummary
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> round(simulation_summary(Scenario(duration=2.0)).to_dict()["distance_m"], 3)
+    4.0
     """
     sc = _check_scenario(scenario)
     t = sc.time_grid()
@@ -170,6 +183,15 @@ class RMSCases:
         ``accel``, ``speed`` and the relative error of the Padé rear against the exact delay
         per output, each at the exact time the speed is reached.
     outputs : list of str
+    accels : list of float
+        The accelerations, m/s², in the order of ``results``.
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> r = rms_cases(Scenario(duration=4.0), [2.0])
+    >>> list(r.results), r.to_dict()["delay"]
+    (['2 m/s²'], 'exact')
     """
 
     method: str
@@ -266,6 +288,13 @@ def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem"
     Returns
     -------
     RMSCases
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> r = rms_cases(Scenario(duration=6.0), [2.0])
+    >>> [(row["speed"], round(row["z_c_ddot"], 2)) for row in r.pade_rows]
+    [(5.0, -0.58), (10.0, -0.37)]
     """
     sc = _check_scenario(scenario)
     check_choice("method", method, ("pem", "covariance", "montecarlo"))
@@ -323,6 +352,15 @@ class DFDAnalysis:
     weighting : str
     tfr : TimeFrequency
     band : DynamicBand
+    fmax : float
+        Upper frequency of the analysis, Hz.
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> a = dfd_analysis(Scenario(), source="epsd")
+    >>> sorted(a.plot())
+    ['fig10a_surface.png', 'fig10b_dfd.png']
     """
 
     source: str
@@ -388,6 +426,13 @@ def dfd_analysis(scenario: Scenario, *, source: str = "realisation", weighting: 
     Returns
     -------
     DFDAnalysis
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> s = dfd_analysis(Scenario(), source="epsd").band.summary()
+    >>> round(s["f_lo"], 2), round(s["f_hi"], 2)
+    (6.55, 9.25)
     """
     sc = _check_scenario(scenario)
     check_choice("source", source, ("realisation", "epsd"))
@@ -421,6 +466,12 @@ def tracked_band(scenario: Scenario) -> tuple[float, float]:
     Parameters
     ----------
     scenario : Scenario
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> tracked_band(Scenario())
+    (6.55, 9.25)
     """
     sc = _check_scenario(scenario)
     model = sc.model(road_input="velocity")
@@ -453,10 +504,18 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     Returns
     -------
     Design
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> d = design_for(Scenario(duration=6.0), "lqr", band=(4.0, 7.0))
+    >>> d.verified["time_domain"].startswith("class C road")
+    True
     """
     sc = _check_scenario(scenario)
+    check = sc.check()  # a bad time grid fails here, before the band's PEM and the design
     b = _band(sc, band)
-    return design(method, sc.vehicle, sc.constraints, band_hz=b, check=sc.check(),
+    return design(method, sc.vehicle, sc.constraints, band_hz=b, check=check,
                   road=sc.road, progress=progress)
 
 
@@ -472,6 +531,15 @@ def bode_figure(scenario: Scenario, controllers, *, band=None):
     Returns
     -------
     matplotlib Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from ridebands.scenario import Scenario
+    >>> fig = bode_figure(Scenario(duration=4.0), ["lqr"], band=(4.0, 7.0))
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
     """
     from . import plotting
 

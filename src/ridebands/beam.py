@@ -56,7 +56,13 @@ def _beta_l(n: int) -> np.ndarray:
 
 
 def fitted_wave_constant() -> float:
-    """sqrt(EI/ρA) (m²/s) fitted by least squares to Table 2 for L = 1 m."""
+    """sqrt(EI/ρA) (m²/s) fitted by least squares to Table 2 for L = 1 m.
+
+    Examples
+    --------
+    >>> round(fitted_wave_constant(), 2)
+    21.86
+    """
     r = _beta_l(5) ** 2 / (2 * math.pi)
     f = np.array(PAPER_FREQUENCIES_HZ)
     return float(r @ f / (r @ r))
@@ -64,7 +70,22 @@ def fitted_wave_constant() -> float:
 
 def continuous_frequencies(n: int = 5, length: float = 1.0, wave_constant: float | None = None
                            ) -> np.ndarray:
-    """Natural frequencies of the continuous Euler–Bernoulli cantilever, Hz."""
+    """Natural frequencies of the continuous Euler–Bernoulli cantilever, Hz.
+
+    Parameters
+    ----------
+    n : int
+        Number of modes.
+    length : float
+        Beam length, m.
+    wave_constant : float, optional
+        sqrt(EI/ρA), m²/s; by default the value fitted to Table 2 (:func:`fitted_wave_constant`).
+
+    Examples
+    --------
+    >>> [round(float(f), 2) for f in continuous_frequencies(2)]
+    [12.23, 76.66]
+    """
     c = fitted_wave_constant() if wave_constant is None else wave_constant
     return _beta_l(n) ** 2 / (2 * math.pi * length**2) * c
 
@@ -85,6 +106,12 @@ class Cantilever:
         Mass per length, kg/m (default: the same bar).
     rayleigh : (float, float)
         Rayleigh damping C = α·M + β·K (α in 1/s, β in s); undamped by default.
+
+    Examples
+    --------
+    >>> f, _ = Cantilever().modes()
+    >>> [round(float(x), 1) for x in f[:3]]
+    [12.2, 76.7, 214.6]
     """
 
     length: float = 1.0
@@ -138,7 +165,13 @@ class Cantilever:
         return M, a * M + b * K, K
 
     def shape_vector(self, x: float) -> np.ndarray:
-        """Row mapping the free DOFs to the deflection at position x (m): w(x) = N·u."""
+        """Row mapping the free DOFs to the deflection at position x (m): w(x) = N·u.
+
+        Parameters
+        ----------
+        x : float
+            Position along the beam, m (0 < x <= length).
+        """
         x = float(x)
         if not (0.0 < x <= self.length):
             raise ParameterError("x", x, f"a point on the beam, 0 < x <= {self.length} m")
@@ -163,6 +196,11 @@ class Cantilever:
         Returns (M, C, K, Φ): M = I, K = diag(ω²), C = diag(2ζω) (Rayleigh damping stays
         diagonal), and the modes Φ (free DOFs × n_modes) to map loads (Φᵀ·b) and responses
         (N·Φ). ``n_modes=None`` keeps every mode: the full FE model in modal coordinates.
+
+        Parameters
+        ----------
+        n_modes : int or None
+            Modes kept (None: all).
         """
         f_hz, phi = self.modes()
         nm = f_hz.size if n_modes is None else int(n_modes)
@@ -191,6 +229,28 @@ def modal_response(beam: Cantilever, load_x: float, response_x: float, load_hz: 
 
     Mode j (ω, ζ from Rayleigh damping, p = φ_jᵀ·b): q = Im(G·p·e^{iΩt}) + e^{−ζωt}(A cos ω_d t +
     B sin ω_d t) with G = 1/(ω² − Ω² + 2iζωΩ) and A, B making q(0) = q̇(0) = 0.
+
+    Parameters
+    ----------
+    beam : Cantilever
+        The finite-element model whose modes are summed.
+    load_x, response_x : float
+        Positions of the load and of the response along the beam, m.
+    load_hz : float
+        Load frequency, Hz.
+    t : array_like
+        Times, s.
+    amplitude : float
+        Load amplitude, N.
+    n_modes : int, optional
+        Keep only the first ``n_modes`` modes (all by default).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = modal_response(Cantilever(), 0.3, 0.7, 4.0, np.linspace(0, 0.1, 5))
+    >>> y.shape
+    (5,)
     """
     load_hz = check_positive("load_hz", load_hz)
     t = np.asarray(t, dtype=float)
@@ -225,6 +285,31 @@ def newmark(M, C, K, bvec, f, t, beta: float = 0.25, gamma: float = 0.5, u0=None
 
     ``f(t)`` is the scalar load history; the load vector is ``bvec·f(t)``. Constants as in
     REFERENCE.md §3 (Bathe's notation).
+
+    Parameters
+    ----------
+    M, C, K : ndarray
+        Mass, damping and stiffness matrices (n × n).
+    bvec : ndarray
+        Load distribution vector (n,): the load is ``bvec·f(t)``.
+    f : callable
+        Scalar load history f(t), N, vectorised over the time grid.
+    t : array_like
+        Uniform time grid, s.
+    beta, gamma : float
+        Newmark parameters (1/4, 1/2: the unconditionally stable average acceleration rule).
+    u0, v0 : array_like, optional
+        Initial displacements and velocities (rest by default).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M, C, K = np.eye(1), np.zeros((1, 1)), np.eye(1) * (2 * np.pi) ** 2
+    >>> t = np.linspace(0, 1.0, 1001)
+    >>> u = newmark(M, C, K, np.ones(1), lambda s: np.zeros(np.size(s)), t,
+    ...             u0=[1.0])
+    >>> round(float(u[0, -1]), 3)   # one period of cos(2πt)
+    1.0
     """
     t, dt = _check_times(t)
     a0, a1, a2 = 1 / (beta * dt**2), gamma / (beta * dt), 1 / (beta * dt)
@@ -246,7 +331,33 @@ def newmark(M, C, K, bvec, f, t, beta: float = 0.25, gamma: float = 0.5, u0=None
 def wilson_theta(M, C, K, bvec, f, t, theta: float = 1.4, u0=None, v0=None) -> np.ndarray:
     """Wilson-θ (θ = 1.4); displacements (n, T). Constants as in REFERENCE.md §3.
 
-    Starts from ``u0, v0`` (rest by default), ü0 from equilibrium at t = 0."""
+    Starts from ``u0, v0`` (rest by default), ü0 from equilibrium at t = 0.
+
+    Parameters
+    ----------
+    M, C, K : ndarray
+        Mass, damping and stiffness matrices (n × n).
+    bvec : ndarray
+        Load distribution vector (n,): the load is ``bvec·f(t)``.
+    f : callable
+        Scalar load history f(t), N, vectorised over the time grid.
+    t : array_like
+        Uniform time grid, s.
+    theta : float
+        Wilson's θ (>= 1.37 for unconditional stability).
+    u0, v0 : array_like, optional
+        Initial displacements and velocities (rest by default).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M, C, K = np.eye(1), np.zeros((1, 1)), np.eye(1) * (2 * np.pi) ** 2
+    >>> t = np.linspace(0, 1.0, 1001)
+    >>> u = wilson_theta(M, C, K, np.ones(1), lambda s: np.zeros(np.size(s)), t,
+    ...             u0=[1.0])
+    >>> bool(abs(u[0, -1] - 1.0) < 0.01)
+    True
+    """
     t, dt = _check_times(t)
     a0, a1 = 6 / (theta * dt) ** 2, 3 / (theta * dt)
     a2, a3 = 2 * a1, theta * dt / 2
@@ -290,6 +401,10 @@ def integrate(method: str, M, C, K, bvec, f, t, gl3_form: str = "quadrature") ->
 
     Parameters
     ----------
+    M, C, K : ndarray
+        Mass, damping and stiffness matrices (n × n).
+    bvec : ndarray
+        Load distribution vector (n,): the load is ``bvec·f(t)``.
     method : {"ptim_gl3", "ptim_linear", "newmark", "wilson"}
     f : callable
         Scalar load history f(t) (N), vectorised; PTIM-GL3 reads it at the Gauss points,
@@ -299,6 +414,16 @@ def integrate(method: str, M, C, K, bvec, f, t, gl3_form: str = "quadrature") ->
         stiff modes (see :func:`ridebands.ptim.gl3_kernels`).
     t : array_like
         Uniform time grid, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M, C, K, Phi = Cantilever().modal_model(1)
+    >>> t = np.linspace(0, 0.1, 101)
+    >>> x = integrate("newmark", M, C, K, Phi.T @ Cantilever().shape_vector(0.3),
+    ...               lambda s: np.sin(25.0 * np.asarray(s)), t)
+    >>> x.shape
+    (1, 101)
     """
     if method not in METHODS:
         raise ParameterError("method", method, "one of " + ", ".join(METHODS))
@@ -319,14 +444,41 @@ def integrate(method: str, M, C, K, bvec, f, t, gl3_form: str = "quadrature") ->
 
 
 def relative_rms_error(y, ref) -> float:
-    """sqrt(mean((y − ref)²) / mean(ref²))."""
+    """sqrt(mean((y − ref)²) / mean(ref²)).
+
+    Parameters
+    ----------
+    y, ref : array_like
+        Result and reference, same shape.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(relative_rms_error(np.array([1.0, -1.0]) * 1.01, np.array([1.0, -1.0])), 12)
+    0.01
+    """
     y, ref = np.asarray(y), np.asarray(ref)
     return float(np.sqrt(np.mean((y - ref) ** 2) / np.mean(ref**2)))
 
 
 def observed_order(dts, errors, floor: float = 1e-11) -> float | None:
     """Least-squares slope of log(error) against log(Δt), over errors above ``floor``
-    (the rounding floor of double precision); None with fewer than two such points."""
+    (the rounding floor of double precision); None with fewer than two such points.
+
+    Parameters
+    ----------
+    dts : array_like
+        Step sizes.
+    errors : array_like
+        Errors at those steps.
+    floor : float
+        Errors at or below it are rounding, not truncation, and are left out.
+
+    Examples
+    --------
+    >>> round(observed_order([1e-3, 5e-4], [1e-4, 2.5e-5]), 6)
+    2.0
+    """
     d = np.asarray(dts, dtype=float)
     e = np.asarray(errors, dtype=float)
     keep = e > floor

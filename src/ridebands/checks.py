@@ -27,19 +27,7 @@ import numpy as np
 
 from .errors import ParameterError, ParameterTypeError, ResourceError
 
-__all__ = [
-    "check_positive",
-    "check_real",
-    "check_int",
-    "check_seed",
-    "check_choice",
-    "check_band",
-    "check_bool",
-    "check_finite_array",
-    "pop_aliases",
-    "memory_limit",
-    "check_memory",
-]
+__all__: list[str] = []  # internal helpers, imported by name
 
 
 def _to_float(field: str, value) -> float:

@@ -269,10 +269,12 @@ def cmd_design(args) -> int:
 
 
 def cmd_study(args) -> int:
+    from .files import check_replaceable
     from .report import write_study
     from .study import run_study
 
     sc = _scenario(args)
+    check_replaceable(args.out)
     done = []
 
     def progress(msg):
@@ -349,7 +351,13 @@ def cmd_sweep(args) -> int:
 # -- the parser -----------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``ridebands`` command."""
+    """The argument parser of the ``ridebands`` command.
+
+    Examples
+    --------
+    >>> build_parser().parse_args(["simulate", "--json"]).json
+    True
+    """
     from . import __version__
     from .synthesis import METHODS
 
@@ -463,6 +471,13 @@ def main(argv=None) -> int:
     ----------
     argv : list of str, optional
         Arguments (``sys.argv[1:]`` by default).
+
+    Examples
+    --------
+    >>> main(["simulate", "--duration", "1"])   # the summary goes to stderr
+    0
+    >>> main(["simulate", "--road-class", "Z"])   # bad input: one line, status 2
+    2
     """
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -125,7 +125,19 @@ def _quad_roots(w: float, q: float) -> np.ndarray:
 
 
 def weighting_zpk(name: str) -> tuple[np.ndarray, np.ndarray, float]:
-    """Analog zeros, poles (rad/s) and gain of weighting ``name``, stage by stage."""
+    """Analog zeros, poles (rad/s) and gain of weighting ``name``, stage by stage.
+
+    Parameters
+    ----------
+    name : {"Wk", "Wd", "We", "Wf"}
+        The ISO 2631-1 weighting.
+
+    Examples
+    --------
+    >>> z, p, k = weighting_zpk("We")
+    >>> len(z), len(p)
+    (3, 6)
+    """
     f1, f2, f3, f4, q4, f5, q5, f6, q6 = _check_name(name)
     w1, w2, w4 = 2 * math.pi * f1, 2 * math.pi * f2, 2 * math.pi * f4
     q_b = 1 / math.sqrt(2)  # Butterworth band limits
@@ -147,13 +159,37 @@ def weighting(name: str) -> control.TransferFunction:
 
     Input and output in the same units (acceleration); ``weighting("Wk")(2j*pi*f)`` is the
     weighting factor at f Hz.
+
+    Parameters
+    ----------
+    name : {"Wk", "Wd", "We", "Wf"}
+        The ISO 2631-1 weighting.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(float(abs(weighting("Wk")(2j * np.pi * 6.3))), 2)   # ISO Table 3: 1.05 at 6.3 Hz
+    1.05
     """
     z, p, k = weighting_zpk(name)
     return control.zpk(z, p, k, name=name)
 
 
 def weighting_magnitude(name: str, f) -> np.ndarray:
-    """|W(j2πf)| of ``name`` at frequencies ``f`` (Hz)."""
+    """|W(j2πf)| of ``name`` at frequencies ``f`` (Hz).
+
+    Parameters
+    ----------
+    name : {"Wk", "Wd", "We", "Wf"}
+        The ISO 2631-1 weighting.
+    f : array_like
+        Frequencies, Hz.
+
+    Examples
+    --------
+    >>> [round(float(w), 3) for w in weighting_magnitude("Wk", [1.0, 8.0])]
+    [0.482, 1.036]
+    """
     f = np.asarray(f, dtype=float)
     return np.abs(weighting(name)(2j * np.pi * f))
 
@@ -214,14 +250,50 @@ def weight(signal, fs: float, name: str = "Wk") -> np.ndarray:
 
 def a_w(signal, fs: float, name: str | None = "Wk", factor: float = 1.0) -> float:
     """Frequency-weighted RMS (m/s²): RMS of ``weight(signal)`` times ``factor``
-    (``name=None``: the signal is already weighted)."""
+    (``name=None``: the signal is already weighted).
+
+    Parameters
+    ----------
+    signal : array_like
+        Acceleration, m/s² (or rad/s² for the rotational axes), uniformly sampled.
+    fs : float
+        Sampling rate, Hz.
+    name : {"Wk", "Wd", "We", "Wf"} or None
+        The ISO 2631-1 weighting, or None for a signal that is already weighted.
+    factor : float
+        Multiplying factor k of ISO 2631-1 §8.2 (e.g. 0.40 m/rad for seat pitch).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 20, 1e-3)
+    >>> round(a_w(np.sin(2 * np.pi * 6.3 * t), 1000.0), 3)   # 1/√2 × |Wk(6.3 Hz)| = 0.7071 × 1.054
+    0.745
+    """
     x, fs = _check_signal(signal, fs)
     y = weight(x, fs, name) if name else x
     return float(factor * np.sqrt(np.mean(y**2)))
 
 
 def running_rms(weighted, fs: float, tau: float = 1.0) -> np.ndarray:
-    """ISO 2631-1 running RMS with linear integration over the last ``tau`` s (§6.3.1)."""
+    """ISO 2631-1 running RMS with linear integration over the last ``tau`` s (§6.3.1).
+
+    Parameters
+    ----------
+    weighted : array_like
+        The frequency-weighted acceleration, m/s², uniformly sampled.
+    fs : float
+        Sampling rate, Hz.
+    tau : float
+        Integration time, s (1 s in the standard).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = running_rms(np.ones(3000), 1000.0)
+    >>> round(float(r[-1]), 6), round(float(r[499]), 3)
+    (1.0, 0.707)
+    """
     y, fs = _check_signal(weighted, fs)
     n = max(1, int(round(check_positive("tau", tau) * fs)))
     c = np.concatenate([[0.0], np.cumsum(y * y)])
@@ -231,30 +303,103 @@ def running_rms(weighted, fs: float, tau: float = 1.0) -> np.ndarray:
 
 
 def mtvv(weighted, fs: float, tau: float = 1.0) -> float:
-    """Maximum transient vibration value: the maximum of the running RMS (m/s²)."""
+    """Maximum transient vibration value: the maximum of the running RMS (m/s²).
+
+    Parameters
+    ----------
+    weighted : array_like
+        The frequency-weighted acceleration, m/s², uniformly sampled.
+    fs : float
+        Sampling rate, Hz.
+    tau : float
+        Integration time of the running RMS, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.zeros(5000); x[2000:2500] = 2.0
+    >>> round(mtvv(x, 1000.0), 3)   # 0.5 s of 2 m/s² in a 1 s window
+    1.414
+    """
     return float(np.max(running_rms(weighted, fs, tau)))
 
 
 def vdv(weighted, fs: float) -> float:
-    """Vibration dose value (∫ a_w⁴ dt)^¼, m/s^1.75."""
+    """Vibration dose value (∫ a_w⁴ dt)^¼, m/s^1.75.
+
+    Parameters
+    ----------
+    weighted : array_like
+        The frequency-weighted acceleration, m/s², uniformly sampled.
+    fs : float
+        Sampling rate, Hz.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(vdv(np.ones(16000), 1000.0), 3)   # (16 s × 1)^¼
+    2.0
+    """
     y, fs = _check_signal(weighted, fs)
     return float((np.sum(y**4) / fs) ** 0.25)
 
 
 def crest_factor(weighted) -> float:
-    """Peak |a_w| over its RMS."""
+    """Peak |a_w| over its RMS.
+
+    Parameters
+    ----------
+    weighted : array_like
+        The frequency-weighted acceleration, m/s², uniformly sampled.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(crest_factor(np.sin(np.linspace(0, 20 * np.pi, 10001))), 3)
+    1.414
+    """
     y = np.asarray(weighted, dtype=float)
     return float(np.max(np.abs(y)) / np.sqrt(np.mean(y**2)))
 
 
 def comfort_reaction(aw: float) -> list[str]:
-    """Annex C reactions whose range holds ``aw`` (m/s²); the ranges overlap, so one or two."""
+    """Annex C reactions whose range holds ``aw`` (m/s²); the ranges overlap, so one or two.
+
+    Parameters
+    ----------
+    aw : float
+        Overall weighted acceleration, m/s².
+
+    Examples
+    --------
+    >>> comfort_reaction(0.55)
+    ['a little uncomfortable', 'fairly uncomfortable']
+    """
     aw = check_positive("a_w", aw, allow_zero=True)
     return [label for lo, hi, label in _REACTIONS if lo <= aw < hi or (aw == 0 and lo == 0)]
 
 
 def metrics(signal, fs: float, name: str = "Wk", factor: float = 1.0) -> dict:
-    """a_w, MTVV, VDV, crest factor and comfort reaction of one signal (weighted by ``name``)."""
+    """a_w, MTVV, VDV, crest factor and comfort reaction of one signal (weighted by ``name``).
+
+    Parameters
+    ----------
+    signal : array_like
+        Acceleration, m/s² (or rad/s² for the rotational axes), uniformly sampled.
+    fs : float
+        Sampling rate, Hz.
+    name : {"Wk", "Wd", "We", "Wf"}
+        The ISO 2631-1 weighting.
+    factor : float
+        Multiplying factor k of ISO 2631-1 §8.2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = metrics(np.random.default_rng(0).standard_normal(20000), 1000.0)
+    >>> sorted(m)
+    ['a_w', 'crest_factor', 'mtvv', 'reaction', 'vdv']
+    """
     x, fs = _check_signal(signal, fs)
     y = factor * weight(x, fs, name)
     aw = float(np.sqrt(np.mean(y**2)))

@@ -13,7 +13,7 @@ Examples
 ...     rb.HalfCar(m_c=-1.0)
 ... except rb.ParameterError as e:
 ...     print(e)
-m_c = -1.0 is not allowed: a finite number > 0
+m_c = -1 is not allowed: a finite number > 0
 >>> isinstance(rb.ParameterError("x", 1, "2"), ValueError)
 True
 >>> isinstance(rb.ParameterTypeError("x", 1, "a str"), TypeError)
@@ -66,7 +66,14 @@ def describe(value, limit: int = 80) -> str:
 
 
 class RidebandsError(Exception):
-    """Base class of every ridebands error."""
+    """Base class of every ridebands error.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> issubclass(rb.DesignError, RidebandsError), issubclass(rb.ParameterTypeError, TypeError)
+    (True, True)
+    """
 
 
 class ParameterError(RidebandsError, ValueError):
@@ -128,11 +135,23 @@ class ParameterTypeError(RidebandsError, TypeError):
 
 
 class ConfigError(ParameterError):
-    """A configuration file has an unknown key or an impossible value."""
+    """A configuration file has an unknown key or an impossible value.
+
+    Examples
+    --------
+    >>> str(ConfigError("road.class", "Z", "an ISO 8608 class A..H"))
+    "road.class = 'Z' is not allowed: an ISO 8608 class A..H"
+    """
 
 
 class SimulationError(ParameterError):
-    """A simulation request cannot be carried out as asked (grid, rate, range)."""
+    """A simulation request cannot be carried out as asked (grid, rate, range).
+
+    Examples
+    --------
+    >>> isinstance(SimulationError("fs", 50.0, ">= 85.4 Hz"), ValueError)
+    True
+    """
 
 
 class ResourceError(ParameterError):
@@ -163,6 +182,16 @@ class DesignError(RidebandsError, ValueError):
     """A controller synthesis failed, was infeasible, or failed its own verification.
 
     The message names the cause and what to relax.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> try:
+    ...     rb.synthesis.design_ffhinf(rb.QuarterCar(), rb.synthesis.Constraints(stroke=0.001),
+    ...                               check=None)
+    ... except DesignError as e:
+    ...     print("stroke" in str(e))
+    True
     """
 
 
@@ -177,6 +206,12 @@ class LimitViolation(DesignError):
         Limit name → (value reached, limit), e.g. ``{"stroke": (0.157, 0.08)}``.
     peaks : dict
         Every peak measured (stroke, tire-load ratio, force).
+
+    Examples
+    --------
+    >>> e = LimitViolation("stroke 0.157 m > 0.08 m", {"stroke": (0.157, 0.08)})
+    >>> e.broken["stroke"], isinstance(e, DesignError)
+    ((0.157, 0.08), True)
     """
 
     def __init__(self, message: str, broken: dict | None = None, peaks: dict | None = None):

@@ -48,6 +48,13 @@ def as_wheels(wheels, field: str = "wheels") -> Wheels:
     """A :class:`Wheels` from a Wheels, a vehicle (its geometry) or a wheelbase in m
     (a two-axle, one-track vehicle).
 
+    Parameters
+    ----------
+    wheels : Wheels, vehicle parameters or float
+        What to read the geometry from; a float is a wheelbase in m.
+    field : str
+        Name used in the error message.
+
     Examples
     --------
     >>> as_wheels(2.5).x
@@ -416,6 +423,15 @@ class RoadSystem(control.NonlinearIOSystem):
     road : FilteredNoiseRoad
     wheels : Wheels
     output : {"displacement", "velocity"}
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> road = road_system(rb.ConstantAcceleration(2.0, 5.0), "C", wheels=2.8)
+    >>> A, B, C, D = road.matrices(np.array([0.0, 1.0]))
+    >>> A.shape, round(float(A[1, 0, 0]), 4)   # −2π·n_c·v at 7 m/s
+    ((2, 2, 2), -0.4398)
     """
 
     def __init__(self, motion: SpeedProfile, road: FilteredNoiseRoad, wheels: Wheels,
@@ -487,7 +503,7 @@ def road_system(motion: SpeedProfile, road="C", *, wheels=2.8,
     >>> car = rb.HalfCar()
     >>> road = road_system(rb.ConstantAcceleration(2.0, 5.0), "C", wheels=car)
     >>> ic = control.interconnect([road, rb.half_car_model(car)], inputs=["w"],
-    ...                           outputs=["z_c_ddot"])
+    ...                           outputs=["z_c_ddot"], check_unused=False)
     >>> ic.nstates
     10
     """

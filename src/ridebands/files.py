@@ -21,8 +21,7 @@ from pathlib import Path
 
 from .errors import ParameterError, ResourceError
 
-__all__ = ["prepare_out", "write_text", "save_figure", "staging", "exclusive_lock",
-           "MARKER"]
+__all__: list[str] = []  # internal helpers, imported by name
 
 #: the file that marks a folder as written by ridebands (so it may be replaced whole)
 MARKER = ".ridebands"
@@ -110,6 +109,33 @@ def save_figure(fig, path, dpi: int = 120) -> Path:
     return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt, bbox_inches="tight"))
 
 
+def check_replaceable(out, *, field: str = "--out") -> Path:
+    """Check, before any work, that ``out`` can be written whole by :func:`staging`: a folder
+    name, not a file, empty or written by ridebands, in a writable parent.
+
+    Parameters
+    ----------
+    out : str or Path
+    field : str
+    """
+    if out is None or str(out).strip() == "":
+        raise ParameterError(field, out, "a folder name (not empty)")
+    out = Path(out)
+    if out.exists():
+        if not out.is_dir():
+            raise ParameterError(field, str(out), "a folder (this path is a file)")
+        if any(out.iterdir()) and not (out / MARKER).exists():
+            raise ParameterError(field, str(out), "an empty folder or one ridebands wrote "
+                                 "(this one holds other files; choose another --out)")
+    parent = out.resolve().parent
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise ParameterError(field, str(out), "a folder in a writable place")
+    return out
+
+
 @contextlib.contextmanager
 def staging(out, *, kind: str = "study", field: str = "--out"):
     """Write a set of files into a staging folder beside ``out`` and swap it in whole.
@@ -127,15 +153,7 @@ def staging(out, *, kind: str = "study", field: str = "--out"):
     field : str
         Name of the option, for messages.
     """
-    if out is None or str(out).strip() == "":
-        raise ParameterError(field, out, "a folder name (not empty)")
-    out = Path(out)
-    if out.exists():
-        if not out.is_dir():
-            raise ParameterError(field, str(out), "a folder (this path is a file)")
-        if any(out.iterdir()) and not (out / MARKER).exists():
-            raise ParameterError(field, str(out), "an empty folder or one ridebands wrote "
-                                 "(this one holds other files; choose another --out)")
+    out = check_replaceable(out, field=field)
     parent = out.resolve().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)

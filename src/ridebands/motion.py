@@ -14,7 +14,7 @@ Examples
 >>> float(m.s(14.0)), float(m.v(14.0))
 (196.0, 28.0)
 >>> round(float(m.rear_lag(5.0, 2.8)), 4)   # longer than L/v = 0.28 s
-0.2828
+0.2883
 """
 
 from __future__ import annotations
@@ -34,23 +34,53 @@ class SpeedProfile:
 
     Subclasses implement :meth:`v`, :meth:`s`, :meth:`a`, :meth:`time_at` and
     :meth:`to_dict`. All methods take times in s (scalars or arrays, >= 0).
+
+    Examples
+    --------
+    >>> m = ConstantAcceleration(2.0)
+    >>> isinstance(m, SpeedProfile), float(m.lag(10.0, 2.8)) > 2.8 / 20.0
+    (True, True)
     """
 
     def v(self, t) -> np.ndarray:  # pragma: no cover - interface
-        """Speed at times ``t`` (s), m/s."""
+        """Speed at times ``t`` (s), m/s.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
         raise NotImplementedError
 
     def s(self, t) -> np.ndarray:  # pragma: no cover - interface
-        """Distance travelled at times ``t`` (s), m."""
+        """Distance travelled at times ``t`` (s), m.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
         raise NotImplementedError
 
     def a(self, t) -> np.ndarray:  # pragma: no cover - interface
-        """Acceleration at times ``t`` (s), m/s²."""
+        """Acceleration at times ``t`` (s), m/s².
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        """
         raise NotImplementedError
 
     def time_at(self, x) -> np.ndarray:  # pragma: no cover - interface
         """First time (s) at which the distance reaches ``x`` (m); ``-inf`` for x < 0 and
-        ``inf`` beyond the distance ever reached."""
+        ``inf`` beyond the distance ever reached.
+
+        Parameters
+        ----------
+        x : array_like
+            Distances, m.
+        """
         raise NotImplementedError
 
     def to_dict(self) -> dict:  # pragma: no cover - interface
@@ -179,7 +209,7 @@ class ConstantSpeed(ConstantAcceleration):
 
     Examples
     --------
-    >>> float(ConstantSpeed(20.0).rear_lag(3.0, 2.8))
+    >>> round(float(ConstantSpeed(20.0).rear_lag(3.0, 2.8)), 12)
     0.14
     """
 

@@ -28,6 +28,15 @@ def write_paper(out, progress=None) -> dict:
     dict
         The JSON of each part (``simulate``, ``validate``, ``rms``, ``dfd_epsd``,
         ``dfd_realisation``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> parts = write_paper(tempfile.mkdtemp())   # doctest: +SKIP
+    >>> sorted(parts)   # doctest: +SKIP
+    ['dfd_epsd', 'dfd_realisation', 'rms', 'simulate', 'validate']
+
+    (About 15 s; ``ridebands paper`` runs the same, and the test suite runs it.)
     """
     import matplotlib.pyplot as plt
 

@@ -42,10 +42,21 @@ def plot_road(profile: RoadProfile, x_range=None, fig=None):
 
     Parameters
     ----------
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
     profile : RoadProfile
         One realisation.
     x_range : (float, float), optional
         Distance shown in (b), m; the whole profile by default.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from ridebands.road import ISORoad
+    >>> fig, (ax_psd, ax_x) = plot_road(ISORoad("C").profile(200.0, seed=1))
+    >>> ax_psd.get_xscale(), ax_x.get_xlabel()
+    ('log', 'distance x (m)')
+    >>> plt.close(fig)
     """
     fig, (ax1, ax2) = _figure(fig, 2, (7, 6.5))
     dx = 0.02
@@ -84,11 +95,20 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
     speed : array_like, optional
         Speed at t, m/s.
     fig : matplotlib Figure, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> t = np.linspace(0, 1, 101)
+    >>> fig, ax = plot_wheel_inputs(t, np.vstack([np.sin(t), np.cos(t)]), speed=2 * t)
+    >>> len(ax.get_lines())
+    2
+    >>> plt.close(fig)
     """
     fig, (ax,) = _figure(fig, 1, (8, 3.8))
     q = np.atleast_2d(np.asarray(q))
     for i, (row, name) in enumerate(zip(q, names, strict=False)):
-        ax.plot(t, 1e3 * row, lw=0.8, alpha=1.0 if i == 0 else 0.8, label=f"{name}")
+        ax.plot(t, 1e3 * row, lw=0.8, alpha=1.0 if i == 0 else 0.8, label=name or "wheel")
     ax.set(xlabel="time t (s)", ylabel="input (mm)", title="Wheel inputs")
     ax.grid(True, alpha=0.3)
     if speed is not None:
@@ -109,6 +129,18 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
     speed : array_like, optional
         Speed at the response's times, m/s.
     fig : matplotlib Figure, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> import ridebands as rb
+    >>> sys = rb.half_car_model()
+    >>> t = np.linspace(0, 1, 1001)
+    >>> r = rb.simulate(sys, t, np.zeros((2, t.size)))
+    >>> fig, axes = plot_body_response(r)
+    >>> len(axes)
+    2
+    >>> plt.close(fig)
     """
     fig, axes = _figure(fig, len(outputs), (8, 2.6 * len(outputs)))
     labels = list(response.output_labels)
@@ -135,7 +167,29 @@ _METHOD_STYLE = {
 
 def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig=None):
     """Paper Figs. 4–5: the cantilever response at the response point by every method against
-    the analytic solution, (a) over ``full`` = (t0, t1) s and (b) zoomed to ``window``."""
+    the analytic solution, (a) over ``full`` = (t0, t1) s and (b) zoomed to ``window``.
+
+    Parameters
+    ----------
+    validation : ridebands.beam.Validation
+        The result of :func:`ridebands.beam.validate`.
+    load_hz : float
+        Which load case, Hz.
+    full, window : (float, float), optional
+        Time ranges of panels (a) and (b), s.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from ridebands.beam import validate
+    >>> v = validate(load_hz=(4.0,), dts=(1e-3,), duration=0.2, n_modes=2)
+    >>> fig, axes = plot_beam_validation(v, 4.0)
+    >>> len(axes)
+    3
+    >>> plt.close(fig)
+    """
     r = validation.responses[load_hz]
     t = r["t"]
     fig, (ax1, ax2, ax3) = _figure(fig, 3, (8, 9))
@@ -168,9 +222,24 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
 
     Parameters
     ----------
+    outputs : list of str
+        Output names, one panel each.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
     results : dict
         Label (e.g. the acceleration) → :class:`ridebands.stochastic.RMSResult`.
     x : {"time", "speed"}
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> import ridebands as rb
+    >>> r = rb.stochastic.pem(rb.quarter_car_model(), "C", rb.ConstantAcceleration(2.0),
+    ...                       np.linspace(0.1, 2, 20))
+    >>> fig, axes = plot_rms({"2 m/s²": r}, outputs=["z_s_ddot"])
+    >>> axes[0].get_xlabel()
+    'time t (s)'
+    >>> plt.close(fig)
     """
     fig, axes = _figure(fig, len(outputs), (7.5, 3.2 * len(outputs)))
     for ax, name in zip(axes, outputs, strict=True):
@@ -188,7 +257,28 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
 
 
 def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None):
-    """Paper Fig. 10(a): the time–frequency power as a 3-D surface (dB)."""
+    """Paper Fig. 10(a): the time–frequency power as a 3-D surface (dB).
+
+    Parameters
+    ----------
+    tfr : TimeFrequency
+        The (weighted) time–frequency power.
+    fmax : float
+        Highest frequency shown, Hz.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
+    title : str, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> from ridebands.timefreq import spectrogram
+    >>> x = np.random.default_rng(0).standard_normal(20000)
+    >>> fig, ax = plot_tf_surface(spectrogram(x, 1000.0))
+    >>> ax.name
+    '3d'
+    >>> plt.close(fig)
+    """
     if fig is None:
         fig = plt.figure(figsize=(8, 5.5), constrained_layout=True)
     ax = fig.add_subplot(projection="3d")
@@ -208,7 +298,30 @@ def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None)
 
 def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
     """Paper Fig. 10 as a heat map with the tracked band (top) and the peak-frequency trend
-    with the speed (bottom)."""
+    with the speed (bottom).
+
+    Parameters
+    ----------
+    tfr : TimeFrequency
+        The (weighted) time–frequency power.
+    fmax : float
+        Highest frequency shown, Hz.
+    band : DynamicBand
+        The tracked band drawn on the map.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
+    title : str, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> from ridebands.timefreq import spectrogram, track_band
+    >>> tfr = spectrogram(np.random.default_rng(0).standard_normal(20000), 1000.0)
+    >>> fig, (ax_map, ax_trend) = plot_dfd(tfr, track_band(tfr, weighting=None))
+    >>> ax_map.get_ylabel()
+    'frequency f (Hz)'
+    >>> plt.close(fig)
+    """
     fig, (ax1, ax2) = _figure(fig, 2, (8, 7))
     tfr.plot(ax=ax1, band=band, fmax=fmax)
     ax1.set_title(title or "Time–frequency spectrum and dynamic frequency domain")
@@ -239,6 +352,19 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
         Outputs (default: the passive car's accelerations).
     inputs : list of str, optional
         Road-velocity inputs (default: all of the passive car's).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import ridebands as rb
+    >>> from ridebands.synthesis import design
+    >>> car = rb.QuarterCar()
+    >>> d = design("lqr", car, check=None)
+    >>> fig, axes = plot_design_bode({"lqr": d.closed_loop}, rb.quarter_car_model(car,
+    ...                              road_input="velocity"), band=(1.0, 3.0))
+    >>> len(axes)
+    1
+    >>> plt.close(fig)
     """
     outs = list(outputs) if outputs is not None else [
         o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
@@ -283,6 +409,15 @@ def plot_metrics(metrics: dict, keys=None, fig=None):
     keys : list of str, optional
         Metrics shown (default: the comfort values, the peaks and the in-band peak).
     fig : matplotlib Figure, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> m = {"passive": {"a_w": 0.5, "defl_max": 0.04}, "lqr": {"a_w": 0.3, "defl_max": 0.05}}
+    >>> fig, ax = plot_metrics(m, keys=["a_w", "defl_max"])
+    >>> len(ax.patches)   # one bar per metric and active controller, relative to passive
+    2
+    >>> plt.close(fig)
     """
     base = metrics["passive"]
     keys = keys or [k for k in ("a_v", "a_w", "pitch_w", "roll_w", "vdv", "mtvv",
@@ -307,7 +442,32 @@ def plot_metrics(metrics: dict, keys=None, fig=None):
 
 def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "active"),
                           fmax: float = 20.0, fig=None):
-    """Two Wk-weighted spectrograms side by side, each with its tracked DFD band."""
+    """Two Wk-weighted spectrograms side by side, each with its tracked DFD band.
+
+    Parameters
+    ----------
+    tfr_a, tfr_b : TimeFrequency
+        The two (weighted) time–frequency distributions.
+    band_a, band_b : DynamicBand
+        Their tracked bands.
+    labels : (str, str)
+        Panel titles.
+    fmax : float
+        Highest frequency shown, Hz.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> from ridebands.timefreq import spectrogram, track_band
+    >>> rng = np.random.default_rng(0)
+    >>> a, b = (spectrogram(rng.standard_normal(20000), 1000.0) for _ in range(2))
+    >>> fig, axes = plot_spectrogram_pair(a, track_band(a), b, track_band(b))
+    >>> len(axes)
+    2
+    >>> plt.close(fig)
+    """
     if fig is None:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True, constrained_layout=True)
     else:

@@ -102,7 +102,20 @@ def expm_2n(H, dt: float, N: int | None = None) -> np.ndarray:
 
 
 def gauss_times(t) -> np.ndarray:
-    """Gauss points t_k + ξ_i of every step of a uniform grid, shape (len(t) − 1, 3), s."""
+    """Gauss points t_k + ξ_i of every step of a uniform grid, shape (len(t) − 1, 3), s.
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform time grid, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tg = gauss_times(np.array([0.0, 1.0]))
+    >>> [round(float(x), 4) for x in tg[0]]   # (1 ∓ √(3/5))/2 and the midpoint
+    [0.1127, 0.5, 0.8873]
+    """
     t = np.asarray(t, dtype=float)
     dt = t[1] - t[0]
     return t[:-1, None] + 0.5 * dt * (1.0 + GL3_NODES)[None, :]
@@ -114,6 +127,14 @@ def gl3_kernels(H, B, dt: float, N: int | None = None, form: str = "quadrature"
 
     Parameters
     ----------
+    H : ndarray (n, n)
+        System matrix, 1/s.
+    B : ndarray (n, m)
+        Input matrix.
+    dt : float
+        Step, s.
+    N : int, optional
+        Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default; see :func:`expm_2n`).
     form : {"quadrature", "product"}
         ``"quadrature"`` — the paper's Eq. 8, K_i = (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B: Gauss–Legendre
         quadrature of the whole integrand, O(Δt⁶) while |λ|·Δt is small, but wrong for modes
@@ -128,6 +149,14 @@ def gl3_kernels(H, B, dt: float, N: int | None = None, form: str = "quadrature"
     -------
     T : ndarray (..., n, n)
     K : ndarray (..., 3, n, m)
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.linalg
+    >>> H, B = np.array([[0.0, 1.0], [-4.0, -0.4]]), np.array([[0.0], [1.0]])
+    >>> T, K = gl3_kernels(H, B, 0.01)
+    >>> bool(np.allclose(T, scipy.linalg.expm(H * 0.01), rtol=0, atol=1e-15)), K.shape
+    (True, (3, 2, 1))
     """
     H = np.asarray(H, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -163,7 +192,27 @@ def _gl3_product(H, B, dt, N):
 
 def linear_kernels(H, B, dt: float, N: int | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """T and the linear-load kernels (Γ0, Γ1): x_{k+1} = T·x_k + Γ0·u_k + Γ1·u_{k+1}."""
+    """T and the linear-load kernels (Γ0, Γ1): x_{k+1} = T·x_k + Γ0·u_k + Γ1·u_{k+1}.
+
+    Parameters
+    ----------
+    H : ndarray (n, n)
+        System matrix, 1/s.
+    B : ndarray (n, m)
+        Input matrix.
+    dt : float
+        Step, s.
+    N : int, optional
+        Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default; see :func:`expm_2n`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> H, B = np.array([[-1.0]]), np.array([[1.0]])
+    >>> T, G0, G1 = linear_kernels(H, B, 0.1)
+    >>> round(float(G0[0, 0] + G1[0, 0]), 12) == round(1 - float(T[0, 0]), 12)  # constant load
+    True
+    """
     H = np.asarray(H, dtype=float)
     B = np.asarray(B, dtype=float)
     n, m = H.shape[-1], B.shape[-1]
@@ -190,6 +239,14 @@ class Recurrence:
     T : ndarray (n, n)
     modal : bool, optional
         Force (True) or forbid (False) the diagonalised path.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rec = Recurrence(np.array([[0.5]]))
+    >>> x = rec(np.zeros((1, 1)), np.ones((1, 1, 3)))   # x_{k+1} = x_k/2 + 1
+    >>> x[0, 0].tolist()
+    [0.0, 1.0, 1.5, 1.75]
     """
 
     def __init__(self, T, modal: bool | None = None):
@@ -202,7 +259,7 @@ class Recurrence:
                 resid = np.linalg.norm((V * lam) @ Vinv - self.T) / max(
                     np.linalg.norm(self.T), 1e-300)
             except np.linalg.LinAlgError:
-                resid = np.inf
+                Vinv, resid = None, np.inf
             self.modal = bool(modal) or resid < 1e-12
             self.lam, self.V, self.Vinv = lam, V, Vinv if np.isfinite(resid) else None
 
@@ -292,7 +349,12 @@ def lti_gl3(H, B, t, u_gauss, *, x0=None, N: int | None = None, modal: bool | No
 
     Parameters
     ----------
-    H : (n, n), B : (n, m)
+    N : int, optional
+        Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default).
+    modal : bool, optional
+        Force (True) or forbid (False) the diagonalised recurrence (see :class:`Recurrence`).
+    H : (n, n)
+    B : (n, m)
     t : (S + 1,) uniform time grid, s
     u_gauss : (R, m, S, 3)
         Inputs at the Gauss points of every step (see :func:`gauss_times`).
@@ -306,6 +368,15 @@ def lti_gl3(H, B, t, u_gauss, *, x0=None, N: int | None = None, modal: bool | No
     Returns
     -------
     ndarray (R, n, S + 1), or (R, p, S + 1) with C
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> H, B = np.array([[-1.0]]), np.array([[1.0]])
+    >>> t = np.linspace(0, 2, 21)
+    >>> x = lti_gl3(H, B, t, np.ones((1, 1, 20, 3)))   # unit step from rest
+    >>> bool(abs(x[0, 0, -1] - (1 - np.exp(-2.0))) < 1e-12)
+    True
     """
     t, dt = _check_grid(t)
     T, K = gl3_kernels(H, B, dt, N, form)
@@ -320,6 +391,30 @@ def lti_linear(H, B, t, u, *, x0=None, N: int | None = None, modal: bool | None 
     """PTIM with the linear-load particular solution (u sampled on the grid, (R, m, S + 1)).
 
     Arguments and result as :func:`lti_gl3`.
+
+    Parameters
+    ----------
+    H : (n, n)
+    B : (n, m)
+    t : (S + 1,) uniform time grid, s
+    u : (R, m, S + 1)
+        Inputs at the grid points.
+    x0 : (n,) or (R, n), optional
+    N : int, optional
+        Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default).
+    modal : bool, optional
+        Force (True) or forbid (False) the diagonalised recurrence.
+    C : (p, n), optional
+        Return C·x instead of x.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> H, B = np.array([[-1.0]]), np.array([[1.0]])
+    >>> t = np.linspace(0, 2, 21)
+    >>> x = lti_linear(H, B, t, np.ones((1, 1, 21)))
+    >>> bool(abs(x[0, 0, -1] - (1 - np.exp(-2.0))) < 1e-12)
+    True
     """
     t, dt = _check_grid(t)
     T, G0, G1 = linear_kernels(H, B, dt, N)
@@ -346,11 +441,23 @@ def ltv_gl3(H_steps, B_steps, t, u_gauss, *, x0=None, N: int | None = None) -> n
 
     Parameters
     ----------
+    x0 : (n,) or (R, n), optional
+    N : int, optional
+        Squarings of the 2^N algorithm (chosen per step from ‖H·Δt‖ by default).
     H_steps : (S, n, n)
         System matrix of each step (e.g. evaluated at the step midpoint).
     B_steps : (S, n, m)
     t : (S + 1,) uniform grid, s
     u_gauss : (R, m, S, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 11)
+    >>> H = np.full((10, 1, 1), -1.0); B = np.ones((10, 1, 1))
+    >>> x = ltv_gl3(H, B, t, np.ones((1, 1, 10, 3)))
+    >>> bool(abs(x[0, 0, -1] - (1 - np.exp(-1.0))) < 1e-12)
+    True
     """
     t, dt = _check_grid(t)
     T, K = gl3_kernels(H_steps, B_steps, dt, N)  # (S, n, n), (S, 3, n, m)
@@ -360,7 +467,29 @@ def ltv_gl3(H_steps, B_steps, t, u_gauss, *, x0=None, N: int | None = None) -> n
 
 
 def ltv_linear(H_steps, B_steps, t, u, *, x0=None, N: int | None = None) -> np.ndarray:
-    """PTIM linear-load form for an LTV system with H and B frozen over each step."""
+    """PTIM linear-load form for an LTV system with H and B frozen over each step.
+
+    Parameters
+    ----------
+    H_steps : (S, n, n)
+        System matrix of each step.
+    B_steps : (S, n, m)
+    t : (S + 1,) uniform grid, s
+    u : (R, m, S + 1)
+        Inputs at the grid points.
+    x0 : (n,) or (R, n), optional
+    N : int, optional
+        Squarings of the 2^N algorithm.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 11)
+    >>> H = np.full((10, 1, 1), -1.0); B = np.ones((10, 1, 1))
+    >>> x = ltv_linear(H, B, t, np.ones((1, 1, 11)))
+    >>> bool(abs(x[0, 0, -1] - (1 - np.exp(-1.0))) < 1e-12)
+    True
+    """
     t, dt = _check_grid(t)
     T, G0, G1 = linear_kernels(H_steps, B_steps, dt, N)
     u = np.asarray(u, dtype=float)
@@ -400,6 +529,16 @@ def ltv_cf4(H_nodes, B_nodes, t, u_nodes, *, x0=None) -> np.ndarray:
     Returns
     -------
     ndarray (R, n, S + 1)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 101)
+    >>> tg = t[:-1, None] + (0.5 + np.array([-1, 1]) * np.sqrt(3) / 6) * 0.01  # Gauss nodes
+    >>> H = -tg[:, :, None, None]; B = np.zeros((100, 2, 1, 1))
+    >>> x = ltv_cf4(H, B, t, np.zeros((1, 1, 100, 2)), x0=np.ones(1))   # ẋ = −t·x
+    >>> bool(abs(x[0, 0, -1] - np.exp(-0.5)) < 1e-9)
+    True
     """
     t, dt = _check_grid(t)
     H = np.asarray(H_nodes, dtype=float)

@@ -49,6 +49,14 @@ def conclusions(result: StudyResult) -> list[str]:
     Parameters
     ----------
     result : StudyResult
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
+    ...                  controllers={"methods": ["passive"], "band": [1.0, 3.0]})
+    >>> isinstance(conclusions(rb.run_study(sc)), list)
+    True
     """
     m = result.metrics
     p = m["passive"]
@@ -114,6 +122,15 @@ def render_report(result: StudyResult, figures: dict) -> str:
     result : StudyResult
     figures : dict
         Caption → PNG path.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
+    ...                  controllers={"methods": ["passive"], "band": [1.0, 3.0]})
+    >>> html = render_report(rb.run_study(sc), {})
+    >>> html.startswith("<!DOCTYPE html>")
+    True
     """
     sc = result.scenario
     m = result.metrics
@@ -183,6 +200,15 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
     -------
     dict
         Name → path written.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
+    ...                  controllers={"methods": ["passive"], "band": [1.0, 3.0]})
+    >>> files = write_study(rb.run_study(sc), "study_out")
+    >>> sorted(files)[:2]
+    ['bode', 'dfd']
     """
     import matplotlib.pyplot as plt
 

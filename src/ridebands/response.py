@@ -28,6 +28,13 @@ def subsystem(sys: control.StateSpace, inputs=None, outputs=None) -> control.Sta
     ----------
     sys : control.StateSpace
     inputs, outputs : list of str, optional
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> s = subsystem(rb.half_car_model(), outputs=["z_c_ddot"])
+    >>> s.noutputs, s.ninputs
+    (1, 2)
     """
     if not isinstance(sys, control.StateSpace):
         raise ParameterTypeError("sys", sys, "a control.StateSpace")
@@ -62,6 +69,14 @@ def freqresp(A, B, C, D, w) -> np.ndarray:
         State-space matrices.
     w : array_like
         Angular frequencies, rad/s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> G = freqresp(np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]]),
+    ...              np.zeros((1, 1)), np.array([0.0, 1.0]))
+    >>> np.round(G[:, 0, 0], 3).tolist()   # 1/(jω + 1)
+    [(1+0j), (0.5-0.5j)]
     """
     A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
     w = np.atleast_1d(np.asarray(w, dtype=float))

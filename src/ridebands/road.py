@@ -30,7 +30,7 @@ Examples
 >>> float(r.psd(0.1))
 0.000256
 >>> round(float(r.coherence_at(0.1, 1.5)), 3)   # two tracks 1.5 m apart, 10 m waves
-0.772
+0.626
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ def isotropic_coherence(n, separation: float, w: float = 2.0) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> [round(float(c), 3) for c in isotropic_coherence(np.array([0.01, 0.1, 1.0]), 1.5)]
-    [0.985, 0.772, 0.0]
+    [0.987, 0.626, 0.0]
     """
     B = check_positive("separation", separation, allow_zero=True)
     nu = check_positive("w", w) / 2.0
@@ -224,11 +224,25 @@ class ISORoad:
         return class_value(self.road_class, self.level)
 
     def psd(self, n) -> np.ndarray:
-        """One track's G_d(n), m³ (the power law; the band limits the profiles and PEM)."""
+        """One track's G_d(n), m³ (the power law; the band limits the profiles and PEM).
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        """
         return iso8608_psd(n, self.road_class, self.level, self.waviness)
 
     def coherence_at(self, n, separation: float) -> np.ndarray:
-        """Coherence of two tracks ``separation`` m apart at spatial frequencies n."""
+        """Coherence of two tracks ``separation`` m apart at spatial frequencies n.
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        separation : float
+            Lateral distance of the tracks, m.
+        """
         n = np.asarray(n, dtype=float)
         if float(separation) == 0.0 or self.coherence == "identical":
             return np.ones_like(n)
@@ -295,7 +309,15 @@ class ISORoad:
         return RoadProfile(n, coeffs, x_start, x_end, self.road_class, oversample, tuple(y))
 
     def factor(self, n, tracks) -> np.ndarray:
-        """Cholesky factor L(n) of the tracks' coherence matrix Γ(n) = L·Lᵀ, (M, T, T)."""
+        """Cholesky factor L(n) of the tracks' coherence matrix Γ(n) = L·Lᵀ, (M, T, T).
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        tracks : array_like
+            Lateral positions of the tracks, m.
+        """
         n = np.asarray(n, dtype=float)
         y = np.atleast_1d(np.asarray(tracks, dtype=float))
         T = y.size
@@ -334,6 +356,8 @@ class FilteredNoiseRoad:
 
     Parameters
     ----------
+    level : {"mean", "lower", "upper"}
+        Which G_d(n0) of the class's ISO 8608 range.
     road_class : str
         ISO 8608 class.
     gain : {"iso", "paper"}
@@ -394,17 +418,39 @@ class FilteredNoiseRoad:
         return road_filter_variance(self.road_class, self.gain, self.n_c)
 
     def psd(self, n) -> np.ndarray:
-        """G(n) = s·G_d(n0)·n0²/(n² + n_c²), m³."""
+        """G(n) = s·G_d(n0)·n0²/(n² + n_c²), m³.
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        """
         n = np.asarray(n, dtype=float)
         return self.scale * self.G0 * N0**2 / (n * n + self.n_c**2)
 
     def coherence_at(self, n, separation: float) -> np.ndarray:
-        """The constant correlation (1 at zero separation)."""
+        """The constant correlation (1 at zero separation).
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        separation : float
+            Lateral distance of the tracks, m.
+        """
         n = np.asarray(n, dtype=float)
         return np.ones_like(n) if float(separation) == 0 else np.full_like(n, self.correlation)
 
     def factor(self, n, tracks) -> np.ndarray:
-        """Factor of the tracks' (constant) correlation matrix, (M, T, T)."""
+        """Factor of the tracks' (constant) correlation matrix, (M, T, T).
+
+        Parameters
+        ----------
+        n : array_like
+            Spatial frequencies, cycles/m.
+        tracks : array_like
+            Lateral positions of the tracks, m.
+        """
         return ISORoad.factor(self, n, tracks)
 
     def to_dict(self) -> dict:
@@ -415,6 +461,13 @@ class FilteredNoiseRoad:
 
 def as_road(road, field: str = "road"):
     """A road description from a class letter (``"C"`` → ``ISORoad("C")``) or a road object.
+
+    Parameters
+    ----------
+    road : str, ISORoad or FilteredNoiseRoad
+        A class letter "A"–"H" or a road object (returned as is).
+    field : str
+        Name used in the error message.
 
     Examples
     --------
@@ -580,15 +633,40 @@ class RoadProfile:
         """Road height q(x), m, at positions ``x`` (m) of one track, vectorised.
 
         Returns an array shaped like ``x`` (one realisation) or ``(K, *x.shape)``.
+
+        Parameters
+        ----------
+        x : array_like
+            Positions along the road, m.
+        track : int
+            Which track (0 = left; 1 = right for a two-track profile).
         """
         return self._evaluate(x, 0, track)
 
     def slope(self, x, track: int = 0) -> np.ndarray:
-        """Road slope dq/dx (m/m) at ``x`` (m); a wheel at speed v sees q̇ = v·dq/dx."""
+        """Road slope dq/dx (m/m) at ``x`` (m); a wheel at speed v sees q̇ = v·dq/dx.
+
+        Parameters
+        ----------
+        x : array_like
+            Positions along the road, m.
+        track : int
+            Which track.
+        """
         return self._evaluate(x, 1, track)
 
     def harmonic_sum(self, x, derivative: int = 0, track: int = 0) -> np.ndarray:
-        """The direct harmonic sum at ``x`` (the reference for :meth:`height`); O(len(x)·M)."""
+        """The direct harmonic sum at ``x`` (the reference for :meth:`height`); O(len(x)·M).
+
+        Parameters
+        ----------
+        x : array_like
+            Positions along the road, m.
+        derivative : int
+            0 for the height, 1 for the slope.
+        track : int
+            Which track.
+        """
         x = self._check_x(x)
         c = self.coeffs[:, self._track(track)] * (2j * np.pi * self.n) ** derivative
         out = np.empty((self.n_realisations, x.size))
@@ -600,7 +678,13 @@ class RoadProfile:
         return out[0] if self.n_realisations == 1 else out
 
     def grid(self, track: int = 0) -> tuple[np.ndarray, np.ndarray]:
-        """The FFT grid positions (m) and the exact heights (m) the spline interpolates."""
+        """The FFT grid positions (m) and the exact heights (m) the spline interpolates.
+
+        Parameters
+        ----------
+        track : int
+            Which track.
+        """
         X = np.zeros((self.n_realisations, self.n_grid // 2 + 1), dtype=complex)
         X[:, self._index] = self.coeffs[:, self._track(track)] * (self.n_grid / 2.0)
         y = scipy.fft.irfft(X, self.n_grid, axis=-1)

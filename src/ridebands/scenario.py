@@ -26,6 +26,7 @@ from .errors import ConfigError, ParameterError
 from .excitation import RandomInputs, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
 from .road import ISO8608, ISORoad, RoadProfile
+from .simulation import check_sampling_rate
 from .synthesis import METHODS as DESIGN_METHODS
 from .synthesis import Constraints, TimeDomainCheck
 from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
@@ -104,6 +105,12 @@ def describe_motion(motion: SpeedProfile) -> str:
     Parameters
     ----------
     motion : SpeedProfile
+
+    Examples
+    --------
+    >>> from ridebands.motion import ConstantAcceleration, ConstantSpeed
+    >>> describe_motion(ConstantSpeed(20.0))
+    'at a constant 20 m/s'
     """
     if isinstance(motion, ConstantSpeed):
         return f"at a constant {motion.v0:g} m/s"
@@ -347,7 +354,9 @@ class Scenario:
         ----------
         profile : RoadProfile, optional
         """
-        return TimeDomainCheck(self.wheel_inputs(profile), self.time_grid(), self.label())
+        t = self.time_grid()
+        check_sampling_rate(self.model(), self.fs)  # the passive car's rate, before a design
+        return TimeDomainCheck(self.wheel_inputs(profile), t, self.label())
 
 
 def _controllers(c) -> dict:

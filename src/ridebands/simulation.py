@@ -32,12 +32,36 @@ from .checks import check_choice, check_finite_array, check_int, check_memory, p
 from .errors import ParameterError, ParameterTypeError, SimulationError
 from .excitation import RandomInputs, RoadSystem, WheelInputs
 
-__all__ = ["simulate", "simulate_ensemble", "min_sampling_rate", "ltv_matrices"]
+__all__ = ["simulate", "simulate_ensemble", "min_sampling_rate", "check_sampling_rate",
+           "ltv_matrices"]
 
 _RATE_FACTOR = 10.0  # fs must be at least this many times the highest mode frequency
 
 Method = Literal["auto", "gl3", "linear"]
 GL3Form = Literal["quadrature", "product"]
+
+
+def check_sampling_rate(sys, fs: float) -> None:
+    """Raise :class:`SimulationError` when ``fs`` (Hz) is below :func:`min_sampling_rate`.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    fs : float
+        Sampling rate, Hz.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> check_sampling_rate(rb.half_car_model(), 50.0)
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.SimulationError: fs = 50 is not allowed: >= 85.4 Hz ...
+    """
+    need = min_sampling_rate(sys)
+    if fs < need:
+        raise SimulationError("fs", round(float(fs), 6), f">= {need:.1f} Hz (10 × the highest "
+                              "mode frequency of the system)")
 
 
 def min_sampling_rate(sys) -> float:
@@ -80,7 +104,7 @@ def ltv_matrices(sys) -> Callable:
     >>> import ridebands as rb
     >>> road = rb.road_system(rb.ConstantSpeed(20.0), "C", wheels=2.8)
     >>> ic = control.interconnect([road, rb.half_car_model()], inputs=["w"],
-    ...                           outputs=["z_c_ddot"])
+    ...                           outputs=["z_c_ddot"], check_unused=False)
     >>> [m.shape for m in ltv_matrices(ic)([0.0, 1.0])]
     [(2, 10, 10), (2, 10, 1), (2, 1, 10), (2, 1, 1)]
     """
@@ -213,10 +237,8 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
     check_choice("method", method, ("auto", "gl3", "linear"))
     check_choice("gl3_form", gl3_form, ("quadrature", "product"))
     t, dt = _check_times(timepts)
-    if check_rate and 1.0 / dt < min_sampling_rate(sys):
-        raise SimulationError("fs", round(1.0 / dt, 6),
-                              f">= {min_sampling_rate(sys):.1f} Hz (10 × the highest mode "
-                              "frequency of the system)")
+    if check_rate:
+        check_sampling_rate(sys, 1.0 / dt)
     mats = ltv_matrices(sys)
     n, m = sys.nstates, sys.ninputs
     R = inputs.n_realisations if isinstance(inputs, WheelInputs) else \

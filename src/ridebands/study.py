@@ -72,6 +72,17 @@ def controller_metrics(t, y: dict, vehicle, *, band_peak_value=None, hinf_value=
     Returns
     -------
     dict
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> t = np.linspace(0, 10, 10001)
+    >>> y = {"z_s_ddot": np.sin(2 * np.pi * t), "defl": 0.01 * np.ones_like(t),
+    ...      "tire": 100.0 * np.ones_like(t), "u": np.zeros_like(t)}
+    >>> m = controller_metrics(t, y, rb.QuarterCar())
+    >>> round(m["a_w"], 3), m["stroke_peak_m"]   # Wk(1 Hz) = 0.48 on an RMS of 0.707
+    (0.338, 0.01)
     """
     fs = 1.0 / (t[1] - t[0])
     axes = comfort.seat_axes(vehicle)
@@ -132,6 +143,15 @@ class StudyResult:
     notes : list of str
     linear_model_valid : bool
         False where the passive car lifts a wheel (tire-load ratio > 1).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
+    ...                  controllers={"methods": ["passive"], "band": [1.0, 3.0]})
+    >>> r = run_study(sc)
+    >>> r.band_hz, sorted(r.to_dict())[:3]
+    ((1.0, 3.0), ['band_hz', 'controllers', 'dfd'])
     """
 
     scenario: Scenario
@@ -183,6 +203,12 @@ def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
     scenario : Scenario
     tracked : dict
         ``DynamicBand.summary()`` of the passive car.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> design_band(rb.Scenario(controllers={"methods": ["passive"], "band": [4.0, 7.0]}), {})
+    (4.0, 7.0)
     """
     band = scenario.controllers["band"]
     if band != "auto":

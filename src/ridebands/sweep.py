@@ -45,7 +45,22 @@ def _set(d: dict, dotted: str, value) -> None:
 
 
 def load_sweep(path) -> tuple[dict, dict]:
-    """Read a sweep file: (base scenario dict, grid {key: [values]}). Validates both."""
+    """Read a sweep file: (base scenario dict, grid {key: [values]}). Validates both.
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep file (a scenario with a ``[grid]`` table).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> _ = Path("sweep.toml").write_text('[vehicle]\\nkind = "quarter"\\n'
+    ...                                   '[grid]\\n"vehicle.c_s" = [1000.0, 1500.0]\\n')
+    >>> base, grid = load_sweep("sweep.toml")
+    >>> base["vehicle"]["kind"], grid
+    ('quarter', {'vehicle.c_s': [1000.0, 1500.0]})
+    """
     from .vehicles import read_toml
 
     data = read_toml(Path(path))
@@ -89,12 +104,33 @@ def expand(base: dict, grid: dict):
     ----------
     base : dict
     grid : dict
+
+    Examples
+    --------
+    >>> list(expand({}, {"road.class": ["B", "C"], "controller": ["passive"]}))
+    [{'road.class': 'B', 'controller': 'passive'}, {'road.class': 'C', 'controller': 'passive'}]
     """
     keys = list(grid)
     return (dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values()))
 
 
 def case_hash(base: dict, params: dict) -> str:
+    """A stable 16-hex-digit identity of one case (base scenario and grid values): the key
+    by which ``resume`` recognises a case already in ``results.csv``.
+
+    Parameters
+    ----------
+    base : dict
+        The base scenario (parsed TOML).
+    params : dict
+        Grid key → value of this case.
+
+    Examples
+    --------
+    >>> h = case_hash({}, {"road.class": "B"})
+    >>> len(h), h == case_hash({}, {"road.class": "B"}), h == case_hash({}, {"road.class": "C"})
+    (16, True, False)
+    """
     blob = json.dumps({"base": base, "params": params}, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:16]
 
@@ -110,6 +146,13 @@ def run_case(base: dict, params: dict) -> dict:
         The base scenario (parsed TOML).
     params : dict
         Grid key → value of this case.
+
+    Examples
+    --------
+    >>> base = {"vehicle": {"kind": "quarter"}, "simulation": {"duration": 2.0}}
+    >>> row = run_case(base, {"road.class": "B"})
+    >>> row["status"], row["a_w"] > 0
+    ('ok', True)
     """
     t0 = time.perf_counter()
     row = {"case": case_hash(base, params), **params}
@@ -194,6 +237,13 @@ def read_results(path) -> list[dict]:
     Parameters
     ----------
     path : str or Path
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> _ = Path("results.csv").write_text("case,a_w\\nabc,0.5\\ndef,0.")   # last line cut off
+    >>> read_results("results.csv")
+    [{'case': 'abc', 'a_w': '0.5'}]
     """
     p = Path(path)
     if not p.exists():
@@ -296,6 +346,15 @@ def run_sweep(path, out, *, scheduler: str = "processes", workers: int | None = 
     dict
         ``total``, ``skipped``, ``ok``, ``error``, ``results`` and, if interrupted,
         ``interrupted`` and ``remaining``.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> _ = Path("sweep.toml").write_text('[vehicle]\\nkind = "quarter"\\n[simulation]\\n'
+    ...     'duration = 2.0\\n[grid]\\n"road.class" = ["B", "C"]\\n')
+    >>> c = run_sweep("sweep.toml", "sweep_out", scheduler="threads", progress=False)
+    >>> c["total"], c["ok"]
+    (2, 2)
     """
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -411,7 +470,30 @@ def _main_thread() -> bool:
 
 def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", fig=None):
     """Heat maps of ``metric`` over the first two numeric grid keys, one panel per combination
-    of the other keys (controller, road class, …)."""
+    of the other keys (controller, road class, …).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Result rows (:func:`read_results`).
+    grid : dict
+        The sweep's grid.
+    metric : str
+        Column shown.
+    fig : matplotlib Figure, optional
+        Draw into this figure (a new one by default).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> rows = [{"status": "ok", "vehicle.k_s": k, "vehicle.c_s": c, "a_w": k * 1e-5 + c * 1e-4}
+    ...         for k in (15000.0, 20000.0) for c in (1000.0, 1500.0)]
+    >>> fig, axes = plot_heatmap(rows, {"vehicle.k_s": [15000.0, 20000.0],
+    ...                                 "vehicle.c_s": [1000.0, 1500.0]})
+    >>> len(fig.axes) >= 1
+    True
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
     import numpy as np
 

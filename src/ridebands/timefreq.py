@@ -40,6 +40,15 @@ class TimeFrequency:
         "realisation" (STFT), "cwt" or "epsd".
     speed : ndarray (K,), optional
         Vehicle speed at each time, m/s.
+    info : dict
+        How it was computed (window, hop, wavelet, …).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tfr = spectrogram(np.random.default_rng(0).standard_normal(20000), 1000.0)
+    >>> tfr.power.shape == (tfr.f.size, tfr.t.size), tfr.source
+    (True, 'realisation')
     """
 
     t: np.ndarray
@@ -50,7 +59,12 @@ class TimeFrequency:
     info: dict = field(default_factory=dict)
 
     def weighted(self, name: str | None) -> TimeFrequency:
-        """The power weighted by |W(j2πf)|² of ISO 2631-1 weighting ``name`` (None: as is)."""
+        """The power weighted by |W(j2πf)|² of ISO 2631-1 weighting ``name`` (None: as is).
+
+        Parameters
+        ----------
+        name : {"Wk", "Wd", "We", "Wf"} or None
+        """
         if name is None:
             return self
         w2 = weighting_magnitude(name, self.f) ** 2
@@ -59,7 +73,19 @@ class TimeFrequency:
 
     def plot(self, ax=None, band: DynamicBand | None = None, fmax: float | None = None,
              db: bool = True):
-        """Heat map of the power over (t, f), optionally with a tracked band drawn on it."""
+        """Heat map of the power over (t, f), optionally with a tracked band drawn on it.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Draw into these axes (a new figure by default).
+        band : DynamicBand, optional
+            Drawn over the map.
+        fmax : float, optional
+            Highest frequency shown, Hz.
+        db : bool
+            Power in dB.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -91,6 +117,21 @@ class DynamicBand:
         Weighted PSD at the ridge.
     power : ndarray
         Weighted power inside the band (∫ PSD df over [f_lo, f_hi]).
+    rule : str
+        "half-power" or "energy" (see :func:`track_band`).
+    weighting : str or None
+        The ISO 2631-1 weighting applied before tracking.
+    speed : ndarray, optional
+        Vehicle speed at each time, m/s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 20, 1e-3)
+    >>> x = np.sin(2 * np.pi * 5.0 * t) + 0.1 * np.random.default_rng(0).standard_normal(t.size)
+    >>> b = track_band(spectrogram(x, 1000.0), weighting=None)
+    >>> bool(np.all(np.abs(b.f_peak - 5.0) < 0.5))
+    True
     """
 
     t: np.ndarray
@@ -116,6 +157,13 @@ class DynamicBand:
                 "f_center": _weighted_median(self.f_peak[ok], w)}
 
     def to_dict(self, max_points: int = 200) -> dict:
+        """JSON-ready: the band at up to ``max_points`` evenly spaced times and its summary.
+
+        Parameters
+        ----------
+        max_points : int
+            Most times kept.
+        """
         idx = np.unique(np.linspace(0, self.t.size - 1, min(max_points, self.t.size))
                         .round().astype(int))
         def clean(a):
@@ -125,7 +173,15 @@ class DynamicBand:
                 "f_lo": clean(self.f_lo), "f_hi": clean(self.f_hi), "summary": self.summary()}
 
     def plot(self, ax=None, speed: bool = True):
-        """The peak-frequency trend with the band shaded (and the speed on a second axis)."""
+        """The peak-frequency trend with the band shaded (and the speed on a second axis).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Draw into these axes (a new figure by default).
+        speed : bool
+            The speed on a second axis, when known.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -172,6 +228,8 @@ def spectrogram(x, fs: float, *, window: float = 2.0, hop: float = 0.1,
 
     Parameters
     ----------
+    fs : float
+        Sampling rate, Hz.
     x : array_like
         Signal sampled at ``fs`` Hz.
     window : float
@@ -190,6 +248,13 @@ def spectrogram(x, fs: float, *, window: float = 2.0, hop: float = 0.1,
         Speed at the slice times (a SpeedProfile's ``v`` or samples at the signal's times).
 
     Only slices whose window lies wholly inside the signal are kept.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tfr = spectrogram(np.random.default_rng(0).standard_normal(200000), 1000.0)
+    >>> round(float(np.mean(tfr.power[(tfr.f > 10) & (tfr.f < 400)])), 1)   # 2/fs m²/Hz
+    0.0
     """
     x, fs = _check_signal(x, fs)
     nwin = int(round(check_positive("window", window) * fs))
@@ -286,7 +351,27 @@ def _cwt_calibration(pywt, scales, wavelet, fs):
 
 
 def from_epsd(epsd, name: str, f) -> TimeFrequency:
-    """A :class:`TimeFrequency` from the evolutionary PSD of :func:`ridebands.stochastic.pem`."""
+    """A :class:`TimeFrequency` from the evolutionary PSD of :func:`ridebands.stochastic.pem`.
+
+    Parameters
+    ----------
+    epsd : ridebands.stochastic.EvolutionarySpectrum
+        PEM's evolutionary spectrum.
+    name : str
+        Output name.
+    f : array_like
+        Temporal frequencies, Hz.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> r = rb.stochastic.pem(rb.quarter_car_model(), "C", rb.ConstantSpeed(20.0),
+    ...                       np.linspace(0, 1, 6), outputs=["z_s_ddot"])
+    >>> tfr = from_epsd(r.epsd, "z_s_ddot", np.arange(0.5, 20.0, 0.5))
+    >>> tfr.power.shape, tfr.source
+    ((39, 6), 'epsd')
+    """
     if name not in epsd.density:
         raise ParameterError("output", name, "an output of the evolutionary spectrum: "
                              + ", ".join(epsd.density))
@@ -313,6 +398,30 @@ def track_band(tfr: TimeFrequency, *, weighting: str | None = "Wk", fmin: float 
        power, edges interpolated; ``rule="energy"`` — grown from the ridge, one bin at a time
        towards the larger neighbour, until it holds the fraction ``energy`` of the power in
        [fmin, fmax].
+
+    Parameters
+    ----------
+    tfr : TimeFrequency
+        The time–frequency distribution (unweighted).
+    weighting : {"Wk", "Wd", "We", "Wf"} or None
+        ISO 2631-1 weighting applied before tracking.
+    fmin, fmax : float
+        Frequency range searched, Hz.
+    rule : {"half-power", "energy"}
+        How the band is grown around the ridge (step 3).
+    energy : float
+        Fraction of the power held by an ``"energy"`` band.
+    jump_penalty : float
+        Cost of a ridge jump, 1/Hz (step 2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 20, 1e-3)
+    >>> x = np.sin(2 * np.pi * (1.0 + 0.2 * t) * t)   # a chirp from 1 Hz up to 9 Hz
+    >>> b = track_band(spectrogram(x, 1000.0), weighting=None)
+    >>> bool(b.f_peak[-1] > b.f_peak[0])
+    True
     """
     check_choice("rule", rule, ("half-power", "energy"))
     fmin = check_positive("fmin", fmin, allow_zero=True)

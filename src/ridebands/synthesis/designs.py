@@ -234,6 +234,21 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
     constraints : Constraints
     check : TimeDomainCheck or None
     attempts : int
+
+    Examples
+    --------
+    >>> import types
+    >>> from ridebands.errors import LimitViolation
+    >>> from ridebands.synthesis.plants import Constraints
+    >>> seen = []
+    >>> def once(c):
+    ...     seen.append(c.energy)
+    ...     if len(seen) == 1:
+    ...         raise LimitViolation("too much stroke", broken={"stroke": 0.1})
+    ...     return types.SimpleNamespace(extra={})
+    >>> d = with_tightening(once, Constraints(), check=object())
+    >>> d.extra["energy_tightened"], round(seen[1] / seen[0], 3)
+    (1, 0.6)
     """
     energy = constraints.energy
     last = None

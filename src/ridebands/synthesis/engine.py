@@ -163,6 +163,19 @@ class SynthesisInfo:
         Wall time of the synthesis.
     diagnostics : list of str
     vertices : int
+        Number of vertex plants (1 for a nominal design).
+    vertex_norms : list of float
+        The verified norm of each vertex's closed loop (robust designs).
+
+    Examples
+    --------
+    >>> import control
+    >>> P = control.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]],
+    ...                inputs=["w", "n", "u"], outputs=["z", "z_u", "y"])
+    >>> K, CL, gamma, info = hinfsyn(P, 1, 1)
+    >>> info.objective, abs(info.verified - gamma) < 1e-9
+    ('hinf', True)
     """
 
     objective: str
@@ -669,6 +682,16 @@ def closed_loop_of(P, K, nmeas, ncon, name="closed_loop"):
     K : control.StateSpace
     nmeas, ncon : int
     name : str
+
+    Examples
+    --------
+    >>> import control
+    >>> P = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]],
+    ...                inputs=["w", "u"], outputs=["z", "y"])
+    >>> K = control.ss([], [], [], [[-1.0]])
+    >>> CL = closed_loop_of(P, K, 1, 1)
+    >>> CL.poles().real.round(6).tolist()   # u = −y: ẋ = −2x + w
+    [-2.0]
     """
     if isinstance(P, list | tuple):
         return [lft(p, K, nmeas, ncon, f"{name}_{i}") for i, p in enumerate(P)]
@@ -1187,20 +1210,31 @@ def _dilated_feasible(parts, band_w, limits, alpha, sf, sigma, delta) -> bool:
         return False
 
 
-def _without(parts, i):
-    """The scaled parts without limited output i (its rows removed)."""
-    keep = [j for j in range(parts[0].Cl.shape[0]) if j != i]
+def _without(parts, drop):
+    """The scaled parts without the limited outputs ``drop`` (their rows removed)."""
+    keep = [j for j in range(parts[0].Cl.shape[0]) if j not in drop]
     return [_Parts(p.A, p.B1, p.B2, p.C1, p.D11, p.D12, p.Cl[keep], p.Dl1[keep], p.Dl2[keep],
                    p.C2, p.D21, p.D22) for p in parts]
 
 
 def _blocking_limits(feasible, limits, parts) -> list[str]:
-    """The limits whose removal alone makes the problem feasible (empty: none alone);
-    ``feasible(parts, limits)`` tests a problem."""
+    """The limits whose removal makes the problem feasible: each limit alone, then each
+    family of limits sharing a name before its last "_" (stroke_f and stroke_r: "stroke_*");
+    ``feasible(parts, limits)`` tests a problem. Empty when no such removal helps."""
     if not limits:
         return []
-    return [lim.output for i, lim in enumerate(limits)
-            if feasible(_without(parts, i), tuple(x for j, x in enumerate(limits) if j != i))]
+
+    def ok(drop):
+        return feasible(_without(parts, drop),
+                        tuple(x for j, x in enumerate(limits) if j not in drop))
+
+    alone = [lim.output for i, lim in enumerate(limits) if ok({i})]
+    if alone:
+        return alone
+    families: dict = {}
+    for i, lim in enumerate(limits):
+        families.setdefault(lim.output.rsplit("_", 1)[0], set()).add(i)
+    return [f"{name}_*" for name, idx in families.items() if len(idx) > 1 and ok(idx)]
 
 
 def _relax_message(culprits, other: str) -> str:

@@ -40,6 +40,12 @@ def actuator_lag(names, bandwidth: float = 60.0) -> control.StateSpace:
         Force names (outputs); the inputs are ``<name>_cmd``.
     bandwidth : float
         ω, rad/s.
+
+    Examples
+    --------
+    >>> a = actuator_lag(["u_f", "u_r"], bandwidth=60.0)
+    >>> a.nstates, a.poles().real.tolist(), float(a.dcgain()[0, 0])
+    (2, [-60.0, -60.0], 1.0)
     """
     n = len(names)
     w = float(bandwidth)
@@ -67,6 +73,12 @@ def quarter_car_lag_plant(car: QuarterCar | None = None, *, bandwidth: float = 6
     car : QuarterCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
+
+    Examples
+    --------
+    >>> P, nmeas, ncon = quarter_car_lag_plant()
+    >>> P.nstates, nmeas, ncon
+    (6, 2, 1)
     """
     car = QuarterCar() if car is None else car
     G, w, u = _with_lag(car, bandwidth)
@@ -85,6 +97,12 @@ def half_car_measured_plant(car: HalfCar | None = None, *, bandwidth: float = 60
     car : HalfCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
+
+    Examples
+    --------
+    >>> P, nmeas, ncon = half_car_measured_plant()
+    >>> P.nstates, nmeas, ncon
+    (10, 4, 2)
     """
     car = HalfCar() if car is None else car
     G, w, u = _with_lag(car, bandwidth)
@@ -106,6 +124,12 @@ def weighted_half_car_plant(car: HalfCar | None = None, *, bandwidth: float = 60
     car : HalfCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
+
+    Examples
+    --------
+    >>> P, nmeas, ncon = weighted_half_car_plant()
+    >>> P.nstates, nmeas, ncon
+    (16, 4, 2)
     """
     car = HalfCar() if car is None else car
     G, w, u = _with_lag(car, bandwidth)

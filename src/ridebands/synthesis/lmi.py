@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import DesignError
 
-__all__ = ["He", "SolveResult", "solve", "CLARABEL_OPTIONS"]
+__all__: list[str] = []  # internal helpers, imported by name
 
 #: Clarabel settings of every solve: one thread (the problems are small and several solves
 #: run in parallel processes; 1e-8 gaps, the defaults of Clarabel, make the certificates

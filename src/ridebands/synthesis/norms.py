@@ -46,6 +46,12 @@ def max_real_eig(A) -> float:
     Parameters
     ----------
     A : array_like
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> max_real_eig(np.array([[-1.0, 5.0], [0.0, -2.0]]))
+    -1.0
     """
     A = np.asarray(A, dtype=float)
     return float(np.max(np.linalg.eigvals(A).real)) if A.size else -math.inf
@@ -94,7 +100,7 @@ def hinf_norm(sys: control.StateSpace, *, band_hz=None, inputs=None, outputs=Non
     >>> import control
     >>> g = control.ss(control.tf([1.0], [1.0, 0.2, 1.0]))
     >>> round(hinf_norm(g, band_hz=(0.0, 0.1)), 4)   # below the peak at 0.16 Hz
-    1.6546
+    1.6178
     """
     sub = subsystem(sys, inputs, outputs)
     if not sub.isctime():
@@ -173,7 +179,7 @@ def band_peak(sys: control.StateSpace, band_hz, *, inputs=None, outputs=None
     >>> p, f = band_peak(rb.half_car_model(road_input="velocity"), (4.0, 8.0),
     ...                  inputs=["q_f_dot", "q_r_dot"], outputs=["z_c_ddot"])
     >>> round(p, 2), round(f, 2)
-    (4.54, 8.0)
+    (4.54, 7.85)
     """
     return hinf_norm(sys, band_hz=check_band("band_hz", band_hz, allow_edges=True),
                      inputs=inputs, outputs=outputs, return_frequency=True)

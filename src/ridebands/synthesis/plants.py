@@ -176,6 +176,12 @@ def road_velocity_inputs(vehicle: VehicleParameters) -> list[str]:
     Parameters
     ----------
     vehicle : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> from ridebands.vehicles import HalfCar
+    >>> road_velocity_inputs(HalfCar())
+    ['q_f_dot', 'q_r_dot']
     """
     return vehicle.wheels.inputs("velocity")
 
@@ -186,6 +192,12 @@ def control_inputs(vehicle: VehicleParameters) -> list[str]:
     Parameters
     ----------
     vehicle : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> from ridebands.vehicles import FullCar
+    >>> control_inputs(FullCar())
+    ['u_fl', 'u_fr', 'u_rl', 'u_rr']
     """
     return [f"u{s}" for s in _suffixes(vehicle)]
 
@@ -197,8 +209,8 @@ def _kind(vehicle) -> str:
 
 
 def kinematic_modes(A, B_u, tol: float = 1e-8):
-    """Right and left eigenvectors (v, w) of the eigenvalues at 0 that no control reaches
-    (w·B_u = 0): the full car's warp mode. Empty for the quarter and half car.
+    """A list of the right and left eigenvectors (v, w) of the eigenvalues at 0 that no
+    control reaches (w·B_u = 0): the full car's warp mode. Empty for the quarter and half car.
 
     Parameters
     ----------
@@ -207,6 +219,14 @@ def kinematic_modes(A, B_u, tol: float = 1e-8):
         Control input matrix.
     tol : float
         Relative size of an eigenvalue counted as 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[0.0, 0.0], [0.0, -1.0]]); B = np.array([[0.0], [1.0]])
+    >>> [(v, w)] = kinematic_modes(A, B)   # the first state drifts and no control reaches it
+    >>> np.abs(v).round(6).tolist()
+    [1.0, 0.0]
     """
     A = np.asarray(A, dtype=float)
     lam, V = np.linalg.eig(A)

@@ -68,7 +68,7 @@ def lqg(P: control.StateSpace, nmeas: int, ncon: int):
     ...                inputs=["w", "v", "u"], outputs=["z", "zu", "y"])
     >>> K, norm = lqg(P, 1, 1)
     >>> round(norm, 4)
-    0.6823
+    0.6966
     """
     from .engine import lft
     from .norms import h2_norm
@@ -145,7 +145,7 @@ def hinf_gamma(P: control.StateSpace, nmeas: int, ncon: int, *, rtol: float = 1e
     ...                [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]],
     ...                inputs=["w", "v", "u"], outputs=["z", "zu", "y"])
     >>> round(hinf_gamma(P, 1, 1), 4)
-    0.5607
+    0.7321
     """
     p, R, Rt = _split(P, nmeas, ncon)
     lo, hi = 0.0, 1.0

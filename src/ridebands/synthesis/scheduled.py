@@ -36,6 +36,21 @@ class ScheduledDesign(Design):
 
     ``K`` and ``closed_loop`` are those of the gain at the reference speed
     (``extra["reference_speed"]``, the mean speed of the checked case).
+
+    Attributes
+    ----------
+    method, vehicle, controller, closed_loop, bound, band_hz, info, verified : \
+            as :class:`ridebands.synthesis.Design`
+    extra : dict
+        ``speeds`` (m/s) and ``gains`` (len speeds, nu, nx) of the bank, the reference speed
+        and the per-speed bounds.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = design_scheduled(rb.QuarterCar(), None, speeds=[10.0, 20.0], check=None)
+    >>> d.gain(15.0).shape   # interpolated between the two gains
+    (1, 4)
     """
 
     def gain(self, v=None) -> np.ndarray:
@@ -170,6 +185,17 @@ def scheduled_response(design: ScheduledDesign, inputs, timepts):
     dict
         Signal name → (len t) array, or (R, len t) for R realisations: the vehicle's outputs
         and the forces.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.QuarterCar()
+    >>> d = design_scheduled(car, None, speeds=[10.0, 20.0], check=None)
+    >>> sc = rb.Scenario(vehicle=car, duration=2.0)
+    >>> y = scheduled_response(d, sc.wheel_inputs(), sc.time_grid())
+    >>> sorted(y)[:2], y["u"].shape == sc.time_grid().shape
+    (['defl', 'tire'], True)
     """
     car = design.vehicle
     base = vehicle_model(car, actuators=True, road_input="velocity")

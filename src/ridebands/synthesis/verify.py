@@ -76,6 +76,17 @@ def check_limits(vehicle: VehicleParameters, constraints: Constraints, y: dict,
     -------
     dict
         ``stroke_peak_m``, ``tire_load_ratio_peak``, ``force_peak_n``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ridebands.vehicles import QuarterCar
+    >>> from ridebands.synthesis.plants import Constraints
+    >>> y = {"defl": np.array([0.01, -0.09]), "tire": np.array([0.0]), "u": np.array([0.0])}
+    >>> check_limits(QuarterCar(), Constraints(), y, "passive")
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.LimitViolation: passive: stroke 0.09 m > 0.08 m
     """
     peaks = time_domain_peaks(vehicle, y)
     broken = {}
@@ -102,6 +113,15 @@ def time_domain_peaks(vehicle: VehicleParameters, y: dict) -> dict:
     vehicle : QuarterCar, HalfCar or FullCar
     y : dict
         Signal name → samples (forces absent: 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ridebands.vehicles import QuarterCar
+    >>> y = {"defl": np.array([0.01, -0.03]), "tire": np.array([500.0]), "u": np.array([-20.0])}
+    >>> p = time_domain_peaks(QuarterCar(), y)
+    >>> p["stroke_peak_m"], p["force_peak_n"]
+    (0.03, 20.0)
     """
     suffix = [("_" + w if w else "") for w in vehicle.wheels.names]
     loads = vehicle.static_tire_loads
@@ -123,6 +143,14 @@ def deflate_kinematic(sys: control.StateSpace, eps: float = 0.5) -> control.Stat
     sys : control.StateSpace
     eps : float
         rad/s.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.synthesis.norms import max_real_eig
+    >>> sys = rb.full_car_model(road_input="velocity")   # the warp mode: λ = 0
+    >>> abs(max_real_eig(sys.A)) < 1e-9, max_real_eig(deflate_kinematic(sys).A) < 0
+    (True, True)
     """
     A = np.asarray(sys.A, dtype=float)
     if A.size == 0:
@@ -169,6 +197,17 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
         ``max_real_eig``, ``band_peak``, ``band_peak_hz``, ``passive_band_peak``, ``hinf``,
         ``gramian_bound_ratio`` (per limited signal) and, with a check, the peaks and
         ``time_domain`` (its label).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.synthesis import design
+    >>> from ridebands.synthesis.plants import Constraints
+    >>> car = rb.QuarterCar()
+    >>> d = design("lqr", car, check=None)
+    >>> v = verify_design(d.closed_loop, car, Constraints(), band_hz=(1.0, 3.0))
+    >>> v["max_real_eig"] < 0, v["band_peak"] <= v["hinf"]
+    (True, True)
     """
     from ..simulation import simulate
 

@@ -110,6 +110,12 @@ def as_weight(w, signal: str) -> control.StateSpace:
     ----------
     w : float, control.StateSpace or control.TransferFunction
     signal : str
+
+    Examples
+    --------
+    >>> import control
+    >>> as_weight(2.0, "z").dcgain().item(), as_weight(control.tf([1], [1, 1]), "z").nstates
+    (2.0, 1)
     """
     if isinstance(w, bool):
         raise ParameterTypeError(f"weight of {signal}", w, "a number or a SISO system")
@@ -156,6 +162,15 @@ def augment(G: control.StateSpace, *, disturbances, controls, performance: dict,
     Returns
     -------
     control.StateSpace
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> G = rb.quarter_car_model(road_input="velocity", actuators=True)
+    >>> P = augment(G, disturbances=["q_dot"], controls=["u"], performance={"z_s_ddot": 1.0},
+    ...             control_weights={"u": 1e-3}, measurements={"defl": 0.0})
+    >>> P.input_labels, P.output_labels[-1]
+    (['q_dot', 'u'], 'defl_m')
     """
     if not isinstance(G, control.StateSpace):
         raise ParameterTypeError("G", G, "a named control.StateSpace")

@@ -47,7 +47,17 @@ _KINDS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
 
 
 def vehicle_class(kind: str) -> type:
-    """The parameter class of a vehicle kind: "quarter", "half" or "full"."""
+    """The parameter class of a vehicle kind: "quarter", "half" or "full".
+
+    Parameters
+    ----------
+    kind : {"quarter", "half", "full"}
+
+    Examples
+    --------
+    >>> vehicle_class("full").__name__
+    'FullCar'
+    """
     from ..checks import check_choice
 
     return _KINDS[check_choice("vehicle.kind", kind, tuple(_KINDS))]
@@ -84,10 +94,15 @@ def modes_hz(sys: control.StateSpace) -> np.ndarray:
     """Undamped mode frequencies |λ|/2π of a system, Hz, ascending: one per conjugate pair,
     real modes once; a zero (kinematic) mode is left out.
 
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Any state-space system.
+
     Examples
     --------
-    >>> [round(f, 2) for f in modes_hz(quarter_car_model())]
-    [1.01, 9.91]
+    >>> [round(float(f), 2) for f in modes_hz(quarter_car_model())]
+    [0.88, 5.67]
     """
     lam = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
     scale = max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)

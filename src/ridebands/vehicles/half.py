@@ -59,7 +59,7 @@ class HalfCar(VehicleParameters):
     >>> car.wheelbase
     2.8
     >>> [round(f, 1) for f in car.static_tire_loads]
-    [3887.5, 3550.6]
+    [3961.1, 3532.7]
     >>> HalfCar(a=1.0, b=1.2).wheels.x
     (0.0, -2.2)
     """
@@ -144,7 +144,7 @@ def half_car_model(car: HalfCar | None = None, *, actuators: bool = False,
     >>> sys = rb.half_car_model()
     >>> sys.input_labels, sys.output_labels[:2]
     (['q_f', 'q_r'], ['z_c_ddot', 'phi_c_ddot'])
-    >>> [round(f, 3) for f in rb.modes_hz(sys)]
+    >>> [round(float(f), 3) for f in rb.modes_hz(sys)]
     [0.822, 0.911, 8.309, 8.537]
     """
     car = HalfCar() if car is None else car

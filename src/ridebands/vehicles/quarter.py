@@ -59,7 +59,7 @@ class QuarterCar(VehicleParameters):
     >>> round(car.static_tire_loads[0])
     10663
     >>> [round(f, 2) for f in invariant_points(car)]
-    [4.74, 1.53]
+    [4.74, 1.54]
     """
 
     m_s: float = 973.0
@@ -129,7 +129,18 @@ def quarter_car_model(car: QuarterCar | None = None, *, actuators: bool = False,
 
 def invariant_points(car: QuarterCar | None = None) -> tuple[float, float]:
     """The tire-hop and rattle-space invariant frequencies sqrt(k_t/m_u) and
-    sqrt(k_t/(m_s + m_u)) of a quarter car, Hz (REFERENCE.md §11)."""
+    sqrt(k_t/(m_s + m_u)) of a quarter car, Hz (REFERENCE.md §11).
+
+    Parameters
+    ----------
+    car : QuarterCar, optional
+        Default: the quarter car of Sun, Gao & Kaynak.
+
+    Examples
+    --------
+    >>> [round(f, 2) for f in invariant_points(QuarterCar())]
+    [4.74, 1.54]
+    """
     car = QuarterCar() if car is None else car
     return (math.sqrt(car.k_t / car.m_u) / (2 * math.pi),
             math.sqrt(car.k_t / (car.m_s + car.m_u)) / (2 * math.pi))

@@ -1,0 +1,99 @@
+"""The house: a layer imports only the layers at or below it (docs/architecture.md), and
+``import ridebands as rb`` gives what the README uses."""
+
+import ast
+import pathlib
+
+import ridebands as rb
+
+SRC = pathlib.Path(rb.__file__).parent
+
+#: the layers of docs/architecture.md (module → layer); a layer imports only layers <= its own
+LAYERS = {
+    "errors": 1, "checks": 1, "files": 1,
+    "vehicles": 2, "road": 2, "motion": 2, "comfort": 2,
+    "excitation": 3,
+    "ptim": 4, "simulation": 4, "response": 4,
+    "stochastic": 5, "timefreq": 5, "beam": 5, "plotting": 5,
+    "synthesis": 6,
+    "scenario": 7, "study": 7, "sweep": 7, "paper": 7, "analyses": 7, "cache": 7,
+    "report": 8, "cli": 8, "__main__": 8,
+}
+
+
+def _module_of(path: pathlib.Path) -> str:
+    rel = path.relative_to(SRC).with_suffix("")
+    return rel.parts[0]
+
+
+def _imports(path: pathlib.Path, text: str | None = None):
+    """Every ridebands module a file imports (at module level or inside functions)."""
+    tree = ast.parse(path.read_text() if text is None else text)
+    pkg = list(path.relative_to(SRC).parent.parts)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg[: len(pkg) - (node.level - 1)] if node.level > 1 else pkg
+                target = base + (node.module.split(".") if node.module else [])
+                if not target:  # from . import x
+                    for alias in node.names:
+                        yield alias.name, node.lineno
+                else:
+                    yield target[0], node.lineno
+            elif node.module and node.module.split(".")[0] == "ridebands":
+                parts = node.module.split(".")
+                yield (parts[1] if len(parts) > 1 else None), node.lineno
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                parts = alias.name.split(".")
+                if parts[0] == "ridebands" and len(parts) > 1:
+                    yield parts[1], node.lineno
+
+
+def test_every_module_has_a_layer():
+    modules = {_module_of(p) for p in SRC.rglob("*.py") if p.name != "__init__.py"
+               or p.parent != SRC}
+    assert modules <= set(LAYERS), modules - set(LAYERS)
+
+
+def test_no_upward_import():
+    """docs/architecture.md: models → inputs → integration → analysis → synthesis → jobs →
+    surfaces; nothing imports upwards (lazy imports inside functions included)."""
+    bad = []
+    for path in SRC.rglob("*.py"):
+        if path == SRC / "__init__.py":
+            continue
+        src = _module_of(path)
+        for target, line in _imports(path):
+            if target is None or target not in LAYERS:
+                continue
+            if LAYERS[target] > LAYERS[src]:
+                bad.append(f"{path.relative_to(SRC)}:{line} ({src}, layer {LAYERS[src]}) "
+                           f"imports {target} (layer {LAYERS[target]})")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_upward_check_can_fail():
+    """The checker sees an upward import when there is one (it is not vacuous)."""
+    f = SRC / "road.py"
+    text = f.read_text() + "\n\ndef _bad():\n    from .study import run_study  # noqa\n"
+    found = [t for t, _ in _imports(f, text)]
+    assert "study" in found and LAYERS["study"] > LAYERS["road"]
+    g = SRC / "synthesis" / "engine.py"
+    found = [t for t, _ in _imports(g, g.read_text() + "\nfrom ..report import x  # noqa\n")]
+    assert "report" in found
+
+
+def test_rb_gives_what_the_readme_uses():
+    for name in ("stochastic", "synthesis", "comfort", "timefreq", "Scenario", "simulate",
+                 "simulate_ensemble", "half_car_model", "HalfCar", "QuarterCar", "FullCar",
+                 "ConstantAcceleration", "RoadProfile", "ISORoad", "wheel_inputs",
+                 "road_system", "simulation", "vehicles"):
+        assert getattr(rb, name) is not None, name
+    assert rb.simulation.min_sampling_rate(rb.half_car_model()) > 80  # the module, not shadowed
+    assert callable(rb.simulate)
+    for name in rb.__all__:
+        assert hasattr(rb, name), name
+    for hidden in ("Scaled", "scale_plant", "solve"):
+        assert hidden not in rb.__all__ and hidden not in rb.synthesis.__all__
+    assert "weighted_rms" in rb.stochastic.__all__ and "weighted_system" in rb.stochastic.__all__

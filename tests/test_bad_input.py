@@ -1,0 +1,378 @@
+"""Bad input, as a new user would type it: every case of these tables must end in one line on
+stderr and status 2 (command line) or a ridebands error naming the field (API) — no
+traceback, no silent wrong result. Kept as tables so that a new case is one line."""
+
+import math
+
+import numpy as np
+import pytest
+
+import ridebands as rb
+from ridebands import comfort, road, stochastic, timefreq
+from ridebands.cli import main
+from ridebands.errors import RidebandsError
+
+# -- the command line -----------------------------------------------------------------------
+
+_SCENARIO_FLAGS = [
+    ["--road-class", "Z"], ["--road-class", ""], ["--road-class", "CC"], ["--road-class", "1"],
+    ["--fs", "0"], ["--fs", "-1"], ["--fs", "50"], ["--fs", "nan"], ["--fs", "inf"],
+    ["--fs", "abc"], ["--fs", "1e9"],
+    ["--duration", "0"], ["--duration", "-3"], ["--duration", "nan"], ["--duration", "inf"],
+    ["--duration", "x"], ["--duration", "1e9"],
+    ["--accel", "nan"], ["--accel", "inf"], ["--accel", "abc"], ["--accel", "0"],
+    ["--accel", "-2"], ["--accel", "1e9", "--duration", "1"],
+    ["--v0", "-1"], ["--v0", "nan"], ["--v0", "x"],
+    ["--seed", "-1"], ["--seed", "1.5"], ["--seed", "x"],
+    ["--delay", "foo"], ["--vehicle", "bicycle"],
+]
+_COMMANDS = ["simulate", "dfd", "design", "study", "bode"]
+
+
+def _configs(tmp):
+    """Bad scenario files: (name, contents as bytes or None for a folder)."""
+    return {
+        "missing": None, "folder": "DIR",
+        "non_utf8": b"[road]\nclass = '\xff\xfe'\n",
+        "not_toml": b"[road\nclass = C\n",
+        "unknown_table": b"[roads]\nclass = 'C'\n",
+        "unknown_key": b"[vehicle]\nmass = 3.0\n",
+        "string_number": b"[vehicle]\nm_c = '680'\n",
+        "negative_mass": b"[vehicle]\nm_c = -680.0\n",
+        "bool_number": b"[simulation]\nfs = true\n",
+        "kind": b"[vehicle]\nkind = 'bicycle'\n",
+        "kind_fields": b"[vehicle]\nkind = 'quarter'\nm_c = 680.0\n",
+        "motion_kind": b"[motion]\nkind = 'warp'\n",
+        "motion_table_order": b"[motion]\nkind = 'table'\nt = [0, 2, 1]\nv = [1, 2, 3]\n",
+        "motion_table_text": b"[motion]\nkind = 'table'\nt = ['a']\nv = [1]\n",
+        "motion_key": b"[motion]\nkind = 'constant_speed'\na = 2.0\n",
+        "controllers": b"[controllers]\nmethods = ['passive', 'fuzzy']\n",
+        "controllers_twice": b"[controllers]\nmethods = ['lqr', 'lqr']\n",
+        "band_order": b"[controllers]\nband = [7.0, 4.0]\n",
+        "band_high": b"[controllers]\nband = [4.0, 90.0]\n",
+        "constraints": b"[constraints]\nstroke = 0.0\n",
+        "constraints_key": b"[constraints]\nstrokes = 0.1\n",
+        "coherence": b"[road]\ncoherence = 1.5\n",
+        "seed": b"[road]\nseed = 1.5\n",
+        "delay": b"[simulation]\ndelay = 'soon'\n",
+        "top_level": b"class = 'C'\n",
+    }
+
+
+def _write_configs(tmp):
+    paths = {}
+    for name, data in _configs(tmp).items():
+        p = tmp / f"{name}.toml"
+        if data == "DIR":
+            p.mkdir()
+        elif data is not None:
+            p.write_bytes(data)
+        paths[name] = p
+    return paths
+
+
+CLI_CASES = []
+for cmd in _COMMANDS:
+    for flags in _SCENARIO_FLAGS:
+        if cmd == "simulate" and flags == ["--accel", "1e9", "--duration", "1"]:
+            CLI_CASES.append((cmd, flags))
+        elif flags != ["--accel", "1e9", "--duration", "1"]:
+            CLI_CASES.append((cmd, flags))
+    for name in _configs(None):
+        CLI_CASES.append((cmd, ["@config", name]))
+CLI_CASES += [(cmd, ["--out", ""]) for cmd in ("simulate", "dfd", "design", "study", "bode",
+                                               "rms", "validate", "paper")]
+CLI_CASES += [(cmd, ["--out", "@file"]) for cmd in ("simulate", "dfd", "design", "study", "bode",
+                                                    "rms", "validate", "paper")]
+CLI_CASES += [
+    ("study", ["--out", "@foreign"]),
+    ("validate", ["--elements", "0"]), ("validate", ["--elements", "1"]),
+    ("validate", ["--elements", "1.5"]), ("validate", ["--elements", "100000"]),
+    ("validate", ["--dt", "0"]), ("validate", ["--dt", "-1"]), ("validate", ["--dt", "1e-9"]),
+    ("validate", ["--dt", "5"]), ("validate", ["--duration", "0"]),
+    ("validate", ["--modes", "x"]), ("validate", ["--modes", "0"]),
+    ("validate", ["--damping", "2"]), ("validate", ["--damping", "-1"]),
+    ("validate", ["--damping", "nan"]), ("validate", ["--load-x", "0"]),
+    ("validate", ["--load-x", "2"]), ("validate", ["--response-x", "-1"]),
+    ("validate", ["--load-hz", "0"]), ("validate", ["--load-hz", "-4"]),
+    ("rms", ["--method", "foo"]), ("rms", ["--runs", "1"]), ("rms", ["--runs", "0"]),
+    ("rms", ["--method", "montecarlo", "--runs", "100000000"]),
+    ("rms", ["--accel", "0"]), ("rms", ["--accel", "-1"]), ("rms", ["--accel", "nan"]),
+    ("rms", ["--method", "covariance", "--delay", "exact"]),
+    ("rms", ["--method", "montecarlo", "--fs", "1e9"]),
+    ("rms", ["--road-class", "Q"]), ("rms", ["--duration", "-1"]),
+    ("dfd", ["--source", "foo"]), ("dfd", ["--weighting", "Wq"]), ("dfd", ["--fmin", "30"]),
+    ("dfd", ["--fmin", "-1"]), ("dfd", ["--fmax", "600"]), ("dfd", ["--fmax", "0"]),
+    ("dfd", ["--fmin", "nan"]), ("dfd", ["--source", "epsd", "--fmax", "40"]),
+    ("design", ["--method", "foo"]), ("design", ["--band", "9", "3"]),
+    ("design", ["--band", "4"]), ("design", ["--band", "x", "y"]),
+    ("design", ["--band", "0", "5"]), ("design", ["--band", "4", "70"]),
+    ("design", ["--band", "auto", "auto"]),
+    ("bode", ["--controller", "fuzzy"]), ("bode", ["--band", "4"]),
+    ("sweep", ["@missing"]), ("sweep", ["@sweep", "--workers", "0"]),
+    ("sweep", ["@sweep", "--workers", "-1"]), ("sweep", ["@sweep", "--scheduler", "foo"]),
+    ("simulate", ["@config", "table", "--v0", "3"]),
+    ("simulate", ["@config", "table", "--accel", "1"]),
+    ("nonsense", []), ("simulate", ["--unknown-flag"]),
+]
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("bad")
+    paths = _write_configs(tmp)
+    (tmp / "table.toml").write_text("[motion]\nkind = 'table'\nt = [0.0, 5.0, 10.0]\n"
+                                    "v = [10.0, 20.0, 15.0]\n")
+    paths["table"] = tmp / "table.toml"
+    (tmp / "a_file").write_text("x")
+    foreign = tmp / "foreign"
+    foreign.mkdir()
+    (foreign / "thesis.tex").write_text("mine")
+    (tmp / "sweep.toml").write_text("[simulation]\nduration = 1.0\n[grid]\n"
+                                    "'road.class' = ['B', 'C']\n")
+    return tmp, paths
+
+
+def _argv(tmp, paths, cmd, flags):
+    argv = [cmd]
+    it = iter(flags)
+    for f in it:
+        if f == "@config":
+            argv += ["--config", str(paths[next(it)])]
+        elif f == "@file":
+            argv.append(str(tmp / "a_file"))
+        elif f == "@foreign":
+            argv.append(str(tmp / "foreign"))
+        elif f == "@missing":
+            argv.append(str(tmp / "no_such_sweep.toml"))
+        elif f == "@sweep":
+            argv.append(str(tmp / "sweep.toml"))
+        else:
+            argv.append(f)
+    if cmd in ("study", "bode", "simulate", "dfd", "design", "rms", "validate", "paper") and \
+            "--out" not in argv and cmd in ("study", "bode", "paper"):
+        argv += ["--out", str(tmp / f"out_{cmd}")]
+    if cmd == "sweep" and "--out" not in argv:
+        argv += ["--out", str(tmp / "sweep_out")]
+    return argv
+
+
+def test_the_table_is_large_enough():
+    assert len(CLI_CASES) >= 200, len(CLI_CASES)
+    assert len(API_CASES) >= 100, len(API_CASES)
+
+
+@pytest.mark.parametrize("cmd,flags", CLI_CASES,
+                         ids=[f"{c}:{' '.join(f)}" for c, f in CLI_CASES])
+def test_cli_bad_input_is_one_line_and_status_2(cmd, flags, inputs, capsys):
+    tmp, paths = inputs
+    argv = _argv(tmp, paths, cmd, flags)
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse's own refusals (unknown choices, types)
+        code = e.code
+    out, err = capsys.readouterr()
+    assert code == 2, (argv, err[-500:])
+    assert "Traceback" not in err and "Traceback" not in out
+    lines = [ln for ln in err.strip().splitlines() if "error" in ln.lower()]
+    assert len(lines) == 1, err
+    assert "np.float64" not in err and "rayleigh" not in err and "Last: None" not in err
+    assert (tmp / "foreign" / "thesis.tex").read_text() == "mine"
+
+
+def test_config_and_flags_merge_without_dropping_the_config(inputs, capsys, tmp_path):
+    """A flag changes only what it names: the config's band is used by design unless --band is
+    given; rms reports the config's Padé delay; --v0 on a speed table is refused (above)."""
+    import json
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[controllers]\nband = [4.0, 7.0]\n[simulation]\ndelay = 'pade'\n"
+                   "duration = 4.0\n")
+    assert main(["design", "--method", "lqr", "--config", str(cfg), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["band_hz"] == [4.0, 7.0]
+    assert main(["design", "--method", "lqr", "--config", str(cfg), "--band", "auto",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["band_hz"] != [4.0, 7.0]
+    assert main(["rms", "--config", str(cfg), "--accel", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["delay"] == "pade"
+    assert main(["simulate", "--config", str(cfg), "--v0", "5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["final_speed_mps"] == pytest.approx(5.0 + 2.0 * 4.0)  # the config's a = 2 kept
+
+
+def test_full_disk_on_every_writer_is_one_line(monkeypatch, capsys, tmp_path):
+    """ENOSPC (OSError 28) while writing: one line naming the disk, status 2, nothing half
+    written."""
+    import errno
+
+    from ridebands import files
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(files.Path, "write_text", full)
+    for argv in (["simulate", "--duration", "1", "--out", str(tmp_path / "s")],
+                 ["rms", "--accel", "2", "--duration", "2", "--out", str(tmp_path / "r")],
+                 ["dfd", "--duration", "3", "--out", str(tmp_path / "d")],
+                 ["validate", "--duration", "0.2", "--dt", "1e-3", "--out",
+                  str(tmp_path / "v")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "disk space" in err and "Traceback" not in err, err
+        assert not list(tmp_path.rglob("*.tmp"))
+
+
+# -- the API --------------------------------------------------------------------------------
+
+def _raises(fn, kind, field):
+    return (fn, kind, field)
+
+
+_T = np.linspace(0.0, 1.0, 11)
+_TF = np.linspace(0.0, 1.0, 1001)  # fast enough for the half car (>= 85 Hz)
+_SYS = rb.half_car_model()
+_M = rb.ConstantSpeed(20.0)
+
+API_CASES = [
+    # vehicles
+    *[(lambda f=f, v=v: rb.HalfCar(**{f: v}), ValueError, f)
+      for f in ("m_c", "J_c", "k_f", "a", "b") for v in (-1.0, 0.0, math.nan, math.inf)],
+    *[(lambda f=f: rb.HalfCar(**{f: "1"}), TypeError, f) for f in ("m_c", "k_tr", "c_f")],
+    (lambda: rb.HalfCar(c_r=-1.0), ValueError, "c_r"),
+    (lambda: rb.QuarterCar(m_s=0.0), ValueError, "m_s"),
+    (lambda: rb.QuarterCar(c_t=-1.0), ValueError, "c_t"),
+    (lambda: rb.FullCar(track_f=0.0), ValueError, "track_f"),
+    (lambda: rb.FullCar(k_arb_f=-1.0), ValueError, "k_arb_f"),
+    (lambda: rb.FullCar(J_roll=None), TypeError, "J_roll"),
+    (lambda: rb.HalfCar().replace(k_z=1.0), ValueError, "k_z"),
+    (lambda: rb.half_car_model(rb.QuarterCar()), TypeError, "car"),
+    (lambda: rb.half_car_model(road_input="speed"), ValueError, "road_input"),
+    (lambda: rb.half_car_model(actuators="yes"), TypeError, "actuators"),
+    (lambda: rb.vehicle_model("car"), TypeError, "car"),
+    # roads
+    (lambda: road.class_value("Z"), ValueError, "road_class"),
+    (lambda: road.class_value(3), TypeError, "road_class"),
+    (lambda: road.class_value("A", "lower"), ValueError, "level"),
+    (lambda: rb.ISORoad("C", band=(1.0, 0.1)), ValueError, "band"),
+    (lambda: rb.ISORoad("C", coherence=-0.1), ValueError, "coherence"),
+    (lambda: rb.ISORoad("C", waviness=0.0), ValueError, "waviness"),
+    (lambda: rb.ISORoad("C").profile(10.0, seed=1.5), ValueError, "seed"),
+    (lambda: rb.ISORoad("C").profile(10.0, seed=-1), ValueError, "seed"),
+    (lambda: rb.ISORoad("C").profile(10.0, n_realisations=0), ValueError, "n_realisations"),
+    (lambda: rb.ISORoad("C").profile(-10.0), ValueError, "x_end"),
+    (lambda: rb.ISORoad("C").profile(10.0, tracks=[0.0, math.nan]), ValueError, "tracks"),
+    (lambda: rb.RoadProfile.iso8608("C", 10.0).height([math.nan]), ValueError, "x"),
+    (lambda: rb.RoadProfile.iso8608("C", 10.0).height([11.0]), ValueError, "x"),
+    (lambda: rb.RoadProfile.iso8608("C", 10.0).height(["a"]), ValueError, "x"),
+    (lambda: rb.RoadProfile.iso8608("C", 10.0).realisation(3), ValueError, "j"),
+    (lambda: rb.FilteredNoiseRoad("C", n_c=0.0), ValueError, "n_c"),
+    (lambda: rb.FilteredNoiseRoad("C", gain="x"), ValueError, "gain"),
+    (lambda: road.filter_gain(-1.0), ValueError, "v"),
+    (lambda: road.filtered_noise_road(_M, _T, seed=1.5), ValueError, "seed"),
+    (lambda: road.filtered_noise_road(_M, _T, n_runs=0), ValueError, "n_runs"),
+    (lambda: road.iso8608_psd([0.0]), ValueError, "n"),
+    (lambda: road.as_road(3), TypeError, "road"),
+    # motion
+    (lambda: rb.ConstantAcceleration(math.nan), ValueError, "a"),
+    (lambda: rb.ConstantAcceleration("2"), TypeError, "a"),
+    (lambda: rb.ConstantAcceleration(0.0, 0.0), ValueError, "a"),
+    (lambda: rb.ConstantAcceleration(1.0, -1.0), ValueError, "v0"),
+    (lambda: rb.ConstantSpeed(0.0), ValueError, "v"),
+    (lambda: rb.SpeedTable([0, 1, 1], [1, 2, 3]), ValueError, "t[2]"),
+    (lambda: rb.SpeedTable([0, 1], [1, -1]), ValueError, "v[1]"),
+    (lambda: rb.SpeedTable([0], [1]), ValueError, "t"),
+    (lambda: _M.v(-1.0), ValueError, "t"),
+    (lambda: _M.rear_lag(1.0, 0.0), ValueError, "wheelbase"),
+    # inputs and simulation
+    (lambda: rb.wheel_inputs("road", _M, 2.8), TypeError, "profile"),
+    (lambda: rb.wheel_inputs(rb.RoadProfile.iso8608("C", 30.0), "fast", 2.8), TypeError,
+     "motion"),
+    (lambda: rb.wheel_inputs(rb.RoadProfile.iso8608("C", 30.0), _M, -2.8), ValueError,
+     "wheels"),
+    (lambda: rb.wheel_inputs(rb.RoadProfile.iso8608("C", 30.0), _M, 2.8, delay="x"),
+     ValueError, "delay"),
+    (lambda: rb.wheel_inputs(rb.RoadProfile.iso8608("C", 30.0), _M, rb.FullCar()), ValueError,
+     "profile.tracks"),
+    (lambda: rb.wheel_inputs(rb.RoadProfile.iso8608("C", 30.0), _M, 2.8).for_inputs(["u_f"]),
+     ValueError, "inputs"),
+    (lambda: rb.RandomInputs("C", _M, 2.8, seed=1.5), ValueError, "seed"),
+    (lambda: rb.RandomInputs(rb.FilteredNoiseRoad("C"), _M, 2.8), TypeError, "road"),
+    (lambda: rb.simulate("sys", _T, np.zeros((2, 11))), TypeError, "sys"),
+    (lambda: rb.simulate(_SYS, _TF, np.zeros((2, 1001)), initial_state=np.full(8, np.nan)),
+     ValueError, "initial_state"),
+    (lambda: rb.simulate(_SYS, _TF, np.zeros((2, 1001)), initial_state=np.zeros(3)),
+     ValueError, "initial_state"),
+    (lambda: rb.simulate(_SYS, _T, np.zeros((2, 11))), ValueError, "fs"),
+    (lambda: rb.simulate(_SYS, [0.0, 0.1, 0.3], np.zeros((2, 3))), ValueError, "timepts"),
+    (lambda: rb.simulate(_SYS, _T, np.zeros((2, 11)), method="rk4"), ValueError, "method"),
+    (lambda: rb.simulate(_SYS, _TF, np.full((2, 1001), np.nan)), ValueError, "inputs"),
+    (lambda: rb.simulate_ensemble(_SYS, _TF, rb.RandomInputs("C", _M, 2.8), n_runs=2,
+                                  chunk=-1), ValueError, "chunk"),
+    (lambda: rb.simulate_ensemble(_SYS, _T, rb.RandomInputs("C", _M, 2.8), n_runs=1.5),
+     ValueError, "n_runs"),
+    (lambda: rb.simulate_ensemble(_SYS, _T, "C", n_runs=2), TypeError, "inputs"),
+    (lambda: rb.road_system(_M, rb.ISORoad("C")), TypeError, "road"),
+    (lambda: rb.road_subsystem(-1.0), ValueError, "v"),
+    # statistics
+    (lambda: stochastic.pem(_SYS, "C", _M, _T, n_freq=41), ValueError, "n_freq"),
+    (lambda: stochastic.pem(_SYS, "C", _M, _T, delay="late"), ValueError, "delay"),
+    (lambda: stochastic.pem(_SYS, "C", _M, _T, outputs=["nope"]), ValueError, "outputs"),
+    (lambda: stochastic.pem(_SYS, "C", "fast", _T), TypeError, "motion"),
+    (lambda: stochastic.pem(_SYS, "C", _M, [0.0, 0.0]), ValueError, "timepts"),
+    (lambda: stochastic.pem(_SYS, "C", _M, [0.0, math.nan]), ValueError, "timepts"),
+    (lambda: stochastic.pem("sys", "C", _M, _T), TypeError, "sys"),
+    (lambda: stochastic.stationary_rms(_SYS, "C", 0.0), ValueError, "v"),
+    (lambda: stochastic.covariance(_SYS, rb.ISORoad("C"), _M, _T), TypeError, "road"),
+    (lambda: stochastic.monte_carlo(_SYS, "C", _M, _T, n_runs=1), ValueError, "n_runs"),
+    (lambda: stochastic.monte_carlo(_SYS, "C", _M, _TF, n_runs=5, confidence=1.5),
+     ValueError, "confidence"),
+    (lambda: stochastic.chi2_band({"y": 1.0}, 10, 0.0), ValueError, "confidence"),
+    # comfort and time-frequency
+    (lambda: comfort.weighting("Wz"), ValueError, "weighting"),
+    (lambda: comfort.weight(np.zeros(100), 0.0), ValueError, "fs"),
+    (lambda: comfort.weight(np.full(100, np.nan), 100.0), ValueError, "signal"),
+    (lambda: comfort.a_w(np.zeros(1), 100.0), ValueError, "signal"),
+    (lambda: comfort.comfort_reaction(-1.0), ValueError, "a_w"),
+    (lambda: comfort.seat_axes("bus"), TypeError, "vehicle"),
+    (lambda: timefreq.spectrogram(np.zeros(10), 100.0), ValueError, "signal"),
+    (lambda: timefreq.spectrogram(np.zeros(1000), 100.0, window=-1.0), ValueError, "window"),
+    (lambda: timefreq.cwt(np.zeros(1000), 100.0, [60.0]), ValueError, "f"),
+    (lambda: timefreq.track_band(timefreq.spectrogram(np.random.default_rng(0).standard_normal(
+        4000), 100.0), fmax=80.0), ValueError, "fmax"),
+    (lambda: timefreq.track_band(timefreq.spectrogram(np.random.default_rng(0).standard_normal(
+        4000), 100.0), rule="widest"), ValueError, "rule"),
+    # synthesis
+    (lambda: rb.synthesis.Constraints(stroke=-1.0), ValueError, "stroke"),
+    (lambda: rb.synthesis.Constraints(force="big"), TypeError, "force"),
+    (lambda: rb.synthesis.OutputLimit("x", bound=0.0), ValueError, "OutputLimit.bound"),
+    (lambda: rb.synthesis.OutputLimit("x", kind="rms"), ValueError, "OutputLimit.kind"),
+    (lambda: rb.synthesis.design_ffhinf(band_hz=(7.0, 4.0)), ValueError, "band_hz"),
+    (lambda: rb.synthesis.design_ffhinf(band_hz=(4.0, 70.0)), ValueError, "band_hz"),
+    (lambda: rb.synthesis.design_lqr(weights={"comfort": 1.0}), ValueError, "weights"),
+    (lambda: rb.synthesis.design_lqr(constraints={"stroke": 0.1}), TypeError, "constraints"),
+    (lambda: rb.synthesis.design("fuzzy", rb.HalfCar()), ValueError, "method"),
+    (lambda: rb.synthesis.design_scheduled(speeds=(10.0,)), ValueError, "speeds"),
+    (lambda: rb.synthesis.hinfsyn("P", 1, 1), TypeError, "P"),
+    (lambda: rb.synthesis.hinfsyn(rb.synthesis.suspension_plant(rb.HalfCar()), 0, 2,
+                                  state_feedback=True, margin=-1.0), ValueError, "margin"),
+    (lambda: rb.synthesis.state_feedback_loop(rb.HalfCar(), np.zeros((2, 3))), ValueError, "K"),
+    # scenario
+    (lambda: rb.Scenario(road_class="Z"), ValueError, "road.class"),
+    (lambda: rb.Scenario(seed=1.5), ValueError, "road.seed"),
+    (lambda: rb.Scenario(duration=-1.0), ValueError, "simulation.duration"),
+    (lambda: rb.Scenario(delay="x"), ValueError, "simulation.delay"),
+    (lambda: rb.Scenario(controllers={"methods": []}), ValueError, "controllers.methods"),
+    (lambda: rb.Scenario().replace(colour="red"), ValueError, "colour"),
+    (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "full", "m_s": 1.0}}), ValueError,
+     "vehicle.m_s"),
+]
+
+
+@pytest.mark.parametrize("fn,kind,field", API_CASES,
+                         ids=[f"{i}:{c[2]}" for i, c in enumerate(API_CASES)])
+def test_api_bad_input_is_a_ridebands_error_naming_the_field(fn, kind, field):
+    with pytest.raises(RidebandsError) as e:
+        fn()
+    assert isinstance(e.value, kind), (type(e.value).__mro__, e.value)
+    assert field in str(e.value), e.value
+    assert "np.float64" not in str(e.value)
