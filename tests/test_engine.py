@@ -105,10 +105,53 @@ def test_output_feedback_hinf_on_the_weighted_plant():
 def test_output_feedback_h2_is_lqg(name):
     P, nmeas, ncon = PLANTS[name]()
     _, n_lqg = lqg(P, nmeas, ncon)
-    K, CL, n, info = h2syn(P, nmeas, ncon)
+    K, CL, n, info = h2syn(P, nmeas, ncon, riccati=False)  # the LMIs, against the Riccati
+    assert info.family == "classic"
     assert n_lqg * (1 - 1e-6) <= n <= 1.005 * n_lqg
     assert n == pytest.approx(norms.h2_norm(CL), rel=1e-9)
     assert np.all(np.asarray(K.D) == 0)  # the H2-optimal controller is strictly proper
+    # the default path returns the Riccati optimum where no limit is active, verified
+    K2, CL2, n2, info2 = h2syn(P, nmeas, ncon)
+    assert info2.family == "riccati" and info2.status == "solved"
+    assert n2 == pytest.approx(n_lqg, rel=1e-9) and n2 == pytest.approx(norms.h2_norm(CL2))
+
+
+def test_h2_falls_back_to_the_lmis_when_a_limit_is_active():
+    """A peak limit the LQG loop breaks: the Riccati shortcut is refused and the LMI optimum
+    meets the limit at a higher H2 norm."""
+    P, nmeas, ncon = PLANTS["quarter_lag"]()
+    _, n_lqg = lqg(P, nmeas, ncon)
+    free = h2syn(P, nmeas, ncon, objective=["z_s_ddot_w", "u_cmd_w"])
+    g = norms.peak_gains(free[1], inputs=list(P.input_labels[:-ncon]),
+                         outputs=["defl_w"])["defl_w"]
+    lim = OutputLimit("defl_w", 0.7 * g, energy=1.0)
+    K, CL, n, info = h2syn(P, nmeas, ncon, objective=["z_s_ddot_w", "u_cmd_w"], constraints=[lim])
+    assert info.family == "classic"
+    assert info.limits["defl_w"]["ratio"] <= 1 + 1e-4 and n > free[2] * (1 + 1e-3)
+
+
+@pytest.mark.parametrize("sf", [True, False])
+def test_h2_limit_by_lagrange_multipliers_against_the_lmis(sf):
+    """An H2 limit the LQG/LQR loop breaks: the Riccati family finds the multiplier, meets
+    the limit with it active (complementary slackness), and is no worse than the LMI optimum
+    (which shares one Lyapunov matrix between objective and limit, so is an upper bound)."""
+    P, nmeas, ncon = PLANTS["quarter_lag"]()
+    obj = ["z_s_ddot_w", "u_cmd_w"]
+    free = h2syn(P, nmeas, ncon, objective=obj, state_feedback=sf)
+    wn = list(P.input_labels[:-ncon])
+    g = norms.h2_norm(free[1], inputs=wn, outputs=["defl_w"])
+    lim = OutputLimit("defl_w", 0.8 * g, "h2")
+    K, CL, n, info = h2syn(P, nmeas, ncon, objective=obj, constraints=[lim],
+                           state_feedback=sf)
+    assert info.family == "riccati" and info.multipliers["defl_w"] > 0
+    achieved = norms.h2_norm(CL, inputs=wn, outputs=["defl_w"])
+    assert achieved <= lim.bound * (1 + 1e-5)
+    assert achieved >= lim.bound * (1 - 1e-3)  # active
+    assert norms.h2_norm(CL, inputs=wn, outputs=obj) == pytest.approx(n, rel=1e-9)
+    _, _, n_lmi, info_lmi = h2syn(P, nmeas, ncon, objective=obj, constraints=[lim],
+                                  state_feedback=sf, riccati=False)
+    assert info_lmi.limits["defl_w"]["ratio"] <= 1 + 1e-4
+    assert free[2] < n <= n_lmi * (1 + 1e-3)
 
 
 def test_slycot_hinfsyn_is_judged_by_what_its_controller_achieves():
@@ -268,7 +311,7 @@ def test_no_solver_warning_reaches_the_user():
     P, nmeas, ncon = examples.half_car_measured_plant()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        K, CL, n, info = h2syn(P, nmeas, ncon)
+        K, CL, n, info = h2syn(P, nmeas, ncon, riccati=False)
     assert all("warnings" in s for s in info.solves)
 
 

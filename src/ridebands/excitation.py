@@ -29,17 +29,19 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import control
 import numpy as np
 
-from .checks import check_choice, check_int, check_positive, check_seed
+from .checks import check_choice, check_int, check_memory, check_positive, check_seed
 from .errors import ParameterError, ParameterTypeError
 from .motion import SpeedProfile
 from .road import FilteredNoiseRoad, ISORoad, RoadProfile, as_road, filter_gain
 from .vehicles import VehicleParameters, Wheels
 
-__all__ = ["WheelInputs", "RandomInputs", "wheel_inputs", "as_wheels", "road_subsystem",
-           "road_system", "RoadSystem"]
+__all__ = ["WheelInputs", "SensorNoise", "RandomInputs", "wheel_inputs", "as_wheels",
+           "road_subsystem", "road_system", "RoadSystem"]
 
 _MARGIN = 2.2  # m of road kept behind the last wheel's start (as in 0.1)
 
@@ -86,6 +88,9 @@ class WheelInputs:
         Wheel geometry (a wheelbase in m for a two-axle, one-track vehicle).
     delay : {"exact", "pade"}
         Model of the wheels behind the front axle.
+    noise : SensorNoise, optional
+        Measurement noise: a system input named ``n_<sensor>`` is fed from it (see
+        :meth:`for_inputs`).
 
     Examples
     --------
@@ -98,7 +103,10 @@ class WheelInputs:
     """
 
     def __init__(self, profile: RoadProfile, motion: SpeedProfile, wheels,
-                 delay: str = "exact"):
+                 delay: str = "exact", *, noise: SensorNoise | None = None):
+        if noise is not None and not isinstance(noise, SensorNoise):
+            raise ParameterTypeError("noise", noise, "a ridebands.excitation.SensorNoise")
+        self.noise = noise
         if not isinstance(profile, RoadProfile):
             raise ParameterTypeError("profile", profile, "a ridebands.RoadProfile")
         if not isinstance(motion, SpeedProfile):
@@ -183,10 +191,27 @@ class WheelInputs:
 
     __call__ = displacement
 
+    def with_noise(self, noise: SensorNoise | None) -> WheelInputs:
+        """The same road with measurement noise attached (None: without).
+
+        Parameters
+        ----------
+        noise : SensorNoise or None
+        """
+        out = WheelInputs.__new__(WheelInputs)
+        out.__dict__.update(self.__dict__)
+        if noise is not None and not isinstance(noise, SensorNoise):
+            raise ParameterTypeError("noise", noise, "a ridebands.excitation.SensorNoise")
+        if noise is not None and noise.n_realisations not in (1, self.n_realisations):
+            raise ParameterError("noise.n_realisations", noise.n_realisations,
+                                 f"1 or {self.n_realisations} (the road's)")
+        out.noise = noise
+        return out
+
     def for_inputs(self, names):
-        """A callable of t giving the signals ``names`` of a system (its road inputs; any
-        other input, such as an actuator force, is zero), shaped (len(names), len t) or
-        (K, ·, ·).
+        """A callable of t giving the signals ``names`` of a system (its road inputs, and its
+        noise inputs ``n_<sensor>`` from :attr:`noise`; any other input, such as an actuator
+        force, is zero), shaped (len(names), len t) or (K, ·, ·).
 
         Parameters
         ----------
@@ -204,11 +229,17 @@ class WheelInputs:
             raise ParameterError("inputs", names, "a system with road inputs "
                                  + ", ".join(disp) + " (or their _dot velocities)")
 
+        noise = self.noise
+        if noise is not None:
+            for n in names:
+                if n.startswith("n_") and n[2:] in noise.asd:
+                    wanted[n] = (noise.signal, n[2:])
+
         def inputs(t):
             t = np.asarray(t, dtype=float)
             shape = (self.n_realisations,) if self.n_realisations > 1 else ()
-            rows = [wanted[n][0](wanted[n][1], t) if n in wanted else np.zeros(shape + t.shape)
-                    for n in names]
+            rows = [np.broadcast_to(wanted[n][0](wanted[n][1], t), shape + t.shape)
+                    if n in wanted else np.zeros(shape + t.shape) for n in names]
             return np.stack(rows, axis=-2)
 
         return inputs
@@ -228,6 +259,87 @@ class WheelInputs:
     def __repr__(self):
         return (f"WheelInputs({self.profile!r}, {self.motion!r}, wheels={self.wheels.names}, "
                 f"delay={self.delay!r})")
+
+
+class SensorNoise:
+    """White measurement noise of given amplitude spectral densities, one seeded realisation
+    (or several) on a time grid, linearly interpolated between its samples.
+
+    Each channel is i.i.d. Gaussian samples at rate ``fs`` with variance a²·fs/2, a the
+    one-sided amplitude spectral density (units/√Hz), the first sample 0 (the noise starts
+    at ``t0``, as :func:`ridebands.stochastic.noise_variance` assumes); linearly
+    interpolated, its one-sided
+    PSD is a²·sinc⁴(f/fs) — a² within 1 % below fs/8 (the vehicle's band at the rates
+    ``simulate`` accepts), and finite in variance as a real sensor's band-limited noise is.
+
+    Parameters
+    ----------
+    asd : dict
+        Sensor name → one-sided amplitude spectral density (units/√Hz, > 0).
+    t_end : float
+        Last time covered, s (from ``t0``).
+    fs : float
+        Sampling rate of the noise, Hz.
+    seed : int
+        Seed (independent of the road's: the study derives it from the scenario's).
+    n_realisations : int
+    t0 : float
+        First time, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> n = SensorNoise({"acc_f": 0.01}, 200.0, 1000.0, seed=1)
+    >>> x = n.signal("acc_f", np.arange(0, 200.0, 1e-3))
+    >>> bool(abs(np.var(x) / (0.01**2 * 1000.0 / 2) - 1) < 0.02)   # a²·fs/2
+    True
+    """
+
+    def __init__(self, asd: dict, t_end: float, fs: float, *, seed: int = 0,
+                 n_realisations: int = 1, t0: float = 0.0):
+        if not isinstance(asd, dict) or not asd:
+            raise ParameterTypeError("asd", asd, "a dict of sensor name → noise density")
+        self.asd = {str(k): check_positive(f"asd.{k}", v) for k, v in asd.items()}
+        self.fs = check_positive("fs", fs)
+        self.t0 = float(t0)
+        t_end = check_positive("t_end", t_end)
+        self.seed = check_seed("seed", seed)
+        self.n_realisations = check_int("n_realisations", n_realisations, minimum=1)
+        n = int(math.ceil((t_end - self.t0) * self.fs)) + 2
+        check_memory("SensorNoise", 8.0 * n * len(self.asd) * self.n_realisations,
+                      "a shorter duration or fewer realisations")
+        rng = np.random.default_rng([self.seed, 0x5E75])
+        self._samples = {}
+        for name in sorted(self.asd):
+            z = rng.standard_normal((self.n_realisations, n))
+            z[:, 0] = 0.0  # the noise starts from zero at t0 (a start at equilibrium is the
+            # road's; a constant noise sample there would be taken for a sensor offset)
+            self._samples[name] = z * self.asd[name] * math.sqrt(self.fs / 2.0)
+        self._t = self.t0 + np.arange(n) / self.fs
+
+    def signal(self, name: str, t) -> np.ndarray:
+        """The noise of sensor ``name`` at times ``t``: shaped like t (one realisation) or
+        (K, len t).
+
+        Parameters
+        ----------
+        name : str
+        t : array_like
+            Times, s, inside the grid.
+        """
+        if name not in self._samples:
+            raise ParameterError("name", name, "one of " + ", ".join(self._samples))
+        t = np.asarray(t, dtype=float)
+        if t.size and (t.min() < self._t[0] - 1e-12 or t.max() > self._t[-1] + 1e-12):
+            raise ParameterError("t", f"{t.min():g} … {t.max():g} s",
+                                 f"times within {self._t[0]:g} … {self._t[-1]:g} s")
+        z = self._samples[name]
+        rows = [np.interp(t.ravel(), self._t, zk).reshape(t.shape) for zk in z]
+        return rows[0] if self.n_realisations == 1 else np.stack(rows)
+
+    def __repr__(self):
+        return (f"SensorNoise({self.asd}, fs={self.fs:g}, seed={self.seed}, "
+                f"n_realisations={self.n_realisations})")
 
 
 def wheel_inputs(profile: RoadProfile, motion: SpeedProfile, wheels,

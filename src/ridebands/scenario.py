@@ -23,18 +23,23 @@ import numpy as np
 
 from .checks import check_memory
 from .errors import ConfigError, ParameterError
-from .excitation import RandomInputs, WheelInputs
+from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
 from .road import ISO8608, ISORoad, RoadProfile
 from .simulation import check_sampling_rate
 from .synthesis import METHODS as DESIGN_METHODS
 from .synthesis import Constraints, TimeDomainCheck
+from .synthesis.realistic import Actuator, Payload, Sensors
 from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
 
 __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion"]
 
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS
-_TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers")
+#: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
+#: feedback), and the realistic designs
+DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "hinf-of", "robust")
+_TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
+           "actuator", "sensors", "payload")
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
@@ -143,8 +148,16 @@ class Scenario:
     constraints : Constraints
         Hard limits of the active designs.
     controllers : dict
-        ``methods`` (list) and ``band`` ("auto": the tracked DFD band of the passive car on
-        this scenario, everywhere it is used; or [f1, f2] Hz).
+        ``methods`` (list; default :data:`DEFAULT_METHODS`) and ``band`` ("auto": the
+        tracked DFD band of the passive car on this scenario, everywhere it is used; or
+        [f1, f2] Hz).
+    actuator : Actuator
+        The realistic designs' actuators (``[actuator]``: bandwidth, delay).
+    sensors : Sensors
+        Their sensors and noise densities (``[sensors]``); the noise realisation is seeded
+        from the road seed.
+    payload : Payload
+        The payload range the ``robust`` design holds (``[payload]``: mass).
 
     Examples
     --------
@@ -163,8 +176,11 @@ class Scenario:
     fs: float = 1000.0
     delay: str = "exact"
     constraints: Constraints = field(default_factory=Constraints)
-    controllers: dict = field(default_factory=lambda: {"methods": list(CONTROLLER_METHODS),
+    controllers: dict = field(default_factory=lambda: {"methods": list(DEFAULT_METHODS),
                                                        "band": "auto"})
+    actuator: Actuator = field(default_factory=Actuator)
+    sensors: Sensors = field(default_factory=Sensors)
+    payload: Payload = field(default_factory=Payload)
 
     def __post_init__(self):
         if not isinstance(self.vehicle, VehicleParameters):
@@ -194,6 +210,9 @@ class Scenario:
             raise ConfigError("motion", self.motion.to_dict(),
                               "a speed history that moves within the duration")
         object.__setattr__(self, "controllers", _controllers(self.controllers))
+        for name, cls in (("actuator", Actuator), ("sensors", Sensors), ("payload", Payload)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
 
     # -- reading ------------------------------------------------------------------------------
     @classmethod
@@ -238,6 +257,9 @@ class Scenario:
             kw["constraints"] = Constraints.from_dict(data["constraints"])
         if "controllers" in data:
             kw["controllers"] = data["controllers"]
+        for name, cls_ in (("actuator", Actuator), ("sensors", Sensors), ("payload", Payload)):
+            if name in data:
+                kw[name] = cls_.from_dict(data[name], source=name)
         return cls(**kw)
 
     @classmethod
@@ -275,6 +297,10 @@ class Scenario:
             "constraints": self.constraints.to_dict(),
             "controllers": {"methods": list(self.controllers["methods"]),
                             "band": self.controllers["band"]},
+            "actuator": {k: (v if not (isinstance(v, float) and math.isinf(v)) else "ideal")
+                         for k, v in self.actuator.to_dict().items()},
+            "sensors": self.sensors.to_dict(),
+            "payload": self.payload.to_dict(),
         }
 
     def label(self) -> str:
@@ -356,7 +382,26 @@ class Scenario:
         """
         t = self.time_grid()
         check_sampling_rate(self.model(), self.fs)  # the passive car's rate, before a design
-        return TimeDomainCheck(self.wheel_inputs(profile), t, self.label())
+        return TimeDomainCheck(self.wheel_inputs(profile).with_noise(self.sensor_noise()), t,
+                               self.label())
+
+    def sensor_noise(self, n_realisations: int = 1) -> SensorNoise:
+        """The scenario's measurement noise (every sensor of the vehicle, the scenario's
+        densities), seeded from the road seed, over the duration at fs.
+
+        Parameters
+        ----------
+        n_realisations : int
+        """
+        return SensorNoise(self.sensors.channels(self.vehicle), self.duration, self.fs,
+                           seed=self.seed, n_realisations=n_realisations)
+
+    @property
+    def design_speed(self) -> float:
+        """The speed the realistic H2 designs are made for: the highest of the run, m/s
+        (the limits bind there, and the road dominates the sensor noise least there)."""
+        t = np.linspace(0.0, self.duration, 201)
+        return float(max(np.max(self.motion.v(t)), 1.0))
 
 
 def _controllers(c) -> dict:

@@ -62,6 +62,7 @@ from .vehicles import Wheels, wheels_of
 __all__ = [
     "RMSResult",
     "EvolutionarySpectrum",
+    "noise_variance",
     "frequency_grid",
     "harmonic_modal_response",
     "pem",
@@ -923,10 +924,11 @@ def monte_carlo(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *,
 # -- ISO 2631-1 weighted statistics ---------------------------------------------------------------
 
 def weighted_system(sys: control.StateSpace, output: str, weighting: str, *,
-                    factor: float = 1.0, name: str | None = None) -> control.StateSpace:
+                    factor: float = 1.0, name: str | None = None,
+                    inputs=None) -> control.StateSpace:
     """``sys`` followed by the ISO 2631-1 weighting on one output: a StateSpace with the road
-    inputs of ``sys`` (and the geometry it carries) and the single output ``"<output>_w"``
-    (× ``factor``, e.g. 0.40 m/rad for pitch on a seat).
+    inputs of ``sys`` (or ``inputs``; and the geometry it carries) and the single output
+    ``"<output>_w"`` (× ``factor``, e.g. 0.40 m/rad for pitch on a seat).
 
     Parameters
     ----------
@@ -938,6 +940,8 @@ def weighted_system(sys: control.StateSpace, output: str, weighting: str, *,
         Multiplying factor.
     name : str, optional
         Name of the weighted output (default ``"<output>_w"``).
+    inputs : list of str, optional
+        Inputs kept (default: the road inputs, names starting with ``q``).
 
     Examples
     --------
@@ -951,7 +955,8 @@ def weighted_system(sys: control.StateSpace, output: str, weighting: str, *,
     out = name or f"{output}_w"
     W = control.ss(iso_weighting(weighting) * check_real("factor", factor))
     W = control.ss(W.A, W.B, W.C, W.D, inputs=[output], outputs=[out], name=weighting)
-    road = [n for n in sys.input_labels if n.startswith("q")]
+    road = [n for n in sys.input_labels if n.startswith("q")] if inputs is None \
+        else list(inputs)
     ws = control.interconnect([sys, W], inputs=road, outputs=[out],
                               name=f"{sys.name}_{weighting}", check_unused=False)
     if getattr(sys, "wheels", None) is not None:
@@ -961,9 +966,11 @@ def weighted_system(sys: control.StateSpace, output: str, weighting: str, *,
 
 def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road,
                  motion: SpeedProfile, timepts, *, factor: float = 1.0, wheels=None,
-                 delay: Delay = "exact", n_freq: int | None = None) -> dict:
+                 delay: Delay = "exact", n_freq: int | None = None,
+                 noise: dict | None = None) -> dict:
     """Exact ISO-weighted RMS of one output over a speed history, by PEM on the system with
-    the weighting filter in series (no stationarity assumption).
+    the weighting filter in series (no stationarity assumption); with ``noise``, the
+    measurement noise's share (independent of the road) added by :func:`noise_variance`.
 
     Parameters
     ----------
@@ -977,6 +984,9 @@ def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road,
     wheels : Wheels, vehicle or float, optional
     delay : {"exact", "pade"}
     n_freq : int, optional
+    noise : dict, optional
+        Noise input of ``sys`` → one-sided amplitude spectral density (units/√Hz), white,
+        starting at ``timepts[0]`` (e.g. ``{"n_acc_f": 0.01}``).
 
     Returns
     -------
@@ -999,11 +1009,94 @@ def weighted_rms(sys: control.StateSpace, output: str, weighting: str, road,
     r = pem(ws, road, motion, timepts, outputs=[f"{output}_w"], keep_spectrum=False,
             delay=delay, n_freq=n_freq)
     y = r.rms[f"{output}_w"]
+    if noise:
+        wn = weighted_system(sys, output, weighting, factor=factor, inputs=list(noise))
+        var = noise_variance(wn, noise, r.t)[f"{output}_w"]
+        y = np.sqrt(y**2 + var)
     return {"t": r.t, "rms_t": y, "overall": float(np.sqrt(np.mean(y**2)))}
 
 
+def noise_variance(sys: control.StateSpace, noise: dict, timepts, *,
+                   outputs=None) -> dict:
+    """Variance(t) of the outputs of an LTI system driven from rest at ``timepts[0]`` by
+    independent white noises, exactly: P(t) = ∫₀^{t−t₀} e^{As}·B·Q·Bᵀ·e^{Aᵀs} ds with
+    Q = diag(a²/2) (a the one-sided amplitude spectral density: a white signal of two-sided
+    PSD a²/2 has the autocorrelation (a²/2)·δ(τ)), stepped by Van Loan's exponential of
+    [[−A, BQBᵀ], [0, Aᵀ]]·Δt; Var y = C·P·Cᵀ (a direct feedthrough of white noise has
+    infinite variance and is refused).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    noise : dict
+        Input name → one-sided amplitude spectral density (units/√Hz).
+    timepts : array_like
+        Increasing times, s.
+    outputs : list of str, optional
+        Default: all.
+
+    Returns
+    -------
+    dict
+        Output name → variance at each time.
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> s = control.ss([[-2.0]], [[1.0]], [[1.0]], [[0.0]], inputs=["n"], outputs=["y"])
+    >>> v = noise_variance(s, {"n": 1.0}, [0.0, 50.0])["y"]
+    >>> float(v[0]), round(float(v[1]), 6)   # stationary: (a²/2)/(2·2)
+    (0.0, 0.125)
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise ParameterTypeError("sys", sys, "a control.StateSpace")
+    names = list(sys.input_labels)
+    for k in noise:
+        if k not in names:
+            raise ParameterError("noise", k, "inputs of the system: " + ", ".join(names))
+    idx = [names.index(k) for k in noise]
+    a = np.array([check_positive(f"noise.{k}", v) for k, v in noise.items()])
+    A = np.asarray(sys.A, dtype=float)
+    B = np.asarray(sys.B, dtype=float)[:, idx]
+    labels, rows = _output_rows(sys, outputs)
+    C = np.asarray(sys.C, dtype=float)[rows]
+    if np.any(np.asarray(sys.D, dtype=float)[np.ix_(rows, idx)]):
+        raise ParameterError("sys.D", "a noise feedthrough", "no direct path from a white "
+                             "noise to an output (its variance would be infinite)")
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0):
+        raise ParameterError("timepts", "not increasing", "increasing times")
+    n = A.shape[0]
+    BQB = B @ np.diag(a * a / 2.0) @ B.T
+    P = np.zeros((n, n))
+    out = np.zeros((len(rows), t.size))
+    cache = {}
+    for k in range(1, t.size):
+        dt = float(t[k] - t[k - 1])
+        key = round(dt, 12)
+        if key not in cache:
+            # Van Loan on a sub-step h = dt/2^j with ‖A‖·h <= 1/2 (its blocks e^{∓Ah} stay
+            # moderate), then j doublings (Φ, Q) -> (Φ², Φ·Q·Φᵀ + Q)
+            j = max(0, math.ceil(math.log2(max(np.abs(A).sum(axis=0).max() * dt, 1e-300)
+                                           / 0.5)))
+            h = dt / 2.0**j
+            M = np.block([[-A, BQB], [np.zeros((n, n)), A.T]])
+            E = ptim.expm_2n(M, h)
+            Phi = E[n:, n:].T
+            Qd = Phi @ E[:n, n:]
+            for _ in range(j):
+                Qd = Phi @ Qd @ Phi.T + Qd
+                Phi = Phi @ Phi
+            cache[key] = (Phi, 0.5 * (Qd + Qd.T))
+        Phi, Qd = cache[key]
+        P = Phi @ P @ Phi.T + Qd
+        P = 0.5 * (P + P.T)
+        out[:, k] = np.einsum("ij,jk,ik->i", C, P, C)
+    return {name: np.maximum(out[i], 0.0) for i, name in enumerate(labels)}
+
+
 def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, timepts, *,
-                  wheels=None, delay: Delay = "exact") -> dict:
+                  wheels=None, delay: Delay = "exact", noise: dict | None = None) -> dict:
     """ISO 2631-1 point vibration total value a_v = sqrt(Σ k_i²·a_wi²) over a speed history,
     every a_wi exact by PEM.
 
@@ -1018,6 +1111,8 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
     timepts : array_like
     wheels : Wheels, vehicle or float, optional
     delay : {"exact", "pade"}
+    noise : dict, optional
+        Measurement-noise inputs of ``sys`` → one-sided ASD (see :func:`weighted_rms`).
 
     Returns
     -------
@@ -1038,7 +1133,7 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
     total = 0.0
     for output, wname, k in axes:
         r = weighted_rms(sys, output, wname, road, motion, timepts, factor=k, wheels=wheels,
-                         delay=delay)
+                         delay=delay, noise=noise)
         out[output] = r["overall"]
         total += r["overall"] ** 2
     out["a_v"] = math.sqrt(total)

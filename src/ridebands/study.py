@@ -26,7 +26,8 @@ from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
 from .synthesis.plants import performance_outputs, road_velocity_inputs
 from .synthesis.verify import deflate_kinematic, time_domain_peaks
 
-__all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band"]
+__all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band",
+           "loop_noise", "realism_costs", "vehicle_velocity_model"]
 
 
 def metric_keys(vehicle) -> list[str]:
@@ -143,6 +144,8 @@ class StudyResult:
     notes : list of str
     linear_model_valid : bool
         False where the passive car lifts a wheel (tire-load ratio > 1).
+    realism : list of dict
+        The cost of realism, stage by stage (:func:`realism_costs`).
 
     Examples
     --------
@@ -165,15 +168,17 @@ class StudyResult:
     timings: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
     linear_model_valid: bool = True
+    realism: list = field(default_factory=list)
 
     def recommended(self) -> str | None:
-        """The active controller with the lowest comfort value a_v among those within every
-        limit on this scenario; None if none is."""
+        """The active controller with the lowest comfort value a_v (exact where known) among
+        those within every limit on this scenario; None if none is."""
         ok = {k: v for k, v in self.metrics.items()
               if k != "passive" and self.status[k]["status"] == "ok"}
         if not ok:
             return None
-        return min(ok, key=lambda k: ok[k]["a_v"])
+        return min(ok, key=lambda k: ok[k]["a_v_exact"] if ok[k].get("a_v_exact") is not None
+                   else ok[k]["a_v"])
 
     def to_dict(self) -> dict:
         """The content of ``summary.json``."""
@@ -186,6 +191,7 @@ class StudyResult:
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
                 "linear_model_valid": self.linear_model_valid, "notes": list(self.notes),
+                "realism": [dict(r) for r in self.realism],
                 "timings_s": dict(self.timings)}
 
 
@@ -290,7 +296,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         t1 = time.perf_counter()
         try:
             designs[m] = synthesis.design(m, car, sc.constraints, band_hz=band, check=check,
-                                          road=sc.road)
+                                          road=sc.road, actuator=sc.actuator,
+                                          sensors=sc.sensors, payload=sc.payload,
+                                          speed=sc.design_speed)
             status[m] = {"status": "ok", "message": ""}
             msg = "designed and verified"
         except LimitViolation as e:
@@ -313,7 +321,8 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if isinstance(d, ScheduledDesign):
             responses[m] = scheduled_response(d, w, t)
         else:
-            responses[m] = _signals(simulate(d.closed_loop, t, w))
+            responses[m] = _signals(simulate(d.closed_loop, t, w, gl3_form="product",
+                                             check_rate=False))
     timings["simulate"] = time.perf_counter() - t1
     _say(progress, f"study: {len(responses)} loops on one class {sc.road_class} realisation "
                    f"[{timings['simulate']:.1f} s]")
@@ -325,10 +334,15 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     loops = {"passive": passive, **{m: d.closed_loop for m, d in designs.items()
                                     if not isinstance(d, ScheduledDesign)}}
     for m, sys_ in loops.items():
+        noise = loop_noise(sys_, sc)
         rms[m] = stochastic.pem(sys_, sc.road, sc.motion, t_rms, outputs=perf,
                                 delay=sc.delay, keep_spectrum=False)
+        if noise:
+            var = stochastic.noise_variance(sys_, noise, t_rms, outputs=perf)
+            rms[m].rms = {k: np.sqrt(v**2 + var[k]) for k, v in rms[m].rms.items()}
+            rms[m].info["noise"] = noise
         exact[m] = stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms,
-                                            delay=sc.delay)
+                                            delay=sc.delay, noise=noise)
     for m, d in designs.items():
         if isinstance(d, ScheduledDesign):
             rms[m], exact[m] = _scheduled_ensemble(d, sc, mc_runs, perf, axes)
@@ -358,8 +372,170 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     for m, st in status.items():
         if st["status"] != "ok":
             notes.append(f"{m}: {st['status']} — {st['message']}")
+    realism = []
+    if any(m in methods for m in ("h2-of", "robust")):
+        t1 = time.perf_counter()
+        realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
+                                designs=designs, passive_exact=exact["passive"])
+        timings["realism"] = time.perf_counter() - t1
+        _say(progress, f"study: cost of realism, {len(realism)} stages "
+                       f"[{timings['realism']:.1f} s]")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
-                       metrics, responses, rms, timings, notes, linear)
+                       metrics, responses, rms, timings, notes, linear, realism)
+
+
+def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
+                  passive_exact=None) -> list[dict]:
+    """The cost of realism: the comfort H2 design from the ideal to the one an engineer can
+    build, one step at a time, each verified on the scenario (time-domain limits) and judged
+    by its exact comfort values (PEM, plus the noise's share).
+
+    Stages: (1) ideal — every state, ideal actuator, no noise (``h2``); (2) measured
+    outputs — the scenario's sensors with 1 % of their noise (a noise-free measurement makes
+    the H2 problem singular), ideal actuator; (3) + the actuator lag; (4) + the sensor noise
+    (``h2-of``); (5) + robust over the payload (``robust``; its row gives the worst vertex,
+    each vertex against the passive car at that payload).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    band : (float, float)
+        Report band, Hz.
+    check : TimeDomainCheck, optional
+        Default: the scenario's.
+    t_rms : array_like, optional
+        Times of the exact statistics (default every 0.02 s).
+    designs : dict, optional
+        Designs already made ("h2", "h2-of", "robust" are reused).
+    passive_exact : dict, optional
+        The passive car's exact comfort values.
+
+    Returns
+    -------
+    list of dict
+        ``stage``, ``method``, ``status``, ``a_v``, ``a_v_ratio``, ``pitch_w``,
+        ``pitch_ratio`` (and ``roll_w``), peaks, ``message``.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=3.0)
+    >>> rows = realism_costs(sc, band=(1.0, 2.0))
+    >>> [r["stage"] for r in rows][:2]
+    ['ideal (all states, ideal actuator, no noise)', 'measured outputs (1 % noise)']
+    """
+    import math as _m
+
+    from .synthesis import realistic as rl
+
+    sc = scenario
+    car, c = sc.vehicle, sc.constraints
+    axes = comfort.seat_axes(car)
+    check = sc.check() if check is None else check
+    if t_rms is None:
+        t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
+    designs = designs or {}
+    kw = {"report_band": band, "check": check, "speed": sc.design_speed, "road": sc.road}
+    quiet = sc.sensors.scaled(0.01)
+    ideal_act = rl.Actuator(_m.inf)
+    stages = [
+        ("ideal (all states, ideal actuator, no noise)", "h2",
+         lambda: designs.get("h2") or rl.design_h2(car, c, **kw), None),
+        ("measured outputs (1 % noise)", "h2-of",
+         lambda: rl.design_h2_of(car, c, actuator=ideal_act, sensors=quiet, **kw), quiet),
+        (f"+ actuator lag ({sc.actuator.bandwidth:g} rad/s)", "h2-of",
+         lambda: rl.design_h2_of(car, c, actuator=sc.actuator, sensors=quiet, **kw), quiet),
+        ("+ sensor noise", "h2-of",
+         lambda: designs.get("h2-of") or rl.design_h2_of(car, c, actuator=sc.actuator,
+                                                         sensors=sc.sensors, **kw),
+         sc.sensors),
+        (f"+ robust over ±{100 * sc.payload.mass:g} % payload (worst vertex)", "robust",
+         lambda: designs.get("robust") or rl.design_robust(
+             car, c, payload=sc.payload, actuator=sc.actuator, sensors=sc.sensors, **kw),
+         sc.sensors),
+    ]
+    if passive_exact is None:
+        passive_exact = stochastic.comfort_value(sc.model(road_input="velocity"), axes, sc.road,
+                                                 sc.motion, t_rms, delay=sc.delay)
+    rot = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
+    rows = []
+    for stage, method, make, sensors in stages:
+        row = {"stage": stage, "method": method, "status": "ok", "message": ""}
+        try:
+            d = make()
+        except LimitViolation as e:
+            d = getattr(e, "design", None)
+            row.update(status="breaks limits", message=str(e))
+        except DesignError as e:
+            rows.append({**row, "status": "failed", "message": str(e)})
+            continue
+        if d is None:
+            rows.append(row)
+            continue
+        cases = [(car, d.closed_loop, passive_exact)]
+        if method == "robust":
+            cases = []
+            for v in sc.payload.vehicles(car):
+                loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors,
+                                               "vertex")
+                pv = stochastic.comfort_value(vehicle_velocity_model(v), axes, sc.road,
+                                              sc.motion, t_rms, delay=sc.delay)
+                cases.append((v, loop, pv))
+        worst = None
+        for v, loop, pv in cases:
+            noise = {} if sensors is None else {f"n_{s}": a for s, a in sensors.channels(
+                v).items() if f"n_{s}" in loop.input_labels}
+            ex = stochastic.comfort_value(loop, axes, sc.road, sc.motion, t_rms,
+                                          delay=sc.delay, noise=noise)
+            r = {"a_v": ex["a_v"], "a_v_ratio": ex["a_v"] / pv["a_v"]}
+            for name, _, _ in axes[1:]:
+                r[rot[name]] = ex[name]
+                r[rot[name].replace("_w", "_ratio")] = ex[name] / pv[name]
+            if worst is None or r["a_v_ratio"] > worst["a_v_ratio"]:
+                worst = r
+        row.update(worst)
+        for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
+            row[k] = d.verified.get(k)
+        rows.append(row)
+    return rows
+
+
+def vehicle_velocity_model(vehicle):
+    """The passive vehicle's velocity-form model (road velocities in).
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> vehicle_velocity_model(rb.QuarterCar()).input_labels
+    ['q_dot']
+    """
+    from .vehicles import vehicle_model
+
+    return vehicle_model(vehicle, road_input="velocity")
+
+
+def loop_noise(sys, scenario: Scenario) -> dict:
+    """The measurement-noise inputs of a closed loop → the scenario's amplitude densities.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    scenario : Scenario
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.synthesis import design
+    >>> d = design("h2-of", rb.QuarterCar())
+    >>> loop_noise(d.closed_loop, rb.Scenario(vehicle=rb.QuarterCar()))
+    {'n_acc': 0.01, 'n_defl': 0.0005}
+    """
+    ch = scenario.sensors.channels(scenario.vehicle)
+    return {f"n_{s}": a for s, a in ch.items() if f"n_{s}" in sys.input_labels}
 
 
 def _signals(r) -> dict:

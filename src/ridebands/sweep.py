@@ -214,7 +214,7 @@ def _metrics(base: dict, params: dict) -> dict:
         y = scheduled_response(dsg, check.inputs, t)
         exact = None
     else:
-        r = simulate(sys_, t, check.inputs)
+        r = simulate(sys_, t, check.inputs, gl3_form="product", check_rate=False)
         lab = list(r.output_labels)
         y = {k: r.outputs[lab.index(k)] for k in lab}
         t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))

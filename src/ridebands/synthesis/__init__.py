@@ -12,9 +12,16 @@ Its first client, the vehicle family: :func:`suspension_plant` and :class:`Const
 designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
 :func:`design_scheduled`, each a verified :class:`Design`; :func:`design` dispatches by name;
 :func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
+
+Designs an engineer could build (:mod:`~ridebands.synthesis.realistic`): the blocks
+:class:`Actuator`, :class:`Sensors`, :class:`Payload`, :class:`ComfortWeights`; the plants
+:func:`physical_plant`, :func:`comfort_plant`, :func:`hinf_plant`; the designs
+:func:`design_h2` (ideal, comfort-weighted), :func:`design_h2_of`, :func:`design_hinf_of`,
+:func:`design_robust`; :func:`output_feedback_loop`, :func:`payload_stability` (exact, by
+the guardian map) and :func:`quadratic_stability`.
 """
 
-from . import norms, riccati
+from . import norms, realistic, riccati
 from .designs import (
     DEFAULT_LQR_WEIGHTS,
     Design,
@@ -27,34 +34,65 @@ from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .methods import METHODS, design
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
+from .realistic import (
+    Actuator,
+    ComfortWeights,
+    Payload,
+    Sensors,
+    comfort_plant,
+    design_h2,
+    design_h2_of,
+    design_hinf_of,
+    design_robust,
+    hinf_plant,
+    output_feedback_loop,
+    payload_stability,
+    physical_plant,
+    quadratic_stability,
+)
 from .scheduled import ScheduledDesign, design_scheduled, scheduled_response
 from .verify import TimeDomainCheck, check_limits, verify_design
 
 __all__ = [
+    "Actuator",
+    "ComfortWeights",
     "Constraints",
     "DEFAULT_LQR_WEIGHTS",
     "Design",
     "METHODS",
     "OutputLimit",
+    "Payload",
     "ScheduledDesign",
+    "Sensors",
     "SynthesisInfo",
     "TimeDomainCheck",
     "band_peak",
     "check_limits",
+    "comfort_plant",
     "design",
     "design_ffhinf",
+    "design_h2",
+    "design_h2_of",
     "design_hinf",
+    "design_hinf_of",
     "design_lqr",
+    "design_robust",
     "design_scheduled",
     "h2_norm",
     "h2syn",
     "hinf_norm",
+    "hinf_plant",
     "hinfsyn",
     "lft",
     "limit_outputs",
     "norms",
+    "output_feedback_loop",
+    "payload_stability",
     "peak_gains",
     "performance_outputs",
+    "physical_plant",
+    "quadratic_stability",
+    "realistic",
     "riccati",
     "scheduled_response",
     "state_feedback_loop",

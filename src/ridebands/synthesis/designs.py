@@ -323,8 +323,8 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
     --------
     >>> import ridebands as rb
     >>> d = design_lqr(rb.HalfCar())
-    >>> d.solver["status"], d.extra["lqr_relative_difference"] < 1e-3
-    ('optimal', True)
+    >>> d.info.family, d.extra["lqr_relative_difference"] < 1e-3   # the engine's Riccati path
+    ('riccati', True)
     """
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
     band = check_band("report_band", report_band)
@@ -339,7 +339,7 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
         P, rho = _weighted_plant(car, cc, w)
         nu = len(control_inputs(car))
         K, _, norm, info = h2syn(P, 0, nu, state_feedback=True, name="K_lqr")
-        # an independent reference: the Riccati solution of python-control (u = −K_lqr·x)
+        # an independent reference: python-control's Riccati solution (u = −K_lqr·x)
         A, B2 = np.asarray(P.A), np.asarray(P.B)[:, -nu:]
         C1 = np.asarray(P.C)
         D12 = np.asarray(P.D)[:, -nu:]

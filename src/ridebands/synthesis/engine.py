@@ -166,6 +166,9 @@ class SynthesisInfo:
         Number of vertex plants (1 for a nominal design).
     vertex_norms : list of float
         The verified norm of each vertex's closed loop (robust designs).
+    multipliers : dict
+        The Riccati family's Lagrange multipliers of the active H2 limits (limit output →
+        λ, in the objective's units per bound²).
 
     Examples
     --------
@@ -192,6 +195,7 @@ class SynthesisInfo:
     diagnostics: list = field(default_factory=list)
     vertices: int = 1
     vertex_norms: list = field(default_factory=list)
+    multipliers: dict = field(default_factory=dict)
 
     @property
     def status(self) -> str:
@@ -207,7 +211,8 @@ class SynthesisInfo:
                 "limits": self.limits, "max_real_eig": self.max_real_eig,
                 "status": self.status, "solves": self.solves, "scaling": self.scaling,
                 "time_s": self.time_s, "diagnostics": list(self.diagnostics),
-                "vertices": self.vertices, "vertex_norms": list(self.vertex_norms)}
+                "vertices": self.vertices, "vertex_norms": list(self.vertex_norms),
+                "multipliers": dict(self.multipliers)}
 
 
 # -- the plant ------------------------------------------------------------------------------
@@ -933,7 +938,8 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
 
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
           state_feedback: bool | None = None, margin: float = 0.0,
-          time_scale: float | None = None, conditioning: float = 1e-3, name: str = "K"):
+          time_scale: float | None = None, conditioning: float = 1e-3, riccati: bool = True,
+          name: str = "K"):
     """H2 (LQG-optimal) synthesis by LMIs, verified: state feedback (LQR) or full-order output
     feedback, with hard limits and over vertex plants.
 
@@ -953,6 +959,13 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
     conditioning : float
         Output feedback: the controller is taken with an H2 certificate (1 + conditioning)
         above the optimum, from the most interior certificate (a well-conditioned controller).
+    riccati : bool
+        Output feedback on one plant: first try the LQG controller of the two Riccati
+        equations (:func:`ridebands.synthesis.riccati.lqg`, milliseconds). It is the optimum
+        over every stabilising controller, so when its closed loop meets every limit and the
+        margin it is the optimum of the LMI problem too, and is returned (``info.family`` is
+        ``"riccati"``); otherwise — a limit or the margin active, a plant outside the Riccati
+        assumptions — the LMIs are solved. False: always the LMIs.
     name : str
 
     Returns
@@ -978,9 +991,19 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
     t0 = time.perf_counter()
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
         P, nmeas, ncon, objective, constraints, state_feedback, margin, "h2")
+    if riccati and len(plants) == 1:
+        fast = _riccati_h2(plants, parts[0], nmeas, ncon, obj, limits, alpha, names, name, t0,
+                           sf, nz, nw)
+        if not isinstance(fast, str):
+            return fast
+        why = f"Riccati path not taken: {fast}; LMIs"
+    else:
+        why = None
     ws = _time_scale(parts, None, time_scale)
     sc = _choose_scale(parts, ws, 1.0, limits, sf)
     info = SynthesisInfo("h2", math.nan, math.nan, None, sf, "classic", vertices=len(plants))
+    if why:
+        info.diagnostics.append(why)
     if len(plants) > 1 and not sf:
         sparts = [_scaled(p, sc, limits) for p in parts]
         AK, BK, CK, DK, cert2, diag = _robust_of(sparts, limits, alpha / ws, info, "h2")
@@ -1044,6 +1067,195 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                         alpha, info, "closed_loop")
     info.time_s = time.perf_counter() - t0
     return K, (cls if len(cls) > 1 else cls[0]), norm, info
+
+
+def _riccati_h2(plants, p: _Parts, nmeas, ncon, obj, limits, alpha, names, name, t0, sf, nz,
+                nw):
+    """The H2 optimum from Riccati equations — LQR for state feedback, LQG (two equations)
+    for output feedback — with the H2 limits by their Lagrange multipliers.
+
+    Over all stabilising controllers (Youla), each H2 norm² is a convex quadratic of the
+    parameter, so the limited problem min ‖T_z‖² s.t. ‖T_li‖² <= b_i² has no duality gap
+    (Slater), and for fixed multipliers λ the Lagrangian ‖T_z‖² + Σ λ_i·‖T_li‖² is minimised
+    by the LQG of the plant with the rows √λ_i·l_i appended to z. The dual
+    g(λ) = J_LQG(λ) − Σ λ_i·b_i² is concave with gradient ‖T_li‖² − b_i²: it is maximised by
+    L-BFGS-B over λ >= 0 (the Kalman gain does not depend on λ: one filter Riccati equation,
+    one control equation per evaluation). The controller is primal-feasible to 1e-5 and its
+    objective within 1e-4 of the dual bound, both reported; this is the optimum the
+    multi-objective LMIs approach from above (they share one Lyapunov matrix between the
+    objective and the limits, which is conservative). None where the plant is outside the
+    Riccati assumptions, a limit is energy-to-peak, or the margin is not met (the LMIs
+    decide), with the reason as a string."""
+    import scipy.optimize
+
+    if np.any(p.D11) or (not sf and np.any(p.D22)):
+        return "the plant has D11 or D22"
+    if any(lim.kind != "h2" for lim in limits) or (limits and np.any(p.Dl1)):
+        return "an energy-to-peak limit (or a limited output with feedthrough)"
+    R = p.D12.T @ p.D12
+    if np.linalg.matrix_rank(R) < R.shape[0]:
+        return "D12 has no full column rank"
+    bounds2 = np.array([lim.bound**2 for lim in limits])
+    def attempt(shift):
+        """The multiplier search with both Riccati equations on A + shift·I (shift > 0:
+        every closed-loop eigenvalue left of −shift)."""
+        As = p.A + shift * np.eye(p.A.shape[0])
+        try:
+            if sf:
+                L = None
+            else:
+                # the measurements in units of their noise (a filter Riccati equation with
+                # noise intensities of 1e-11 beside road terms of 1 is beyond the Schur
+                # reordering; the gain is the same in any units of y)
+                Sy = 1.0 / np.sqrt(np.clip(np.diag(p.D21 @ p.D21.T), 1e-300, None))
+                C2s, D21s = Sy[:, None] * p.C2, Sy[:, None] * p.D21
+                Rt = D21s @ D21s.T
+                Y = scipy.linalg.solve_continuous_are(As.T, C2s.T, p.B1 @ p.B1.T, Rt,
+                                                      s=p.B1 @ D21s.T)
+                L = (-(Y @ C2s.T + p.B1 @ D21s.T) @ np.linalg.inv(Rt)) * Sy[None, :]
+
+            def solve_lam(lam):
+                C1 = np.vstack([p.C1] + [math.sqrt(li) * p.Cl[i:i + 1]
+                                         for i, li in enumerate(lam) if li > 0])
+                D12 = np.vstack([p.D12] + [math.sqrt(li) * p.Dl2[i:i + 1]
+                                           for i, li in enumerate(lam) if li > 0])
+                Rl = D12.T @ D12
+                X = scipy.linalg.solve_continuous_are(As, p.B2, C1.T @ C1, Rl, s=C1.T @ D12)
+                F = -np.linalg.solve(Rl, p.B2.T @ X + D12.T @ C1)
+                if sf:
+                    Acl, Bcl = p.A + p.B2 @ F, p.B1
+                    Cz, Cl = p.C1 + p.D12 @ F, p.Cl + p.Dl2 @ F
+                else:
+                    n = p.A.shape[0]
+                    Acl = np.block([[p.A, p.B2 @ F], [-L @ p.C2, p.A + p.B2 @ F + L @ p.C2]])
+                    Bcl = np.vstack([p.B1, -L @ p.D21])
+                    Cz = np.hstack([p.C1, p.D12 @ F])
+                    Cl = np.hstack([p.Cl, p.Dl2 @ F]) if limits else np.zeros((0, 2 * n))
+                if np.linalg.eigvals(Acl).real.max() >= 0:
+                    raise np.linalg.LinAlgError("unstable")
+                G = scipy.linalg.solve_continuous_lyapunov(Acl, -Bcl @ Bcl.T)
+                G = 0.5 * (G + G.T)
+                J = float(np.trace(Cz @ G @ Cz.T))
+                n2 = np.einsum("ij,jk,ik->i", Cl, G, Cl) if limits else np.zeros(0)
+                return F, J, n2, Acl
+
+            F, J, n2, Acl = solve_lam(np.zeros(len(limits)))
+            lam, gap, evals = np.zeros(len(limits)), 0.0, 1
+            if limits and np.any(n2 > bounds2):
+                J0 = J
+                scale = J0 / bounds2  # λ in units of the objective per bound²
+                cache = {}
+
+                def neg_dual(mu):
+                    key = tuple(np.round(mu, 15))
+                    if key not in cache:
+                        _, Jm, nm, _ = solve_lam(mu * scale)
+                        cache[key] = (Jm, nm)
+                    Jm, nm = cache[key]
+                    Jaug = Jm + float(np.dot(mu * scale, nm))
+                    g = (Jaug - float(np.dot(mu * scale, bounds2))) / J0
+                    grad = (nm - bounds2) * scale / J0
+                    return -g, -grad
+
+                res = scipy.optimize.minimize(neg_dual, np.where(n2 > bounds2, 1.0, 0.0),
+                                              jac=True, method="L-BFGS-B",
+                                              bounds=[(0.0, None)] * len(limits),
+                                              options={"ftol": 1e-12, "gtol": 1e-10,
+                                                       "maxiter": 200})
+                lam = res.x * scale
+                evals = len(cache) + 1
+                # primal feasibility: nudge the active multipliers up until every limit holds
+                for _ in range(30):
+                    F, J, n2, Acl = solve_lam(lam)
+                    evals += 1
+                    over = n2 / bounds2
+                    if np.all(over <= 1 - 1e-6):
+                        break
+                    lam = np.where(over > 1 - 1e-6, np.maximum(lam * (1 + 50 * (over - 1 + 1e-6)),
+                                                               lam + 1e-6 * scale), lam)
+                else:
+                    return "the multipliers did not reach a feasible controller"
+                dual = J + float(np.dot(lam, n2 - bounds2))
+                gap = (J - dual) / J
+                if gap > 1e-3:
+                    return f"the multipliers' dual gap {gap:.1e} > 1e-3"
+        except (DesignError, ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgError) as e:
+            return f"a Riccati equation failed ({e})"
+        return F, J, n2, Acl, L, lam, gap, evals
+
+    res = attempt(0.0)
+    if isinstance(res, str):
+        return res
+    shifted = None
+    if np.linalg.eigvals(res[3]).real.max() > -alpha:
+        # the α-shifted Riccati equations place every pole left of −α; the unshifted
+        # optimum (which misses the margin) bounds the cost from below
+        J_free = res[1]
+        shift = alpha * (1 + 1e-3)
+        res = attempt(shift)
+        if isinstance(res, str):
+            return res
+        if np.linalg.eigvals(res[3]).real.max() > -alpha:
+            return "the margin is not met by the shifted Riccati equations"
+        if res[1] > J_free * (1 + 1e-2):
+            return (f"the margin costs {100 * (res[1] / J_free - 1):.1f} % of the H2 "
+                    "objective by the shifted Riccati equations (> 1 %)")
+        shifted = (shift, math.sqrt(res[1] / J_free) - 1)
+    F, J, n2, Acl, L, lam, gap, evals = res
+    norm = math.sqrt(max(J, 0.0))
+    if sf:
+        K = _controller_system(None, None, None, F, names, True, name)
+    else:
+        K = _controller_system(p.A + p.B2 @ F + L @ p.C2, -L, F, np.zeros((ncon, nmeas)),
+                               names, False, name)
+    info = SynthesisInfo("h2", norm, math.nan, None, sf, "riccati", vertices=1)
+    info.solves.append({"step": "riccati", "solver": "scipy.linalg.solve_continuous_are",
+                        "status": "solved", "time_s": time.perf_counter() - t0,
+                        "chosen": True, "evaluations": evals})
+    cplants = _state_feedback_plants(plants, nz, nw, sf, names)
+    ny = len(names["x"]) if sf else nmeas
+    try:
+        cls, verified = _verify(cplants, K, ny, ncon, obj, limits, None, "h2", norm, alpha,
+                                info, "closed_loop")
+    except DesignError as e:
+        return f"the verification refused it ({e})"
+    kind = "LQR" if sf else "LQG (two Riccati equations)"
+    if np.any(lam > 0):
+        active = ", ".join(lim.output for lim, li in zip(limits, lam, strict=True) if li > 0)
+        info.diagnostics.append(f"{kind} with Lagrange multipliers on the active H2 limits "
+                                f"({active}): dual gap {gap:.1e}, {evals} Riccati "
+                                "evaluations, no LMI needed")
+        info.multipliers = {lim.output: float(li) for lim, li in zip(limits, lam, strict=True)}
+    else:
+        info.diagnostics.append(f"{kind}: the H2 optimum, every limit and the margin met, so "
+                                "no LMI was needed")
+    if shifted is not None:
+        info.diagnostics.append(f"the margin by Riccati equations on A + {shifted[0]:.4g}·I: "
+                                f"the norm is at most {100 * shifted[1]:.2g} % above the "
+                                "optimum without the margin (a lower bound of the optimum "
+                                "with it)")
+    info.time_s = time.perf_counter() - t0
+    return K, cls[0], verified, info
+
+
+def _project_dd(v: _Vars, parts, limits) -> None:
+    """Make the limited outputs' feedthrough exactly zero: the LMIs impose
+    Dl1 + Dl2·D̂·D21 = 0 to the solver's tolerance, but an energy-to-peak (or H2) gain is
+    infinite for any feedthrough at all, so D̂ is projected (least change, Frobenius) onto
+    that affine set for every vertex."""
+    if v.sf or not limits or v.Dh.value is None:
+        return
+    D0 = np.asarray(v.Dh.value, dtype=float)
+    rows, rhs = [], []
+    for p in parts:
+        for i in range(len(limits)):
+            # vec(Dl2_i·D̂·D21) = (D21ᵀ ⊗ Dl2_i)·vec(D̂) (column-major vec)
+            rows.append(np.kron(p.D21.T, p.Dl2[i:i + 1]))
+            rhs.append(-p.Dl1[i])
+    M, b = np.vstack(rows), np.concatenate(rhs)
+    x0 = D0.ravel(order="F")
+    x = x0 - np.linalg.pinv(M) @ (M @ x0 - b)
+    v.Dh.value = x.reshape(D0.shape, order="F")
 
 
 def _rescale(sc: _Scale, v: _Vars, gamma_s: float | None) -> None:
@@ -1115,6 +1327,7 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
             info.solves[-1]["chosen"] = True
     else:
         info.solves[-1]["chosen"] = True
+    _project_dd(v, sparts, limits)
     AK, BK, CK, DK, diag = _controller(v.bind(p0), p0)
     return AK, BK, CK, DK, cert, diag, sparts
 
@@ -1145,6 +1358,7 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
         entry = {"sigma": s, "delta": d, "gamma": gval, **res.to_dict()}
         tried.append(entry)
         if best is None or gval < best[0]:
+            _project_dd(v, parts, limits)
             best = (gval, s, d, _controller(v.bind(p0), p0), entry)
         return gval
 

@@ -6,24 +6,37 @@ from __future__ import annotations
 from ..checks import check_choice
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
 from .plants import Constraints
+from .realistic import (
+    REALISTIC_METHODS,
+    design_h2,
+    design_h2_of,
+    design_hinf_of,
+    design_robust,
+)
 from .scheduled import design_scheduled
 from .verify import TimeDomainCheck
 
-__all__ = ["METHODS", "design"]
+__all__ = ["METHODS", "IDEAL_METHODS", "design"]
 
+#: the ideal state-feedback designs (every state measured, ideal actuators, no noise)
+IDEAL_METHODS = ("lqr", "hinf", "ffhinf", "scheduled", "h2")
 #: the design methods, in the order a study lists them
-METHODS = ("lqr", "hinf", "ffhinf", "scheduled")
+METHODS = ("lqr", "hinf", "ffhinf", "scheduled") + REALISTIC_METHODS
 
 
 def design(method: str, car, constraints: Constraints | None = None, *, band_hz=None,
-           check: TimeDomainCheck | None = None, road="C", progress=None) -> Design:
+           check: TimeDomainCheck | None = None, road="C", progress=None, actuator=None,
+           sensors=None, payload=None, weights=None, speed: float = 20.0) -> Design:
     """Design ``method`` for a vehicle and its limits.
 
     Parameters
     ----------
-    method : {"lqr", "hinf", "ffhinf", "scheduled"}
-        LQR and EF-H∞ report their in-band peak on ``band_hz``; FF-H∞ aims at it; the
-        scheduled bank tracks its own band per speed on ``road``.
+    method : str
+        One of :data:`METHODS`: the ideal state feedback ``lqr``, ``hinf``, ``ffhinf``,
+        ``scheduled`` and ``h2`` (comfort-weighted), the realistic ``h2-of``, ``hinf-of``,
+        ``ffhinf-of`` and ``robust`` (:mod:`ridebands.synthesis.realistic`). LQR, the
+        entire-band designs and the H2 designs report their in-band peak on ``band_hz``;
+        FF-H∞ aims at it; the scheduled bank tracks its own band per speed on ``road``.
     car : QuarterCar, HalfCar or FullCar
     constraints : Constraints, optional
     band_hz : (float, float), optional
@@ -31,8 +44,15 @@ def design(method: str, car, constraints: Constraints | None = None, *, band_hz=
     check : TimeDomainCheck, optional
         The case every limit is checked on in the time domain.
     road : str or ISORoad
-        For the scheduled bank's bands.
+        For the scheduled bank's bands and the realistic designs' road density.
     progress : callable, optional
+    actuator, sensors, payload, weights : optional
+        Realistic designs: :class:`~ridebands.synthesis.realistic.Actuator`,
+        :class:`~ridebands.synthesis.realistic.Sensors`,
+        :class:`~ridebands.synthesis.realistic.Payload`,
+        :class:`~ridebands.synthesis.realistic.ComfortWeights`.
+    speed : float
+        Design speed of the H2 designs (and the noise scaling of the H∞ ones), m/s.
 
     Returns
     -------
@@ -43,6 +63,8 @@ def design(method: str, car, constraints: Constraints | None = None, *, band_hz=
     >>> import ridebands as rb
     >>> design("lqr", rb.QuarterCar()).method
     'lqr'
+    >>> design("h2-of", rb.QuarterCar()).controller.input_labels
+    ['acc_m', 'defl_m']
     """
     check_choice("method", method, METHODS)
     band = (4.0, 7.0) if band_hz is None else band_hz
@@ -52,4 +74,17 @@ def design(method: str, car, constraints: Constraints | None = None, *, band_hz=
         return design_hinf(car, constraints, report_band=band, check=check)
     if method == "ffhinf":
         return design_ffhinf(car, constraints, band_hz=band, check=check)
-    return design_scheduled(car, constraints, road=road, check=check, progress=progress)
+    if method == "scheduled":
+        return design_scheduled(car, constraints, road=road, check=check, progress=progress)
+    common = {"report_band": band, "check": check, "speed": speed, "road": road,
+              "weights": weights}
+    if method == "h2":
+        return design_h2(car, constraints, **common)
+    real = {"actuator": actuator, "sensors": sensors, **common}
+    if method == "h2-of":
+        return design_h2_of(car, constraints, **real)
+    if method == "hinf-of":
+        return design_hinf_of(car, constraints, **real)
+    if method == "ffhinf-of":
+        return design_hinf_of(car, constraints, band_hz=band, **real)
+    return design_robust(car, constraints, payload=payload, progress=progress, **real)

@@ -189,6 +189,17 @@ def _gramian(A, B):
     return scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
 
 
+def _feedthrough(C, B, D) -> np.ndarray:
+    """Rows of D that are a real feedthrough, not the rounding of a product that is zero
+    in exact arithmetic (|D_i| above 1e-12 of the row's scale |C_i|·|B| or of |D|): a
+    controller whose feedthrough the LMIs force to zero leaves ~1e-17 after unscaling."""
+    if D.size == 0:
+        return np.zeros(D.shape[0], dtype=bool)
+    scale = np.maximum(np.abs(C).max(axis=1, initial=0.0) * (np.abs(B).max(initial=0.0)),
+                       np.abs(D).max())
+    return np.abs(D).max(axis=1) > 1e-12 * np.maximum(scale, 1e-300)
+
+
 def h2_norm(sys: control.StateSpace, *, inputs=None, outputs=None) -> float:
     """H2 norm sqrt(trace(C·W_c·Cᵀ)) of a stable, strictly proper system (inf otherwise).
 
@@ -204,7 +215,7 @@ def h2_norm(sys: control.StateSpace, *, inputs=None, outputs=None) -> float:
     0.707107
     """
     A, B, C, D = _mats(subsystem(sys, inputs, outputs))
-    if np.any(D != 0) or (A.size and max_real_eig(A) >= 0):
+    if np.any(_feedthrough(C, B, D)) or (A.size and max_real_eig(A) >= 0):
         return math.inf
     if A.size == 0:
         return 0.0
@@ -239,7 +250,7 @@ def peak_gains(sys: control.StateSpace, *, inputs=None, outputs=None) -> dict:
         return {k: math.inf for k in sub.output_labels}
     W = _gramian(A, B) if A.size else np.zeros((0, 0))
     out = {}
+    real = _feedthrough(C, B, D)
     for i, name in enumerate(sub.output_labels):
-        out[name] = math.inf if np.any(D[i] != 0) else \
-            float(math.sqrt(max(C[i] @ W @ C[i], 0.0)))
+        out[name] = math.inf if real[i] else float(math.sqrt(max(C[i] @ W @ C[i], 0.0)))
     return out

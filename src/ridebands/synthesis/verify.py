@@ -237,7 +237,10 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
         if simulate_fn is not None:
             y = simulate_fn(check)
         else:
-            r = simulate(cl, check.timepts, check.inputs)
+            # a closed loop may have modes far above the sampling rate (a fast estimator):
+            # the product-form GL3 kernels integrate them exactly (no 10× rule needed)
+            r = simulate(cl, check.timepts, check.inputs, gl3_form="product",
+                         check_rate=False)
             lab = list(r.output_labels)
             y = {k: r.outputs[lab.index(k)] for k in lab}
         out.update(check_limits(vehicle, constraints, y,

@@ -1,0 +1,335 @@
+"""Realistic designs (#15): plant blocks against their transfer functions, the comfort plant's
+H2 norm against the frequency-domain comfort measure, the noise statistics against Lyapunov and
+Monte Carlo, the designs against LQR and against their own reported norms, the payload
+certificate, and every bad input a clean error."""
+
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.signal
+
+import ridebands as rb
+from ridebands import stochastic
+from ridebands.errors import ConfigError, ParameterError, ParameterTypeError
+from ridebands.excitation import SensorNoise
+from ridebands.synthesis import realistic as rl
+from ridebands.synthesis.engine import lft
+from ridebands.synthesis.norms import h2_norm
+from ridebands.synthesis.weights import comfort_weight
+
+QC = rb.QuarterCar()
+# a non-default quarter car: heavier, stiffer, with tire damping
+QC2 = rb.QuarterCar(m_s=400.0, m_u=45.0, k_s=24000.0, c_s=1800.0, k_t=210000.0, c_t=50.0)
+
+
+def _freq(sys, inp, out, f):
+    i, o = list(sys.input_labels).index(inp), list(sys.output_labels).index(out)
+    return complex(sys(2j * np.pi * f)[o, i])
+
+
+# -- the blocks ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("car", [QC, QC2, rb.HalfCar(a=0.9, b=1.1)])
+def test_ideal_physical_plant_is_the_vehicle_model(car):
+    """With an ideal actuator the physical plant's road and force channels are the vehicle
+    model's, and each measurement is its true signal plus its noise input (gain 1)."""
+    G = rb.vehicle_model(car, actuators=True, road_input="velocity")
+    P = rl.physical_plant(car, rl.Actuator(math.inf))
+    for f in (0.7, 3.0, 11.0):
+        for inp in G.input_labels:
+            pin = inp + "_cmd" if inp.startswith("u") else inp
+            for out in G.output_labels:
+                assert _freq(P, pin, out, f) == pytest.approx(_freq(G, inp, out, f),
+                                                              rel=1e-9, abs=1e-12)
+    for s in rl.Sensors().channels(car):
+        assert _freq(P, f"n_{s}", f"{s}_m", 2.0) == pytest.approx(1.0, abs=1e-12)
+    # the deflection sensor reads the suspension deflection
+    sfx = "_f" if car.kind == "half" else ""
+    assert _freq(P, "u" + sfx + "_cmd", f"defl{sfx}_m", 1.3) == pytest.approx(
+        _freq(G, "u" + sfx, f"defl{sfx}", 1.3), rel=1e-9)
+
+
+@pytest.mark.parametrize("om", [20.0, 60.0, 150.0])
+def test_actuator_lag_is_first_order(om):
+    P = rl.physical_plant(QC2, rl.Actuator(om))
+    for f in (0.5, 5.0, 30.0):
+        w = 2j * np.pi * f
+        assert _freq(P, "u_cmd", "u", f) == pytest.approx(om / (w + om), rel=1e-9)
+
+
+def test_actuator_delay_is_the_first_order_pade():
+    tau = 0.01
+    P = rl.physical_plant(QC, rl.Actuator(math.inf, delay=tau))
+    for f in (0.2, 2.0, 20.0):
+        w = 2j * np.pi * f
+        pade = (2 / tau - w) / (2 / tau + w)
+        assert _freq(P, "u_cmd", "u", f) == pytest.approx(pade, rel=1e-9)
+    # a pure delay's phase at low frequency
+    assert np.angle(_freq(P, "u_cmd", "u", 0.5)) == pytest.approx(-2 * np.pi * 0.5 * tau,
+                                                                  rel=1e-4)
+
+
+def test_pitch_rate_gyro_and_wheel_accelerometer_channels():
+    car = rb.HalfCar()
+    s = rl.Sensors(wheel_accel=0.02, pitch_rate=1e-3)
+    ch = s.channels(car)
+    assert {"wacc_f", "wacc_r", "gyro_pitch"} <= set(ch)
+    P = rl.physical_plant(car, rl.Actuator(math.inf), s)
+    G = rb.vehicle_model(car, actuators=True, road_input="velocity")
+    f = 1.7
+    w = 2j * np.pi * f
+    # pitch rate = φ̈ / s
+    assert _freq(P, "q_f_dot", "gyro_pitch_m", f) == pytest.approx(
+        _freq(G, "q_f_dot", "phi_c_ddot", f) / w, rel=1e-9)
+
+
+def test_road_velocity_density_and_the_comfort_plant_norm():
+    """The comfort plant's H2 norm of its Wk row with no controller is the stationary a_w of
+    the passive quarter car by the frequency-domain integral of ``stationary_rms``."""
+    for car, road, v in ((QC, "C", 20.0), (QC2.replace(c_t=0.0), "D", 12.0)):
+        P, nmeas, ncon, _ = rl.comfort_plant(car, speed=v, road=road)
+        K0 = control.ss([], [], [], np.zeros((ncon, nmeas)),
+                        inputs=list(P.output_labels[-nmeas:]),
+                        outputs=list(P.input_labels[-ncon:]))
+        cl = lft(P, K0, nmeas, ncon)
+        road_only = cl[list(cl.output_labels).index("z_s_ddot_w"),
+                       list(cl.input_labels).index("q_dot")]
+        G = rb.vehicle_model(car, road_input="displacement")
+        W = comfort_weight("Wk", band_limit=False, signal="z_s_ddot")
+        Gw = control.interconnect([G, W], inputs=["q"], outputs=["z_s_ddot_w"],
+                                  check_unused=False)
+        ref = stochastic.stationary_rms(Gw, road, v, outputs=["z_s_ddot_w"],
+                                        wheels=car)["z_s_ddot_w"]
+        assert h2_norm(road_only) == pytest.approx(ref, rel=2e-3)
+
+
+def test_sensor_noise_spectrum_and_first_sample():
+    fs, a = 500.0, 0.02
+    n = SensorNoise({"acc": a}, 200.0, fs, seed=3)
+    t = np.arange(0.0, 200.0, 1 / fs)
+    x = n.signal("acc", t)
+    assert x[0] == 0.0
+    f, S = scipy.signal.welch(x, fs=fs, nperseg=4096)
+    band = (f > 1.0) & (f < 100.0)
+    # one-sided PSD a² within the Welch estimate's scatter (~1.3 % per bin over ~800 bins)
+    assert np.mean(S[band]) == pytest.approx(a**2, rel=0.03)
+    m = SensorNoise({"acc": a}, 200.0, fs, seed=4)
+    assert not np.allclose(m.signal("acc", t), x)
+
+
+def test_noise_variance_against_lyapunov_and_monte_carlo():
+    """The transient variance from rest by Van Loan against the stationary Lyapunov value at
+    long times and against a Monte Carlo of simulated sensor noise at a short one."""
+    A = np.array([[0.0, 1.0], [-40.0, -3.0]])
+    sys = control.ss(A, [[0.0], [1.0]], [[1.0, 0.0], [0.0, 1.0]], [[0.0], [0.0]],
+                     inputs=["n"], outputs=["x", "v"])
+    a = 0.3
+    t = np.linspace(0.0, 30.0, 301)
+    var = stochastic.noise_variance(sys, {"n": a}, t)
+    import scipy.linalg
+    P = scipy.linalg.solve_continuous_lyapunov(A, -np.array([[0, 0], [0, a**2 / 2]]))
+    assert var["x"][-1] == pytest.approx(P[0, 0], rel=1e-9)
+    assert var["v"][-1] == pytest.approx(P[1, 1], rel=1e-9)
+    # Monte Carlo at t = 0.3 s (transient): 400 runs, χ² band of the sample variance
+    fs, runs = 2000.0, 400
+    tt = np.arange(0.0, 0.3 + 0.5 / fs, 1 / fs)
+    noise = SensorNoise({"n": a}, float(tt[-1]), fs, seed=11, n_realisations=runs)
+    X = noise.signal("n", tt)
+    sysd = control.c2d(sys, 1 / fs, "zoh")
+    y = np.array([control.forced_response(sysd, tt, X[r]).outputs[0, -1] for r in range(runs)])
+    ref = stochastic.noise_variance(sys, {"n": a}, [0.0, tt[-1]])["x"][-1]
+    import scipy.stats
+    lo, hi = (runs - 1) / scipy.stats.chi2.ppf([0.999, 0.001], runs - 1)
+    assert lo * ref < np.mean(y**2) < hi * ref * 1.05  # + ZOH of white noise: ~2 % high
+
+
+def test_noise_variance_refuses_a_white_feedthrough():
+    sys = control.ss([[-1.0]], [[1.0]], [[1.0]], [[1.0]], inputs=["n"], outputs=["y"])
+    with pytest.raises(ParameterError):
+        stochastic.noise_variance(sys, {"n": 1.0}, [0.0, 1.0])
+
+
+# -- the designs -------------------------------------------------------------------------
+
+def _stationary_comfort(loop, car, road, v, noise=None):
+    """Stationary a_w of the body acceleration at constant v (PEM at long time)."""
+    motion = rb.ConstantSpeed(v)
+    t = np.array([0.0, 30.0])
+    out = {"quarter": "z_s_ddot", "half": "z_c_ddot"}[car.kind]
+    r = stochastic.weighted_rms(loop, out, "Wk", road, motion, t, noise=noise)
+    return r["rms_t"][-1]
+
+
+@pytest.mark.parametrize("car", [QC, QC2.replace(c_t=0.0)])
+def test_h2_design_is_optimal_against_lqr_on_its_objective(car):
+    """The comfort-weighted H2 design minimises its objective over all controllers: the LQR
+    gain (a static state feedback, a member of that set) evaluated on the same comfort plant
+    is no better; and the comfort measure a_w is well below the passive car's."""
+    v = 20.0
+    c = rb.synthesis.Constraints()
+    h2 = rl.design_h2(car, c, speed=v, road="C")
+    lqr = rb.synthesis.design_lqr(car, c)
+    P, _, ncon, _ = rl.comfort_plant(car, c, actuator=rl.Actuator(math.inf), speed=v,
+                                     road="C", state_feedback=True,
+                                     weights=rl.ComfortWeights(**h2.extra["weights"]))
+    n = P.nstates
+    Kx = np.hstack([np.asarray(lqr.controller.D), np.zeros((ncon, n - 4))])
+    A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
+    nw = P.ninputs - ncon
+    cl = control.ss(A + B[:, nw:] @ Kx, B[:, :nw], C + D[:, nw:] @ Kx, D[:, :nw],
+                    outputs=P.output_labels)
+    z = [o for o in P.output_labels if not o.startswith("lim_")]
+    lims = [o for o in P.output_labels if o.startswith("lim_")]
+    lqr_lim = max(h2_norm(cl, outputs=[o]) for o in lims)
+    assert max(v["ratio"] for v in h2.info.limits.values()) <= 1 + 1e-5
+    # the LQR is either worse on the objective or outside the H2 limits the design keeps
+    assert h2.extra["h2_norm"] <= h2_norm(cl, outputs=z) * (1 + 1e-9) or lqr_lim > 1
+    a_h2 = _stationary_comfort(h2.closed_loop, car, "C", v)
+    passive = _stationary_comfort(rb.vehicle_model(car, road_input="velocity"), car, "C", v)
+    assert a_h2 < 0.8 * passive
+
+
+def test_h2_of_reports_the_norm_it_achieves():
+    """The H2 norm in the design equals the closed loop's on the comfort plant."""
+    car = rb.HalfCar(a=0.9, b=1.1)
+    d = rl.design_h2_of(car, speed=15.0, road="C", actuator=rl.Actuator(40.0))
+    P, nmeas, ncon, _ = rl.comfort_plant(car, speed=15.0, road="C", actuator=rl.Actuator(40.0),
+                                         weights=rl.ComfortWeights(**d.extra["weights"]))
+    cl = lft(P, d.controller, nmeas, ncon)
+    z = [i for i, o in enumerate(cl.output_labels) if not o.startswith("lim_")]
+    norm = h2_norm(control.ss(cl.A, cl.B, np.asarray(cl.C)[z], np.asarray(cl.D)[z]))
+    assert norm == pytest.approx(d.extra["h2_norm"], rel=1e-6)
+    assert np.linalg.eigvals(np.asarray(d.closed_loop.A)).real.max() < 0
+
+
+def test_h2_of_comfort_with_noise_is_between_ideal_and_passive():
+    car = rb.QuarterCar()
+    v = 20.0
+    of = rl.design_h2_of(car, speed=v)
+    ideal = rl.design_h2(car, speed=v)
+    noise = {f"n_{s}": a for s, a in rl.Sensors().channels(car).items()}
+    a_of = _stationary_comfort(of.closed_loop, car, "C", v, noise=noise)
+    a_id = _stationary_comfort(ideal.closed_loop, car, "C", v)
+    a_p = _stationary_comfort(rb.vehicle_model(car, road_input="velocity"), car, "C", v)
+    assert a_id <= a_of * (1 + 1e-6)
+    assert a_of < 0.9 * a_p
+    # noise adds variance: the same loop without it is better
+    assert _stationary_comfort(of.closed_loop, car, "C", v) < a_of
+
+
+def test_quadratic_stability_refuses_a_pair_without_a_common_certificate():
+    # two stable matrices whose convex combination at 1/2 is unstable: no common P exists
+    A1 = np.array([[-0.1, 4.0], [0.0, -0.1]])
+    A2 = np.array([[-0.1, 0.0], [4.0, -0.1]])
+    assert np.linalg.eigvals((A1 + A2) / 2).real.max() > 0
+    loops = [control.ss(A, np.zeros((2, 1)), np.zeros((1, 2)), 0) for A in (A1, A2)]
+    assert not rl.quadratic_stability(loops)["certified"]
+    # and the margin is honoured: −0.5 decay is certified, −2 is not
+    B = [control.ss([[-1.0, 0.2], [0.0, -1.2]], np.zeros((2, 1)), np.zeros((1, 2)), 0),
+         control.ss([[-1.1, 0.0], [0.3, -1.0]], np.zeros((2, 1)), np.zeros((1, 2)), 0)]
+    assert rl.quadratic_stability(B, margin=0.5)["certified"]
+    assert not rl.quadratic_stability(B, margin=2.0)["certified"]
+
+
+def test_tire_damping_is_refused_by_the_h2_designs():
+    """A damped tire passes the white road velocity straight to the tire load: its variance
+    is infinite, so an H2 limit on it cannot be met — a clean error naming the cause."""
+    with pytest.raises(rb.errors.DesignError, match="tire damping"):
+        rl.design_h2_of(QC2)
+
+
+def test_robust_design_verifies_every_vertex_of_a_non_default_car():
+    car = QC2.replace(c_t=0.0)
+    pl = rl.Payload(mass=0.3)
+    d = rl.design_robust(car, payload=pl, speed=15.0)
+    ratios = sorted(v["mass_ratio"] for v in d.extra["vertices"])
+    assert ratios == pytest.approx([0.7, 1.3])
+    for v in pl.vehicles(car):
+        loop = rl.output_feedback_loop(v, d.controller, rl.Actuator(), rl.Sensors())
+        assert np.linalg.eigvals(np.asarray(loop.A)).real.max() < 0
+    assert d.extra["certificate"]["certified"]
+
+
+def test_payload_vertices_scale_mass_and_inertia():
+    car = rb.HalfCar()
+    lo, hi = rl.Payload(0.2).vehicles(car)
+    assert lo.m_c == pytest.approx(0.8 * car.m_c)
+    assert hi.J_c == pytest.approx(1.2 * car.J_c)
+    f = rb.FullCar()
+    lo, hi = rl.Payload(0.1).vehicles(f)
+    assert hi.m_c == pytest.approx(1.1 * f.m_c)
+    assert lo.J_roll == pytest.approx(0.9 * f.J_roll)
+
+
+# -- bad input -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("make", [
+    lambda: rl.Actuator(bandwidth=-1.0),
+    lambda: rl.Actuator(bandwidth=0.0),
+    lambda: rl.Actuator(delay=-0.01),
+    lambda: rl.Actuator(delay=0.5),
+    lambda: rl.Sensors(body_accel=-1.0),
+    lambda: rl.Sensors(body_accel=0.0, deflection=0.0),
+    lambda: rl.Payload(mass=0.95),
+    lambda: rl.Payload(mass=-0.1),
+    lambda: rl.ComfortWeights(pitch=-1.0),
+])
+def test_bad_blocks_are_value_errors(make):
+    with pytest.raises(ParameterError):
+        make()
+
+
+def test_bad_types_are_type_errors():
+    with pytest.raises(ParameterTypeError):
+        rl.physical_plant(QC, actuator="fast")
+    with pytest.raises(ParameterTypeError):
+        rl.design_h2_of(QC, sensors={"body_accel": 0.01})
+    with pytest.raises(ParameterTypeError):
+        rl.design_robust(QC, payload=0.2)
+
+
+def test_scenario_tables():
+    sc = rb.Scenario.from_dict({"actuator": {"bandwidth": "ideal"},
+                                "sensors": {"body_accel": 0.02, "pitch_rate": 1e-3},
+                                "payload": {"mass": 0.1}})
+    assert math.isinf(sc.actuator.bandwidth)
+    assert sc.sensors.body_accel == 0.02
+    assert sc.payload.mass == 0.1
+    back = rb.Scenario.from_dict(sc.to_dict())
+    assert back.sensors == sc.sensors and back.payload == sc.payload
+    for bad in ({"actuator": {"bandwidth": -3}}, {"sensors": {"body_acel": 0.1}},
+                {"payload": {"mass": "heavy"}}):
+        with pytest.raises(ConfigError):
+            rb.Scenario.from_dict(bad)
+
+
+def _grid_max_re(car, K, mass, points=41):
+    """max Re λ of the loop on a grid of sprung-mass ratios (the reference of the exact
+    test)."""
+    out = []
+    for r in np.linspace(1 - mass, 1 + mass, points):
+        v = car if abs(r - 1) < 1e-12 else rl.Payload(abs(r - 1)).vehicles(car)[int(r > 1)]
+        loop = rl.output_feedback_loop(v, K, rl.Actuator(), rl.Sensors())
+        out.append((r, float(np.linalg.eigvals(np.asarray(loop.A)).real.max())))
+    return out
+
+
+@pytest.mark.parametrize("car", [QC, rb.HalfCar(a=0.9, b=1.1)])
+def test_payload_stability_is_exact_against_an_eigenvalue_grid(car):
+    """The guardian map certifies the interval where a dense eigenvalue grid finds every
+    point stable, and where it refuses, the crossing it reports is where the grid's largest
+    real part passes the margin."""
+    K = rl.design_h2_of(car, speed=28.0).controller
+    margin = 0.1
+    for mass in (0.2, 0.85):
+        res = rl.payload_stability(car, K, payload=rl.Payload(mass), margin=margin)
+        grid = _grid_max_re(car, K, mass)
+        grid_ok = all(m < -margin for _, m in grid)
+        assert res["certified"] == grid_ok
+        for r in res["crossings"]:
+            v = rl.Payload(abs(r - 1)).vehicles(car)[int(r > 1)]
+            loop = rl.output_feedback_loop(v, K, rl.Actuator(), rl.Sensors())
+            assert float(np.linalg.eigvals(np.asarray(loop.A)).real.max()) == pytest.approx(
+                -margin, abs=1e-5)  # the ratio to 1e-10, the eigenvalue ~1e5× as sensitive
