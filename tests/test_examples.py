@@ -21,3 +21,16 @@ def test_example_runs(path, tmp_path):
                        text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip()
+
+
+@pytest.mark.slow
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
+    """The README's Python examples run as printed."""
+    import re
+
+    monkeypatch.chdir(tmp_path)
+    text = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    for i, code in enumerate(blocks):
+        exec(compile(code, f"README.md block {i}", "exec"), {})

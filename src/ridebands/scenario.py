@@ -37,7 +37,7 @@ __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motio
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS
 #: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
 #: feedback), and the realistic designs
-DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "hinf-of", "robust")
+DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "robust")
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
            "actuator", "sensors", "payload")
 

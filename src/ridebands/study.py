@@ -376,7 +376,8 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     if any(m in methods for m in ("h2-of", "robust")):
         t1 = time.perf_counter()
         realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
-                                designs=designs, passive_exact=exact["passive"])
+                                designs=designs, passive_exact=exact["passive"],
+                                exact=exact)
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
                        f"[{timings['realism']:.1f} s]")
@@ -385,7 +386,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
-                  passive_exact=None) -> list[dict]:
+                  passive_exact=None, exact=None) -> list[dict]:
     """The cost of realism: the comfort H2 design from the ideal to the one an engineer can
     build, one step at a time, each verified on the scenario (time-domain limits) and judged
     by its exact comfort values (PEM, plus the noise's share).
@@ -409,6 +410,9 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         Designs already made ("h2", "h2-of", "robust" are reused).
     passive_exact : dict, optional
         The passive car's exact comfort values.
+    exact : dict, optional
+        Method → exact comfort values (with the noise's share) of the ``designs`` given, on
+        the same times: reused for the stages those designs fill.
 
     Returns
     -------
@@ -435,6 +439,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     if t_rms is None:
         t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
     designs = designs or {}
+    exact = exact or {}
     kw = {"report_band": band, "check": check, "speed": sc.design_speed, "road": sc.road}
     quiet = sc.sensors.scaled(0.01)
     ideal_act = rl.Actuator(_m.inf)
@@ -473,6 +478,17 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             rows.append(row)
             continue
         cases = [(car, d.closed_loop, passive_exact)]
+        known = exact.get(method) if designs.get(method) is d and method != "robust" else None
+        if known is not None:
+            r = {"a_v": known["a_v"], "a_v_ratio": known["a_v"] / passive_exact["a_v"]}
+            for name, _, _ in axes[1:]:
+                r[rot[name]] = known[name]
+                r[rot[name].replace("_w", "_ratio")] = known[name] / passive_exact[name]
+            row.update(r)
+            for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
+                row[k] = d.verified.get(k)
+            rows.append(row)
+            continue
         if method == "robust":
             cases = []
             for v in sc.payload.vehicles(car):

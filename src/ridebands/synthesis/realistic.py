@@ -40,7 +40,8 @@ doubles the weight of its family (at most twice) before the design is reported a
 * ``hinf-of`` / ``ffhinf-of`` — output-feedback H∞ on the body accelerations (entire band /
   the tracked DFD band) with the energy-to-peak limits of the state-feedback designs;
 * ``robust`` — ``h2-of`` made robust over the payload: the LQG of the nominal car, of the
-  interval's centre in 1/m and of each vertex are candidates; each is certified stable
+  interval's centre in 1/m and of each vertex, and the nominal LQG with loop transfer
+  recovery (a fictitious input noise at four levels) are candidates; each is certified stable
   (with the margin) over the whole payload interval exactly, by the guardian map
   (:func:`payload_stability`), and the one with the best worst-vertex H2 objective is kept.
   Every vertex is verified (limits in the time domain, norms). The engine's robust V–K
@@ -972,9 +973,31 @@ def _unshift(K, D22):
                       name=K.name)
 
 
-def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method):
+def _with_input_noise(P, nmeas, ncon, sigma):
+    """P with a fictitious white disturbance of intensity σ² beside each command (loop
+    transfer recovery, Doyle & Stein 1979): it enters the states and the measurements as the
+    command does, so the Kalman filter learns to trust the model less where the payload
+    changes it; it is kept out of the objective rows (the cost is of the real inputs)."""
+    if sigma <= 0:
+        return P
+    B, D = np.asarray(P.B, dtype=float), np.asarray(P.D, dtype=float)
+    nw = P.ninputs - ncon
+    Bf = sigma * B[:, nw:]
+    Df = np.zeros((P.noutputs, ncon))
+    Df[-nmeas:] = sigma * D[-nmeas:, nw:]
+    ins = list(P.input_labels)
+    Q = control.ss(P.A, np.hstack([B[:, :nw], Bf, B[:, nw:]]), P.C,
+                   np.hstack([D[:, :nw], Df, D[:, nw:]]), states=P.state_labels,
+                   inputs=ins[:nw] + [f"ltr_{x}" for x in ins[nw:]] + ins[nw:],
+                   outputs=P.output_labels, name=P.name)
+    Q.wheels = getattr(P, "wheels", None)
+    return Q
+
+
+def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method, ltr=0.0):
     P, nmeas, ncon, limits = comfort_plant(car, c, actuator=actuator, sensors=sensors,
                                            weights=wts, speed=speed, road=road)
+    P = _with_input_noise(P, nmeas, ncon, ltr)
     P, D22 = _shift_d22(P, nmeas, ncon)
     K, _, norm, info = h2syn(P, nmeas, ncon, constraints=limits, margin=c.margin,
                              name=f"K_{method}")
@@ -1239,7 +1262,7 @@ def design_robust(car: VehicleParameters | None = None,
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
-    1/m and the two vertices, those certified stable over the whole interval by the guardian
+    1/m, the two vertices and the nominal car with loop transfer recovery, those certified stable over the whole interval by the guardian
     map, the best on its worst-vertex H2 objective; every vertex passes the time-domain
     check.
 
@@ -1285,13 +1308,16 @@ def design_robust(car: VehicleParameters | None = None,
         s_mid = 2.0 / (1.0 / (1.0 - payload.mass) + 1.0 / (1.0 + payload.mass))
         mid = Payload(abs(s_mid - 1.0)).vehicles(car)[0 if s_mid < 1 else 1] \
             if abs(s_mid - 1.0) > 1e-12 else car
-        cands = [("nominal car", car), (f"sprung mass × {s_mid:.3f} (centre in 1/m)", mid),
-                 ("light vertex", verts[0]), ("heavy vertex", verts[1])]
+        cands = [("nominal car", car, 0.0),
+                 (f"sprung mass × {s_mid:.3f} (centre in 1/m)", mid, 0.0),
+                 ("light vertex", verts[0], 0.0), ("heavy vertex", verts[1], 0.0)]
+        cands += [(f"nominal car, LTR input noise {f * c.force:g} N/√Hz", car, f * c.force)
+                  for f in _LTR]
         tried, best = [], None
-        for label, design_car in cands:
+        for label, design_car, ltr in cands:
             try:
                 K, norm, info = _h2_of_controller(design_car, c, actuator, sensors, wts,
-                                                  speed, road, "robust")
+                                                  speed, road, "robust", ltr)
             except DesignError as e:
                 tried.append(f"{label}: {e}")
                 continue
@@ -1333,6 +1359,9 @@ def design_robust(car: VehicleParameters | None = None,
         return d
 
     return _with_weight_tightening(once, weights, check)
+
+
+_LTR = (0.01, 0.03, 0.1, 0.3)  #: LTR input-noise levels of the robust candidates (× force limit)
 
 
 def _mass_ratio(v, car):
