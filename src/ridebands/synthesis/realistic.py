@@ -1262,9 +1262,9 @@ def design_robust(car: VehicleParameters | None = None,
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
-    1/m, the two vertices and the nominal car with loop transfer recovery, those certified stable over the whole interval by the guardian
-    map, the best on its worst-vertex H2 objective; every vertex passes the time-domain
-    check.
+    1/m, the two vertices and the nominal car with loop transfer recovery, those certified
+    stable over the whole interval by the guardian map, the best on its worst-vertex H2
+    objective; every vertex passes the time-domain check.
 
     Parameters
     ----------
