@@ -516,7 +516,92 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     check = sc.check()  # a bad time grid fails here, before the band's PEM and the design
     b = _band(sc, band)
     return design(method, sc.vehicle, sc.constraints, band_hz=b, check=check,
-                  road=sc.road, progress=progress)
+                  road=sc.road, progress=progress, actuator=sc.actuator, sensors=sc.sensors,
+                  payload=sc.payload, speed=sc.design_speed)
+
+
+def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8,
+                dx: float = 0.025) -> dict:
+    """Wheelbase (and look-ahead) preview on the scenario: a speed-scheduled bank from the
+    lowest to the highest speed of the case, its stationary figures at the highest speed, and
+    the scenario simulated with the exact τ(t), with a constant τ at the mean speed, and with
+    the same-weight LQR without preview, each judged on the limits in the time domain.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A half car.
+    lookahead : float
+        m.
+    n_speeds : int
+    dx : float
+        Tap spacing, m.
+
+    Returns
+    -------
+    dict
+        ``bank_time_s``, ``stationary`` (cost ratio and RMS ratios at the top speed) and
+        ``loops``: per loop a_w, pitch a_w, peaks and ``within_limits``.
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> r = preview_for(Scenario(duration=3.0), n_speeds=2, dx=0.1)
+    >>> sorted(r["loops"])
+    ['constant tau', 'lqr (no preview)', 'preview']
+    """
+    import time
+
+    from . import comfort
+    from .checks import check_int
+    from .synthesis import design_lqr
+    from .synthesis.preview import design_preview_bank, simulate_preview
+
+    sc = _check_scenario(scenario)
+    n = check_int("n_speeds", n_speeds, minimum=1)
+    t = sc.time_grid()
+    v = np.asarray(sc.motion.v(t), dtype=float)
+    vmin, vmax = max(float(v.min()), 1.0), max(float(v.max()), 1.0)
+    speeds = list(np.linspace(vmin, vmax, n)) if vmax > vmin * (1 + 1e-9) else [vmax]
+    t0 = time.perf_counter()
+    bank = design_preview_bank(sc.vehicle, sc.constraints, speeds=speeds, lookahead=lookahead,
+                               dx=dx, road=sc.road)
+    bank_time = time.perf_counter() - t0
+    top = bank[-1]
+    stationary = {"speed": top.speed, "cost_ratio": top.cost_ratio,
+                  **{f"{k}_ratio": top.rms[k] / top.reference_rms[k]
+                     for k in ("stroke_f", "stroke_r", "load_f", "load_r", "phi_c_ddot",
+                               "z_c_ddot")}}
+    lqr = design_lqr(sc.vehicle, sc.constraints)
+    Kx = np.asarray(lqr.controller.D)
+    no_preview = [type(b)(**{**b.__dict__, "Kp": np.zeros_like(b.Kp), "Kx": Kx})
+                  for b in bank]
+    s_end = float(sc.motion.s(t[-1:])[0])
+    profile = sc.road_profile()
+    if profile.x_end < s_end + lookahead:
+        raise ParameterError("lookahead", lookahead, f"a look-ahead within the scenario's "
+                             f"road (it ends {profile.x_end - s_end:.2f} m past the last "
+                             "position)")
+    c = sc.constraints
+    loads = sc.vehicle.static_tire_loads
+    fs = sc.fs
+    loops = {}
+    for label, b, const in (("lqr (no preview)", no_preview, False), ("preview", bank, False),
+                            ("constant tau", bank, True)):
+        out = simulate_preview(b, profile, sc.motion, t, constant_tau=const)
+        stroke = [float(np.abs(out[k]).max()) for k in ("defl_f", "defl_r")]
+        tire = [float(np.abs(out[k]).max()) / ld
+                for k, ld in zip(("tire_f", "tire_r"), loads, strict=True)]
+        force = max(float(np.abs(out["u_f"]).max()), float(np.abs(out["u_r"]).max()))
+        loops[label] = {"a_w": comfort.a_w(out["z_c_ddot"], fs, "Wk"),
+                        "pitch_a_w": comfort.a_w(out["phi_c_ddot"], fs, "We", factor=0.40),
+                        "stroke_peak_m": stroke, "tire_load_ratio_peak": tire,
+                        "force_peak_n": force,
+                        "within_limits": bool(max(stroke) <= c.stroke
+                                              and max(tire) <= c.tire_load_ratio
+                                              and force <= c.force)}
+    return {"lookahead": lookahead, "speeds": speeds, "bank_time_s": bank_time,
+            "stationary": stationary, "loops": loops}
 
 
 def bode_figure(scenario: Scenario, controllers, *, band=None):

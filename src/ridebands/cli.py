@@ -16,7 +16,7 @@ import signal
 import sys
 import time
 
-from .errors import RidebandsError
+from .errors import ConfigError, RidebandsError
 
 __all__ = ["main", "build_parser"]
 
@@ -234,6 +234,33 @@ def cmd_dfd(args) -> int:
     return 0
 
 
+def _cmd_preview(args, sc, out) -> int:
+    from .analyses import preview_for
+    from .files import write_text
+
+    t0 = time.perf_counter()
+    r = preview_for(sc, lookahead=args.lookahead)
+    st = r["stationary"]
+    _say(f"design: preview bank of {len(r['speeds'])} speeds "
+         f"({r['speeds'][0]:.1f}-{r['speeds'][-1]:.1f} m/s, look-ahead {args.lookahead:g} m) "
+         f"in {r['bank_time_s']:.1f} s; at {st['speed']:.1f} m/s the H2 cost is "
+         f"{st['cost_ratio']:.3f}× the same-weight LQ without preview; rear stroke RMS "
+         f"{st['stroke_r_ratio']:.3f}×, rear tire load {st['load_r_ratio']:.3f}×, pitch "
+         f"{st['phi_c_ddot_ratio']:.3f}×")
+    for label, lp in r["loops"].items():
+        _say(f"design: {label} on {sc.label()}: a_w {lp['a_w']:.4f} m/s², pitch a_w "
+             f"{lp['pitch_a_w']:.4f} m/s², stroke {max(lp['stroke_peak_m']):.4f} m, tire-load "
+             f"ratio {max(lp['tire_load_ratio_peak']):.3f}, force {lp['force_peak_n']:.0f} N"
+             + ("" if lp["within_limits"] else " — breaks a limit"))
+    _say(f"design: done in {time.perf_counter() - t0:.1f} s")
+    if out is not None:
+        write_text(out / "design_preview.json", json.dumps(r, indent=2, default=_json_default))
+        _say(f"design: wrote design_preview.json to {out}")
+    if args.json:
+        _print_json(r)
+    return 0
+
+
 def cmd_design(args) -> int:
     from . import plotting
     from .analyses import design_for
@@ -241,6 +268,10 @@ def cmd_design(args) -> int:
 
     sc = _scenario(args)
     out = prepare_out(args.out) if args.out is not None else None
+    if args.method == "preview":
+        return _cmd_preview(args, sc, out)
+    if args.lookahead:
+        raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
     t0 = time.perf_counter()
     d = design_for(sc, args.method, band=_band_arg(args.band), progress=_say)
     v = d.verified
@@ -419,7 +450,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("design", help="an active-suspension design by LMIs (cvxpy + Clarabel), "
                        "verified on the scenario")
     _add_scenario_flags(p)
-    p.add_argument("--method", choices=METHODS, default="ffhinf")
+    p.add_argument("--method", choices=(*METHODS, "preview"), default="ffhinf")
+    p.add_argument("--lookahead", type=float, default=0.0, metavar="M",
+                   help="preview: look-ahead of a road sensor ahead of the front axle, m")
     p.add_argument("--band", nargs="+", metavar="F",
                    help="design/report band F1 F2 in Hz, or 'auto' (the tracked DFD band; "
                    "default: the config's band, else auto)")

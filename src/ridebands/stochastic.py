@@ -317,15 +317,18 @@ def _required_kappa(A) -> float:
 
 # -- φ-functions --------------------------------------------------------------------------------
 
-def _phi3(z):
+def _phi3(z, ez=None):
     """φ_3(z) = (e^z − 1 − z − z²/2)/z³ = Σ_m z^m/(m + 3)! for complex z.
 
     |z| < 0.2: the series (Horner, 13 terms, truncation < 1e-19); otherwise the closed form,
-    which loses at most about two digits to cancellation there.
+    which loses at most about two digits to cancellation there. ``ez``: e^z when the caller
+    has it (PEM forms it as a product of a per-mode and a per-frequency factor, one complex
+    exponential per mode and one per frequency instead of one per pair).
     """
     z = np.asarray(z, dtype=complex)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        out = (np.expm1(z) - z - 0.5 * z * z) / (z * z * z)
+        em1 = np.expm1(z) if ez is None else ez - 1.0
+        out = (em1 - z - 0.5 * z * z) / (z * z * z)
     small = np.abs(z) < 0.2
     if small.any():
         zs = z[small]
@@ -470,11 +473,13 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
         dt = dts[k0:k1, None]  # (b, 1)
         wbar = 2 * np.pi * n[None, :] * (ds[k0:k1, None] / dt)  # (b, N) secant frequency
         zz = (lam[:, None, None] - 1j * wbar[None]) * dt[None]  # (J, b, N)
+        # e^{zz} = e^{λ·Δt}·e^{−i·w̄·Δt}: the phase factor shared by every mode
+        ez = np.exp(lam[:, None, None] * dt[None]) * np.exp(-1j * wbar * dt)[None]
         g = mod[k0:k1, None, :] * np.exp(2j * np.pi * n[None, :, None] * dev[k0:k1, None, :])
         c0, c1, c2 = np.einsum("ji,bni->jbn", Vand, g)  # g(σ) ≈ c0 + c1·σ + c2·σ²
         # ∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ = c0φ1 + c1φ2 + 2c2φ3, written with φ3 alone
         u = c0 * zz + c1
-        integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz)
+        integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz, ez)
         theta1 = 2 * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]  # θ_{k+1}
         z[:, k0 + 1:k1 + 1] = beta.T[:, None, :] * (dt * np.exp(1j * theta1))[None] * integ
     if uniform:  # z_{k+1} = a_j·z_k + p_k, one C loop per mode
@@ -1129,12 +1134,36 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
     >>> bool(r["a_v"] >= r["z_c_ddot"])
     True
     """
+    from .comfort import weighting as iso_weighting
+
+    axes = list(axes)
+    names = [o for o, _, _ in axes]
+    _output_rows(sys, names)
+    # one system with every axis' filter in parallel: one PEM for all axes (the car's modes
+    # are integrated once, not once per axis)
+    blocks = [sys]
+    for output, wname, k in axes:
+        W = control.ss(iso_weighting(wname) * check_real("factor", k))
+        blocks.append(control.ss(W.A, W.B, W.C, W.D, inputs=[output],
+                                 outputs=[f"{output}_w"], name=f"{wname}_{output}"))
+    outs = [f"{o}_w" for o in names]
+    road_in = [n for n in sys.input_labels if n.startswith("q")]
+    ws = control.interconnect(blocks, inputs=road_in, outputs=outs,
+                              name=f"{sys.name}_comfort", check_unused=False)
+    ws.wheels = wheels_of(sys, wheels)
+    r = pem(ws, road, motion, timepts, outputs=outs, keep_spectrum=False, delay=delay)
     out = {}
     total = 0.0
-    for output, wname, k in axes:
-        r = weighted_rms(sys, output, wname, road, motion, timepts, factor=k, wheels=wheels,
-                         delay=delay, noise=noise)
-        out[output] = r["overall"]
-        total += r["overall"] ** 2
+    var_noise = {}
+    if noise:
+        wn = control.interconnect(blocks, inputs=list(noise), outputs=outs,
+                                  name=f"{sys.name}_comfort_noise", check_unused=False)
+        var_noise = noise_variance(wn, noise, r.t)
+    for o, w in zip(names, outs, strict=True):
+        y = r.rms[w]
+        if noise:
+            y = np.sqrt(y**2 + var_noise[w])
+        out[o] = float(np.sqrt(np.mean(y**2)))
+        total += out[o] ** 2
     out["a_v"] = math.sqrt(total)
     return out

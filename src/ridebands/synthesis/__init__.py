@@ -19,9 +19,13 @@ Designs an engineer could build (:mod:`~ridebands.synthesis.realistic`): the blo
 :func:`design_h2` (ideal, comfort-weighted), :func:`design_h2_of`, :func:`design_hinf_of`,
 :func:`design_robust`; :func:`output_feedback_loop`, :func:`payload_stability` (exact, by
 the guardian map) and :func:`quadratic_stability`.
+
+Preview (:mod:`~ridebands.synthesis.preview`): :func:`design_preview` (wheelbase and
+look-ahead preview by the discrete Riccati equation on a distance-sampled delay line),
+:func:`design_preview_bank`, :func:`simulate_preview` (exact τ(t) or a constant τ).
 """
 
-from . import norms, realistic, riccati
+from . import norms, preview, realistic, riccati
 from .designs import (
     DEFAULT_LQR_WEIGHTS,
     Design,
@@ -34,6 +38,7 @@ from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .methods import METHODS, design
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
+from .preview import PreviewDesign, design_preview, design_preview_bank, simulate_preview
 from .realistic import (
     Actuator,
     ComfortWeights,
@@ -62,6 +67,7 @@ __all__ = [
     "METHODS",
     "OutputLimit",
     "Payload",
+    "PreviewDesign",
     "ScheduledDesign",
     "Sensors",
     "SynthesisInfo",
@@ -76,6 +82,8 @@ __all__ = [
     "design_hinf",
     "design_hinf_of",
     "design_lqr",
+    "design_preview",
+    "design_preview_bank",
     "design_robust",
     "design_scheduled",
     "h2_norm",
@@ -91,10 +99,12 @@ __all__ = [
     "peak_gains",
     "performance_outputs",
     "physical_plant",
+    "preview",
     "quadratic_stability",
     "realistic",
     "riccati",
     "scheduled_response",
+    "simulate_preview",
     "state_feedback_loop",
     "suspension_plant",
     "verify_design",

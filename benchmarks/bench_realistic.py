@@ -1,0 +1,64 @@
+"""Realistic designs (#15) and the engine's Riccati path (#13): the comfort H2 output
+feedback by Riccati equations with Lagrange multipliers against the engine's LMIs on the same
+plant, the exact payload certificate against an eigenvalue grid, and the cost-of-realism
+stages of the paper case.
+
+Run: python benchmarks/bench_realistic.py [--lmi-half]   (the half car's LMI takes minutes)
+"""
+
+import sys
+import time
+
+import numpy as np
+
+import ridebands as rb
+from ridebands import study
+from ridebands.synthesis import h2syn
+from ridebands.synthesis import realistic as rl
+
+cars = [("quarter", rb.QuarterCar())] + ([("half", rb.HalfCar())] if "--lmi-half" in sys.argv
+                                          else [])
+print("| plant | Riccati + multipliers | LMIs | norm (Riccati / LMI) |")
+print("|---|---|---|---|")
+for name, car in cars:
+    P, nmeas, ncon, limits = rl.comfort_plant(car, speed=28.0, sensors=rl.Sensors().scaled(0.1))
+    P, _ = rl._shift_d22(P, nmeas, ncon)
+    t0 = time.perf_counter()
+    _, _, n_r, info_r = h2syn(P, nmeas, ncon, constraints=limits, margin=0.1)
+    t_r = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _, _, n_l, info_l = h2syn(P, nmeas, ncon, constraints=limits, margin=0.1, riccati=False)
+    t_l = time.perf_counter() - t0
+    print(f"| {name} car comfort plant ({P.nstates} states) | {t_r:.3f} s | {t_l:.1f} s "
+          f"({info_l.status}) | {n_r:.5f} / {n_l:.5f} |")
+
+print("\n| payload certificate (±20 %) | guardian map | 41-point eigenvalue grid | agree |")
+print("|---|---|---|---|")
+for name, car in (("quarter", rb.QuarterCar()), ("half", rb.HalfCar()), ("full", rb.FullCar())):
+    K = rl.design_h2_of(car, speed=28.0).controller
+    t0 = time.perf_counter()
+    g = rl.payload_stability(car, K, payload=rl.Payload(0.2), margin=0.1)
+    t_g = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    worst = -np.inf
+    for r in np.linspace(0.8, 1.2, 41):
+        v = car if abs(r - 1) < 1e-12 else rl.Payload(abs(r - 1)).vehicles(car)[int(r > 1)]
+        loop = rl.output_feedback_loop(v, K)
+        A = np.asarray(rb.synthesis.verify.deflate_kinematic(loop).A)
+        worst = max(worst, float(np.linalg.eigvals(A).real.max()))
+    t_e = time.perf_counter() - t0
+    print(f"| {name} car | {t_g:.3f} s ({g['certified']}) | {t_e:.3f} s (max Re λ {worst:.3f})"
+          f" | {g['certified'] == (worst < -0.1)} |")
+
+sc = rb.Scenario()
+check = sc.check()
+t0 = time.perf_counter()
+rows = study.realism_costs(sc, band=(6.55, 9.25), check=check)
+el = time.perf_counter() - t0
+print(f"\ncost of realism, paper case: {el:.1f} s")
+print("| stage | a_v / passive | pitch / passive |")
+print("|---|---|---|")
+for r in rows:
+    print(f"| {r['stage']} | {r.get('a_v_ratio', float('nan')):.3f} | "
+          f"{r.get('pitch_ratio', float('nan')):.3f} |")
+

@@ -1,0 +1,162 @@
+"""Preview (#16): the discrete closed loop's H2 cost against python-control's norm and a
+Monte Carlo of the loop, the delay line against the road, convergence in the tap spacing,
+the REFERENCE §10 ceilings, the simulation against ridebands' own LQR path, bad input."""
+
+import control
+import numpy as np
+import pytest
+
+import ridebands as rb
+from ridebands import comfort
+from ridebands.errors import ParameterError
+from ridebands.synthesis import design_lqr
+from ridebands.synthesis.preview import design_preview, design_preview_bank, simulate_preview
+
+CAR2 = rb.HalfCar(a=1.1, b=1.4)  # wheelbase 2.5 m
+
+
+def test_cost_is_the_h2_norm_of_the_discrete_closed_loop():
+    """The reported cost is σ²·‖CL‖₂² of the exposed discrete loop by python-control."""
+    d = design_preview(CAR2, speed=12.0, dx=0.05)
+    for cl, cost in ((d.closed_loop, d.cost), (d.reference_loop, d.reference_cost)):
+        assert cl.dt == pytest.approx(0.05 / 12.0)
+        h2 = control.norm(cl, p=2)
+        assert d.noise_variance * h2**2 == pytest.approx(cost, rel=1e-8)
+
+
+def test_cost_against_a_monte_carlo_of_the_loop():
+    d = design_preview(CAR2, speed=20.0, dx=0.1)
+    rng = np.random.default_rng(5)
+    n = 200_000
+    e = rng.standard_normal(n) * np.sqrt(d.noise_variance)
+    y = control.forced_response(d.closed_loop, U=e).outputs
+    est = float(np.sum(np.mean(y[:, 2000:] ** 2, axis=1)))
+    # correlated samples: ~1/√(n/τ) with τ ~ 200 steps → a few %
+    assert est == pytest.approx(d.cost, rel=0.08)
+
+
+@pytest.mark.parametrize("v,ell,ceiling", [(14.0, 0.0, 0.80), (28.0, 0.0, 0.90),
+                                           (10.0, 2.0, 0.60)])
+def test_preview_figures(v, ell, ceiling):
+    """#16's figures on the Table 1 car: the cost ratio, and the rear axle's stroke and tire
+    load (wheelbase preview) at least 20 % lower at 14 m/s."""
+    d = design_preview(rb.HalfCar(), speed=v, lookahead=ell)
+    assert d.cost_ratio <= ceiling
+    if v == 14.0:
+        assert d.rms["stroke_r"] <= 0.8 * d.reference_rms["stroke_r"]
+        assert d.rms["load_r"] <= 0.8 * d.reference_rms["load_r"]
+
+
+def test_convergence_in_the_tap_spacing_towards_the_reference_ceiling():
+    """REFERENCE §10: ≈ 0.71 at 5 m/s, 0.55 with ℓ = 2 m at 10 m/s; the discrete problem
+    converges to it as Δx → 0, monotonically, the steps shrinking."""
+    for v, ell, ref in ((5.0, 0.0, 0.71), (10.0, 2.0, 0.55)):
+        r = [design_preview(rb.HalfCar(), speed=v, lookahead=ell, dx=dx).cost_ratio
+             for dx in (0.1, 0.05, 0.025)]
+        assert r[0] > r[1] > r[2]
+        assert r[1] - r[2] < r[0] - r[1]
+        assert r[2] == pytest.approx(ref, abs=0.015)
+
+
+def test_more_lookahead_costs_less():
+    r = [design_preview(CAR2, speed=10.0, lookahead=ell, dx=0.1).cost_ratio
+         for ell in (0.0, 0.5, 1.0, 2.0)]
+    assert all(b < a for a, b in zip(r, r[1:], strict=False))
+
+
+def test_simulation_without_preview_gains_converges_to_ridebands_lqr_loop():
+    """With the taps' gains zero and the LQR's state gain, the preview simulation is the LQR
+    loop sampled at the step: against ridebands.simulate of the continuous LQR loop (PTIM on
+    the interconnection, the road's exact lag; an independent path) the error is first order
+    in the step — the held force — and below 3 % at 0.5 ms."""
+    car = rb.HalfCar()
+    lqr = design_lqr(car)
+    b = design_preview_bank(car, speeds=[10.0], dx=0.1)[0]
+    ref = [type(b)(**{**b.__dict__, "Kp": np.zeros_like(b.Kp),
+                      "Kx": np.asarray(lqr.controller.D)})]
+    motion = rb.ConstantAcceleration(a=2.0, v0=3.0)
+    road = rb.RoadProfile.iso8608("D", x_end=40.0, seed=3)
+    tf = np.arange(0.0, 2.0, 1e-4)
+    sim = rb.simulate(lqr.closed_loop, tf, rb.WheelInputs(road, motion, car),
+                      initial_state=np.zeros(8))
+    zf = np.asarray(sim.outputs[list(sim.output_labels).index("z_c_ddot")])
+    err = []
+    for h in (1e-3, 5e-4):
+        t = np.arange(0.0, 2.0, h)
+        out = simulate_preview(ref, road, motion, t)
+        zi = np.interp(t, tf, zf)
+        err.append(np.max(np.abs(out["z_c_ddot"] - zi)) / np.max(np.abs(zi)))
+    assert 1.8 < err[0] / err[1] < 2.2
+    assert err[1] < 0.03
+
+
+def test_constant_speed_exact_and_constant_tau_agree():
+    """At constant speed τ is constant: the two delay lines are the same."""
+    bank = design_preview_bank(CAR2, speeds=[15.0], dx=0.05)
+    road = rb.RoadProfile.iso8608("C", x_end=80.0, seed=2)
+    t = np.arange(0.0, 3.0, 1e-3)
+    a = simulate_preview(bank, road, rb.ConstantSpeed(15.0), t)
+    b = simulate_preview(bank, road, rb.ConstantSpeed(15.0), t, constant_tau=True)
+    # before the start the constant-τ line holds zeros, the exact one the road: the start
+    # transient differs and decays with the loop's slowest mode
+    late = t > 2.5
+    assert np.max(np.abs(a["defl_r"][late] - b["defl_r"][late])) <= 1e-4 * np.max(
+        np.abs(a["defl_r"]))
+
+
+def test_paper_case_exact_tau_beats_constant_tau_on_the_rear():
+    car = rb.HalfCar()
+    bank = design_preview_bank(car, speeds=[2.0, 10.0, 20.0, 30.0], dx=0.05)
+    motion = rb.ConstantAcceleration(a=2.0)
+    t = np.arange(0.0, 8.0, 1e-3)
+    road = rb.RoadProfile.iso8608("C", x_end=80.0, seed=0)
+    ex = simulate_preview(bank, road, motion, t)
+    ct = simulate_preview(bank, road, motion, t, constant_tau=True)
+    assert np.abs(ex["tire_r"]).max() < np.abs(ct["tire_r"]).max()
+    assert comfort.a_w(ex["phi_c_ddot"], 1000.0, "We") < comfort.a_w(ct["phi_c_ddot"],
+                                                                      1000.0, "We")
+
+
+@pytest.mark.parametrize("kw", [{"dx": 0.075}, {"lookahead": 1.03}, {"speed": -1.0},
+                                {"dx": 0.0}, {"weights": {"comfort": 1.0}}])
+def test_bad_input(kw):
+    args = {"speed": 10.0, **kw}
+    with pytest.raises(ParameterError):
+        design_preview(rb.HalfCar(), **args)
+
+
+def test_quarter_car_is_refused():
+    with pytest.raises(ParameterError, match="HalfCar"):
+        design_preview(rb.QuarterCar(), speed=10.0)
+
+
+def test_bank_speeds_must_increase():
+    with pytest.raises(ParameterError):
+        design_preview_bank(rb.HalfCar(), speeds=[10.0, 5.0])
+
+
+def test_cli_design_preview_on_a_non_default_case(capsys, tmp_path):
+    """`ridebands design --method preview --lookahead` on another road, seed and start speed:
+    the JSON's loops are the three simulations, each judged on the limits."""
+    import json
+
+    from ridebands.cli import main
+
+    code = main(["design", "--method", "preview", "--lookahead", "0.5", "--duration", "4",
+                 "--v0", "8", "--road-class", "D", "--seed", "4", "--json",
+                 "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 0
+    d = json.loads(out)
+    assert set(d["loops"]) == {"lqr (no preview)", "preview", "constant tau"}
+    assert d["stationary"]["cost_ratio"] < 1.0
+    assert (tmp_path / "design_preview.json").exists()
+    for lp in d["loops"].values():
+        assert lp["a_w"] > 0 and isinstance(lp["within_limits"], bool)
+
+
+def test_cli_lookahead_needs_preview(capsys):
+    from ridebands.cli import main
+
+    assert main(["design", "--method", "lqr", "--lookahead", "1"]) == 2
+    assert "only with --method preview" in capsys.readouterr().err
