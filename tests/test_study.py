@@ -151,7 +151,7 @@ def test_study_interrupt_leaves_the_folder_as_it_was(monkeypatch, capsys, tmp_pa
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(study, "run_study", lambda sc, progress=None: progress(
+    monkeypatch.setattr(study, "run_study", lambda sc, progress=None, cache=None: progress(
         "study: DFD of the passive car [0.1 s]") or object())
     monkeypatch.setattr(report, "write_study", boom)
     code = main(["study", "--out", str(out)])

@@ -300,6 +300,7 @@ def cmd_design(args) -> int:
 
 
 def cmd_study(args) -> int:
+    from .cache import DesignCache
     from .files import check_replaceable
     from .report import write_study
     from .study import run_study
@@ -314,7 +315,7 @@ def cmd_study(args) -> int:
 
     t0 = time.perf_counter()
     try:
-        result = run_study(sc, progress=progress)
+        result = run_study(sc, progress=progress, cache=DesignCache(enabled=not args.no_cache))
         write_study(result, args.out, progress=progress)
     except KeyboardInterrupt:
         _say("ridebands study: interrupted; completed stages: " + ("; ".join(done) or "none")
@@ -466,6 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="ridebands-study",
                    help="output folder (default ridebands-study)")
     p.add_argument("--json", action="store_true", help="print summary.json on stdout")
+    p.add_argument("--no-cache", action="store_true",
+                   help="redo every design (default: identical designs and their statistics "
+                   "come from the cache in $RIDEBANDS_CACHE or ~/.cache/ridebands)")
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("bode", help="frequency-response plots of chosen controllers")

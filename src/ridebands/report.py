@@ -77,6 +77,17 @@ def conclusions(result: StudyResult) -> list[str]:
         out.append(f"The lowest comfort value within every limit comes from {best}: a_v "
                    f"{m[best]['a_v']:.3f} m/s² against {p['a_v']:.3f} m/s² passive "
                    f"({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
+        from .synthesis import IDEAL_METHODS
+
+        if best in IDEAL_METHODS:
+            real = [k for k in active if k not in IDEAL_METHODS and k in m
+                    and result.status[k]["status"] == "ok"]
+            if real:
+                r = min(real, key=lambda k: m[k]["a_v"])
+                out.append(f"{best} measures every state through ideal actuators: of the "
+                           f"designs that can be built (sensors with noise, actuator lag), "
+                           f"{r} is best, a_v {m[r]['a_v']:.3f} m/s² "
+                           f"({100 * (m[r]['a_v'] / p['a_v'] - 1):+.0f} %).")
     for k in active:
         st = result.status[k]
         if st["status"] != "ok":
@@ -176,6 +187,10 @@ def render_report(result: StudyResult, figures: dict) -> str:
                    for c, p in figures.items())
     concl = "".join(f"<li>{html.escape(c)}</li>" for c in conclusions(result))
     realism = _realism_table(result.realism)
+    cached = ("<p>From the design cache (the same scenario, band and ridebands version; "
+              "<code>--no-cache</code> redoes them): "
+              + html.escape(", ".join(result.from_cache)) + ".</p>") if result.from_cache else ""
+
     c = sc.constraints
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ridebands study</title>
@@ -200,6 +215,7 @@ on this scenario (its road realisation, car, motion and delay); a scheduled bank
 band, so its in-band and H∞ cells are empty.</p>
 <table><tr><th>design</th><th>bound</th><th>solver status</th><th>solve time (s)</th>
 <th>max Re λ (1/s)</th><th>on this scenario</th></tr>{designs}</table>
+{cached}
 <h2>Comparison</h2>
 <p>Time-domain metrics from one road realisation shared by every controller; “exact” values
 from the pseudo-excitation method (scheduled: Monte Carlo).</p>

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import comfort, stochastic, timefreq
 from .checks import check_int
-from .errors import DesignError, LimitViolation, ParameterError
+from .errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from .scenario import CONTROLLER_METHODS, Scenario
 from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
@@ -146,6 +146,8 @@ class StudyResult:
         False where the passive car lifts a wheel (tire-load ratio > 1).
     realism : list of dict
         The cost of realism, stage by stage (:func:`realism_costs`).
+    from_cache : list of str
+        What came from the design cache.
 
     Examples
     --------
@@ -169,6 +171,7 @@ class StudyResult:
     notes: list = field(default_factory=list)
     linear_model_valid: bool = True
     realism: list = field(default_factory=list)
+    from_cache: list = field(default_factory=list)
 
     def recommended(self) -> str | None:
         """The active controller with the lowest comfort value a_v (exact where known) among
@@ -192,6 +195,7 @@ class StudyResult:
                 "controllers": controllers, "recommended": self.recommended(),
                 "linear_model_valid": self.linear_model_valid, "notes": list(self.notes),
                 "realism": [dict(r) for r in self.realism],
+                "from_cache": list(self.from_cache),
                 "timings_s": dict(self.timings)}
 
 
@@ -223,7 +227,7 @@ def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
 
 
 def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
-              mc_runs: int = 100) -> StudyResult:
+              mc_runs: int = 100, cache=None) -> StudyResult:
     """Passive against active on one scenario.
 
     Stages: (1) the passive car's DFD from its evolutionary PSD (PEM) — the band the
@@ -243,6 +247,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         Called with a line per stage.
     mc_runs : int
         Monte Carlo runs of a scheduled loop.
+    cache : DesignCache, optional
+        Designs, their exact statistics and the cost of realism are taken from it when the
+        scenario, method, band and package version match, and stored in it otherwise
+        (:mod:`ridebands.cache`); ``StudyResult.from_cache`` lists what came from it.
+        Default: none (the command line uses one unless ``--no-cache``).
 
     Returns
     -------
@@ -267,6 +276,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     if "passive" not in methods:
         methods.insert(0, "passive")
     mc_runs = check_int("mc_runs", mc_runs, minimum=2)
+    from .cache import DesignCache
+
+    cache = DesignCache(enabled=False) if cache is None else cache
+    if not isinstance(cache, DesignCache):
+        raise ParameterTypeError("cache", cache, "a ridebands.cache.DesignCache or None")
     car = sc.vehicle
     perf = performance_outputs(car)
     axes = comfort.seat_axes(car)
@@ -290,10 +304,20 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     designs, status = {}, {"passive": {"status": "ok", "message": ""}}
     from . import synthesis
 
+    base = {"scenario": sc.to_dict(), "band": list(band)}
     for m in methods:
         if m == "passive":
             continue
         t1 = time.perf_counter()
+        key = cache.key(kind="design", method=m, **base)
+        hit = cache.get(key, f"design {m}")
+        if hit is not None:
+            d, status[m] = hit
+            if d is not None:
+                designs[m] = d
+            timings[f"design_{m}"] = time.perf_counter() - t1
+            _say(progress, f"study: {m} from the cache ({status[m]['status']})")
+            continue
         try:
             designs[m] = synthesis.design(m, car, sc.constraints, band_hz=band, check=check,
                                           road=sc.road, actuator=sc.actuator,
@@ -310,6 +334,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         except DesignError as e:
             status[m] = {"status": "failed", "message": str(e)}
             msg = f"failed ({e})"
+        cache.put(key, (designs.get(m), status[m]))
         timings[f"design_{m}"] = time.perf_counter() - t1
         _say(progress, f"study: {m} {msg} [{timings[f'design_{m}']:.1f} s]")
 
@@ -334,6 +359,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     loops = {"passive": passive, **{m: d.closed_loop for m, d in designs.items()
                                     if not isinstance(d, ScheduledDesign)}}
     for m, sys_ in loops.items():
+        key = cache.key(kind="statistics", method=m, **base)
+        hit = cache.get(key, f"statistics {m}")
+        if hit is not None:
+            rms[m], exact[m] = hit
+            continue
         noise = loop_noise(sys_, sc)
         rms[m] = stochastic.pem(sys_, sc.road, sc.motion, t_rms, outputs=perf,
                                 delay=sc.delay, keep_spectrum=False)
@@ -343,6 +373,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
             rms[m].info["noise"] = noise
         exact[m] = stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms,
                                             delay=sc.delay, noise=noise)
+        cache.put(key, (rms[m], exact[m]))
     for m, d in designs.items():
         if isinstance(d, ScheduledDesign):
             rms[m], exact[m] = _scheduled_ensemble(d, sc, mc_runs, perf, axes)
@@ -375,14 +406,22 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     realism = []
     if any(m in methods for m in ("h2-of", "robust")):
         t1 = time.perf_counter()
-        realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
-                                designs=designs, passive_exact=exact["passive"],
-                                exact=exact)
+        key = cache.key(kind="realism", **base)
+        realism = cache.get(key, "cost of realism")
+        if realism is None:
+            realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
+                                    designs=designs, passive_exact=exact["passive"],
+                                    exact=exact)
+            cache.put(key, realism)
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
                        f"[{timings['realism']:.1f} s]")
+    if cache.hits:
+        notes.append("From the design cache (same scenario, band and ridebands version): "
+                     + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
-                       metrics, responses, rms, timings, notes, linear, realism)
+                       metrics, responses, rms, timings, notes, linear, realism,
+                       list(cache.hits))
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,

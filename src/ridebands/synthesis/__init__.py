@@ -35,7 +35,7 @@ from .designs import (
     state_feedback_loop,
 )
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
-from .methods import METHODS, design
+from .methods import IDEAL_METHODS, METHODS, design
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
 from .preview import PreviewDesign, design_preview, design_preview_bank, simulate_preview
@@ -64,6 +64,7 @@ __all__ = [
     "Constraints",
     "DEFAULT_LQR_WEIGHTS",
     "Design",
+    "IDEAL_METHODS",
     "METHODS",
     "OutputLimit",
     "Payload",

@@ -1,0 +1,161 @@
+"""A design cache on disk (layer 7): a rerun of a study does not redo identical designs.
+
+Each entry is keyed by the SHA-256 of everything it depends on — the scenario as its TOML
+dictionary (car, road, seed, motion, simulation, limits, actuator, sensors, payload), the
+method, the band — and the package version, so a change of any of them, or of ridebands,
+misses. Entries are pickles written to a temporary file in the cache folder and moved into
+place with ``os.replace`` (atomic on POSIX): two writers of the same key race harmlessly, a
+reader never sees half a file, and an unreadable entry is a miss. ``control.StateSpace`` (and
+an interconnection, as the StateSpace it is) is pickled by its matrices, signal names and the
+attributes ridebands attaches (``wheels``, ``noise_inputs``).
+
+The folder: ``$RIDEBANDS_CACHE``, else ``$XDG_CACHE_HOME/ridebands``, else
+``~/.cache/ridebands``.
+"""
+
+from __future__ import annotations
+
+import copyreg
+import hashlib
+import json
+import os
+import pickle
+import tempfile
+from pathlib import Path
+
+import control
+import numpy as np
+
+__all__ = ["DesignCache", "default_cache_dir"]
+
+_EXTRA = ("wheels", "noise_inputs")
+
+
+def _rebuild_ss(A, B, C, D, dt, inputs, outputs, states, name, extra):
+    sys = control.ss(A, B, C, D, dt, inputs=inputs, outputs=outputs, states=states, name=name)
+    for k, v in extra.items():
+        setattr(sys, k, v)
+    return sys
+
+
+def _reduce_ss(sys):
+    extra = {k: getattr(sys, k) for k in _EXTRA if hasattr(sys, k)}
+    return _rebuild_ss, (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C),
+                         np.asarray(sys.D), sys.dt, list(sys.input_labels),
+                         list(sys.output_labels), list(sys.state_labels), sys.name, extra)
+
+
+# an interconnection is stored as the StateSpace it is (its subsystem map is not kept)
+for _cls in (control.StateSpace, control.statesp.LinearICSystem):
+    copyreg.pickle(_cls, _reduce_ss)
+
+
+def default_cache_dir() -> Path:
+    """The cache folder (module docstring).
+
+    Examples
+    --------
+    >>> import os
+    >>> os.environ.get("RIDEBANDS_CACHE") is not None or default_cache_dir().name == "ridebands"
+    True
+    """
+    env = os.environ.get("RIDEBANDS_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "ridebands"
+
+
+class DesignCache:
+    """Pickled results on disk, keyed by what they depend on.
+
+    Parameters
+    ----------
+    directory : str or Path, optional
+        Default :func:`default_cache_dir`.
+    enabled : bool
+        False: every lookup misses and nothing is written (``--no-cache``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> c = DesignCache(tempfile.mkdtemp())
+    >>> k = c.key(method="lqr", band=[4.0, 7.0])
+    >>> c.get(k) is None
+    True
+    >>> c.put(k, {"gain": 1.0}); c.get(k)
+    {'gain': 1.0}
+    """
+
+    def __init__(self, directory=None, *, enabled: bool = True):
+        self.directory = Path(directory) if directory is not None else default_cache_dir()
+        self.enabled = bool(enabled)
+        self.hits: list[str] = []
+
+    @staticmethod
+    def key(**parts) -> str:
+        """SHA-256 of the parts (JSON, sorted keys) and the package version.
+
+        Parameters
+        ----------
+        **parts
+            What the entry depends on (JSON-serialisable, or by ``str``).
+        """
+        from . import __version__
+
+        text = json.dumps({"version": __version__, **parts}, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def _path(self, key: str) -> Path:
+        return self.directory / key[:2] / f"{key}.pkl"
+
+    def get(self, key: str, label: str | None = None):
+        """The entry, or None (missing, disabled or unreadable).
+
+        Parameters
+        ----------
+        key : str
+        label : str, optional
+            Recorded in ``hits`` when found.
+        """
+        if not self.enabled:
+            return None
+        try:
+            with open(self._path(key), "rb") as f:
+                value = pickle.load(f)
+        except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError,
+                TypeError, ValueError):
+            return None
+        if label is not None:
+            self.hits.append(label)
+        return value
+
+    def put(self, key: str, value) -> None:
+        """Store atomically; a folder that cannot be written is skipped silently (the
+        cache is an optimisation, never a failure).
+
+        Parameters
+        ----------
+        key : str
+        value : object
+            Picklable.
+        """
+        if not self.enabled:
+            return
+        path = self._path(key)
+        tmp = None
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".tmp")
+            with os.fdopen(fd, "wb") as f:
+                pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)
+        except (OSError, pickle.PicklingError, TypeError, AttributeError):
+            if tmp is not None:
+                try:
+                    os.unlink(tmp)
+                except OSError:
+                    pass
+
+    def __repr__(self):
+        return f"DesignCache({str(self.directory)!r}, enabled={self.enabled})"
