@@ -24,13 +24,15 @@ def test_example_runs(path, tmp_path):
 
 
 @pytest.mark.slow
-def test_readme_python_blocks_run(tmp_path, monkeypatch):
-    """The README's Python examples run as printed."""
+def test_readme_and_docs_python_blocks_run(tmp_path, monkeypatch):
+    """The Python examples of the README and of every docs page run as printed."""
     import re
 
     monkeypatch.chdir(tmp_path)
-    text = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    assert blocks
-    for i, code in enumerate(blocks):
-        exec(compile(code, f"README.md block {i}", "exec"), {})
+    root = pathlib.Path(__file__).parent.parent
+    n = 0
+    for page in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        for i, code in enumerate(re.findall(r"```python\n(.*?)```", page.read_text(), re.S)):
+            exec(compile(code, f"{page.name} block {i}", "exec"), {})
+            n += 1
+    assert n >= 2

@@ -176,7 +176,7 @@ def weighting(name: str) -> control.TransferFunction:
 
 
 def weighting_magnitude(name: str, f) -> np.ndarray:
-    """|W(j2πf)| of ``name`` at frequencies ``f`` (Hz).
+    """abs(W(j2πf)) of ``name`` at frequencies ``f`` (Hz).
 
     Parameters
     ----------
@@ -234,7 +234,7 @@ def weight(signal, fs: float, name: str = "Wk") -> np.ndarray:
     >>> import numpy as np
     >>> t = np.arange(0, 10, 1e-3)
     >>> y = weight(np.sin(2 * np.pi * 1.0 * t), 1000.0, "Wk")
-    >>> round(float(np.abs(y[5000:]).max()), 2)   # |Wk| at 1 Hz
+    >>> round(float(np.abs(y[5000:]).max()), 2)   # abs(Wk) at 1 Hz
     0.48
     """
     x, fs = _check_signal(signal, fs, batch=True)
@@ -267,7 +267,7 @@ def a_w(signal, fs: float, name: str | None = "Wk", factor: float = 1.0) -> floa
     --------
     >>> import numpy as np
     >>> t = np.arange(0, 20, 1e-3)
-    >>> round(a_w(np.sin(2 * np.pi * 6.3 * t), 1000.0), 3)   # 1/√2 × |Wk(6.3 Hz)| = 0.7071 × 1.054
+    >>> round(a_w(np.sin(2 * np.pi * 6.3 * t), 1000.0), 3)   # abs(Wk(6.3 Hz))/√2
     0.745
     """
     x, fs = _check_signal(signal, fs)
@@ -345,7 +345,7 @@ def vdv(weighted, fs: float) -> float:
 
 
 def crest_factor(weighted) -> float:
-    """Peak |a_w| over its RMS.
+    """Peak abs(a_w) over its RMS.
 
     Parameters
     ----------

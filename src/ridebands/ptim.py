@@ -137,8 +137,8 @@ def gl3_kernels(H, B, dt: float, N: int | None = None, form: str = "quadrature"
         Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default; see :func:`expm_2n`).
     form : {"quadrature", "product"}
         ``"quadrature"`` — the paper's Eq. 8, K_i = (Δt/2)·X_i·e^{H(Δt − ξ_i)}·B: Gauss–Legendre
-        quadrature of the whole integrand, O(Δt⁶) while |λ|·Δt is small, but wrong for modes
-        with |λ|·Δt ≫ 1 (the kernel then oscillates within the step).
+        quadrature of the whole integrand, O(Δt⁶) while abs(λ)·Δt is small, but wrong for modes
+        with abs(λ)·Δt ≫ 1 (the kernel then oscillates within the step).
         ``"product"`` — the same three Gauss-point samples, with the kernel integrated exactly
         against their quadratic interpolant: K_i = ∫_0^Δt e^{H(Δt−s)}·B·ℓ_i(s) ds (ℓ_i the
         Lagrange basis on the nodes). Because the nodal polynomial of the Gauss points is

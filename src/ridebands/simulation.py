@@ -65,7 +65,7 @@ def check_sampling_rate(sys, fs: float) -> None:
 
 
 def min_sampling_rate(sys) -> float:
-    """Lowest sampling rate ``simulate`` accepts: 10 × the highest mode frequency |λ|/2π, Hz.
+    """Lowest sampling rate ``simulate`` accepts: 10 × the highest mode frequency abs(λ)/2π, Hz.
 
     Parameters
     ----------
@@ -205,7 +205,7 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
         Refuse a sampling rate below 10 × the highest mode frequency.
     gl3_form : {"quadrature", "product"}
         GL3 kernels: the paper's quadrature (Eq. 8), or the product form that stays accurate
-        for stiff modes with |λ|·Δt ≫ 1 (see :func:`ridebands.ptim.gl3_kernels`).
+        for stiff modes with abs(λ)·Δt ≫ 1 (see :func:`ridebands.ptim.gl3_kernels`).
     **kwargs
         The aliases ``x0`` and ``return_x``.
 

@@ -28,7 +28,7 @@ Integration of the pseudo-excitation (PTIM-GL3, product form, per mode,
 ω̄·τ, integrated exactly against e^{λ(Δt−τ)}, and a smooth remainder
 g(τ) = m·e^{i(θ − θ_k − ω̄τ)} read at the three Gauss points and integrated exactly through its
 quadratic interpolant (φ-functions). The homogeneous part is exact, so the step is limited only
-by how fast the speed changes (remainder phase ≤ 2πn·|a|·Δt²/8), not by the oscillation.
+by how fast the speed changes (remainder phase ≤ 2πn·abs(a)·Δt²/8), not by the oscillation.
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ Delay = Literal["exact", "pade"]
 class EvolutionarySpectrum:
     """Evolutionary spectrum of the outputs from PEM.
 
-    ``density[name][i, k]`` is Σ_c |ỹ_c(n_i, t_k)|²: the contribution to E[y²(t_k)] per unit
+    ``density[name][i, k]`` is Σ_c abs(ỹ_c(n_i, t_k))²: the contribution to E[y²(t_k)] per unit
     spatial frequency (units of y² per cycle/m). :meth:`psd` maps it to temporal frequency.
 
     Attributes
@@ -115,7 +115,7 @@ class EvolutionarySpectrum:
     density: dict
 
     def variance(self, name: str) -> np.ndarray:
-        """E[y²(t)] = ∫ |ỹ|² dn (the quadrature used by :func:`pem`).
+        """E[y²(t)] = ∫ abs(ỹ)² dn (the quadrature used by :func:`pem`).
 
         Parameters
         ----------
@@ -131,7 +131,7 @@ class EvolutionarySpectrum:
         return self.density[name]
 
     def psd(self, name: str, f) -> np.ndarray:
-        """One-sided evolutionary PSD S_y(f, t) = |ỹ(f/v, t)|²/v(t) on a frequency grid.
+        """One-sided evolutionary PSD S_y(f, t) = abs(ỹ(f/v, t))²/v(t) on a frequency grid.
 
         Parameters
         ----------
@@ -320,7 +320,7 @@ def _required_kappa(A) -> float:
 def _phi3(z, ez=None):
     """φ_3(z) = (e^z − 1 − z − z²/2)/z³ = Σ_m z^m/(m + 3)! for complex z.
 
-    |z| < 0.2: the series (Horner, 13 terms, truncation < 1e-19); otherwise the closed form,
+    abs(z) < 0.2: the series (Horner, 13 terms, truncation < 1e-19); otherwise the closed form,
     which loses at most about two digits to cancellation there. ``ez``: e^z when the caller
     has it (PEM forms it as a product of a per-mode and a per-frequency factor, one complex
     exponential per mode and one per frequency instead of one per pair).
@@ -534,7 +534,7 @@ def pem(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs
         the modes (4 points per half-power bandwidth) or the wheelbase ripple (8 per 1/L) is
         an error. Default: 401, or more where the system's damping needs it.
     keep_spectrum : bool
-        Keep |ỹ(n, t)|² (the evolutionary spectrum) in the result.
+        Keep abs(ỹ(n, t))² (the evolutionary spectrum) in the result.
 
     Returns
     -------

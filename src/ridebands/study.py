@@ -133,7 +133,7 @@ class StudyResult:
     designs : dict
         Method → Design (also for a design that broke a limit, when one was made).
     status : dict
-        Controller → {"status": "ok" | "breaks limits" | "failed", "message", "broken"}.
+        Controller → {"status": "ok" abs("breaks limits") "failed", "message", "broken"}.
     metrics : dict
         Controller → metrics (:func:`controller_metrics`).
     responses : dict

@@ -59,7 +59,7 @@ class TimeFrequency:
     info: dict = field(default_factory=dict)
 
     def weighted(self, name: str | None) -> TimeFrequency:
-        """The power weighted by |W(j2πf)|² of ISO 2631-1 weighting ``name`` (None: as is).
+        """The power weighted by abs(W(j2πf))² of ISO 2631-1 weighting ``name`` (None: as is).
 
         Parameters
         ----------
@@ -291,7 +291,7 @@ def cwt(x, fs: float, f, *, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed
     Calibration: at each scale a the squared coefficients are multiplied by
     ``c(a) = 2/(fs·Σ_k |h_a[k]|²)``, with h_a the discrete filter PyWavelets applies at that
     scale (its response to a unit impulse). For white noise of one-sided PSD S0 the expected
-    value of c(a)·|W|² is then exactly S0 at every scale (tested within 5 % from 1 to 40 Hz);
+    value of c(a)·abs(W)² is then exactly S0 at every scale (tested within 5 % from 1 to 40 Hz);
     for a coloured signal it is the PSD smoothed by the wavelet's band, whose relative width
     is fixed (time resolution ∝ sqrt(B)/f, frequency resolution ∝ f/sqrt(B), B the bandwidth
     parameter, 1.5 here).
@@ -384,7 +384,7 @@ def track_band(tfr: TimeFrequency, *, weighting: str | None = "Wk", fmin: float 
                jump_penalty: float = 1.0) -> DynamicBand:
     """Track the dynamic frequency domain of a time–frequency distribution.
 
-    1. Weight the power by |W(j2πf)|² (ISO 2631-1; ``None`` for none) and keep [fmin, fmax].
+    1. Weight the power by abs(W(j2πf))² (ISO 2631-1; ``None`` for none) and keep [fmin, fmax].
     2. Ridge: the path of frequency bins f_k(t) maximising
        ``Σ_t ln P(f_k(t), t) − jump_penalty·Σ_t |f_k(t) − f_k(t−1)|`` (Viterbi). A jump of Δf Hz
        between slices must be paid for by a power gain of e^{jump_penalty·Δf}. With the default

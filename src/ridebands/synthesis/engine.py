@@ -26,8 +26,8 @@ H2 ``[[He(AA + αXX), BB], [*, −I]] ≺ 0, [[XX, CCᵀ], [*, Z]] ⪰ 0, DD = 0
 
 *Dilated* (Finsler slack, required by the finite-frequency bound; a fixed scalar σ per
 solve, searched): the generalized KYP lemma (Iwasaki & Hara 2005) for ω in a band with
-Ψ = [[−1, jω_c], [−jω_c, −ω1ω2]] (low band |ω| ≤ ω_l: [[−1, 0], [0, ω_l²]]; high band
-|ω| ≥ ω_h: [[1, 0], [0, −ω_h²]]):
+Ψ = [[−1, jω_c], [−jω_c, −ω1ω2]] (low band abs(ω) ≤ ω_l: [[−1, 0], [0, ω_l²]]; high band
+abs(ω) ≥ ω_h: [[1, 0], [0, −ω_h²]])::
 
     [[Ψ11·Q̂ − He(XX),  P̂ + Ψ12·Q̂ + AA − σ·XXᵀ,  BB,    0  ],
      [ *,              Ψ22·Q̂ + σ·He(AA),        σ·BB,  CCᵀ],
@@ -38,7 +38,7 @@ solve, searched): the generalized KYP lemma (Iwasaki & Hara 2005) for ω in a ba
 with margin α and energy-to-peak with a second scalar δ:
 ``[[−He(XX), P̂s + AA_α − δ·XXᵀ, BB], [*, δ·He(AA_α), δ·BB], [*, *, −I]] ≺ 0``, P̂s ≻ 0.
 
-**Limits** (:class:`OutputLimit`): a peak limit |z_i(t)| <= b for every disturbance of energy
+**Limits** (:class:`OutputLimit`): a peak limit abs(z_i(t)) <= b for every disturbance of energy
 ∫wᵀw <= E is ``[[XX, CC_iᵀ], [*, b²/E]] ⪰ 0`` (classic, with the H2-type Lyapunov inequality)
 or ``[[b²/E, CC_i], [*, P̂s]] ⪰ 0`` (dilated), with DD_i = 0; an H2 limit bounds the RMS of
 z_i for unit white noise by b.
@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -103,7 +104,7 @@ class OutputLimit:
     bound : float
         The limit b (in the output's units; 1 for an output already normalised by its limit).
     kind : {"peak", "h2"}
-        ``"peak"``: |z(t)| <= b for every disturbance of energy ∫wᵀw dt <= ``energy``
+        ``"peak"``: abs(z(t)) <= b for every disturbance of energy ∫wᵀw dt <= ``energy``
         (energy-to-peak, the generalized H2 norm); ``"h2"``: the RMS of z for unit-intensity
         white noise on every w is <= b.
     energy : float
@@ -1131,9 +1132,15 @@ def _riccati_h2(plants, p: _Parts, nmeas, ncon, obj, limits, alpha, names, name,
                     Bcl = np.vstack([p.B1, -L @ p.D21])
                     Cz = np.hstack([p.C1, p.D12 @ F])
                     Cl = np.hstack([p.Cl, p.Dl2 @ F]) if limits else np.zeros((0, 2 * n))
-                if np.linalg.eigvals(Acl).real.max() >= 0:
-                    raise np.linalg.LinAlgError("unstable")
-                G = scipy.linalg.solve_continuous_lyapunov(Acl, -Bcl @ Bcl.T)
+                ev = np.linalg.eigvals(Acl)
+                if ev.real.max() >= -1e-9 * max(float(np.abs(ev).max()), 1.0):
+                    raise np.linalg.LinAlgError("the loop is unstable or marginal")
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", RuntimeWarning)
+                    try:
+                        G = scipy.linalg.solve_continuous_lyapunov(Acl, -Bcl @ Bcl.T)
+                    except RuntimeWarning as w:
+                        raise np.linalg.LinAlgError(str(w)) from None
                 G = 0.5 * (G + G.T)
                 J = float(np.trace(Cz @ G @ Cz.T))
                 n2 = np.einsum("ij,jk,ik->i", Cl, G, Cl) if limits else np.zeros(0)
@@ -1149,7 +1156,12 @@ def _riccati_h2(plants, p: _Parts, nmeas, ncon, obj, limits, alpha, names, name,
                 def neg_dual(mu):
                     key = tuple(np.round(mu, 15))
                     if key not in cache:
-                        _, Jm, nm, _ = solve_lam(mu * scale)
+                        try:
+                            _, Jm, nm, _ = solve_lam(mu * scale)
+                        except (np.linalg.LinAlgError, ValueError):
+                            # a multiplier so large that the loop is marginal: far beyond
+                            # the dual optimum, so a value the line search backs off from
+                            return 1e12, np.zeros_like(mu)
                         cache[key] = (Jm, nm)
                     Jm, nm = cache[key]
                     Jaug = Jm + float(np.dot(mu * scale, nm))

@@ -191,7 +191,7 @@ def _gramian(A, B):
 
 def _feedthrough(C, B, D) -> np.ndarray:
     """Rows of D that are a real feedthrough, not the rounding of a product that is zero
-    in exact arithmetic (|D_i| above 1e-12 of the row's scale |C_i|·|B| or of |D|): a
+    in exact arithmetic (abs(D_i) above 1e-12 of the row's scale abs(C_i)·abs(B) or of abs(D)): a
     controller whose feedthrough the LMIs force to zero leaves ~1e-17 after unscaling."""
     if D.size == 0:
         return np.zeros(D.shape[0], dtype=bool)
@@ -224,7 +224,7 @@ def h2_norm(sys: control.StateSpace, *, inputs=None, outputs=None) -> float:
 
 
 def peak_gains(sys: control.StateSpace, *, inputs=None, outputs=None) -> dict:
-    """Energy-to-peak gains sup |z_i(t)|/‖w‖₂ = sqrt(c_i·W_c·c_iᵀ) of every output (the
+    """Energy-to-peak gains sup abs(z_i(t))/‖w‖₂ = sqrt(c_i·W_c·c_iᵀ) of every output (the
     generalized H2 norm per output; inf where D ≠ 0 or unstable).
 
     Parameters

@@ -4,7 +4,7 @@ active suspension.
 The ideal plant (:func:`suspension_plant`) is the velocity-form vehicle with corner
 actuators: disturbance w = the road velocities (white in time for an ISO road, which is why
 they are the natural H∞/H2 input), control u = the corner forces (N), performance outputs the
-body accelerations, and the limited outputs, each normalised by its limit so that |·| <= 1 is
+body accelerations, and the limited outputs, each normalised by its limit so that abs(·) <= 1 is
 allowed:
 
 * ``stroke_<w> = defl_<w>/stroke``, ``load_<w> = tire_<w>/(ratio·static tire load)``,
@@ -45,9 +45,9 @@ class Constraints:
     Parameters
     ----------
     stroke : float
-        Suspension stroke limit |defl| <= stroke, m (default 0.08).
+        Suspension stroke limit abs(defl) <= stroke, m (default 0.08).
     tire_load_ratio : float
-        |dynamic tire load| <= ratio × static tire load (default 1.0: the tire never lifts).
+        abs(dynamic tire load) <= ratio × static tire load (default 1.0: the tire never lifts).
     force : float
         Actuator force limit, N (default 2500).
     energy : float

@@ -47,7 +47,7 @@ def comfort_weight(name: str = "Wk", *, factor: float = 1.0, band_limit: bool = 
     Returns
     -------
     control.StateSpace
-        SISO, |W(j2πf)| equal to :func:`ridebands.comfort.weighting_magnitude` (× factor;
+        SISO, abs(W(j2πf)) equal to :func:`ridebands.comfort.weighting_magnitude` (× factor;
         without the low-pass when ``band_limit`` is False).
 
     Examples

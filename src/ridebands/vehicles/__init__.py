@@ -91,7 +91,7 @@ def vehicle_model(car: VehicleParameters, *, actuators: bool = False,
 
 
 def modes_hz(sys: control.StateSpace) -> np.ndarray:
-    """Undamped mode frequencies |λ|/2π of a system, Hz, ascending: one per conjugate pair,
+    """Undamped mode frequencies abs(λ)/2π of a system, Hz, ascending: one per conjugate pair,
     real modes once; a zero (kinematic) mode is left out.
 
     Parameters
