@@ -200,6 +200,7 @@ def test_config_and_flags_merge_without_dropping_the_config(inputs, capsys, tmp_
     assert d["final_speed_mps"] == pytest.approx(5.0 + 2.0 * 4.0)  # the config's a = 2 kept
 
 
+@pytest.mark.slow
 def test_full_disk_on_every_writer_is_one_line(monkeypatch, capsys, tmp_path):
     """ENOSPC (OSError 28) while writing: one line naming the disk, status 2, nothing half
     written."""

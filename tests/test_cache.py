@@ -26,6 +26,7 @@ def _comparable(r):
     return json.loads(json.dumps(d, default=str))
 
 
+@pytest.mark.slow
 def test_warm_study_equals_cold(tmp_path):
     cache = DesignCache(tmp_path)
     cold = rb.run_study(_scenario(), cache=cache)
@@ -75,6 +76,7 @@ def _writer(args):
     return True
 
 
+@pytest.mark.slow
 def test_two_writers_leave_a_whole_entry(tmp_path):
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(2) as pool:
@@ -91,6 +93,7 @@ def test_key_depends_on_the_version(monkeypatch):
     assert DesignCache.key(x=1) != k1
 
 
+@pytest.mark.slow
 def test_cli_no_cache(capsys, tmp_path, monkeypatch):
     from ridebands.cli import main
 

@@ -68,6 +68,7 @@ def test_out_is_a_file(capsys, tmp_path):
     assert code == 2 and "--out" in err
 
 
+@pytest.mark.slow
 def test_module_entry_point_help():
     r = subprocess.run([sys.executable, "-m", "ridebands", "--help"], capture_output=True,
                        text=True, timeout=60)

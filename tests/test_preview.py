@@ -135,6 +135,7 @@ def test_bank_speeds_must_increase():
         design_preview_bank(rb.HalfCar(), speeds=[10.0, 5.0])
 
 
+@pytest.mark.slow
 def test_cli_design_preview_on_a_non_default_case(capsys, tmp_path):
     """`ridebands design --method preview --lookahead` on another road, seed and start speed:
     the JSON's loops are the three simulations, each judged on the limits."""

@@ -153,6 +153,7 @@ def test_filtered_noise_exact_discretisation_under_acceleration():
         assert rho == pytest.approx(np.exp(-2 * np.pi * 0.01 * ds), abs=0.03)
 
 
+@pytest.mark.slow
 def test_pade_profile_solves_eq14():
     """The Padé rear profile is the steady solution of the paper's Eq. 14 integrated in time
     with scipy (independent integrator) over an accelerating run."""

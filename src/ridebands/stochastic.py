@@ -575,7 +575,10 @@ def pem(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs
     Vinv = np.linalg.inv(V)
     if np.linalg.norm((V * lam) @ Vinv - A) > 1e-9 * np.linalg.norm(A):
         raise ParameterError("sys.A", "defective", "a diagonalisable system matrix")
-    check_memory("pem", 16.0 * lam.size * n.size * t.size + 24.0 * len(names) * n.size * t.size,
+    # the modal responses are formed a block of frequencies at a time (each frequency is
+    # independent): at most ~128 MB of them, whatever the model and the grid
+    nb = max(1, min(n.size, int(1.28e8 // (16.0 * lam.size * t.size))))
+    check_memory("pem", 16.0 * lam.size * nb * t.size + 24.0 * len(names) * n.size * t.size,
                  "ask for fewer times or outputs")
     bdir, ddir = _directions(B, D, cols, kind, road, wheels, n, delay)
     CV = C @ V  # (p, J)
@@ -586,11 +589,16 @@ def pem(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs
         beta = bdir[c] @ Vinv.T  # (N, J) modal input of each frequency
         if not np.any(beta) and not np.any(ddir[c]):
             continue
-        z = harmonic_modal_response(lam, beta, n, motion, t, velocity=kind == "velocity")
-        y = np.einsum("jkn,pj->pnk", z, CV, optimize=True)
-        if np.any(ddir[c] != 0):  # direct feedthrough (tire loads in displacement form)
-            y += ddir[c].T[:, :, None] * (np.exp(1j * theta) * m_grid[:, None]).T[None]
-        dens += y.real**2 + y.imag**2
+        for i0 in range(0, n.size, nb):
+            sl = slice(i0, min(n.size, i0 + nb))
+            z = harmonic_modal_response(lam, beta[sl], n[sl], motion, t,
+                                        velocity=kind == "velocity")
+            y = np.einsum("jkn,pj->pnk", z, CV, optimize=True)
+            del z
+            if np.any(ddir[c] != 0):  # direct feedthrough (tire loads in displacement form)
+                y += ddir[c][sl].T[:, :, None] * (np.exp(1j * theta[:, sl])
+                                                  * m_grid[:, None]).T[None]
+            dens[:, sl] += y.real**2 + y.imag**2
     var = np.einsum("n,pnk->pk", w, dens)
     w_half = _half_weights(n, kappa, h_max)
     var_half = np.einsum("n,pnk->pk", w_half, dens[:, ::2])

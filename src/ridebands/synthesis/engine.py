@@ -939,7 +939,7 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
 
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
           state_feedback: bool | None = None, margin: float = 0.0,
-          time_scale: float | None = None, conditioning: float = 1e-3, riccati: bool = True,
+          time_scale: float | None = None, conditioning: float = 1e-3, riccati=True,
           name: str = "K"):
     """H2 (LQG-optimal) synthesis by LMIs, verified: state feedback (LQR) or full-order output
     feedback, with hard limits and over vertex plants.
@@ -960,13 +960,14 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
     conditioning : float
         Output feedback: the controller is taken with an H2 certificate (1 + conditioning)
         above the optimum, from the most interior certificate (a well-conditioned controller).
-    riccati : bool
-        Output feedback on one plant: first try the LQG controller of the two Riccati
-        equations (:func:`ridebands.synthesis.riccati.lqg`, milliseconds). It is the optimum
-        over every stabilising controller, so when its closed loop meets every limit and the
-        margin it is the optimum of the LMI problem too, and is returned (``info.family`` is
-        ``"riccati"``); otherwise — a limit or the margin active, a plant outside the Riccati
-        assumptions — the LMIs are solved. False: always the LMIs.
+    riccati : bool or "only"
+        One plant: first solve by Riccati equations — the LQR (state feedback) or LQG
+        (output feedback), with the H2 limits by Lagrange multipliers and the margin by
+        shifted equations (docs/control.md) — the optimum over every stabilising controller
+        (``info.family`` is ``"riccati"``); where that path does not apply (energy-to-peak
+        limits, vertex plants, D11 or D22, a failed search) the LMIs are solved. False: always
+        the LMIs. "only": never the LMIs (a ``DesignError`` names why the Riccati path
+        failed) — for callers that try many candidates.
     name : str
 
     Returns
@@ -997,6 +998,8 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                            sf, nz, nw)
         if not isinstance(fast, str):
             return fast
+        if riccati == "only":
+            raise DesignError(f"H2 by Riccati equations: {fast}")
         why = f"Riccati path not taken: {fast}; LMIs"
     else:
         why = None

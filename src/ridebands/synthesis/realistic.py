@@ -994,13 +994,14 @@ def _with_input_noise(P, nmeas, ncon, sigma):
     return Q
 
 
-def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method, ltr=0.0):
+def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method, ltr=0.0,
+                      riccati=True):
     P, nmeas, ncon, limits = comfort_plant(car, c, actuator=actuator, sensors=sensors,
                                            weights=wts, speed=speed, road=road)
     P = _with_input_noise(P, nmeas, ncon, ltr)
     P, D22 = _shift_d22(P, nmeas, ncon)
     K, _, norm, info = h2syn(P, nmeas, ncon, constraints=limits, margin=c.margin,
-                             name=f"K_{method}")
+                             riccati=riccati, name=f"K_{method}")
     return _unshift(K, D22), norm, info
 
 
@@ -1316,8 +1317,10 @@ def design_robust(car: VehicleParameters | None = None,
         tried, best = [], None
         for label, design_car, ltr in cands:
             try:
+                # a candidate is one Riccati solve; one outside that path is dropped, not
+                # handed to the LMIs (a full car's comfort plant would take many minutes)
                 K, norm, info = _h2_of_controller(design_car, c, actuator, sensors, wts,
-                                                  speed, road, "robust", ltr)
+                                                  speed, road, "robust", ltr, riccati="only")
             except DesignError as e:
                 tried.append(f"{label}: {e}")
                 continue
