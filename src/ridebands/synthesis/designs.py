@@ -274,6 +274,12 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
 
 def _finish(method, car, c, K, info, band, check, bound, extra=None):
     cl = state_feedback_loop(car, K, name=method)
+    return finish_design(method, car, c, K, cl, bound, band, info, check, extra)
+
+
+def finish_design(method, car, c, K, cl, bound, band, info, check, extra=None) -> Design:
+    """The :class:`Design` of a closed loop, verified on ``check``; a broken limit raises the
+    :class:`LimitViolation` with the design attached (its peaks in ``verified``)."""
     design = Design(method, car, K, cl, bound, band, info, {}, dict(extra or {}))
     try:
         design.verified = verify_design(cl, car, c, band_hz=band, check=check)
@@ -283,6 +289,17 @@ def _finish(method, car, c, K, info, band, check, bound, extra=None):
         e.design = design
         raise
     return design
+
+
+def lqr_weights(weights: dict | None) -> dict:
+    """:data:`DEFAULT_LQR_WEIGHTS` updated by ``weights`` (an unknown name is an error)."""
+    w = dict(DEFAULT_LQR_WEIGHTS)
+    if weights:
+        unknown = set(weights) - set(w)
+        if unknown:
+            raise ParameterError("weights", sorted(unknown)[0], "one of " + ", ".join(w))
+        w.update(weights)
+    return w
 
 
 def _check(check):
@@ -328,12 +345,7 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
     """
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
     band = check_band("report_band", report_band)
-    w = dict(DEFAULT_LQR_WEIGHTS)
-    if weights:
-        unknown = set(weights) - set(w)
-        if unknown:
-            raise ParameterError("weights", sorted(unknown)[0], "one of " + ", ".join(w))
-        w.update(weights)
+    w = lqr_weights(weights)
 
     def once(cc):
         P, rho = _weighted_plant(car, cc, w)

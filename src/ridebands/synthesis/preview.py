@@ -38,7 +38,7 @@ import scipy.linalg
 from ..checks import check_positive
 from ..errors import DesignError, ParameterError
 from ..road import as_road
-from .designs import DEFAULT_LQR_WEIGHTS, _weighted_plant
+from .designs import _weighted_plant, lqr_weights
 from .plants import Constraints, control_inputs, road_velocity_inputs
 
 __all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "simulate_preview"]
@@ -213,12 +213,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     v = check_positive("speed", speed)
     dx = check_positive("dx", dx)
     ell = check_positive("lookahead", lookahead, allow_zero=True)
-    w = dict(DEFAULT_LQR_WEIGHTS)
-    if weights:
-        unknown = set(weights) - set(w)
-        if unknown:
-            raise ParameterError("weights", sorted(unknown)[0], "one of " + ", ".join(w))
-        w.update(weights)
+    w = lqr_weights(weights)
     a = _augmented(car, c, w, v, dx, ell)
     dt = a["dt"]
     Q = a["Ca"].T @ a["Ca"] * dt

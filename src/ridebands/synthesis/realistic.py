@@ -66,7 +66,7 @@ from ..errors import ConfigError, DesignError, LimitViolation, ParameterError, P
 from ..excitation import SensorNoise
 from ..road import N0, ISORoad, as_road
 from ..vehicles import VehicleParameters, vehicle_model
-from .designs import Design, _check, _constraints, _vehicle
+from .designs import Design, _check, _constraints, _vehicle, finish_design
 from .engine import OutputLimit, h2syn, hinfsyn, lft
 from .lmi import solve
 from .plants import (
@@ -833,15 +833,7 @@ def _noisy_check(check: TimeDomainCheck | None, channels: dict):
 
 
 def _finish_loop(method, vehicle, c, controller, cl, bound, band, info, check, extra):
-    d = Design(method, vehicle, controller, cl, bound, band, info, {}, dict(extra))
-    try:
-        d.verified = verify_design(cl, vehicle, c, band_hz=band, check=check)
-    except LimitViolation as e:
-        d.verified = {"time_domain": check.label if check else None, **e.peaks,
-                      "broken": {k: list(v) for k, v in e.broken.items()}}
-        e.design = d
-        raise
-    return d
+    return finish_design(method, vehicle, c, controller, cl, bound, band, info, check, extra)
 
 
 def _options(actuator, sensors, weights, speed):
