@@ -115,6 +115,7 @@ def test_product_gl3_survives_stiff_modes():
     assert e["ptim_gl3_product"] < 1e-6
 
 
+@pytest.mark.slow
 def test_validate_cli_json_and_files(capsys, tmp_path):
     code = main(["validate", "--dt", "1e-3", "5e-4", "--duration", "0.8", "--json",
                  "--out", str(tmp_path)])

@@ -36,6 +36,7 @@ def test_psd_law():
         iso8608_psd([0.0, 1.0])
 
 
+@pytest.mark.slow
 def test_height_matches_direct_harmonic_sum():
     """The FFT grid + spline equals the harmonic sum it represents: <= 1e-6 relative RMS
     for heights and <= 1e-5 for slopes at random positions (stated accuracy)."""

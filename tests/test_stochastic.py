@@ -50,6 +50,7 @@ def test_table1_wheelbase_on_a_22_m_car_was_24_percent_off():
         np.testing.assert_allclose(r.rms[k], ours[k], rtol=1e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("car", [ODD, rb.QuarterCar(), rb.FullCar(track_f=1.4, track_r=1.4, a=1.1)])
 def test_every_statistics_path_takes_the_model_geometry(car):
     """PEM (exact and Padé), the stationary reference and covariance propagation read the

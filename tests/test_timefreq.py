@@ -36,6 +36,7 @@ def test_spectrogram_is_a_psd():
     assert S.t[0] >= 1.0 - 1e-9 and S.t[-1] <= 200 - 1.0 + 1e-9  # whole windows only
 
 
+@pytest.mark.slow
 def test_ridge_tracks_a_known_moving_resonance():
     """Ten realisations pooled: median error <= 0.2 Hz, 95th percentile <= 0.5 Hz."""
     errs = []
@@ -168,6 +169,7 @@ def test_cwt_finds_a_tone_and_tracks_a_chirp():
     assert np.median(np.abs(band.f_peak[mid] - truth)) < 0.2
 
 
+@pytest.mark.slow
 def test_cwt_is_calibrated_to_a_psd():
     """Unit white noise at 200 Hz (one-sided PSD 2/fs): the calibrated scalogram averaged
     over time is within 5 % of 2/fs in every octave from 1 to 40 Hz and flat across it (0.1
