@@ -161,3 +161,25 @@ def test_cli_lookahead_needs_preview(capsys):
 
     assert main(["design", "--method", "lqr", "--lookahead", "1"]) == 2
     assert "only with --method preview" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_preview_in_the_study_on_a_non_default_case():
+    """`preview` as a study method: its row is judged in the time domain against the limits
+    on the scenario's road; on a quarter car it fails with the reason."""
+    sc = rb.Scenario(vehicle=CAR2, duration=4.0, road_class="D", seed=3,
+                     controllers={"methods": ["passive", "lqr", "preview"],
+                                  "band": [1.0, 3.0]})
+    r = rb.run_study(sc)
+    m = r.metrics["preview"]
+    assert r.status["preview"]["status"] in ("ok", "breaks limits")
+    assert m["a_v_exact"] is None and m["a_v"] > 0
+    # the rear axle is where wheelbase preview pays
+    assert m["stroke_peak_r_m"] < r.metrics["lqr"]["stroke_peak_r_m"]
+    # one measure for the recommendation when a row has no exact value
+    assert r.recommended() in ("lqr", "preview")
+    q = rb.run_study(rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
+                                 controllers={"methods": ["passive", "preview"],
+                                              "band": [1.0, 3.0]}))
+    assert q.status["preview"]["status"] == "failed"
+    assert "HalfCar" in q.status["preview"]["message"]

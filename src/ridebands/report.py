@@ -79,8 +79,9 @@ def conclusions(result: StudyResult) -> list[str]:
                    f"({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
         from .synthesis import IDEAL_METHODS
 
-        if best in IDEAL_METHODS:
-            real = [k for k in active if k not in IDEAL_METHODS and k in m
+        ideal = (*IDEAL_METHODS, "preview")
+        if best in ideal:
+            real = [k for k in active if k not in ideal and k in m
                     and result.status[k]["status"] == "ok"]
             if real:
                 r = min(real, key=lambda k: m[k]["a_v"])

@@ -34,7 +34,7 @@ from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehi
 
 __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion"]
 
-CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS
+CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
 #: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
 #: feedback), and the realistic designs
 DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "robust")

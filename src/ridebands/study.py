@@ -174,14 +174,18 @@ class StudyResult:
     from_cache: list = field(default_factory=list)
 
     def recommended(self) -> str | None:
-        """The active controller with the lowest comfort value a_v (exact where known) among
-        those within every limit on this scenario; None if none is."""
+        """The active controller with the lowest comfort value a_v (exact when every candidate
+        has it, else the realisation's) among those within every limit on this scenario; None
+        if none is."""
         ok = {k: v for k, v in self.metrics.items()
               if k != "passive" and self.status[k]["status"] == "ok"}
         if not ok:
             return None
-        return min(ok, key=lambda k: ok[k]["a_v_exact"] if ok[k].get("a_v_exact") is not None
-                   else ok[k]["a_v"])
+        # one measure for all: the exact a_v where every candidate has it, else the
+        # realisation's (a preview loop is judged in the time domain only)
+        key = "a_v_exact" if all(v.get("a_v_exact") is not None for v in ok.values()) \
+            else "a_v"
+        return min(ok, key=lambda k: ok[k][key])
 
     def to_dict(self) -> dict:
         """The content of ``summary.json``."""
@@ -305,8 +309,21 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     from . import synthesis
 
     base = {"scenario": sc.to_dict(), "band": list(band)}
+    preview_bank = None
     for m in methods:
         if m == "passive":
+            continue
+        if m == "preview":
+            t1 = time.perf_counter()
+            try:
+                preview_bank = _preview_bank(sc)
+                status[m] = {"status": "ok", "message": ""}
+                msg = f"bank of {len(preview_bank)} speeds designed"
+            except (DesignError, ParameterError) as e:
+                status[m] = {"status": "failed", "message": str(e)}
+                msg = f"failed ({e})"
+            timings["design_preview"] = time.perf_counter() - t1
+            _say(progress, f"study: preview {msg} [{timings['design_preview']:.1f} s]")
             continue
         t1 = time.perf_counter()
         key = cache.key(kind="design", method=m, **base)
@@ -348,6 +365,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         else:
             responses[m] = _signals(simulate(d.closed_loop, t, w, gl3_form="product",
                                              check_rate=False))
+    if preview_bank is not None:
+        from .synthesis.preview import simulate_preview
+
+        out = simulate_preview(preview_bank, profile, sc.motion, t)
+        responses["preview"] = {k: v for k, v in out.items() if k != "t"}
     timings["simulate"] = time.perf_counter() - t1
     _say(progress, f"study: {len(responses)} loops on one class {sc.road_class} realisation "
                    f"[{timings['simulate']:.1f} s]")
@@ -394,6 +416,14 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         metrics[m] = controller_metrics(t, responses[m], car,
                                         band_peak_value=v.get("band_peak"),
                                         hinf_value=v.get("hinf"), exact=exact.get(m))
+    if preview_bank is not None:
+        metrics["preview"] = controller_metrics(t, responses["preview"], car)
+        broken = _broken_limits(metrics["preview"], car, sc.constraints)
+        if broken:
+            status["preview"] = {"status": "breaks limits", "message": "on this scenario: "
+                                 + ", ".join(f"{k} {v:.3g} > {lim:g}"
+                                             for k, (v, lim) in broken.items()),
+                                 "broken": {k: list(v) for k, v in broken.items()}}
     linear = metrics["passive"]["tire_load_ratio_peak"] <= 1.0
     if not linear:
         notes.append(f"The passive car lifts a wheel on this road (tire-load ratio "
@@ -591,6 +621,30 @@ def loop_noise(sys, scenario: Scenario) -> dict:
     """
     ch = scenario.sensors.channels(scenario.vehicle)
     return {f"n_{s}": a for s, a in ch.items() if f"n_{s}" in sys.input_labels}
+
+
+def _preview_bank(sc: Scenario):
+    """The speed-scheduled preview bank over the case's speeds (8 speeds; a half car)."""
+    from .synthesis.preview import design_preview_bank
+
+    t = sc.time_grid()
+    v = np.asarray(sc.motion.v(t), dtype=float)
+    lo, hi = max(float(v.min()), 1.0), max(float(v.max()), 1.0)
+    speeds = list(np.linspace(lo, hi, 8)) if hi > lo * (1 + 1e-9) else [hi]
+    return design_preview_bank(sc.vehicle, sc.constraints, speeds=speeds, road=sc.road)
+
+
+def _broken_limits(metrics: dict, car, c) -> dict:
+    """Limit name → (value, limit) of the time-domain peaks that exceed the constraints."""
+    strokes = [v for k, v in metrics.items() if k.startswith("stroke_peak")]
+    out = {}
+    if max(strokes) > c.stroke:
+        out["stroke"] = (max(strokes), c.stroke)
+    if metrics["tire_load_ratio_peak"] > c.tire_load_ratio:
+        out["tire_load_ratio"] = (metrics["tire_load_ratio_peak"], c.tire_load_ratio)
+    if metrics["force_peak_n"] > c.force:
+        out["force"] = (metrics["force_peak_n"], c.force)
+    return out
 
 
 def _signals(r) -> dict:
