@@ -25,9 +25,10 @@ from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
 from .synthesis.plants import performance_outputs, road_velocity_inputs
 from .synthesis.verify import deflate_kinematic, time_domain_peaks
+from .vehicles import vehicle_model
 
 __all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band",
-           "loop_noise", "realism_costs", "vehicle_velocity_model"]
+           "loop_noise", "realism_costs"]
 
 
 def metric_keys(vehicle) -> list[str]:
@@ -563,8 +564,8 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             for v in sc.payload.vehicles(car):
                 loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors,
                                                "vertex")
-                pv = stochastic.comfort_value(vehicle_velocity_model(v), axes, sc.road,
-                                              sc.motion, t_rms, delay=sc.delay)
+                pv = stochastic.comfort_value(vehicle_model(v, road_input="velocity"), axes,
+                                              sc.road, sc.motion, t_rms, delay=sc.delay)
                 cases.append((v, loop, pv))
         worst = None
         for v, loop, pv in cases:
@@ -583,24 +584,6 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             row[k] = d.verified.get(k)
         rows.append(row)
     return rows
-
-
-def vehicle_velocity_model(vehicle):
-    """The passive vehicle's velocity-form model (road velocities in).
-
-    Parameters
-    ----------
-    vehicle : QuarterCar, HalfCar or FullCar
-
-    Examples
-    --------
-    >>> import ridebands as rb
-    >>> vehicle_velocity_model(rb.QuarterCar()).input_labels
-    ['q_dot']
-    """
-    from .vehicles import vehicle_model
-
-    return vehicle_model(vehicle, road_input="velocity")
 
 
 def loop_noise(sys, scenario: Scenario) -> dict:
