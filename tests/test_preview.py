@@ -151,7 +151,7 @@ def test_cli_design_preview_on_a_non_default_case(capsys, tmp_path):
     d = json.loads(out)
     assert set(d["loops"]) == {"lqr (no preview)", "preview", "constant tau"}
     assert d["stationary"]["cost_ratio"] < 1.0
-    assert (tmp_path / "design_preview.json").exists()
+    assert (tmp_path / "design_preview.json").exists() and (tmp_path / "preview.png").exists()
     for lp in d["loops"].values():
         assert lp["a_w"] > 0 and isinstance(lp["within_limits"], bool)
 

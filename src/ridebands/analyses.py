@@ -540,8 +540,9 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     Returns
     -------
     dict
-        ``bank_time_s``, ``stationary`` (cost ratio and RMS ratios at the top speed) and
-        ``loops``: per loop a_w, pitch a_w, peaks and ``within_limits``.
+        ``bank_time_s``, ``stationary`` (cost ratio and RMS ratios at the top speed),
+        ``loops``: per loop a_w, pitch a_w, peaks and ``within_limits``, and ``responses``:
+        per loop its time series (not for JSON).
 
     Examples
     --------
@@ -585,10 +586,11 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     c = sc.constraints
     loads = sc.vehicle.static_tire_loads
     fs = sc.fs
-    loops = {}
+    loops, responses = {}, {}
     for label, b, const in (("lqr (no preview)", no_preview, False), ("preview", bank, False),
                             ("constant tau", bank, True)):
         out = simulate_preview(b, profile, sc.motion, t, constant_tau=const)
+        responses[label] = out
         stroke = [float(np.abs(out[k]).max()) for k in ("defl_f", "defl_r")]
         tire = [float(np.abs(out[k]).max()) / ld
                 for k, ld in zip(("tire_f", "tire_r"), loads, strict=True)]
@@ -601,7 +603,7 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
                                               and max(tire) <= c.tire_load_ratio
                                               and force <= c.force)}
     return {"lookahead": lookahead, "speeds": speeds, "bank_time_s": bank_time,
-            "stationary": stationary, "loops": loops}
+            "stationary": stationary, "loops": loops, "responses": responses}
 
 
 def bode_figure(scenario: Scenario, controllers, *, band=None):

@@ -253,9 +253,18 @@ def _cmd_preview(args, sc, out) -> int:
              f"ratio {max(lp['tire_load_ratio_peak']):.3f}, force {lp['force_peak_n']:.0f} N"
              + ("" if lp["within_limits"] else " — breaks a limit"))
     _say(f"design: done in {time.perf_counter() - t0:.1f} s")
+    responses = r.pop("responses")
     if out is not None:
+        import matplotlib.pyplot as plt
+
+        from . import plotting
+        from .files import save_figure
+
+        fig, _ = plotting.plot_preview(responses, sc.vehicle, sc.fs)
+        save_figure(fig, out / "preview.png")
+        plt.close(fig)
         write_text(out / "design_preview.json", json.dumps(r, indent=2, default=_json_default))
-        _say(f"design: wrote design_preview.json to {out}")
+        _say(f"design: wrote preview.png and design_preview.json to {out}")
     if args.json:
         _print_json(r)
     return 0

@@ -486,3 +486,48 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
     axes[0].set_ylabel("frequency (Hz)")
     fig.colorbar(mesh, ax=axes, label="PSD (dB)")
     return fig, axes
+
+
+def plot_preview(responses: dict, vehicle, fs: float, fig=None):
+    """Running RMS (1 s, ISO 2631-1) of the preview loops against a reference: body
+    acceleration (Wk), pitch (We × 0.40) and the rear tire load / static load.
+
+    Parameters
+    ----------
+    responses : dict
+        Loop label → {"t", "z_c_ddot", "phi_c_ddot", "tire_r", ...} (as
+        :func:`ridebands.synthesis.simulate_preview` returns).
+    vehicle : HalfCar
+    fs : float
+        Sampling rate, Hz.
+    fig : matplotlib Figure, optional
+
+    Examples
+    --------
+    >>> import numpy as np, matplotlib.pyplot as plt, ridebands as rb
+    >>> t = np.arange(0, 3, 1e-3); y = np.sin(2 * np.pi * 2 * t)
+    >>> r = {"a": {"t": t, "z_c_ddot": y, "phi_c_ddot": y, "tire_r": 100 * y}}
+    >>> fig, axes = plot_preview(r, rb.HalfCar(), 1000.0)
+    >>> len(axes)
+    3
+    >>> plt.close(fig)
+    """
+    from . import comfort
+
+    fig, axes = _figure(fig, 3, (9, 7.5))
+    load_r = vehicle.static_tire_loads[-1]
+    for i, (label, y) in enumerate(responses.items()):
+        t = y["t"]
+        sigs = [comfort.weight(y["z_c_ddot"], fs, "Wk"),
+                0.40 * comfort.weight(y["phi_c_ddot"], fs, "We"),
+                np.asarray(y["tire_r"]) / load_r]
+        for ax, s in zip(axes, sigs, strict=True):
+            ax.plot(t, comfort.running_rms(s, fs), color=f"C{i}", label=label, lw=1.2)
+    for ax, lab in zip(axes, ("body a_w (m/s²)", "pitch a_w × 0.40 (m/s²)",
+                              "rear tire load / static"), strict=True):
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title("Preview on the scenario: running RMS over 1 s")
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    return fig, axes
