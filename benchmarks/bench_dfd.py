@@ -16,7 +16,7 @@ from ridebands.scenario import Scenario
 
 def main():
     sc = Scenario()
-    r = rb.simulate(rb.half_car_model(sc.vehicle), sc.wheel_inputs(), sc.time_grid())
+    r = rb.simulate(rb.half_car_model(sc.vehicle), sc.time_grid(), sc.wheel_inputs())
     z = r.outputs[0]
 
     def ours():

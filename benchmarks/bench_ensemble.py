@@ -19,7 +19,8 @@ def main(n_runs: int = 1000):
     sc = Scenario()
     sys = rb.half_car_model(sc.vehicle)
     t0 = time.perf_counter()
-    r = rb.simulate_ensemble(sys, sc, n_runs, outputs=["z_c_ddot", "phi_c_ddot"])
+    r = rb.simulate_ensemble(sys, sc.time_grid(), sc.random_inputs(), n_runs=n_runs,
+                             outputs=["z_c_ddot", "phi_c_ddot"])
     wall = time.perf_counter() - t0
     t = sc.time_grid()
     n_ref = 20

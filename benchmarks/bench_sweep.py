@@ -29,7 +29,7 @@ def main():
     f = tmp / "sweep.toml"
     f.write_text(SWEEP)
     base, grid = sweep.load_sweep(f)
-    cases = sweep.expand(base, grid)
+    cases = list(sweep.expand(base, grid))
     sweep.run_case(base, cases[0])  # warm the imports of this process
     t0 = time.perf_counter()
     for c in cases:

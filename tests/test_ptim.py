@@ -104,6 +104,29 @@ def test_batch_equals_single_runs_and_modal_equals_loop():
     np.testing.assert_allclose(Y, Xb[:, [1, 3]], rtol=0, atol=1e-12 * np.abs(Xb).max())
 
 
+@pytest.mark.parametrize("kernel", ["linear", "gl3"])
+def test_stepped_batch_equals_the_modal_recurrence(kernel):
+    """Many runs with C take the stepped path (all runs, one product a step); it must give the
+    modal recurrence's outputs, on a car that is not the paper's, with x0 and D-free C."""
+    car = rb.HalfCar(m_c=900.0, J_c=1500.0, a=1.0, b=1.6, k_f=24000.0, c_f=1800.0)
+    sys = rb.half_car_model(car)
+    A2, B2 = np.asarray(sys.A), np.asarray(sys.B)
+    C = np.asarray(sys.C)[[0, 1, 4]]
+    t = np.arange(1501) * 1e-3
+    R = ptim.BATCH_RUNS + 5
+    rng = np.random.default_rng(11)
+    x0 = rng.standard_normal((R, 8)) * 1e-3
+    if kernel == "linear":
+        u = rng.standard_normal((R, 2, t.size)) * 0.01
+        run = lambda **kw: ptim.lti_linear(A2, B2, t, u, x0=x0, C=C, **kw)  # noqa: E731
+    else:
+        u = rng.standard_normal((R, 2, t.size - 1, 3)) * 0.01
+        run = lambda **kw: ptim.lti_gl3(A2, B2, t, u, x0=x0, C=C, **kw)  # noqa: E731
+    stepped, modal = run(), run(modal=True)
+    assert stepped.shape == modal.shape == (R, 3, t.size)
+    np.testing.assert_allclose(stepped, modal, rtol=0, atol=1e-11 * np.abs(modal).max())
+
+
 def test_ltv_piecewise_constant_is_exact():
     """H switching between two matrices: PTIM-LTV equals the product of scipy exponentials."""
     dt = 2e-3

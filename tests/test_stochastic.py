@@ -9,6 +9,7 @@ import control
 import numpy as np
 import pytest
 import scipy.integrate
+import scipy.linalg
 
 import ridebands as rb
 from ridebands import stochastic as st
@@ -338,3 +339,22 @@ def test_pade_table_at_the_speeds_it_names(tmp_path):
     want = p.rms["z_c_ddot"][-1] / e.rms["z_c_ddot"][-1] - 1
     assert row["z_c_ddot"] == pytest.approx(want, abs=2e-3)
     assert want < -0.15
+
+
+@pytest.mark.parametrize("scale, dt", [(1.0, 1e-3), (30.0, 1e-3), (300.0, 1e-3), (30.0, 0.05)])
+def test_van_loan_blocks_equal_scipy_block_exponential(scale, dt):
+    """The block-wise squarings give scipy's expm([[−A, BBᵀ], [0, Aᵀ]]Δt) to 1e-13 relative,
+    from slow to stiff ‖A‖₁Δt (0.005 … 100; both exponentials round at ~1e-14 there)."""
+    rng = np.random.default_rng(int(scale))
+    A = rng.standard_normal((4, 7, 7)) * scale - np.eye(7) * scale
+    B = rng.standard_normal((4, 7, 3))
+    BBt = B @ np.swapaxes(B, -1, -2)
+    Phi, Qd = st._van_loan(A, BBt, dt)
+    for k in range(4):
+        M = np.zeros((14, 14))
+        M[:7, :7], M[:7, 7:], M[7:, 7:] = -A[k] * dt, BBt[k] * dt, A[k].T * dt
+        E = scipy.linalg.expm(M)
+        ref_phi = E[7:, 7:].T
+        ref_q = ref_phi @ E[:7, 7:]
+        assert np.abs(Phi[k] - ref_phi).max() <= 1e-13 * np.abs(ref_phi).max()
+        assert np.abs(Qd[k] - ref_q).max() <= 1e-13 * np.abs(ref_q).max()

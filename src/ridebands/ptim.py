@@ -291,6 +291,34 @@ def _run_chunks(T, x0, R, S, particular, modal, C=None) -> np.ndarray:
     return X
 
 
+# Runs at which stepping all runs together (one small BLAS product per step) beats one
+# ``lfilter`` per mode and run (measured: 2x at 256 runs of the 8-state half car).
+BATCH_RUNS = 32
+
+
+def _stepped_outputs(M, n: int, V, z0, Cz, block: int = 256) -> np.ndarray:
+    """z_k = [x_k; v_k], x_{k+1} = M·z_k, y_k = Cz·z_k for R runs stepped together.
+
+    V (S + 1, q, R) holds the inputs of every step (its last row is used by the output only),
+    z0 (n, R) the first state; returns y (R, p, S + 1). The states are kept only a block of
+    steps at a time, so memory is the outputs' and not the states'.
+    """
+    S1, q, R = V.shape
+    Y = np.empty((Cz.shape[0], R, S1))  # filled a block at a time, output-major
+    Z = np.empty((block, n + q, R))
+    x = np.asarray(z0, dtype=float)
+    for k0 in range(0, S1, block):
+        b = min(S1, k0 + block) - k0
+        Zb = Z[:b]
+        Zb[:, n:] = V[k0:k0 + b]
+        Zb[0, :n] = x
+        for j in range(b - 1):  # each step writes the next state in place
+            np.matmul(M, Zb[j], out=Zb[j + 1, :n])
+        x = M @ Zb[b - 1]
+        Y[:, :, k0:k0 + b] = np.transpose(Cz @ Zb, (1, 2, 0))
+    return np.transpose(Y, (1, 0, 2))
+
+
 def _recur_modal(lam, V, Vinv, x0, P, C=None):
     n, R, S = P.shape
     # one mode of each conjugate pair (imag > 0) and every real mode; x = Re Σ c_i·v_i·z_i
@@ -353,6 +381,8 @@ def lti_gl3(H, B, t, u_gauss, *, x0=None, N: int | None = None, modal: bool | No
         Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default).
     modal : bool, optional
         Force (True) or forbid (False) the diagonalised recurrence (see :class:`Recurrence`).
+        By default, with ``C`` and at least ``BATCH_RUNS`` runs, all runs are stepped
+        together instead (one small matrix product per step).
     H : (n, n)
     B : (n, m)
     t : (S + 1,) uniform time grid, s
@@ -382,6 +412,13 @@ def lti_gl3(H, B, t, u_gauss, *, x0=None, N: int | None = None, modal: bool | No
     T, K = gl3_kernels(H, B, dt, N, form)
     u = np.asarray(u_gauss, dtype=float)
     R, S = u.shape[0], t.size - 1
+    if C is not None and R >= BATCH_RUNS and modal is None:
+        n, m = T.shape[0], u.shape[1]
+        V = np.zeros((S + 1, 3 * m, R))
+        V[:S] = np.transpose(u, (2, 3, 1, 0)).reshape(S, 3 * m, R)
+        M = np.hstack([T, K[0], K[1], K[2]])
+        Cz = np.hstack([np.asarray(C, dtype=float), np.zeros((np.shape(C)[0], 3 * m))])
+        return _stepped_outputs(M, n, V, _x0(x0, R, n).T, Cz)
     return _run_chunks(T, _x0(x0, R, T.shape[0]), R, S,
                        lambda sl: sum(_apply(K[i], u[sl, ..., i]) for i in range(3)), modal, C)
 
@@ -403,7 +440,8 @@ def lti_linear(H, B, t, u, *, x0=None, N: int | None = None, modal: bool | None 
     N : int, optional
         Squarings of the 2^N algorithm (chosen from ‖H·Δt‖ by default).
     modal : bool, optional
-        Force (True) or forbid (False) the diagonalised recurrence.
+        Force (True) or forbid (False) the diagonalised recurrence (default: as
+        :func:`lti_gl3`).
     C : (p, n), optional
         Return C·x instead of x.
 
@@ -420,6 +458,13 @@ def lti_linear(H, B, t, u, *, x0=None, N: int | None = None, modal: bool | None 
     T, G0, G1 = linear_kernels(H, B, dt, N)
     u = np.asarray(u, dtype=float)
     R, S = u.shape[0], t.size - 1
+    if C is not None and R >= BATCH_RUNS and modal is None:
+        # w_k = x_k − G1·u_k obeys w_{k+1} = T·w_k + (T·G1 + G0)·u_k: one input per step
+        C = np.asarray(C, dtype=float)
+        V = np.ascontiguousarray(np.transpose(u, (2, 1, 0)))
+        w0 = _x0(x0, R, T.shape[0]).T - G1 @ V[0]
+        return _stepped_outputs(np.hstack([T, T @ G1 + G0]), T.shape[0], V, w0,
+                                np.hstack([C, C @ G1]))
     return _run_chunks(T, _x0(x0, R, T.shape[0]), R, S,
                        lambda sl: _apply(G0, u[sl, :, :-1]) + _apply(G1, u[sl, :, 1:]), modal, C)
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 import scipy.fft
+import scipy.sparse
 import scipy.special
 
 from .checks import check_choice, check_int, check_positive, check_real, check_seed
@@ -543,7 +544,8 @@ class RoadProfile:
             raise ParameterError("n", "off-grid", "multiples of 1/(x_end - x_start)")
         n_max = float(self.n.max())
         self.n_grid = int(scipy.fft.next_fast_len(
-            max(int(math.ceil(self.period * n_max * self.oversample)), 2 * self._index.max() + 2)))
+            max(int(math.ceil(self.period * n_max * self.oversample)), 2 * self._index.max() + 2),
+            real=True))
         self.dx = self.period / self.n_grid
         self._coef: dict[int, np.ndarray] = {}
 
@@ -620,13 +622,20 @@ class RoadProfile:
         u = (x.ravel() - self.x_start) / self.dx
         i = np.floor(u)
         f = u - i
-        i = i.astype(np.int64)
-        f2 = f * f
-        f3 = f2 * f
-        w = ((1 - f) ** 3, 3 * f3 - 6 * f2 + 4, -3 * f3 + 3 * f2 + 3 * f + 1, f3)
-        N = self.n_grid
-        out = sum(wj * c[:, (i + j - 1) % N] for j, wj in enumerate(w)) / 6.0
-        out = out.reshape((self.n_realisations,) + x.shape)
+        w = np.empty((u.size, 4))
+        w[:, 3] = f * f * f / 6.0
+        w[:, 0] = (1.0 - f) ** 3 / 6.0
+        w[:, 1] = 2.0 / 3.0 - f * f * (1.0 - f / 2.0)
+        w[:, 2] = 1.0 - w[:, 0] - w[:, 1] - w[:, 3]
+        # the four basis weights of every position as a sparse (positions × grid) matrix,
+        # applied to all realisations at once (row by row: a realisation is bitwise the same
+        # in any batch); the grid is periodic
+        cols = i.astype(np.int64)[:, None] + np.arange(-1, 3)
+        cols[cols < 0] += self.n_grid
+        cols[cols >= self.n_grid] -= self.n_grid
+        basis = scipy.sparse.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, w.size + 1, 4)),
+                                        shape=(u.size, self.n_grid))
+        out = (basis @ c.T).T.reshape((self.n_realisations,) + x.shape)
         return out[0] if self.n_realisations == 1 else out
 
     def height(self, x, track: int = 0) -> np.ndarray:

@@ -370,7 +370,8 @@ def simulate_ensemble(sys: control.StateSpace, timepts, inputs: RandomInputs, *,
     method : {"linear", "gl3"}
         PTIM particular solution (see :func:`simulate`).
     chunk : int, optional
-        Realisations made and integrated together (default: as many as fit in about 64 MB).
+        Realisations integrated together (default 128, fewer when their inputs would take
+        more than 128 MB); their roads are made in smaller batches.
     progress : bool
         Show a progress bar on stderr.
 
@@ -411,11 +412,16 @@ def simulate_ensemble(sys: control.StateSpace, timepts, inputs: RandomInputs, *,
         raise SimulationError("fs", round(1.0 / dt, 6), f">= {min_sampling_rate(sys):.1f} Hz")
     check_memory("simulate_ensemble", 8.0 * t.size * n_runs * len(names),
                  "ask for fewer runs, outputs or samples")
-    per_run = 8.0 * t.size * (3 * sys.ninputs + 2 * sys.nstates + len(names))
-    chunk = max(1, int(64e6 // per_run)) if chunk is None else \
+    # Runs are integrated together in chunks (128 by default: stepping that many at once is
+    # fastest, ptim.BATCH_RUNS); their roads are made a few at a time, since a road's
+    # spectrum and spline take 24 bytes a grid point and track.
+    per_run = 8.0 * t.size * ((7 if method == "gl3" else 4) * sys.ninputs + len(names))
+    chunk = max(1, min(128, int(128e6 // per_run))) if chunk is None else \
         check_int("chunk", chunk, minimum=1)
     check_memory("simulate_ensemble chunk", per_run * min(chunk, n_runs),
                  "use a smaller chunk")
+    road_chunk = max(1, int(64e6 // (24.0 * inputs.profile(t[-1]).n_grid
+                                      * len(inputs.wheels.tracks))))
     if initial_state not in ("equilibrium", None):
         raise ParameterError("initial_state", initial_state, "'equilibrium' or None")
     A, B = np.asarray(sys.A, float), np.asarray(sys.B, float)
@@ -427,19 +433,31 @@ def simulate_ensemble(sys: control.StateSpace, timepts, inputs: RandomInputs, *,
     try:
         for first in range(0, n_runs, chunk):
             k = min(chunk, n_runs - first)
-            fn = inputs.realise(t[-1], n_realisations=k, first=first).for_inputs(
-                sys.input_labels)
-            u = fn(t).reshape(k, sys.ninputs, t.size)
+            u = np.empty((k, sys.ninputs, t.size))
+            ug = np.empty((k, sys.ninputs, t.size - 1, 3)) if method == "gl3" else None
+            for j in range(0, k, road_chunk):
+                kj = min(road_chunk, k - j)
+                fn = inputs.realise(t[-1], n_realisations=kj, first=first + j).for_inputs(
+                    sys.input_labels)
+                u[j:j + kj] = fn(t).reshape(kj, sys.ninputs, t.size)
+                if ug is not None:
+                    ug[j:j + kj] = fn(tg).reshape(kj, sys.ninputs, t.size - 1, 3)
             x0 = _equilibrium(A, B, u[:, :, 0]) if initial_state == "equilibrium" else None
             if method == "gl3":
-                ug = fn(tg).reshape(k, sys.ninputs, t.size - 1, 3)
                 y = ptim.lti_gl3(A, B, t, ug, x0=x0, C=C)
             else:
                 y = ptim.lti_linear(A, B, t, u, x0=x0, C=C)
-            Y[:, first:first + k] = np.moveaxis(y + D @ u, 0, 1)
+            if np.any(D):
+                y += D @ u
+            Y[:, first:first + k] = np.moveaxis(y, 0, 1)
             bar.update(k)
     finally:
         bar.close()
-    return control.TimeResponseData(
-        t, Y, output_labels=names, sysname=sys.name, multi_trace=True, issiso=False,
+    # TimeResponseData copies its outputs (np.array); made empty and then handed the
+    # ensemble, it holds Y itself: the outputs are in memory once (224 MB for 1000 runs of the
+    # paper case, not twice that)
+    r = control.TimeResponseData(
+        t, Y[:, :0], output_labels=names, sysname=sys.name, multi_trace=True, issiso=False,
         title=f"{n_runs} realisations of {sys.name}")
+    r.y, r.ntraces = Y, n_runs
+    return r

@@ -727,16 +727,35 @@ def stationary_rms(sys: control.StateSpace, road, v: float, *, outputs=None, whe
 
 # -- covariance propagation of the paper's model ------------------------------------------------
 
-def _van_loan(A, BBt, dt):
-    """Φ = e^{AΔt} and Q_d = ∫ e^{Aτ}BBᵀe^{Aᵀτ}dτ from expm([[−A, BBᵀ], [0, Aᵀ]]Δt) (stacked)."""
+def _van_loan(A, BBt, dt, order: int = 6):
+    """Φ = e^{AΔt} and Q_d = ∫₀^Δt e^{Aτ}BBᵀe^{Aᵀτ}dτ for a stack of (A, BBᵀ).
+
+    Van Loan's block exponential expm([[−A, BBᵀ], [0, Aᵀ]]Δt) gives both; here its squarings
+    are done on the blocks (n × n, not 2n × 2n). With τ = Δt/2^N and N chosen so that
+    ‖A‖₁τ ≤ 1/64, the Taylor series to ``order`` give Φ(τ) − I = Σ (Aτ)^k/k! and
+    Q(τ) = Σ L^k(BBᵀτ)/(k+1)!, L(X) = AτX + XAᵀτ, with remainders below (1/64)^7/7! ≈ 5e-17;
+    then N doublings Φ(2τ) = Φ(τ)² (incremental storage, as
+    :func:`ridebands.ptim.expm_2n`) and Q(2τ) = Q(τ) + Φ(τ)Q(τ)Φ(τ)ᵀ: three n × n products
+    each, against the block form's eight (tested against scipy's expm of the block matrix).
+    """
     n = A.shape[-1]
-    M = np.zeros(A.shape[:-2] + (2 * n, 2 * n))
-    M[..., :n, :n] = -A
-    M[..., :n, n:] = BBt
-    M[..., n:, n:] = np.swapaxes(A, -1, -2)
-    E = ptim.expm_2n(M, dt)
-    Phi = np.swapaxes(E[..., n:, n:], -1, -2)
-    return Phi, Phi @ E[..., :n, n:]
+    x = float(np.max(np.sum(np.abs(A), axis=-2), initial=0.0)) * dt
+    N = max(0, math.ceil(math.log2(x)) + 6) if x > 0 else 0
+    At = A * (dt / 2.0**N)
+    AtT = np.swapaxes(At, -1, -2)
+    Ta, term = At.copy(), At
+    Q = term_q = BBt * (dt / 2.0**N)
+    for k in range(2, order + 1):
+        term = term @ At / k
+        Ta = Ta + term
+        term_q = (At @ term_q + term_q @ AtT) / k
+        Q = Q + term_q
+    eye = np.eye(n)
+    for _ in range(N):
+        Phi = eye + Ta
+        Q = Q + Phi @ Q @ np.swapaxes(Phi, -1, -2)
+        Ta = 2.0 * Ta + Ta @ Ta
+    return eye + Ta, Q
 
 
 def covariance(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs=None,
@@ -814,12 +833,13 @@ def covariance(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, 
     BBt = vm[:, None, None] * (B1 @ B1.T)[None]
     Phi, Qd = _van_loan(As, BBt, dt)
     P = _initial_covariance(base, A0, A1, B1, float(motion.v(t[0])), road, wheels, sys)
-    var = np.empty((len(names), t.size))
-    var[:, 0] = np.einsum("pi,ij,pj->p", Cy, P, Cy)
+    Ps = np.empty((t.size,) + P.shape)
+    Ps[0] = P
     for k in range(t.size - 1):
         P = Phi[k] @ P @ Phi[k].T + Qd[k]
         P = 0.5 * (P + P.T)
-        var[:, k + 1] = np.einsum("pi,ij,pj->p", Cy, P, Cy)
+        Ps[k + 1] = P
+    var = np.einsum("pi,kij,pj->pk", Cy, Ps, Cy, optimize=True)
     return RMSResult(t, motion.v(t), {nm: np.sqrt(np.maximum(var[i], 0.0))
                                       for i, nm in enumerate(names)},
                      "covariance", "pade", info={"road": road.to_dict(),
@@ -926,7 +946,7 @@ def monte_carlo(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *,
     inputs = RandomInputs(as_road(road), motion, wheels_of(sys, wheels), delay=delay, seed=seed)
     r = simulate_ensemble(sys, timepts, inputs, n_runs=n_runs, outputs=names,
                           progress=progress, method=method)
-    ms = np.mean(r.outputs**2, axis=1)  # (p, T)
+    ms = np.einsum("prt,prt->pt", r.y, r.y) / n_runs  # (p, T), without a squared copy
     t = np.asarray(r.time)
     rms = {nm: np.sqrt(ms[i]) for i, nm in enumerate(names)}
     lower, upper = chi2_band(rms, n_runs, confidence)
@@ -1088,18 +1108,7 @@ def noise_variance(sys: control.StateSpace, noise: dict, timepts, *,
         dt = float(t[k] - t[k - 1])
         key = round(dt, 12)
         if key not in cache:
-            # Van Loan on a sub-step h = dt/2^j with ‖A‖·h <= 1/2 (its blocks e^{∓Ah} stay
-            # moderate), then j doublings (Φ, Q) -> (Φ², Φ·Q·Φᵀ + Q)
-            j = max(0, math.ceil(math.log2(max(np.abs(A).sum(axis=0).max() * dt, 1e-300)
-                                           / 0.5)))
-            h = dt / 2.0**j
-            M = np.block([[-A, BQB], [np.zeros((n, n)), A.T]])
-            E = ptim.expm_2n(M, h)
-            Phi = E[n:, n:].T
-            Qd = Phi @ E[:n, n:]
-            for _ in range(j):
-                Qd = Phi @ Qd @ Phi.T + Qd
-                Phi = Phi @ Phi
+            Phi, Qd = _van_loan(A, BQB, dt)
             cache[key] = (Phi, 0.5 * (Qd + Qd.T))
         Phi, Qd = cache[key]
         P = Phi @ P @ Phi.T + Qd
