@@ -7,7 +7,6 @@ with its peak traced memory.
 Run: python benchmarks/bench_stochastic.py
 """
 
-import time
 import tracemalloc
 
 import numpy as np
@@ -73,9 +72,11 @@ def main():
     print(f"Monte Carlo, 100 runs (1000 Hz)             {t_mc100:7.3f} s   "
           f"PEM is {t_mc100 / t_pem:.1f}x faster")
     print(f"covariance propagation (Padé, 14001 steps)  {t_cov:7.3f} s   2^N on the block "
-          f"matrix {t_cov_old:.3f} s: {t_cov_old / t_cov:.1f}x; RMS equal to {d_cov:.1e} of its peak")
+          f"matrix {t_cov_old:.3f} s: {t_cov_old / t_cov:.1f}x; RMS equal to {d_cov:.1e} "
+          "of its peak")
     print(f"Monte Carlo, 1000 runs                      {t_mc1000:7.3f} s   modal recurrence "
-          f"{t_mc1000_old:.3f} s: {t_mc1000_old / t_mc1000:.1f}x; RMS equal to {d_mc:.1e} of its peak; "
+          f"{t_mc1000_old:.3f} s: {t_mc1000_old / t_mc1000:.1f}x; RMS equal to {d_mc:.1e} "
+          "of its peak; "
           f"peak traced memory {peak / 1e6:.0f} MB (outputs alone "
           f"{2 * 1000 * grid.size * 8 / 1e6:.0f} MB)")
     half = np.interp(14.0, m100.t, (m100.upper['z_c_ddot'] - m100.lower['z_c_ddot']) / 2
