@@ -1,27 +1,31 @@
-"""Synthesis timings and figures: one FF-H∞ design of the half-car (scalar search included),
-EF-H∞ and LQR for comparison, a scheduled bank of 8 speeds; the Wk-weighted RMS of z̈_c over
-the paper case (PEM) against passive.
+"""Synthesis timings (issue #17), each against the previous code path in the same run:
 
-Run: python benchmarks/bench_synthesis.py
+* one FF-H∞ half-car design (4–7 Hz, its pattern search of 8 solves): Clarabel without the
+  KKT iterative refinement (refined only on a re-solve) against refinement on every solve;
+* the 8-speed scheduled bank of the paper case: its bands on worker processes and the same
+  solver settings, against one process and refinement on every solve;
+* reproducibility of the bounds: the bank's 14 m/s band (0.66–1.09 Hz) and the whole bank's
+  bound under Clarabel tolerances 1e-7 / 1e-8 / 1e-9, refinement on / off and two threads.
+
+Run: python benchmarks/bench_synthesis.py [--no-reproducibility]
 """
 
+import os
+import sys
 import time
-import warnings
 
-import numpy as np
 from _common import machine
 
-import ridebands as rb
-from ridebands import stochastic
-from ridebands.synthesis import (
-    design_ffhinf,
-    design_hinf,
-    design_lqr,
-    design_scheduled,
-    tracked_band,
-)
+from ridebands.scenario import Scenario
+from ridebands.synthesis import design_ffhinf, design_scheduled, lmi
 
-warnings.simplefilter("ignore")
+OLD = {"max_threads": 1}  # the settings before this round: refinement on every solve
+NEW = dict(lmi.CLARABEL_OPTIONS)
+
+
+def settings(opts):
+    lmi.CLARABEL_OPTIONS.clear()
+    lmi.CLARABEL_OPTIONS.update(opts)
 
 
 def timed(fn):
@@ -30,39 +34,56 @@ def timed(fn):
     return out, time.perf_counter() - t0
 
 
-def main():
-    car = rb.HalfCar()
-    passive = rb.half_car_model(car, road_input="velocity")
-    m = rb.ConstantAcceleration(2.0)
-    t = np.linspace(0, 14, 701)
-    aw_p = stochastic.weighted_rms(passive, "z_c_ddot", "Wk", "C", m, t)["overall"]
-    dfd = tracked_band()
+def main(reproducibility: bool = True):
+    sc = Scenario()
+    car, check = sc.vehicle, sc.check()
     print(f"machine: {machine()}")
-    print(f"passive a_w (Wk, z̈_c, PEM over the paper case): {aw_p:.4f} m/s²; DFD band {dfd}")
-    print("band | design | time s | in-band peak | passive | ratio | vs EF | H∞ | stroke m | "
-          "tire ratio | force N | a_w reduction")
-    for band in ((4.0, 7.0), (4.0, 8.0), dfd):
-        ef, t_ef = timed(lambda band=band: design_hinf(car, report_band=band))
-        ff, t_ff = timed(lambda band=band: design_ffhinf(car, band_hz=band))
-        for name, d, el in (("hinf", ef, t_ef), ("ffhinf", ff, t_ff)):
-            v = d.verified
-            aw = stochastic.weighted_rms(d.closed_loop, "z_c_ddot", "Wk", "C", m, t)["overall"]
-            print(f"{band[0]:.2f}-{band[1]:.2f} | {name} | {el:.1f} | {v['band_peak']:.3f} | "
-                  f"{v['passive_band_peak']:.3f} | {v['band_peak'] / v['passive_band_peak']:.3f}"
-                  f" | {1 - v['band_peak'] / ef.verified['band_peak']:+.3f} | {v['hinf']:.3f} | "
-                  f"{v['stroke_peak_m']:.4f} | {v['tire_load_ratio_peak']:.3f} | "
-                  f"{v['force_peak_n']:.0f} | {1 - aw / aw_p:.3f}")
-    lq, t_lq = timed(lambda: design_lqr(car))
-    aw = stochastic.weighted_rms(lq.closed_loop, "z_c_ddot", "Wk", "C", m, t)["overall"]
-    v = lq.verified
-    print(f"lqr: {t_lq:.2f} s, a_w reduction {1 - aw / aw_p:.3f}, stroke {v['stroke_peak_m']:.4f},"
-          f" tire {v['tire_load_ratio_peak']:.3f}, force {v['force_peak_n']:.0f} N")
-    sch, t_sch = timed(lambda: design_scheduled(car))
-    v = sch.verified
-    print(f"scheduled bank of {len(sch.extra['speeds'])} speeds ({sch.solver['designs']} distinct"
-          f" bands): {t_sch:.1f} s; LTV run: stroke {v['stroke_peak_m']:.4f}, tire "
-          f"{v['tire_load_ratio_peak']:.3f}, force {v['force_peak_n']:.0f} N")
+    design_ffhinf(car, band_hz=(4.0, 7.0), search={"budget": 1})  # imports, compilers
+    rows = {}
+    for name, opts in (("new", NEW), ("old", OLD)):
+        settings(opts)
+        rows[name] = timed(lambda: design_ffhinf(car, band_hz=(4.0, 7.0)))
+    settings(NEW)
+    (dn, tn), (do, to) = rows["new"], rows["old"]
+    print(f"one FF-H∞ design (4-7 Hz, 8 solves): {tn:.2f} s against {to:.2f} s with refinement"
+          f" on every solve: {to / tn:.2f}x; bound {dn.bound:.5f} / {do.bound:.5f}")
+
+    bank, t_bank = timed(lambda: design_scheduled(car, check=check))
+    settings(OLD)
+    os.environ["RIDEBANDS_WORKERS"] = "1"
+    try:
+        bank_old, t_old = timed(lambda: design_scheduled(car, check=check))
+    finally:
+        del os.environ["RIDEBANDS_WORKERS"]
+        settings(NEW)
+    print(f"8-speed scheduled bank ({bank.solver['designs']} bands): {t_bank:.1f} s on worker "
+          f"processes against {t_old:.1f} s in one process with refinement on every solve: "
+          f"{t_old / t_bank:.2f}x; bound {bank.bound:.5f} / {bank_old.bound:.5f}")
+    if not reproducibility:
+        return
+    band, search = (0.66, 1.09), {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5}
+    print("setting | 14 m/s band bound | in-band peak | bank bound")
+    cases = (("default", {}),
+             ("tolerances 1e-7", {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7}),
+             ("tolerances 1e-9", {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}),
+             ("refinement on", {"iterative_refinement_enable": True}),
+             ("2 Clarabel threads", {"max_threads": 2}))
+    bounds, banks = [], []
+    for name, opts in cases:
+        settings({**NEW, **opts})
+        try:
+            d = design_ffhinf(car, band_hz=band, search=search)
+            b = design_scheduled(car, check=check)
+        finally:
+            settings(NEW)
+        bounds.append(d.bound)
+        banks.append(b.bound)
+        print(f"{name} | {d.bound:.5f} | {d.verified['band_peak']:.5f} | {b.bound:.5f}")
+    spread = (max(bounds) - min(bounds)) / min(bounds)
+    spread_bank = (max(banks) - min(banks)) / min(banks)
+    print(f"spread: 14 m/s band {100 * spread:.2f} %, bank {100 * spread_bank:.3f} % "
+          f"(target <= 0.5 %)")
 
 
 if __name__ == "__main__":
-    main()
+    main(reproducibility="--no-reproducibility" not in sys.argv)

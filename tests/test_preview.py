@@ -118,16 +118,82 @@ def test_paper_case_exact_tau_beats_constant_tau_on_the_rear():
 
 
 @pytest.mark.parametrize("kw", [{"dx": 0.075}, {"lookahead": 1.03}, {"speed": -1.0},
-                                {"dx": 0.0}, {"weights": {"comfort": 1.0}}])
+                                {"dx": 0.0}, {"weights": {"comfort": 1.0}},
+                                {"lookahead_noise": -0.5}, {"lookahead_noise": float("nan")}])
 def test_bad_input(kw):
     args = {"speed": 10.0, **kw}
     with pytest.raises(ParameterError):
         design_preview(rb.HalfCar(), **args)
 
 
-def test_quarter_car_is_refused():
-    with pytest.raises(ParameterError, match="HalfCar"):
+def test_quarter_car_needs_a_lookahead():
+    with pytest.raises(ParameterError, match="one axle"):
         design_preview(rb.QuarterCar(), speed=10.0)
+    d = design_preview(rb.QuarterCar(m_s=300.0), speed=10.0, lookahead=1.5, dx=0.05)
+    assert d.n_taps == 30 and d.cost_ratio < 0.95
+    h2 = control.norm(d.closed_loop, p=2)
+    assert d.noise_variance * h2**2 == pytest.approx(d.cost, rel=1e-8)
+
+
+CAR4 = rb.FullCar(a=1.15, b=1.45, track_f=1.5, track_r=1.56)  # wheelbase 2.6 m
+
+
+def test_full_car_preview_two_tracks():
+    """The full car has a delay line per track: its cost is σ²·‖CL‖₂² by python-control
+    (tracks independent), the left and right wheels of an axle are symmetric, the rear
+    stroke and tire load fall by more than 20 % at 14 m/s; a rear wheel far off the front
+    wheels' tracks is refused."""
+    d = design_preview(CAR4, speed=14.0, dx=0.05)
+    assert d.info["tracks"] == [0.75, -0.75]  # the front tracks; the rear wheels 3 cm out
+    assert d.n_taps == 52 and d.closed_loop.ninputs == 2
+    assert d.Kp.shape == (4, 2 * 52)
+    h2 = control.norm(d.closed_loop, p=2)
+    assert d.noise_variance * h2**2 == pytest.approx(d.cost, rel=1e-8)
+    for ax in ("f", "r"):
+        assert d.rms[f"stroke_{ax}l"] == pytest.approx(d.rms[f"stroke_{ax}r"], rel=1e-9)
+    assert d.rms["stroke_rl"] / d.reference_rms["stroke_rl"] < 0.80
+    assert d.rms["load_rl"] / d.reference_rms["load_rl"] < 0.85
+    assert d.cost_ratio < 0.85
+    with pytest.raises(ParameterError, match="front wheel's track"):
+        design_preview(rb.FullCar(track_f=1.5, track_r=1.8), speed=14.0)
+
+
+def test_lookahead_noise_between_exact_and_wheelbase_preview():
+    """r = 0 is the exact look-ahead; the cost rises with r and tends to the wheelbase-only
+    preview's as r → ∞ (the look-ahead then carries no information); the noisy loop's cost is
+    the H2 norm of its closed loop with the two white inputs weighted (σ, r·σ)."""
+    kw = dict(speed=10.0, dx=0.05)
+    exact = design_preview(CAR2, lookahead=1.0, **kw)
+    costs = [design_preview(CAR2, lookahead=1.0, lookahead_noise=r, **kw).cost
+             for r in (0.0, 0.5, 2.0, 1e4)]
+    wheelbase = design_preview(CAR2, **kw).cost
+    assert costs[0] == pytest.approx(exact.cost, rel=1e-12)
+    assert costs[0] < costs[1] < costs[2] < costs[3]
+    assert costs[3] == pytest.approx(wheelbase, rel=1e-6)
+    d = design_preview(CAR2, lookahead=1.0, lookahead_noise=0.7, **kw)
+    cl = d.closed_loop
+    assert cl.input_labels == ["e_0", "n_0"]
+    sig = np.sqrt(d.noise_variance)
+    scaled = cl * control.ss([], [], [], np.diag([sig, 0.7 * sig]), cl.dt)
+    assert control.norm(scaled, p=2) ** 2 == pytest.approx(d.cost, rel=1e-8)
+
+
+def test_full_car_simulation_against_its_stationary_rms():
+    """At constant speed on a long two-track road with independent tracks (the design's
+    model), the simulated preview loop's stroke RMS at every corner is the design's
+    stationary figure within the sampling error of 100 s (a few %)."""
+    car = rb.FullCar(a=1.15, b=1.45)
+    bank = design_preview_bank(car, speeds=[12.0], dx=0.05)
+    road = rb.ISORoad("C", coherence="independent").profile(
+        1300.0, seed=4, x_start=-3.0, tracks=car.wheels.tracks)
+    t = np.arange(0.0, 100.0, 2e-3)
+    out = simulate_preview(bank, road, rb.ConstantSpeed(12.0), t)
+    d = bank[0]
+    assert out["u_fl"].shape == t.shape
+    for w in ("fl", "fr", "rl", "rr"):
+        sim = np.sqrt(np.mean(out[f"defl_{w}"][5000:] ** 2))
+        ref = d.rms[f"stroke_{w}"] * rb.synthesis.Constraints().stroke
+        assert sim == pytest.approx(ref, rel=0.06), w
 
 
 def test_bank_speeds_must_increase():
@@ -156,6 +222,28 @@ def test_cli_design_preview_on_a_non_default_case(capsys, tmp_path):
         assert lp["a_w"] > 0 and isinstance(lp["within_limits"], bool)
 
 
+@pytest.mark.slow
+def test_cli_full_car_preview_with_a_noisy_lookahead(capsys, tmp_path):
+    """The full car from the CLI, with look-ahead noise: the rear figures are the worst rear
+    wheel's, the figure is written."""
+    import json
+
+    from ridebands.cli import main
+
+    code = main(["design", "--method", "preview", "--vehicle", "full", "--lookahead", "1",
+                 "--lookahead-noise", "0.5", "--duration", "3", "--seed", "2", "--json",
+                 "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    assert code == 0
+    d = json.loads(captured.out)
+    assert d["lookahead_noise"] == 0.5
+    st = d["stationary"]
+    assert st["rear_stroke_ratio"] == max(st["stroke_rl_ratio"], st["stroke_rr_ratio"])
+    assert st["cost_ratio"] < 1.0 and "sensor noise 0.5×" in captured.err
+    assert (tmp_path / "preview.png").exists()
+    assert len(d["loops"]["preview"]["stroke_peak_m"]) == 4
+
+
 def test_cli_lookahead_needs_preview(capsys):
     from ridebands.cli import main
 
@@ -182,4 +270,22 @@ def test_preview_in_the_study_on_a_non_default_case():
                                  controllers={"methods": ["passive", "preview"],
                                               "band": [1.0, 3.0]}))
     assert q.status["preview"]["status"] == "failed"
-    assert "HalfCar" in q.status["preview"]["message"]
+    assert "one axle" in q.status["preview"]["message"]
+
+
+def test_noisy_lookahead_simulation_against_its_stationary_rms():
+    """The look-ahead sensor's error field in the simulation is the design's noise model: the
+    simulated RMS of a noisy look-ahead loop (r = 1) matches its stationary figures, and
+    lies between the exact look-ahead's and the wheelbase-only preview's."""
+    kw = dict(speeds=[12.0], dx=0.05, lookahead=1.0)
+    noisy = design_preview_bank(CAR2, lookahead_noise=1.0, **kw)
+    road = rb.RoadProfile.iso8608("C", x_end=1300.0, seed=6, x_start=-3.0)
+    t = np.arange(0.0, 100.0, 2e-3)
+    out = simulate_preview(noisy, road, rb.ConstantSpeed(12.0), t, seed=3)
+    d = noisy[0]
+    for k, key in (("defl_f", "stroke_f"), ("defl_r", "stroke_r")):
+        sim = np.sqrt(np.mean(out[k][5000:] ** 2))
+        assert sim == pytest.approx(d.rms[key] * rb.synthesis.Constraints().stroke, rel=0.06)
+    exact = design_preview_bank(CAR2, **kw)[0]
+    wheelbase = design_preview_bank(CAR2, speeds=[12.0], dx=0.05)[0]
+    assert exact.rms["stroke_f"] < d.rms["stroke_f"] < wheelbase.rms["stroke_f"]

@@ -521,7 +521,7 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
 
 
 def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8,
-                dx: float = 0.025) -> dict:
+                dx: float = 0.025, lookahead_noise: float = 0.0) -> dict:
     """Wheelbase (and look-ahead) preview on the scenario: a speed-scheduled bank from the
     lowest to the highest speed of the case, its stationary figures at the highest speed, and
     the scenario simulated with the exact τ(t), with a constant τ at the mean speed, and with
@@ -530,19 +530,23 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     Parameters
     ----------
     scenario : Scenario
-        A half car.
+        Any car (the quarter car with a look-ahead: it has one axle).
     lookahead : float
         m.
     n_speeds : int
     dx : float
         Tap spacing, m.
+    lookahead_noise : float
+        The look-ahead sensor's error / the previewed road velocity, RMS ratio.
 
     Returns
     -------
     dict
-        ``bank_time_s``, ``stationary`` (cost ratio and RMS ratios at the top speed),
-        ``loops``: per loop a_w, pitch a_w, peaks and ``within_limits``, and ``responses``:
-        per loop its time series (not for JSON).
+        ``bank_time_s``, ``stationary`` (cost ratio and each output's RMS ratio at the top
+        speed; ``rear_stroke_ratio``, ``rear_load_ratio``: the worst rear wheel, or the one
+        wheel of a quarter car), ``loops``: per loop a_w, pitch a_w (0 on a quarter car),
+        peaks and ``within_limits``, and ``responses``: per loop its time series (not for
+        JSON).
 
     Examples
     --------
@@ -556,6 +560,7 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     from . import comfort
     from .checks import check_int
     from .synthesis import design_lqr
+    from .synthesis.plants import control_inputs
     from .synthesis.preview import design_preview_bank, simulate_preview
 
     sc = _check_scenario(scenario)
@@ -566,44 +571,47 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     speeds = list(np.linspace(vmin, vmax, n)) if vmax > vmin * (1 + 1e-9) else [vmax]
     t0 = time.perf_counter()
     bank = design_preview_bank(sc.vehicle, sc.constraints, speeds=speeds, lookahead=lookahead,
-                               dx=dx, road=sc.road)
+                               dx=dx, road=sc.road, lookahead_noise=lookahead_noise)
     bank_time = time.perf_counter() - t0
+    car = sc.vehicle
+    wheels = car.wheels
+    names = [("_" + w) if w else "" for w in wheels.names]
+    rear = [i for i, lag in enumerate(wheels.lags) if lag == max(wheels.lags)]
     top = bank[-1]
-    stationary = {"speed": top.speed, "cost_ratio": top.cost_ratio,
-                  **{f"{k}_ratio": top.rms[k] / top.reference_rms[k]
-                     for k in ("stroke_f", "stroke_r", "load_f", "load_r", "phi_c_ddot",
-                               "z_c_ddot")}}
-    lqr = design_lqr(sc.vehicle, sc.constraints)
+    ratios = {f"{k}_ratio": top.rms[k] / top.reference_rms[k] for k in top.rms}
+    stationary = {"speed": top.speed, "cost_ratio": top.cost_ratio, **ratios,
+                  "rear_stroke_ratio": max(ratios[f"stroke{names[i]}_ratio"] for i in rear),
+                  "rear_load_ratio": max(ratios[f"load{names[i]}_ratio"] for i in rear)}
+    lqr = design_lqr(car, sc.constraints)
     Kx = np.asarray(lqr.controller.D)
     no_preview = [type(b)(**{**b.__dict__, "Kp": np.zeros_like(b.Kp), "Kx": Kx})
                   for b in bank]
-    s_end = float(sc.motion.s(t[-1:])[0])
-    profile = sc.road_profile()
-    if profile.x_end < s_end + lookahead:
-        raise ParameterError("lookahead", lookahead, f"a look-ahead within the scenario's "
-                             f"road (it ends {profile.x_end - s_end:.2f} m past the last "
-                             "position)")
+    # the scenario's road, longer by the look-ahead when that exceeds its 1 m margin
+    profile = sc.random_inputs().profile(sc.duration, ahead=lookahead)
     c = sc.constraints
-    loads = sc.vehicle.static_tire_loads
+    loads = car.static_tire_loads
     fs = sc.fs
+    body = "z_c_ddot" if car.kind != "quarter" else "z_s_ddot"
     loops, responses = {}, {}
     for label, b, const in (("lqr (no preview)", no_preview, False), ("preview", bank, False),
                             ("constant tau", bank, True)):
-        out = simulate_preview(b, profile, sc.motion, t, constant_tau=const)
+        out = simulate_preview(b, profile, sc.motion, t, constant_tau=const, seed=sc.seed)
         responses[label] = out
-        stroke = [float(np.abs(out[k]).max()) for k in ("defl_f", "defl_r")]
-        tire = [float(np.abs(out[k]).max()) / ld
-                for k, ld in zip(("tire_f", "tire_r"), loads, strict=True)]
-        force = max(float(np.abs(out["u_f"]).max()), float(np.abs(out["u_r"]).max()))
-        loops[label] = {"a_w": comfort.a_w(out["z_c_ddot"], fs, "Wk"),
-                        "pitch_a_w": comfort.a_w(out["phi_c_ddot"], fs, "We", factor=0.40),
+        stroke = [float(np.abs(out["defl" + w]).max()) for w in names]
+        tire = [float(np.abs(out["tire" + w]).max()) / ld
+                for w, ld in zip(names, loads, strict=True)]
+        force = max(float(np.abs(out[u]).max()) for u in control_inputs(car))
+        loops[label] = {"a_w": comfort.a_w(out[body], fs, "Wk"),
+                        "pitch_a_w": comfort.a_w(out["phi_c_ddot"], fs, "We", factor=0.40)
+                        if "phi_c_ddot" in out else 0.0,
                         "stroke_peak_m": stroke, "tire_load_ratio_peak": tire,
                         "force_peak_n": force,
                         "within_limits": bool(max(stroke) <= c.stroke
                                               and max(tire) <= c.tire_load_ratio
                                               and force <= c.force)}
-    return {"lookahead": lookahead, "speeds": speeds, "bank_time_s": bank_time,
-            "stationary": stationary, "loops": loops, "responses": responses}
+    return {"lookahead": lookahead, "lookahead_noise": lookahead_noise, "speeds": speeds,
+            "bank_time_s": bank_time, "stationary": stationary, "loops": loops,
+            "responses": responses}
 
 
 def bode_figure(scenario: Scenario, controllers, *, band=None):

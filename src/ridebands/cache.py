@@ -5,9 +5,8 @@ dictionary (car, road, seed, motion, simulation, limits, actuator, sensors, payl
 method, the band — and the package version, so a change of any of them, or of ridebands,
 misses. Entries are pickles written to a temporary file in the cache folder and moved into
 place with ``os.replace`` (atomic on POSIX): two writers of the same key race harmlessly, a
-reader never sees half a file, and an unreadable entry is a miss. ``control.StateSpace`` (and
-an interconnection, as the StateSpace it is) is pickled by its matrices, signal names and the
-attributes ridebands attaches (``wheels``, ``noise_inputs``).
+reader never sees half a file, and an unreadable entry is a miss. ``control.StateSpace`` is
+pickled as :mod:`ridebands.parallel` registers it (matrices, names, ridebands' attributes).
 
 The folder: ``$RIDEBANDS_CACHE``, else ``$XDG_CACHE_HOME/ridebands``, else
 ``~/.cache/ridebands``.
@@ -15,7 +14,6 @@ The folder: ``$RIDEBANDS_CACHE``, else ``$XDG_CACHE_HOME/ridebands``, else
 
 from __future__ import annotations
 
-import copyreg
 import hashlib
 import json
 import os
@@ -23,31 +21,9 @@ import pickle
 import tempfile
 from pathlib import Path
 
-import control
-import numpy as np
+from . import parallel  # noqa: F401  (registers the pickling of control.StateSpace)
 
 __all__ = ["DesignCache", "default_cache_dir"]
-
-_EXTRA = ("wheels", "noise_inputs")
-
-
-def _rebuild_ss(A, B, C, D, dt, inputs, outputs, states, name, extra):
-    sys = control.ss(A, B, C, D, dt, inputs=inputs, outputs=outputs, states=states, name=name)
-    for k, v in extra.items():
-        setattr(sys, k, v)
-    return sys
-
-
-def _reduce_ss(sys):
-    extra = {k: getattr(sys, k) for k in _EXTRA if hasattr(sys, k)}
-    return _rebuild_ss, (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C),
-                         np.asarray(sys.D), sys.dt, list(sys.input_labels),
-                         list(sys.output_labels), list(sys.state_labels), sys.name, extra)
-
-
-# an interconnection is stored as the StateSpace it is (its subsystem map is not kept)
-for _cls in (control.StateSpace, control.statesp.LinearICSystem):
-    copyreg.pickle(_cls, _reduce_ss)
 
 
 def default_cache_dir() -> Path:

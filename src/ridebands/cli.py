@@ -239,17 +239,21 @@ def _cmd_preview(args, sc, out) -> int:
     from .files import write_text
 
     t0 = time.perf_counter()
-    r = preview_for(sc, lookahead=args.lookahead)
+    r = preview_for(sc, lookahead=args.lookahead, lookahead_noise=args.lookahead_noise)
     st = r["stationary"]
+    noise = f", sensor noise {args.lookahead_noise:g}×" if args.lookahead_noise else ""
+    pitch = f", pitch {st['phi_c_ddot_ratio']:.3f}×" if "phi_c_ddot_ratio" in st else ""
     _say(f"design: preview bank of {len(r['speeds'])} speeds "
-         f"({r['speeds'][0]:.1f}-{r['speeds'][-1]:.1f} m/s, look-ahead {args.lookahead:g} m) "
-         f"in {r['bank_time_s']:.1f} s; at {st['speed']:.1f} m/s the H2 cost is "
+         f"({r['speeds'][0]:.1f}-{r['speeds'][-1]:.1f} m/s, look-ahead {args.lookahead:g} m"
+         f"{noise}) in {r['bank_time_s']:.1f} s; at {st['speed']:.1f} m/s the H2 cost is "
          f"{st['cost_ratio']:.3f}× the same-weight LQ without preview; rear stroke RMS "
-         f"{st['stroke_r_ratio']:.3f}×, rear tire load {st['load_r_ratio']:.3f}×, pitch "
-         f"{st['phi_c_ddot_ratio']:.3f}×")
+         f"{st['rear_stroke_ratio']:.3f}×, rear tire load {st['rear_load_ratio']:.3f}×"
+         f"{pitch}")
     for label, lp in r["loops"].items():
-        _say(f"design: {label} on {sc.label()}: a_w {lp['a_w']:.4f} m/s², pitch a_w "
-             f"{lp['pitch_a_w']:.4f} m/s², stroke {max(lp['stroke_peak_m']):.4f} m, tire-load "
+        pitch = "" if sc.vehicle.kind == "quarter" else \
+            f", pitch a_w {lp['pitch_a_w']:.4f} m/s²"
+        _say(f"design: {label} on {sc.label()}: a_w {lp['a_w']:.4f} m/s²{pitch}, "
+             f"stroke {max(lp['stroke_peak_m']):.4f} m, tire-load "
              f"ratio {max(lp['tire_load_ratio_peak']):.3f}, force {lp['force_peak_n']:.0f} N"
              + ("" if lp["within_limits"] else " — breaks a limit"))
     _say(f"design: done in {time.perf_counter() - t0:.1f} s")
@@ -281,6 +285,9 @@ def cmd_design(args) -> int:
         return _cmd_preview(args, sc, out)
     if args.lookahead:
         raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
+    if args.lookahead_noise:
+        raise ConfigError("--lookahead-noise", args.lookahead_noise,
+                          "only with --method preview")
     t0 = time.perf_counter()
     d = design_for(sc, args.method, band=_band_arg(args.band), progress=_say)
     v = d.verified
@@ -463,6 +470,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=(*METHODS, "preview"), default="ffhinf")
     p.add_argument("--lookahead", type=float, default=0.0, metavar="M",
                    help="preview: look-ahead of a road sensor ahead of the front axle, m")
+    p.add_argument("--lookahead-noise", type=float, default=0.0, metavar="R",
+                   help="preview: the look-ahead sensor's error, RMS ratio to the previewed "
+                        "road velocity (0: exact)")
     p.add_argument("--band", nargs="+", metavar="F",
                    help="design/report band F1 F2 in Hz, or 'auto' (the tracked DFD band; "
                    "default: the config's band, else auto)")

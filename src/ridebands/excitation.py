@@ -401,7 +401,8 @@ class RandomInputs:
         self.delay = check_choice("delay", delay, ("exact", "pade"))
         self.seed = check_seed("seed", seed)
 
-    def profile(self, t_end: float, *, n_realisations: int = 1, first: int = 0) -> RoadProfile:
+    def profile(self, t_end: float, *, n_realisations: int = 1, first: int = 0,
+                ahead: float = 0.0) -> RoadProfile:
         """Profiles long enough for every wheel up to ``t_end``.
 
         Parameters
@@ -411,8 +412,13 @@ class RandomInputs:
         n_realisations : int
         first : int
             Index of the first realisation.
+        ahead : float
+            Road needed beyond the front wheel at ``t_end`` (a look-ahead sensor), m. Up to
+            1 m the profile is the same; beyond, it is longer, and so (its harmonics being
+            those of its length) another realisation of the same road.
         """
-        x_end = float(self.motion.s(check_positive("t_end", t_end))) + 1.0
+        ahead = check_positive("ahead", ahead, allow_zero=True)
+        x_end = float(self.motion.s(check_positive("t_end", t_end))) + max(1.0, ahead + 0.5)
         return self.road.profile(x_end, seed=self.seed, x_start=-(self.wheels.wheelbase + _MARGIN),
                                  tracks=self.wheels.tracks, n_realisations=n_realisations,
                                  first=first)

@@ -490,14 +490,15 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
 
 def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     """Running RMS (1 s, ISO 2631-1) of the preview loops against a reference: body
-    acceleration (Wk), pitch (We × 0.40) and the rear tire load / static load.
+    acceleration (Wk), pitch (We × 0.40; not for a quarter car) and the rear tire load /
+    static load (the worst rear wheel; the one wheel of a quarter car).
 
     Parameters
     ----------
     responses : dict
         Loop label → {"t", "z_c_ddot", "phi_c_ddot", "tire_r", ...} (as
         :func:`ridebands.synthesis.simulate_preview` returns).
-    vehicle : HalfCar
+    vehicle : QuarterCar, HalfCar or FullCar
     fs : float
         Sampling rate, Hz.
     fig : matplotlib Figure, optional
@@ -506,7 +507,7 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     --------
     >>> import numpy as np, matplotlib.pyplot as plt, ridebands as rb
     >>> t = np.arange(0, 3, 1e-3); y = np.sin(2 * np.pi * 2 * t)
-    >>> r = {"a": {"t": t, "z_c_ddot": y, "phi_c_ddot": y, "tire_r": 100 * y}}
+    >>> r = {"a": {"t": t, "z_c_ddot": y, "phi_c_ddot": y, "tire_f": y, "tire_r": 100 * y}}
     >>> fig, axes = plot_preview(r, rb.HalfCar(), 1000.0)
     >>> len(axes)
     3
@@ -514,17 +515,25 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     """
     from . import comfort
 
-    fig, axes = _figure(fig, 3, (9, 7.5))
-    load_r = vehicle.static_tire_loads[-1]
+    quarter = vehicle.kind == "quarter"
+    wheels = vehicle.wheels
+    rear = [i for i, lag in enumerate(wheels.lags) if lag == max(wheels.lags)]
+    tires = [("tire_" + wheels.names[i]) if wheels.names[i] else "tire" for i in rear]
+    loads = [vehicle.static_tire_loads[i] for i in rear]
+    fig, axes = _figure(fig, 2 if quarter else 3, (9, 5.5 if quarter else 7.5))
     for i, (label, y) in enumerate(responses.items()):
         t = y["t"]
-        sigs = [comfort.weight(y["z_c_ddot"], fs, "Wk"),
-                0.40 * comfort.weight(y["phi_c_ddot"], fs, "We"),
-                np.asarray(y["tire_r"]) / load_r]
-        for ax, s in zip(axes, sigs, strict=True):
+        sigs = [comfort.weight(y["z_s_ddot" if quarter else "z_c_ddot"], fs, "Wk")]
+        if not quarter:
+            sigs.append(0.40 * comfort.weight(y["phi_c_ddot"], fs, "We"))
+        run = [comfort.running_rms(np.asarray(y[k]) / ld, fs)
+               for k, ld in zip(tires, loads, strict=True)]
+        for ax, s in zip(axes, sigs, strict=False):
             ax.plot(t, comfort.running_rms(s, fs), color=f"C{i}", label=label, lw=1.2)
-    for ax, lab in zip(axes, ("body a_w (m/s²)", "pitch a_w × 0.40 (m/s²)",
-                              "rear tire load / static"), strict=True):
+        axes[-1].plot(t, np.max(run, axis=0), color=f"C{i}", label=label, lw=1.2)
+    labels = ["body a_w (m/s²)"] + ([] if quarter else ["pitch a_w × 0.40 (m/s²)"]) + [
+        "tire load / static" if quarter else "rear tire load / static"]
+    for ax, lab in zip(axes, labels, strict=True):
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
     axes[0].set_title("Preview on the scenario: running RMS over 1 s")

@@ -607,7 +607,8 @@ def loop_noise(sys, scenario: Scenario) -> dict:
 
 
 def _preview_bank(sc: Scenario):
-    """The speed-scheduled preview bank over the case's speeds (8 speeds; a half car)."""
+    """The speed-scheduled preview bank over the case's speeds (8 speeds; wheelbase preview,
+    so not a quarter car)."""
     from .synthesis.preview import design_preview_bank
 
     t = sc.time_grid()

@@ -1365,7 +1365,10 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
         nonlocal best
         sigma.value, delta.value = s, d
         try:
-            res = solve(prob, f"H∞ LMI (σ = {s:.3g}, δ = {d:.3g})", "relax the limits")
+            # an inaccurate point is re-solved only when it would be the best so far
+            res = solve(prob, f"H∞ LMI (σ = {s:.3g}, δ = {d:.3g})", "relax the limits",
+                        resolve_if=lambda _: best is None or math.sqrt(
+                            max(float(g2.value), 0.0)) < best[0])
         except DesignError as e:
             tried.append({"sigma": s, "delta": d, "status": "failed", "error": str(e)})
             return math.inf

@@ -3,10 +3,11 @@ solve an LMI problem with Clarabel that never lets a solver warning reach the us
 
 Solve policy (:func:`solve`): Clarabel only (REFERENCE.md §7: cvxpy otherwise picks SCS,
 which reported "optimal" with wrong values on these problems). ``optimal`` is accepted;
-``optimal_inaccurate`` is re-solved once with twice the iterations and the status of the
-re-solve kept; any other status raises :class:`ridebands.DesignError` naming it and what to
-relax. cvxpy's and Clarabel's warnings are captured and returned with the status, so a
-caller records them (``info["solver"]``) instead of printing them.
+``optimal_inaccurate`` is re-solved once with twice the iterations and the KKT refinement on
+(:data:`RESOLVE_OPTIONS`) and the status of the re-solve kept; any other status raises
+:class:`ridebands.DesignError` naming it and what to relax. cvxpy's and Clarabel's warnings
+are captured and returned with the status, so a caller records them (``info["solver"]``)
+instead of printing them.
 """
 
 from __future__ import annotations
@@ -19,13 +20,20 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import DesignError
+from ..parallel import note_native_threads
 
 __all__: list[str] = []  # internal helpers, imported by name
 
-#: Clarabel settings of every solve: one thread (the problems are small and several solves
+#: Clarabel settings of the first solve: one thread (the problems are small and several solves
 #: run in parallel processes; 1e-8 gaps, the defaults of Clarabel, make the certificates
-#: reproducible across runs and thread counts)
-CLARABEL_OPTIONS = {"max_threads": 1}
+#: reproducible across runs and thread counts) and no iterative refinement of the KKT solves
+#: (a third of the time of these LMIs; objectives equal to the refined ones to ~1e-8
+#: relative, and every design is verified on its closed loop anyway)
+CLARABEL_OPTIONS = {"max_threads": 1, "iterative_refinement_enable": False}
+
+#: on top of them for the re-solve of an ``optimal_inaccurate`` result: Clarabel's refinement
+#: back on, twice the iterations
+RESOLVE_OPTIONS = {"iterative_refinement_enable": True}
 
 
 def He(X):
@@ -51,7 +59,7 @@ class SolveResult:
 
 
 def solve(problem: cp.Problem, what: str, relax: str, options: dict | None = None,
-          *, accept_inaccurate: bool = True) -> SolveResult:
+          *, accept_inaccurate: bool = True, resolve_if=None) -> SolveResult:
     """Solve ``problem`` with Clarabel under the policy of the module docstring.
 
     Parameters
@@ -66,6 +74,10 @@ def solve(problem: cp.Problem, what: str, relax: str, options: dict | None = Non
     accept_inaccurate : bool
         Accept ``optimal_inaccurate`` after the re-solve (the caller verifies the result
         independently); False raises instead.
+    resolve_if : callable, optional
+        ``resolve_if(problem)`` after an ``optimal_inaccurate`` first solve: re-solve only if
+        it returns True (a search skips the re-solve of a point that is not better than its
+        best anyway; the point is then returned as ``optimal_inaccurate``).
 
     Returns
     -------
@@ -74,12 +86,14 @@ def solve(problem: cp.Problem, what: str, relax: str, options: dict | None = Non
     if "CLARABEL" not in cp.installed_solvers():
         raise DesignError("the Clarabel solver is not installed (pip install clarabel)")
     opts = {**CLARABEL_OPTIONS, **(options or {})}
+    if opts.get("max_threads", 0) != 1:  # Clarabel's default 0 is every core
+        note_native_threads()
     t0 = time.perf_counter()
     caught: list[str] = []
     status = _once(problem, opts, caught, what, relax)
     resolved = False
-    if status == cp.OPTIMAL_INACCURATE:
-        opts2 = {**opts, "max_iter": 2 * int(opts.get("max_iter", 200))}
+    if status == cp.OPTIMAL_INACCURATE and (resolve_if is None or resolve_if(problem)):
+        opts2 = {**opts, **RESOLVE_OPTIONS, "max_iter": 2 * int(opts.get("max_iter", 200))}
         status = _once(problem, opts2, caught, what, relax)
         resolved = True
     elapsed = time.perf_counter() - t0

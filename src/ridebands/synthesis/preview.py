@@ -39,7 +39,7 @@ from ..checks import check_positive
 from ..errors import DesignError, ParameterError
 from ..road import as_road
 from .designs import _weighted_plant, lqr_weights
-from .plants import Constraints, control_inputs, road_velocity_inputs
+from .plants import Constraints, control_inputs
 
 __all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "simulate_preview"]
 
@@ -50,7 +50,7 @@ class PreviewDesign:
 
     Attributes
     ----------
-    car : HalfCar
+    car : QuarterCar, HalfCar or FullCar
     speed : float
         m/s.
     dx : float
@@ -58,13 +58,16 @@ class PreviewDesign:
     lookahead : float
         ℓ, m.
     n_taps : int
-        T = (ℓ + L)/Δx.
+        T = (ℓ + L)/Δx taps per track (one track for the quarter and half car, two for the
+        full car: left first, as ``car.wheels.tracks``).
     Kx, Kp : ndarray
-        Gains on the car's states and on the taps.
+        Gains on the car's states and on the taps (track by track).
     closed_loop : control.StateSpace
-        Discrete (dt = Δx/v): input ``e`` (the newest previewed road velocity, m/s, white of
-        variance ``noise_variance``), outputs the weighted LQR outputs; its H2 cost is
-        trace(C·P·Cᵀ) + D·Dᵀ·σ² with P = dlyap(A, σ²·B·Bᵀ).
+        Discrete (dt = Δx/v): inputs ``e`` (``e_0``, ``e_1`` … per track: the newest
+        previewed road velocity, m/s, white of variance ``noise_variance``, tracks
+        independent) and, with look-ahead noise, ``n_0`` … (the sensor's noise, variance
+        ``lookahead_noise``²·σ²); outputs the weighted LQR outputs; its H2 cost is
+        trace(C·P·Cᵀ) with P = dlyap(A, B·W·Bᵀ).
     reference_loop : control.StateSpace
         The same with the non-preview LQ gain (taps ignored).
     noise_variance : float
@@ -74,6 +77,8 @@ class PreviewDesign:
     rms, reference_rms : dict
         Stationary RMS of each normalised output (stroke/limit, load/static, force/limit, ...).
     info : dict
+    lookahead_noise : float
+        RMS of the look-ahead sensor's error / RMS of the previewed road velocity sample.
 
     Examples
     --------
@@ -98,6 +103,7 @@ class PreviewDesign:
     rms: dict
     reference_rms: dict
     info: dict = field(default_factory=dict)
+    lookahead_noise: float = 0.0
 
     @property
     def cost_ratio(self) -> float:
@@ -105,12 +111,51 @@ class PreviewDesign:
         return self.cost / self.reference_cost
 
 
+#: a wheel more than this off the track of a front wheel (m) cannot be previewed from it
+TRACK_TOLERANCE = 0.10
+
+
+def _preview_wheels(car, dx, lookahead):
+    """The previewed tracks (those of the front wheels, left first), each wheel's track among
+    them and its distance behind the look-ahead point in taps.
+
+    A rear wheel is previewed from the front track nearest to it: with unequal front and rear
+    track widths it runs a few centimetres beside it (the design takes it as the same road;
+    the simulation feeds the rear wheel its own). More than :data:`TRACK_TOLERANCE` off is
+    refused.
+    """
+    wheels = car.wheels
+    front = min(wheels.lags)
+    tracks = tuple(sorted({y for y, lag in zip(wheels.y, wheels.lags, strict=True)
+                           if lag == front}, reverse=True))
+    n_ahead = int(round(lookahead / dx))
+    if abs(n_ahead * dx - lookahead) > 1e-9 * max(lookahead, 1.0):
+        raise ParameterError("dx", dx, f"a spacing that divides the look-ahead {lookahead:g} m")
+    delays, track_of = [], []
+    for name, x, y in zip(wheels.names, wheels.lags, wheels.y, strict=True):
+        d = int(round(x / dx))
+        if abs(d * dx - x) > 1e-9 * max(x, 1.0):
+            raise ParameterError("dx", dx, f"a spacing that divides the wheelbase "
+                                 f"{car.wheelbase:g} m")
+        delays.append(n_ahead + d)
+        k = int(np.argmin([abs(y - yt) for yt in tracks]))
+        if abs(y - tracks[k]) > TRACK_TOLERANCE:
+            raise ParameterError("car", f"wheel {name} at y = {y:g} m",
+                                 f"rear wheels within {TRACK_TOLERANCE:g} m of a front "
+                                 f"wheel's track (nearest {tracks[k]:g} m): preview reads "
+                                 "the rear road from the front's")
+        track_of.append(k)
+    T = max(delays)
+    if T == 0:
+        raise ParameterError("lookahead", lookahead, f"a look-ahead > 0 m for a "
+                             f"{type(car).__name__} (one axle: no wheelbase preview)")
+    return wheels, tracks, track_of, delays, n_ahead, T
+
+
 def _augmented(car, c, w, v, dx, lookahead):
-    if car.kind != "half":
-        raise ParameterError("car", car.kind, "a HalfCar (the preview plant of the quarter car "
-                             "has no rear axle, the full car's is not built yet)")
     P, scale = _weighted_plant(car, c, w)
-    wn, un = road_velocity_inputs(car), control_inputs(car)
+    wheels, tracks, track_of, delays, n_ahead, T = _preview_wheels(car, dx, lookahead)
+    wn, un = wheels.inputs("velocity"), control_inputs(car)
     ins = list(P.input_labels)
     iw = [ins.index(x) for x in wn]
     iu = [ins.index(x) for x in un]
@@ -124,33 +169,40 @@ def _augmented(car, c, w, v, dx, lookahead):
     M_[:n, :n], M_[:n, n:] = A * dt, B * dt
     E = scipy.linalg.expm(M_)
     Ad, Bd = E[:n, :n], E[:n, n:]
-    Bf, Br, Bu = Bd[:, iw[0]], Bd[:, iw[1]], Bd[:, iu]
-    L = car.wheelbase
-    n_base = int(round(L / dx))
-    n_ahead = int(round(lookahead / dx))
-    if abs(n_base * dx - L) > 1e-9 * L or abs(n_ahead * dx - lookahead) > 1e-9 * max(lookahead, 1):
-        raise ParameterError("dx", dx, f"a spacing that divides the wheelbase {L:g} m and the "
-                             f"look-ahead {lookahead:g} m")
-    T = n_base + n_ahead
-    na = n + T
+    nt = len(tracks)
+    na = n + nt * T
     Aa = np.zeros((na, na))
     Aa[:n, :n] = Ad
-    Aa[:n, n + T - 1] += Br  # rear input: p_T
-    Ea = np.zeros((na, 1))
-    if n_ahead:
-        Aa[:n, n + n_ahead - 1] += Bf  # front input: p_M
-    else:
-        Ea[:n, 0] += Bf  # front input: e_k itself
-    Aa[n, :] = 0.0
-    Ea[n, 0] = 1.0  # p_1 ← e_k
-    for j in range(1, T):
-        Aa[n + j, n + j - 1] = 1.0  # p_{j+1} ← p_j
-    Ba = np.vstack([Bu, np.zeros((T, len(iu)))])
-    Ca = np.hstack([C, np.zeros((C.shape[0], T))])
+    Ea = np.zeros((na, nt))  # the newest sample e_k of each track
+    for i, (k, d) in enumerate(zip(track_of, delays, strict=True)):
+        if d == 0:
+            Ea[:n, k] += Bd[:, iw[i]]  # a front wheel without look-ahead: e_k itself
+        else:
+            Aa[:n, n + k * T + d - 1] += Bd[:, iw[i]]  # tap d of its track
+    for k in range(nt):
+        o = n + k * T
+        Ea[o, k] = 1.0  # p_1 ← e_k
+        for j in range(1, T):
+            Aa[o + j, o + j - 1] = 1.0  # p_{j+1} ← p_j
+    Bu = Bd[:, iu]
+    Ba = np.vstack([Bu, np.zeros((nt * T, len(iu)))])
+    Ca = np.hstack([C, np.zeros((C.shape[0], nt * T))])
     Du = D[:, iu]
-    return dict(Aa=Aa, Ba=Ba, Ea=Ea, Ca=Ca, Du=Du, n=n, T=T, dt=dt, Ad=Ad, Bu=Bu, C=C,
+    return dict(Aa=Aa, Ba=Ba, Ea=Ea, Ca=Ca, Du=Du, n=n, T=T, nt=nt, dt=dt, Ad=Ad, Bu=Bu, C=C,
                 outputs=list(P.output_labels), scale=np.asarray(scale, dtype=float),
-                n_ahead=n_ahead, states=list(P.state_labels), inputs=un)
+                n_ahead=n_ahead, states=list(P.state_labels), inputs=un, tracks=tracks)
+
+
+def _estimate_maps(a, beta):
+    """p̂ = Sp·p + Sn·ν: the taps ahead of the front wheels (j ≤ M) are known only from the
+    look-ahead sensor, β·(p + ν); those behind are known exactly (the front wheels met them)."""
+    nt, T, M = a["nt"], a["T"], a["n_ahead"]
+    sp = np.ones(nt * T)
+    Sn = np.zeros((nt * T, nt * M))
+    for k in range(nt):
+        sp[k * T:k * T + M] = beta
+        Sn[k * T:k * T + M, k * M:(k + 1) * M] = beta * np.eye(M)
+    return np.diag(sp), Sn
 
 
 def _dlqr(A, B, Q, R, N):
@@ -158,27 +210,56 @@ def _dlqr(A, B, Q, R, N):
     return -np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A + N.T)
 
 
-def _evaluate(a, F, s2):
-    Acl = a["Aa"] + a["Ba"] @ F
+def _evaluate(a, F, s2, noise_ratio=0.0):
+    """The closed loop from the tracks' newest samples (and the look-ahead sensor's noise)
+    to the weighted outputs, its stationary output variances and their sum."""
+    n, nt, M = a["n"], a["nt"], a["n_ahead"]
+    Fx, Fp = F[:, :n], F[:, n:]
+    r2 = float(noise_ratio) ** 2
+    if r2 > 0 and M > 0:
+        Sp, Sn = _estimate_maps(a, 1.0 / (1.0 + r2))
+        nn = nt * M
+        Acl = np.zeros((a["Aa"].shape[0] + nn,) * 2)
+        Acl[:-nn, :-nn] = a["Aa"] + a["Ba"] @ np.hstack([Fx, Fp @ Sp])
+        Acl[:-nn, -nn:] = a["Ba"] @ Fp @ Sn
+        for k in range(nt):  # the noise line of each track: ν_1 ← n_k, ν_{j+1} ← ν_j
+            o = a["Aa"].shape[0] + k * M
+            for j in range(1, M):
+                Acl[o + j, o + j - 1] = 1.0
+        Ecl = np.zeros((Acl.shape[0], 2 * nt))
+        Ecl[:-nn, :nt] = a["Ea"]
+        for k in range(nt):
+            Ecl[a["Aa"].shape[0] + k * M, nt + k] = 1.0
+        G = np.hstack([Fx, Fp @ Sp, Fp @ Sn])
+        Ccl = np.hstack([a["Ca"], np.zeros((a["Ca"].shape[0], nn))]) + a["Du"] @ G
+        W = np.diag([s2] * nt + [r2 * s2] * nt)
+        inputs = [f"e_{k}" for k in range(nt)] + [f"n_{k}" for k in range(nt)]
+    else:
+        Acl = a["Aa"] + a["Ba"] @ F
+        Ecl = a["Ea"]
+        Ccl = a["Ca"] + a["Du"] @ F
+        W = s2 * np.eye(nt)
+        inputs = ["e"] if nt == 1 else [f"e_{k}" for k in range(nt)]
     if np.abs(np.linalg.eigvals(Acl)).max() >= 1.0:
         raise DesignError("the preview loop is unstable")
-    Ccl = a["Ca"] + a["Du"] @ F
-    Pc = scipy.linalg.solve_discrete_lyapunov(Acl, s2 * a["Ea"] @ a["Ea"].T)
+    Pc = scipy.linalg.solve_discrete_lyapunov(Acl, Ecl @ W @ Ecl.T)
     var = np.einsum("ij,jk,ik->i", Ccl, Pc, Ccl)
-    cl = control.ss(Acl, a["Ea"], Ccl, np.zeros((Ccl.shape[0], 1)), a["dt"],
-                    inputs=["e"], outputs=a["outputs"])
+    cl = control.ss(Acl, Ecl, Ccl, np.zeros((Ccl.shape[0], Ecl.shape[1])), a["dt"],
+                    inputs=inputs, outputs=a["outputs"])
     return cl, float(var.sum()), var
 
 
 def design_preview(car=None, constraints: Constraints | None = None, *, speed: float,
                    lookahead: float = 0.0, dx: float = 0.025, weights: dict | None = None,
-                   road="C") -> PreviewDesign:
+                   road="C", lookahead_noise: float = 0.0) -> PreviewDesign:
     """H2 (LQ) wheelbase and look-ahead preview by the discrete Riccati equation on the car
-    with its distance-sampled delay line (module docstring), with the LQR's weights.
+    with its distance-sampled delay lines (module docstring), with the LQR's weights.
 
     Parameters
     ----------
-    car : HalfCar, optional
+    car : QuarterCar, HalfCar or FullCar, optional
+        The half car by default; the quarter car needs a look-ahead (it has one axle); the
+        full car has a delay line per track.
     constraints : Constraints, optional
         Normalise the limited outputs as in :func:`ridebands.synthesis.design_lqr`.
     speed : float
@@ -191,6 +272,13 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
         As :func:`ridebands.synthesis.design_lqr`.
     road : str or ISORoad
         Scales the white road velocity (the ratios do not depend on it).
+    lookahead_noise : float
+        The look-ahead sensor's error as a ratio r of RMS values (error / previewed road
+        velocity sample; 0 = exact). The taps ahead of the front wheels are then known as
+        β·(p + ν), β = 1/(1 + r²), the Gaussian conditional mean of a white sample measured
+        once; those behind them are known exactly, since the front wheels met them (Roh &
+        Park 1999). The LQ gain does not change (certainty equivalence): the controller
+        applies it to the estimate, and the cost counts the noise.
 
     Returns
     -------
@@ -213,6 +301,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     v = check_positive("speed", speed)
     dx = check_positive("dx", dx)
     ell = check_positive("lookahead", lookahead, allow_zero=True)
+    r = check_positive("lookahead_noise", lookahead_noise, allow_zero=True)
     w = lqr_weights(weights)
     a = _augmented(car, c, w, v, dx, ell)
     dt = a["dt"]
@@ -225,9 +314,9 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
         F0 = _dlqr(a["Ad"], a["Bu"], Q[:n, :n], R, N[:n])
     except (np.linalg.LinAlgError, ValueError) as e:
         raise DesignError(f"preview: the discrete Riccati equation failed ({e})") from None
-    F0a = np.hstack([F0, np.zeros((F0.shape[0], a["T"]))])
+    F0a = np.hstack([F0, np.zeros((F0.shape[0], a["nt"] * a["T"]))])
     s2 = road_velocity_density(as_road(road), v) / (2 * dt)
-    cl, cost, var = _evaluate(a, F, s2)
+    cl, cost, var = _evaluate(a, F, s2, r)
     ref, ref_cost, ref_var = _evaluate(a, F0a, s2)
     sc = a["scale"]
     names = a["outputs"]
@@ -237,18 +326,19 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
                          cost, ref_cost, rms, rrms,
                          {"time_s": time.perf_counter() - t0, "dt": dt, "weights": w,
                           "states": a["states"], "inputs": a["inputs"],
-                          "solver": "scipy.linalg.solve_discrete_are"})
+                          "tracks": list(a["tracks"]), "n_ahead": a["n_ahead"],
+                          "solver": "scipy.linalg.solve_discrete_are"}, r)
 
 
 def design_preview_bank(car=None, constraints: Constraints | None = None, *, speeds,
                         lookahead: float = 0.0, dx: float = 0.025, weights: dict | None = None,
-                        road="C") -> list[PreviewDesign]:
+                        road="C", lookahead_noise: float = 0.0) -> list[PreviewDesign]:
     """Preview designs at several speeds: gains of one shape (the taps are in distance),
     interpolated in speed by :func:`simulate_preview`.
 
     Parameters
     ----------
-    car, constraints, lookahead, dx, weights, road
+    car, constraints, lookahead, dx, weights, road, lookahead_noise
         As :func:`design_preview`.
     speeds : sequence of float
         Increasing, m/s.
@@ -268,7 +358,8 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
     if len(vs) < 1 or any(b <= a for a, b in zip(vs, vs[1:], strict=False)):
         raise ParameterError("speeds", speeds, "increasing speeds")
     return [design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
-                           weights=weights, road=road) for s in vs]
+                           weights=weights, road=road, lookahead_noise=lookahead_noise)
+            for s in vs]
 
 
 def _gains(bank, v):
@@ -283,35 +374,40 @@ def _gains(bank, v):
 
 
 def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = False,
-                     constraints: Constraints | None = None) -> dict:
+                     constraints: Constraints | None = None, seed: int = 0) -> dict:
     """The preview loop on a road profile and a speed history, from rest at equilibrium.
 
     The car is integrated exactly over each step of ``timepts`` for road velocities linear
     over the step and the forces held (the PTIM's exponential of a linear system, with a
     first-order hold of the road); the controller updates at every step with the gains
-    interpolated at v(t). Speed-aware (default): the taps are the road velocities
-    v(t)·q'(x) at the distances x_f(t) + ℓ − j·Δx — the rear tap is the road under the rear
-    wheel, τ(t) exact. ``constant_tau=True``: the controller of the bank's speed nearest the
-    mean time-samples the front road velocity as if the speed were constant at the mean,
-    tap j = q̇(x_f + ℓ at t − j·Δx/v̄), so the rear tap is q̇_f(t − τ̄).
+    interpolated at v(t). Speed-aware (default): the taps of each track are the road
+    velocities v(t)·q'(x) at the distances x_f(t) + ℓ − j·Δx — a rear tap is the road under
+    the rear wheel, τ(t) exact. ``constant_tau=True``: the controller of the bank's speed
+    nearest the mean time-samples each track's road velocity at the look-ahead point as if
+    the speed were constant at the mean, tap j = q̇(x_f + ℓ at t − j·Δx/v̄), so the rear tap
+    is q̇_f(t − τ̄). With look-ahead noise (the bank's ``lookahead_noise`` r), the taps ahead
+    of the front wheels are β·(p + ν): ν is a white field in distance, one value per Δx of
+    road and track (the sensor reads each point once), of RMS r times the tap's.
 
     Parameters
     ----------
     bank : list of PreviewDesign
     profile : RoadProfile
-        From at most −L (the rear wheel starts there, the front at 0, as in
-        :class:`ridebands.WheelInputs`) to the last distance plus ℓ.
+        From at most −L (the rear wheels start there, the front at 0, as in
+        :class:`ridebands.WheelInputs`) to the last distance plus ℓ, with the car's tracks.
     motion : SpeedProfile
     timepts : array_like
         Uniform times, s (the step should be ≤ Δx/v_max).
     constant_tau : bool
     constraints : Constraints, optional
+    seed : int
+        Seed of the look-ahead sensor's noise.
 
     Returns
     -------
     dict
         ``t``, and per output of the car (``z_c_ddot``, ``phi_c_ddot``, ``defl_f``, ``defl_r``,
-        ``tire_f``, ``tire_r``, ``u_f``, ``u_r``) its samples.
+        ``tire_f``, ``tire_r`` … and the forces ``u_f``, ``u_r`` …) its samples.
 
     Examples
     --------
@@ -326,6 +422,13 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
 
     car = bank[0].car
     dx, ell, T = bank[0].dx, bank[0].lookahead, bank[0].n_taps
+    wheels, tracks, track_of, _, M, _ = _preview_wheels(car, dx, ell)
+    try:
+        tix = [profile.tracks.index(y) for y in tracks]  # the previewed tracks
+        wix = [profile.tracks.index(y) for y in wheels.y]  # each wheel's own
+    except ValueError:
+        raise ParameterError("profile", f"tracks {profile.tracks}", f"the car's tracks "
+                             f"{wheels.tracks} (lateral positions, m)") from None
     t = np.asarray(timepts, dtype=float)
     h = float(t[1] - t[0])
     G = vehicle_model(car, actuators=True, road_input="velocity")
@@ -340,12 +443,11 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     E = scipy.linalg.expm(M_)
     Ad, G0, G1 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
     ins = list(G.input_labels)
-    iw = [ins.index(x) for x in road_velocity_inputs(car)]
+    iw = [ins.index(x) for x in wheels.inputs("velocity")]
     iu = [ins.index(x) for x in control_inputs(car)]
     L = car.wheelbase
     s = np.asarray(motion.s(t), dtype=float)
     v = np.asarray(motion.v(t), dtype=float)
-    x0 = 0.0  # the front wheel at s(t), the rear at s(t) − L, as WheelInputs places them
     if profile.x_start > -L + 1e-9 or profile.x_end < float(s[-1]) + ell:
         raise ParameterError("profile", f"{profile.x_start:g} … {profile.x_end:g} m",
                              f"a road from −{L:g} m (the rear wheel) to "
@@ -353,36 +455,54 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     taps_off = ell - dx * np.arange(1, T + 1)
     if constant_tau:
         vbar = float(np.mean(v))
-        d = min(bank, key=lambda b: abs(b.speed - vbar))
-        bank = [d]
+        bank = [min(bank, key=lambda b: abs(b.speed - vbar))]
+    r = float(bank[0].lookahead_noise)
+    beta = 1.0 / (1.0 + r * r)
+    if r > 0 and M > 0:
+        # the sensor's error field: one standard normal per Δx of road and track
+        cells = np.random.default_rng(seed).standard_normal(
+            (len(tracks), int(math.ceil((profile.x_end - profile.x_start) / dx)) + 2))
+        sig = math.sqrt(bank[0].noise_variance) / bank[0].speed  # tap RMS / v
+
+    def measured(k, p, x, vk):
+        """The taps of track k as the controller knows them (look-ahead noise)."""
+        if r == 0 or M == 0:
+            return p
+        j = np.floor((x[:M] - profile.x_start) / dx).astype(np.int64)
+        out = p.copy()
+        out[:M] = beta * (p[:M] + r * sig * vk * cells[k, j])
+        return out
+
     x = np.zeros(n)
     out = np.zeros((len(t), C.shape[0]))
     forces = np.zeros((len(t), len(iu)))
-    xfs = x0 + s
-    qfs = v * profile.slope(xfs)
-    qrs = v * profile.slope(xfs - L)
+    # each wheel's road velocity over the whole run, on its own track
+    qw = np.stack([v * profile.slope(s - lag, track=k)
+                   for lag, k in zip(wheels.lags, wix, strict=True)])
     for k in range(len(t)):
-        xf = xfs[k]
-        qf, qr = qfs[k], qrs[k]
-        if constant_tau:
-            # the front road velocity (at the look-ahead point) j·Δx/v̄ ago, as if v = v̄
-            tj = t[k] - (dx * np.arange(1, T + 1) - 0.0) / vbar
-            past = np.interp(tj, t[: k + 1], s[: k + 1], left=s[0])
-            p = np.interp(tj, t[: k + 1], v[: k + 1], left=0.0) * profile.slope(
-                np.clip(x0 + ell + past, profile.x_start, None))
-            Kx, Kp = bank[0].Kx, bank[0].Kp
-        else:
-            p = v[k] * profile.slope(xf + taps_off)
-            Kx, Kp = _gains(bank, v[k])
-        u = Kx @ x + Kp @ p
+        taps = []
+        for tr in range(len(tracks)):
+            if constant_tau:
+                # the road velocity at the look-ahead point j·Δx/v̄ ago, as if v = v̄
+                tj = t[k] - dx * np.arange(1, T + 1) / vbar
+                past = np.interp(tj, t[: k + 1], s[: k + 1], left=s[0])
+                xs = np.clip(ell + past, profile.x_start, None)
+                p = np.interp(tj, t[: k + 1], v[: k + 1], left=0.0) * profile.slope(
+                    xs, track=tix[tr])
+                taps.append(measured(tr, p, xs, float(np.interp(tj[0], t, v))))
+            else:
+                xs = s[k] + taps_off
+                taps.append(measured(tr, v[k] * profile.slope(xs, track=tix[tr]), xs, v[k]))
+        Kx, Kp = (bank[0].Kx, bank[0].Kp) if constant_tau else _gains(bank, v[k])
+        u = Kx @ x + Kp @ np.concatenate(taps)
         inp = np.zeros(m)
-        inp[iw[0]], inp[iw[1]] = qf, qr
+        inp[iw] = qw[:, k]
         inp[iu] = u
         forces[k] = u
         out[k] = C @ x + D @ inp
         if k + 1 < len(t):
             ramp = np.zeros(m)
-            ramp[iw[0]], ramp[iw[1]] = qfs[k + 1] - qf, qrs[k + 1] - qr
+            ramp[iw] = qw[:, k + 1] - qw[:, k]
             x = Ad @ x + G0 @ inp + G1 @ ramp
     res = {"t": t}
     for i, o in enumerate(G.output_labels):

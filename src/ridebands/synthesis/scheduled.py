@@ -20,6 +20,7 @@ import numpy as np
 from .. import ptim
 from ..checks import check_band
 from ..errors import DesignError, ParameterError
+from ..parallel import map_processes
 from ..timefreq import band_at_speed
 from ..vehicles import VehicleParameters, vehicle_model
 from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
@@ -122,22 +123,25 @@ def design_scheduled(car: VehicleParameters | None = None,
     search = {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5, **(search or {})}
     passive = vehicle_model(car)
     t0 = time.perf_counter()
-    bands, gains, designs, statuses = [], [], [], []
-    cache: dict = {}
-    for v in speeds:
-        lo, hi = band_at_speed(passive, road, float(v))
-        band = check_band("band", (round(lo, 2), round(hi, 2)))
-        if band not in cache:
-            cache[band] = design_ffhinf(car, c, band_hz=band, search=search)
-        d = cache[band]
-        bands.append(band)
-        gains.append(d.K)
-        designs.append(d)
-        statuses.append(d.solver["status"])
+    bands = [check_band("band", tuple(round(f, 2) for f in band_at_speed(passive, road,
+                                                                        float(v))))
+             for v in speeds]
+    distinct = list(dict.fromkeys(bands))
+
+    def done(i, d):
         if progress:
-            progress(f"scheduled: v = {v:g} m/s, band {band[0]:.2f}-{band[1]:.2f} Hz, "
-                     f"in-band peak {d.verified['band_peak']:.3f} "
+            v = ", ".join(f"{x:g}" for x, b in zip(speeds, bands, strict=True)
+                          if b == distinct[i])
+            progress(f"scheduled: v = {v} m/s, band {distinct[i][0]:.2f}-{distinct[i][1]:.2f}"
+                     f" Hz, in-band peak {d.verified['band_peak']:.3f} "
                      f"(passive {d.verified['passive_band_peak']:.3f})")
+
+    # the bands' designs are independent: on worker processes (ridebands.parallel)
+    results = map_processes(_band_design, [(car, c, b, search) for b in distinct], done=done)
+    cache = dict(zip(distinct, results, strict=True))
+    designs = [cache[b] for b in bands]
+    gains = [d.K for d in designs]
+    statuses = [d.solver["status"] for d in designs]
     elapsed = time.perf_counter() - t0
     if check is not None:
         v_all = check.inputs.motion.v(check.timepts)
@@ -161,6 +165,11 @@ def design_scheduled(car: VehicleParameters | None = None,
             "time_s": elapsed, "designs": len(cache)}
     return ScheduledDesign("scheduled", car, Kss, cl, max(d.bound for d in designs), None,
                            info, verified, extra)
+
+
+def _band_design(args):
+    car, c, band, search = args
+    return design_ffhinf(car, c, band_hz=band, search=search)
 
 
 def _worst(statuses) -> str:

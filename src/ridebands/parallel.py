@@ -1,0 +1,161 @@
+"""Independent solves on several processes (layer 1): the design bank's bands, the study's
+designs.
+
+:func:`map_processes` runs ``fn`` over items on worker processes forked from this one (so they
+start in milliseconds, with everything imported), each limited to one BLAS thread (threadpoolctl)
+— Clarabel runs on one thread already (``synthesis.lmi.CLARABEL_OPTIONS``) — so two workers on
+two cores do not each start two threads. The results come back in the order of the items and
+are the ones a sequential run gives (each solve is deterministic on one thread: tested).
+
+It runs sequentially instead when there is one item or one core, when ``RIDEBANDS_WORKERS=1``,
+inside a worker process already (a sweep's or Dask's: no nested pools), where fork is not
+available (Windows; macOS, where forking a process that loaded system frameworks is unsafe),
+and whenever forking could copy a lock held by another thread: this process runs other Python
+threads (tqdm's sleeping monitor aside), or a native thread pool was started in it
+(:func:`note_native_threads`: a Clarabel solve on more than one thread — its workers do not
+survive a fork, and a forked solve waits for them forever). Fork, not spawn or forkserver:
+those re-run the user's script in every worker, which a script without an
+``if __name__ == "__main__"`` guard cannot survive.
+
+``control.StateSpace`` (and an interconnection, as the StateSpace it is) is pickled by its
+matrices, signal names and the attributes ridebands attaches (``wheels``, ``noise_inputs``):
+registered here, used by the workers' results and by the design cache.
+"""
+
+from __future__ import annotations
+
+import copyreg
+import multiprocessing
+import os
+import sys
+import threading
+import warnings
+
+import control
+import numpy as np
+
+from .checks import check_int
+
+__all__ = ["map_processes", "note_native_threads", "workers_available"]
+
+_NATIVE_THREADS = False
+
+_EXTRA = ("wheels", "noise_inputs")
+
+
+def _rebuild_ss(A, B, C, D, dt, inputs, outputs, states, name, extra):
+    ss = control.ss(A, B, C, D, dt, inputs=inputs, outputs=outputs, states=states, name=name)
+    for k, v in extra.items():
+        setattr(ss, k, v)
+    return ss
+
+
+def _reduce_ss(ss):
+    extra = {k: getattr(ss, k) for k in _EXTRA if hasattr(ss, k)}
+    return _rebuild_ss, (np.asarray(ss.A), np.asarray(ss.B), np.asarray(ss.C),
+                         np.asarray(ss.D), ss.dt, list(ss.input_labels),
+                         list(ss.output_labels), list(ss.state_labels), ss.name, extra)
+
+
+# an interconnection is stored as the StateSpace it is (its subsystem map is not kept)
+for _cls in (control.StateSpace, control.statesp.LinearICSystem):
+    copyreg.pickle(_cls, _reduce_ss)
+
+
+def note_native_threads() -> None:
+    """Record that a native thread pool was started in this process: :func:`map_processes`
+    runs sequentially from then on (module docstring)."""
+    global _NATIVE_THREADS
+    _NATIVE_THREADS = True
+
+
+def _other_threads() -> bool:
+    return any(t is not threading.main_thread() and type(t).__name__ != "TMonitor"
+               for t in threading.enumerate())
+
+
+def workers_available(n_items: int, workers: int | None = None) -> int:
+    """How many worker processes :func:`map_processes` would use for ``n_items`` (1: it runs
+    sequentially in this process).
+
+    Parameters
+    ----------
+    n_items : int
+    workers : int, optional
+        At most this many (default: the cores available, or ``$RIDEBANDS_WORKERS``).
+
+    Examples
+    --------
+    >>> workers_available(1)
+    1
+    >>> workers_available(8, workers=1)
+    1
+    """
+    if workers is None:
+        env = os.environ.get("RIDEBANDS_WORKERS")
+        workers = check_int("RIDEBANDS_WORKERS", int(env), minimum=1) if env else \
+            len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else \
+            (os.cpu_count() or 1)
+    workers = check_int("workers", workers, minimum=1)
+    if (multiprocessing.parent_process() is not None or not sys.platform.startswith("linux")
+            or "fork" not in multiprocessing.get_all_start_methods() or _NATIVE_THREADS
+            or _other_threads()):
+        return 1
+    return max(1, min(workers, n_items))
+
+
+def _one_thread() -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
+def map_processes(fn, items, *, workers: int | None = None, done=None) -> list:
+    """``[fn(x) for x in items]``, on worker processes when that helps (module docstring).
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is sent to the workers by reference).
+    items : sequence
+        Its arguments; each must pickle, and so must each result.
+    workers : int, optional
+        At most this many processes (see :func:`workers_available`).
+    done : callable, optional
+        Called as ``done(i, result)`` in this process as each result arrives (in order).
+
+    Returns
+    -------
+    list
+        The results in the order of ``items``. An exception in a worker is raised here.
+
+    Examples
+    --------
+    >>> map_processes(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
+    items = list(items)
+    n = workers_available(len(items), workers)
+    if n == 1:
+        out = []
+        for i, x in enumerate(items):
+            out.append(fn(x))
+            if done is not None:
+                done(i, out[-1])
+        return out
+    import concurrent.futures
+
+    with warnings.catch_warnings():
+        # Python >= 3.12 warns on fork from a process with threads (BLAS's, tqdm's monitor):
+        # the workers only run ``fn`` on their copy and return, which is safe on Linux
+        warnings.simplefilter("ignore", DeprecationWarning)
+        with concurrent.futures.ProcessPoolExecutor(
+                max_workers=n, mp_context=multiprocessing.get_context("fork"),
+                initializer=_one_thread) as ex:
+            futures = [ex.submit(fn, x) for x in items]
+            out = []
+            for i, f in enumerate(futures):
+                out.append(f.result())
+                if done is not None:
+                    done(i, out[-1])
+    return out
