@@ -26,6 +26,26 @@ for v, ell in ((14.0, 0.0), (28.0, 0.0), (10.0, 2.0)):
     print(f"| {v:g} m/s, ℓ = {ell:g} m | {d.cost_ratio:.3f} | {r['stroke_r']:.3f}× | "
           f"{r['load_r']:.3f}× | {r['phi_c_ddot']:.3f}× | {el:.2f} |")
 
+print("\nthe vehicle family (14 m/s wheelbase preview; the quarter car with ℓ = 2 m at 10 m/s):")
+for name, other, kw in (("full car (Table 1 axle, 1.5 m tracks)", rb.FullCar(), {"speed": 14.0}),
+                        ("full car, look-ahead 1 m", rb.FullCar(),
+                         {"speed": 14.0, "lookahead": 1.0}),
+                        ("quarter car, look-ahead 2 m", rb.QuarterCar(),
+                         {"speed": 10.0, "lookahead": 2.0})):
+    t0 = time.perf_counter()
+    d = design_preview(other, **kw)
+    el = time.perf_counter() - t0
+    rear = [k for k in d.rms if k.startswith("stroke")][-1]
+    load = [k for k in d.rms if k.startswith("load")][-1]
+    print(f"  {name}: cost {d.cost_ratio:.3f}; {rear} {d.rms[rear] / d.reference_rms[rear]:.3f}×,"
+          f" {load} {d.rms[load] / d.reference_rms[load]:.3f}×; {el:.2f} s")
+
+print("\nnoise on the look-ahead sensor (10 m/s, ℓ = 2 m; r = error RMS / sample RMS):")
+wb = design_preview(car, speed=10.0).cost_ratio
+for r in (0.0, 0.25, 0.5, 1.0, 2.0, 4.0):
+    d = design_preview(car, speed=10.0, lookahead=2.0, lookahead_noise=r)
+    print(f"  r = {r:<5g} cost {d.cost_ratio:.4f}   (wheelbase only {wb:.4f})")
+
 print("\nconvergence in the tap spacing (cost ratio):")
 for dx in (0.1, 0.05, 0.025, 0.0125):
     row = [design_preview(car, speed=v, lookahead=ell, dx=dx).cost_ratio

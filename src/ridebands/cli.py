@@ -27,7 +27,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _say(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+    from tqdm import tqdm
+
+    tqdm.write(msg, file=sys.stderr)  # above a progress bar, if one is shown
 
 
 def _finite(text: str) -> float:

@@ -64,7 +64,17 @@ for _cls in (control.StateSpace, control.statesp.LinearICSystem):
 
 def note_native_threads() -> None:
     """Record that a native thread pool was started in this process: :func:`map_processes`
-    runs sequentially from then on (module docstring)."""
+    runs sequentially from then on (module docstring).
+
+    Examples
+    --------
+    >>> import ridebands.parallel as par
+    >>> before = par._NATIVE_THREADS
+    >>> par.note_native_threads()
+    >>> par.workers_available(4)
+    1
+    >>> par._NATIVE_THREADS = before
+    """
     global _NATIVE_THREADS
     _NATIVE_THREADS = True
 

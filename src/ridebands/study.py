@@ -209,6 +209,15 @@ def _say(progress, msg):
         progress(msg)
 
 
+def _bar(progress, items, desc: str):
+    """``items`` with a progress bar of the stage and its ETA on stderr (when progress is
+    shown)."""
+    from tqdm import tqdm
+
+    return tqdm(items, desc=desc, leave=False, disable=not progress,
+                bar_format="{desc}: {n}/{total} [{elapsed}<{remaining}]")
+
+
 def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
     """The band the designs aim at: the scenario's ``[controllers] band``, or ("auto") the
     summary of the passive car's tracked DFD, rounded to 0.01 Hz.
@@ -311,7 +320,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
 
     base = {"scenario": sc.to_dict(), "band": list(band)}
     preview_bank = None
-    for m in methods:
+    for m in _bar(progress, methods, "study: designs"):
         if m == "passive":
             continue
         if m == "preview":
@@ -381,7 +390,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
     loops = {"passive": passive, **{m: d.closed_loop for m, d in designs.items()
                                     if not isinstance(d, ScheduledDesign)}}
-    for m, sys_ in loops.items():
+    for m, sys_ in _bar(progress, list(loops.items()), "study: exact statistics (PEM)"):
         key = cache.key(kind="statistics", method=m, **base)
         hit = cache.get(key, f"statistics {m}")
         if hit is not None:
@@ -442,7 +451,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if realism is None:
             realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
                                     designs=designs, passive_exact=exact["passive"],
-                                    exact=exact)
+                                    exact=exact, progress=progress)
             cache.put(key, realism)
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
@@ -456,7 +465,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
-                  passive_exact=None, exact=None) -> list[dict]:
+                  passive_exact=None, exact=None, progress=None) -> list[dict]:
     """The cost of realism: the comfort H2 design from the ideal to the one an engineer can
     build, one step at a time, each verified on the scenario (time-domain limits) and judged
     by its exact comfort values (PEM, plus the noise's share).
@@ -483,6 +492,8 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     exact : dict, optional
         Method → exact comfort values (with the noise's share) of the ``designs`` given, on
         the same times: reused for the stages those designs fill.
+    progress : callable, optional
+        When given, a progress bar of the stages (with an ETA) is shown on stderr.
 
     Returns
     -------
@@ -534,7 +545,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
                                                  sc.motion, t_rms, delay=sc.delay)
     rot = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
     rows = []
-    for stage, method, make, sensors in stages:
+    for stage, method, make, sensors in _bar(progress, stages, "study: cost of realism"):
         row = {"stage": stage, "method": method, "status": "ok", "message": ""}
         try:
             d = make()
