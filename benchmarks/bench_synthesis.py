@@ -19,13 +19,19 @@ from _common import machine
 from ridebands.scenario import Scenario
 from ridebands.synthesis import design_ffhinf, design_scheduled, lmi
 
-OLD = {"max_threads": 1}  # the settings before this round: refinement on every solve
-NEW = dict(lmi.CLARABEL_OPTIONS)
+BASE = dict(lmi.CLARABEL_OPTIONS)
+FAST = dict(lmi.FAST_OPTIONS)
+OLD = ({}, {})  # before this round: refinement on every solve of the search
+NEW = ({}, FAST)
 
 
 def settings(opts):
+    """(extra Clarabel settings of every solve, the search's fast settings)."""
+    base, fast = opts
     lmi.CLARABEL_OPTIONS.clear()
-    lmi.CLARABEL_OPTIONS.update(opts)
+    lmi.CLARABEL_OPTIONS.update({**BASE, **base})
+    lmi.FAST_OPTIONS.clear()
+    lmi.FAST_OPTIONS.update(fast)
 
 
 def timed(fn):
@@ -63,14 +69,17 @@ def main(reproducibility: bool = True):
         return
     band, search = (0.66, 1.09), {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5}
     print("setting | 14 m/s band bound | in-band peak | bank bound")
-    cases = (("default", {}),
-             ("tolerances 1e-7", {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7}),
-             ("tolerances 1e-9", {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}),
-             ("refinement on", {"iterative_refinement_enable": True}),
-             ("2 Clarabel threads", {"max_threads": 2}))
+    cases = (("default", ({}, FAST)),
+             ("tolerances 1e-7", ({"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7},
+                                  FAST)),
+             ("tolerances 1e-9", ({"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9},
+                                  FAST)),
+             ("refinement on", ({}, {})),
+             ("2 Clarabel threads (the bank then runs in one process)", ({"max_threads": 2},
+                                                                         FAST)))
     bounds, banks = [], []
     for name, opts in cases:
-        settings({**NEW, **opts})
+        settings(opts)
         try:
             d = design_ffhinf(car, band_hz=band, search=search)
             b = design_scheduled(car, check=check)

@@ -84,7 +84,7 @@ import numpy as np
 
 from ..checks import check_band, check_positive, check_real
 from ..errors import DesignError, ParameterError, ParameterTypeError
-from .lmi import He, solve
+from .lmi import FAST_OPTIONS, He, solve
 from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
 
 __all__ = ["OutputLimit", "SynthesisInfo", "hinfsyn", "h2syn", "closed_loop_of", "lft"]
@@ -1367,7 +1367,7 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
         try:
             # an inaccurate point is re-solved only when it would be the best so far
             res = solve(prob, f"H∞ LMI (σ = {s:.3g}, δ = {d:.3g})", "relax the limits",
-                        resolve_if=lambda _: best is None or math.sqrt(
+                        FAST_OPTIONS, resolve_if=lambda _: best is None or math.sqrt(
                             max(float(g2.value), 0.0)) < best[0])
         except DesignError as e:
             tried.append({"sigma": s, "delta": d, "status": "failed", "error": str(e)})

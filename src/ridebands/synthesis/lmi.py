@@ -4,10 +4,11 @@ solve an LMI problem with Clarabel that never lets a solver warning reach the us
 Solve policy (:func:`solve`): Clarabel only (REFERENCE.md §7: cvxpy otherwise picks SCS,
 which reported "optimal" with wrong values on these problems). ``optimal`` is accepted;
 ``optimal_inaccurate`` is re-solved once with twice the iterations and the KKT refinement on
-(:data:`RESOLVE_OPTIONS`) and the status of the re-solve kept; any other status raises
-:class:`ridebands.DesignError` naming it and what to relax. cvxpy's and Clarabel's warnings
-are captured and returned with the status, so a caller records them (``info["solver"]``)
-instead of printing them.
+(:data:`RESOLVE_OPTIONS`) and the status of the re-solve kept; a failure or any other status of
+a fast solve (:data:`FAST_OPTIONS`) is solved again with the refinement on, and only then does
+a status other than optimal raise :class:`ridebands.DesignError`, naming it and what to
+relax. cvxpy's and Clarabel's warnings are captured and returned with the status, so a caller
+records them (``info["solver"]``) instead of printing them.
 """
 
 from __future__ import annotations
@@ -24,15 +25,19 @@ from ..parallel import note_native_threads
 
 __all__: list[str] = []  # internal helpers, imported by name
 
-#: Clarabel settings of the first solve: one thread (the problems are small and several solves
+#: Clarabel settings of every solve: one thread (the problems are small and several solves
 #: run in parallel processes; 1e-8 gaps, the defaults of Clarabel, make the certificates
-#: reproducible across runs and thread counts) and no iterative refinement of the KKT solves
-#: (a third of the time of these LMIs; objectives equal to the refined ones to ~1e-8
-#: relative, and every design is verified on its closed loop anyway)
-CLARABEL_OPTIONS = {"max_threads": 1, "iterative_refinement_enable": False}
+#: reproducible across runs and thread counts)
+CLARABEL_OPTIONS = {"max_threads": 1}
 
-#: on top of them for the re-solve of an ``optimal_inaccurate`` result: Clarabel's refinement
-#: back on, twice the iterations
+#: on top of them for the many solves of a scalar search (the FF-H∞ designs and the bank): no
+#: iterative refinement of the KKT solves — a third of the time of those LMIs, the same
+#: iterations, objectives equal to the refined ones to ~1e-8 relative (issue #17). Not the
+#: default: the robust V–K iteration's analysis failed from a start solved this way.
+FAST_OPTIONS = {"iterative_refinement_enable": False}
+
+#: on top of them for the re-solve of an ``optimal_inaccurate`` result, or of a fast solve
+#: that did not end optimal: Clarabel's refinement on (twice the iterations for the former)
 RESOLVE_OPTIONS = {"iterative_refinement_enable": True}
 
 
@@ -90,8 +95,20 @@ def solve(problem: cp.Problem, what: str, relax: str, options: dict | None = Non
         note_native_threads()
     t0 = time.perf_counter()
     caught: list[str] = []
-    status = _once(problem, opts, caught, what, relax)
+    refined = opts.get("iterative_refinement_enable", True)
+    try:
+        status = _once(problem, opts, caught, what, relax)
+    except DesignError:
+        if refined:
+            raise
+        status = None
     resolved = False
+    if not refined and status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        # a failure or another status without the refinement: once more with it, before
+        # anything is reported (the fast setting must never decide a failure)
+        opts = {**opts, **RESOLVE_OPTIONS}
+        status = _once(problem, opts, caught, what, relax)
+        resolved = True
     if status == cp.OPTIMAL_INACCURATE and (resolve_if is None or resolve_if(problem)):
         opts2 = {**opts, **RESOLVE_OPTIONS, "max_iter": 2 * int(opts.get("max_iter", 200))}
         status = _once(problem, opts2, caught, what, relax)
