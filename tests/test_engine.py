@@ -101,7 +101,8 @@ def test_output_feedback_hinf_on_the_weighted_plant():
     assert abs(gamma / info.certificate - 1) <= 5e-3
 
 
-@pytest.mark.parametrize("name", ["quarter_lag", "half_measured"])
+@pytest.mark.parametrize("name", ["quarter_lag",
+                                  pytest.param("half_measured", marks=pytest.mark.slow)])
 def test_output_feedback_h2_is_lqg(name):
     P, nmeas, ncon = PLANTS[name]()
     _, n_lqg = lqg(P, nmeas, ncon)

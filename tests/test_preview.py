@@ -178,6 +178,7 @@ def test_lookahead_noise_between_exact_and_wheelbase_preview():
     assert control.norm(scaled, p=2) ** 2 == pytest.approx(d.cost, rel=1e-8)
 
 
+@pytest.mark.slow
 def test_full_car_simulation_against_its_stationary_rms():
     """At constant speed on a long two-track road with independent tracks (the design's
     model), the simulated preview loop's stroke RMS at every corner is the design's
@@ -273,6 +274,7 @@ def test_preview_in_the_study_on_a_non_default_case():
     assert "one axle" in q.status["preview"]["message"]
 
 
+@pytest.mark.slow
 def test_noisy_lookahead_simulation_against_its_stationary_rms():
     """The look-ahead sensor's error field in the simulation is the design's noise model: the
     simulated RMS of a noisy look-ahead loop (r = 1) matches its stationary figures, and
