@@ -66,7 +66,7 @@ class PreviewDesign:
         Discrete (dt = Δx/v): inputs ``e`` (``e_0``, ``e_1`` … per track: the newest
         previewed road velocity, m/s, white of variance ``noise_variance``, tracks
         independent) and, with look-ahead noise, ``n_0`` … (the sensor's noise, variance
-        ``lookahead_noise``²·σ²); outputs the weighted LQR outputs; its H2 cost is
+        r²·σ², r = ``lookahead_noise``); outputs the weighted LQR outputs; its H2 cost is
         trace(C·P·Cᵀ) with P = dlyap(A, B·W·Bᵀ).
     reference_loop : control.StateSpace
         The same with the non-preview LQ gain (taps ignored).
