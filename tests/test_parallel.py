@@ -81,3 +81,35 @@ def test_no_fork_after_native_threads_or_beside_other_threads(monkeypatch):
         th.join()
     parallel.note_native_threads()
     assert parallel.workers_available(8) == 1
+
+
+def test_workers_are_used_in_a_clean_process():
+    """In a fresh interpreter (no other threads: what a user's script is), the pool really
+    forks — the results come from other processes — and the bank on two processes equals the
+    bank in one, bitwise."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent("""
+        import os
+        import numpy as np
+        import ridebands as rb
+        from ridebands import parallel
+        from ridebands.synthesis import design_scheduled
+        assert parallel.workers_available(2) == 2, parallel.workers_available(2)
+        pids = parallel.map_processes(parallel._pid, range(4))
+        assert os.getpid() not in pids, pids
+        car = rb.QuarterCar(m_s=320.0, k_s=18000.0)
+        par = design_scheduled(car, speeds=(8.0, 16.0, 26.0))
+        os.environ["RIDEBANDS_WORKERS"] = "1"
+        seq = design_scheduled(car, speeds=(8.0, 16.0, 26.0))
+        assert np.array_equal(par.extra["gains"], seq.extra["gains"])
+        print("ok", len(set(pids)))
+    """)
+    if os.cpu_count() < 2 or not sys.platform.startswith("linux"):
+        pytest.skip("the pool needs two cores and Linux")
+    r = subprocess.run([sys.executable, "-W", "error", "-c", script], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.startswith("ok")

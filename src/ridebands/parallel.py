@@ -114,6 +114,11 @@ def workers_available(n_items: int, workers: int | None = None) -> int:
     return max(1, min(workers, n_items))
 
 
+def _pid(_=None) -> int:
+    """This process's id (tests check that the workers are other processes)."""
+    return os.getpid()
+
+
 def _one_thread() -> None:
     from threadpoolctl import threadpool_limits
 
