@@ -83,6 +83,7 @@ def test_no_fork_after_native_threads_or_beside_other_threads(monkeypatch):
     assert parallel.workers_available(8) == 1
 
 
+@pytest.mark.slow
 def test_workers_are_used_in_a_clean_process():
     """In a fresh interpreter (no other threads: what a user's script is), the pool really
     forks — the results come from other processes — and the bank on two processes equals the
