@@ -114,3 +114,12 @@ def test_workers_are_used_in_a_clean_process():
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.startswith("ok")
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-2", "1.5"])
+def test_bad_worker_count_is_a_clean_error(monkeypatch, value):
+    from ridebands.errors import ParameterError
+
+    monkeypatch.setenv("RIDEBANDS_WORKERS", value)
+    with pytest.raises(ParameterError, match="RIDEBANDS_WORKERS"):
+        parallel.workers_available(4)

@@ -35,6 +35,7 @@ import control
 import numpy as np
 
 from .checks import check_int
+from .errors import ParameterError
 
 __all__ = ["map_processes", "note_native_threads", "workers_available"]
 
@@ -84,6 +85,15 @@ def _other_threads() -> bool:
                for t in threading.enumerate())
 
 
+def _env_workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise ParameterError("RIDEBANDS_WORKERS", text, "a whole number of processes >= 1") \
+            from None
+    return check_int("RIDEBANDS_WORKERS", value, minimum=1)
+
+
 def workers_available(n_items: int, workers: int | None = None) -> int:
     """How many worker processes :func:`map_processes` would use for ``n_items`` (1: it runs
     sequentially in this process).
@@ -103,7 +113,7 @@ def workers_available(n_items: int, workers: int | None = None) -> int:
     """
     if workers is None:
         env = os.environ.get("RIDEBANDS_WORKERS")
-        workers = check_int("RIDEBANDS_WORKERS", int(env), minimum=1) if env else \
+        workers = _env_workers(env) if env else \
             len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else \
             (os.cpu_count() or 1)
     workers = check_int("workers", workers, minimum=1)
