@@ -79,6 +79,19 @@ def main():
           "of its peak; "
           f"peak traced memory {peak / 1e6:.0f} MB (outputs alone "
           f"{2 * 1000 * grid.size * 8 / 1e6:.0f} MB)")
+    # the study's heaviest PEM: the comfort value a_v of the 30-state h2-of closed loop
+    from ridebands.study import loop_noise
+    from ridebands.synthesis import design_h2_of
+
+    d = design_h2_of(sc.vehicle, sc.constraints, actuator=sc.actuator, sensors=sc.sensors,
+                     speed=sc.design_speed)
+    axes = [("z_c_ddot", "Wk", 1.0), ("phi_c_ddot", "We", 0.4)]
+    noise = loop_noise(d.closed_loop, sc)
+    t_cv, cv = best_of(lambda: st.comfort_value(d.closed_loop, axes, sc.road, sc.motion, t,
+                                                delay=sc.delay, noise=noise), repeat=3)
+    print(f"PEM comfort value a_v of the {d.closed_loop.nstates}-state h2-of loop (701 times) "
+          f"{t_cv:.3f} s (a_v {cv['a_v']:.6f} m/s²; the issue measured 2.43 s: "
+          f"{2.43 / t_cv:.1f}x)")
     half = np.interp(14.0, m100.t, (m100.upper['z_c_ddot'] - m100.lower['z_c_ddot']) / 2
                      / m100.rms['z_c_ddot'])
     print(f"(a 100-run Monte Carlo's 99 % band at 14 s is ±{100 * half:.0f} % of the RMS)")

@@ -40,7 +40,6 @@ from typing import Literal
 import control
 import numpy as np
 import scipy.optimize
-import scipy.signal
 import scipy.stats
 
 from . import ptim
@@ -447,7 +446,6 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
     n = np.asarray(n, dtype=float)
     J, N, K = lam.size, n.size, t.size - 1
     dts = np.diff(t)
-    uniform = np.max(np.abs(dts - dts[0])) <= 1e-12 * max(1.0, t[-1])
     # distance along the step at the Gauss points, and its deviation from the secant
     tg = t[:-1, None] + 0.5 * dts[:, None] * (1.0 + ptim.GL3_NODES)[None, :]  # (K, 3)
     s = motion.s(t)
@@ -482,14 +480,11 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
         integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz, ez)
         theta1 = 2 * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]  # θ_{k+1}
         z[:, k0 + 1:k1 + 1] = beta.T[:, None, :] * (dt * np.exp(1j * theta1))[None] * integ
-    if uniform:  # z_{k+1} = a_j·z_k + p_k, one C loop per mode
-        a = np.exp(lam * dts[0])
-        for j in range(J):
-            z[j] = scipy.signal.lfilter([1.0], [1.0, -a[j]], z[j], axis=0)
-    else:
-        a = np.exp(lam[:, None] * dts[None, :])  # (J, K)
-        for k in range(K):
-            z[:, k + 1] += a[:, k, None] * z[:, k]
+    # z_{k+1} = a_j·z_k + p_k: one step for every mode and frequency at once (a J × N
+    # product a step costs less than one lfilter per mode along the strided time axis)
+    a = np.exp(lam[:, None] * dts[None, :])  # (J, K)
+    for k in range(K):
+        z[:, k + 1] += a[:, k, None] * z[:, k]
     return z
 
 
