@@ -101,6 +101,9 @@ def test_workers_are_used_in_a_clean_process():
         assert parallel.workers_available(2) == 2, parallel.workers_available(2)
         pids = parallel.map_processes(parallel._pid, range(4))
         assert os.getpid() not in pids, pids
+        base = 7  # closures need not pickle: the forked workers find them
+        got = parallel.map_calls([lambda: (os.getpid(), base + 1), lambda: (os.getpid(), base)])
+        assert [g[1] for g in got] == [8, 7] and os.getpid() not in [g[0] for g in got]
         car = rb.QuarterCar(m_s=320.0, k_s=18000.0)
         par = design_scheduled(car, speeds=(8.0, 16.0, 26.0))
         os.environ["RIDEBANDS_WORKERS"] = "1"

@@ -1,5 +1,5 @@
-"""Independent solves on several processes (layer 1): the design bank's bands, the study's
-designs.
+"""Independent solves on several processes (layer 1): the design bank's bands, the robust
+design's candidates, the study's exact statistics and its cost-of-realism stages.
 
 :func:`map_processes` runs ``fn`` over items on worker processes forked from this one (so they
 start in milliseconds, with everything imported), each limited to one BLAS thread (threadpoolctl)
@@ -37,7 +37,7 @@ import numpy as np
 from .checks import check_int
 from .errors import ParameterError
 
-__all__ = ["map_processes", "note_native_threads", "workers_available"]
+__all__ = ["map_calls", "map_processes", "note_native_threads", "workers_available"]
 
 _NATIVE_THREADS = False
 
@@ -184,3 +184,42 @@ def map_processes(fn, items, *, workers: int | None = None, done=None) -> list:
                 if done is not None:
                     done(i, out[-1])
     return out
+
+
+_CALLS: list = []
+
+
+def _call(i: int):
+    return _CALLS[i]()
+
+
+def map_calls(calls, *, workers: int | None = None, done=None) -> list:
+    """``[f() for f in calls]`` for callables that need not pickle (closures, lambdas), on
+    worker processes when that helps: the workers are forked after the calls are stored, so
+    they find them in their copy of this module; only the index and the result travel
+    (results must pickle).
+
+    Parameters
+    ----------
+    calls : sequence of callable
+        Without arguments.
+    workers, done
+        As :func:`map_processes`.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> scale = 3
+    >>> map_calls([lambda: scale * 1, lambda: scale * 2])
+    [3, 6]
+    """
+    global _CALLS
+    calls = list(calls)
+    previous, _CALLS = _CALLS, calls
+    try:
+        return map_processes(_call, range(len(calls)), workers=workers, done=done)
+    finally:
+        _CALLS = previous

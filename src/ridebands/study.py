@@ -11,6 +11,7 @@ result says that the linear model does not hold for the case.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -20,6 +21,7 @@ import numpy as np
 from . import comfort, stochastic, timefreq
 from .checks import check_int
 from .errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
+from .parallel import map_calls, map_processes
 from .scenario import CONTROLLER_METHODS, Scenario
 from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
@@ -209,6 +211,21 @@ def _say(progress, msg):
         progress(msg)
 
 
+def _loop_statistics(args):
+    """RMS(t) of the performance outputs and the comfort values of one loop, exact by PEM
+    (the sensor noise's share added by Van Loan)."""
+    sys_, sc, t_rms, perf, axes = args
+    noise = loop_noise(sys_, sc)
+    rms = stochastic.pem(sys_, sc.road, sc.motion, t_rms, outputs=perf, delay=sc.delay,
+                         keep_spectrum=False)
+    if noise:
+        var = stochastic.noise_variance(sys_, noise, t_rms, outputs=perf)
+        rms.rms = {k: np.sqrt(v**2 + var[k]) for k, v in rms.rms.items()}
+        rms.info["noise"] = noise
+    return rms, stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms,
+                                         delay=sc.delay, noise=noise)
+
+
 def _bar(progress, items, desc: str):
     """``items`` with a progress bar of the stage and its ETA on stderr (when progress is
     shown)."""
@@ -390,22 +407,25 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
     loops = {"passive": passive, **{m: d.closed_loop for m, d in designs.items()
                                     if not isinstance(d, ScheduledDesign)}}
-    for m, sys_ in _bar(progress, list(loops.items()), "study: exact statistics (PEM)"):
+    todo = []
+    for m, sys_ in loops.items():
         key = cache.key(kind="statistics", method=m, **base)
         hit = cache.get(key, f"statistics {m}")
         if hit is not None:
             rms[m], exact[m] = hit
-            continue
-        noise = loop_noise(sys_, sc)
-        rms[m] = stochastic.pem(sys_, sc.road, sc.motion, t_rms, outputs=perf,
-                                delay=sc.delay, keep_spectrum=False)
-        if noise:
-            var = stochastic.noise_variance(sys_, noise, t_rms, outputs=perf)
-            rms[m].rms = {k: np.sqrt(v**2 + var[k]) for k, v in rms[m].rms.items()}
-            rms[m].info["noise"] = noise
-        exact[m] = stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms,
-                                            delay=sc.delay, noise=noise)
-        cache.put(key, (rms[m], exact[m]))
+        else:
+            todo.append((m, key, (sys_, sc, t_rms, perf, axes)))
+    # the loops' statistics are independent: on worker processes (ridebands.parallel)
+    with _bar(progress, None, "study: exact statistics (PEM)") as bar:
+        bar.total = len(todo)
+
+        def done(i, result):
+            m, key, _ = todo[i]
+            rms[m], exact[m] = result
+            cache.put(key, result)
+            bar.update()
+
+        map_processes(_loop_statistics, [args for _, _, args in todo], done=done)
     for m, d in designs.items():
         if isinstance(d, ScheduledDesign):
             rms[m], exact[m] = _scheduled_ensemble(d, sc, mc_runs, perf, axes)
@@ -544,8 +564,9 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         passive_exact = stochastic.comfort_value(sc.model(road_input="velocity"), axes, sc.road,
                                                  sc.motion, t_rms, delay=sc.delay)
     rot = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
-    rows = []
-    for stage, method, make, sensors in _bar(progress, stages, "study: cost of realism"):
+
+    def evaluate(stage, method, make, sensors):
+        """One stage's row: its design, judged by its exact comfort values."""
         row = {"stage": stage, "method": method, "status": "ok", "message": ""}
         try:
             d = make()
@@ -553,11 +574,9 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             d = getattr(e, "design", None)
             row.update(status="breaks limits", message=str(e))
         except DesignError as e:
-            rows.append({**row, "status": "failed", "message": str(e)})
-            continue
+            return {**row, "status": "failed", "message": str(e)}
         if d is None:
-            rows.append(row)
-            continue
+            return row
         cases = [(car, d.closed_loop, passive_exact)]
         known = exact.get(method) if designs.get(method) is d and method != "robust" else None
         if known is not None:
@@ -568,8 +587,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             row.update(r)
             for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
                 row[k] = d.verified.get(k)
-            rows.append(row)
-            continue
+            return row
         if method == "robust":
             cases = []
             for v in sc.payload.vehicles(car):
@@ -593,8 +611,13 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         row.update(worst)
         for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
             row[k] = d.verified.get(k)
-        rows.append(row)
-    return rows
+        return row
+
+    # the stages are independent: on worker processes (ridebands.parallel)
+    with _bar(progress, None, "study: cost of realism") as bar:
+        bar.total = len(stages)
+        return map_calls([functools.partial(evaluate, *st) for st in stages],
+                         done=lambda i, r: bar.update())
 
 
 def loop_noise(sys, scenario: Scenario) -> dict:

@@ -64,6 +64,7 @@ import numpy as np
 from ..checks import check_band, check_positive
 from ..errors import ConfigError, DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..excitation import SensorNoise
+from ..parallel import map_processes
 from ..road import N0, ISORoad, as_road
 from ..vehicles import VehicleParameters, vehicle_model
 from .designs import Design, _check, _constraints, _vehicle, finish_design
@@ -1306,25 +1307,15 @@ def design_robust(car: VehicleParameters | None = None,
                  ("light vertex", verts[0], 0.0), ("heavy vertex", verts[1], 0.0)]
         cands += [(f"nominal car, LTR input noise {f * c.force:g} N/√Hz", car, f * c.force)
                   for f in _LTR]
+        # the candidates are independent: on worker processes (ridebands.parallel)
+        results = map_processes(_robust_candidate, [
+            (car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts)
+            for _, design_car, ltr in cands])
         tried, best = [], None
-        for label, design_car, ltr in cands:
-            try:
-                # a candidate is one Riccati solve; one outside that path is dropped, not
-                # handed to the LMIs (a full car's comfort plant would take many minutes)
-                K, norm, info = _h2_of_controller(design_car, c, actuator, sensors, wts,
-                                                  speed, road, "robust", ltr, riccati="only")
-            except DesignError as e:
-                tried.append(f"{label}: {e}")
-                continue
-            cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
-            if not cert["certified"]:
-                tried.append(f"{label}: {cert['status']}")
-                continue
-            worst = max(_comfort_norm(v, K, c, actuator, sensors, wts, speed, road)
-                        for v in [car, *verts])
-            tried.append(f"{label}: certified, worst-vertex objective {worst:.4g}")
-            if best is None or worst < best[0]:
-                best = (worst, label, K, norm, info, cert)
+        for (label, _, _), (note, found) in zip(cands, results, strict=True):
+            tried.append(f"{label}: {note}")
+            if found is not None and (best is None or found[0] < best[0]):
+                best = (found[0], label, *found[1:])
         if best is None:
             raise DesignError("robust: no candidate controller is stable over the payload "
                               f"(±{100 * payload.mass:g} %): " + "; ".join(tried)
@@ -1357,6 +1348,26 @@ def design_robust(car: VehicleParameters | None = None,
 
 
 _LTR = (0.01, 0.03, 0.1, 0.3)  #: LTR input-noise levels of the robust candidates (× force limit)
+
+
+def _robust_candidate(args):
+    """One robust candidate: its LQG by Riccati equations, its exact certificate over the
+    payload (guardian map) and its worst-vertex objective → (note, (worst, K, norm, info,
+    cert) or None)."""
+    car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts = args
+    try:
+        # a candidate is one Riccati solve; one outside that path is dropped, not handed to
+        # the LMIs (a full car's comfort plant would take many minutes)
+        K, norm, info = _h2_of_controller(design_car, c, actuator, sensors, wts, speed, road,
+                                          "robust", ltr, riccati="only")
+    except DesignError as e:
+        return str(e), None
+    cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
+    if not cert["certified"]:
+        return cert["status"], None
+    worst = max(_comfort_norm(v, K, c, actuator, sensors, wts, speed, road)
+                for v in [car, *verts])
+    return f"certified, worst-vertex objective {worst:.4g}", (worst, K, norm, info, cert)
 
 
 def _mass_ratio(v, car):
