@@ -333,3 +333,57 @@ def test_payload_stability_is_exact_against_an_eigenvalue_grid(car):
             loop = rl.output_feedback_loop(v, K, rl.Actuator(), rl.Sensors())
             assert float(np.linalg.eigvals(np.asarray(loop.A)).real.max()) == pytest.approx(
                 -margin, abs=1e-5)  # the ratio to 1e-10, the eigenvalue ~1e5× as sensitive
+
+
+def test_the_comfort_plant_memo_gives_the_plant_and_nothing_changes_it():
+    """The robust design's candidates read their comfort plants from a per-process memo: it
+    gives comfort_plant's plant for a non-default car, and the D22 shift of the measured
+    accelerations leaves it as it was (the shift once zeroed P.D in place)."""
+    from ridebands.synthesis import Constraints
+
+    car = QC2.replace(c_t=0.0)  # the H2 plants refuse tire damping
+    # an ideal actuator: the force reaches the accelerometer directly (D22 ≠ 0)
+    c, act, sen, wts = Constraints(), rl.Actuator(math.inf), rl.Sensors(), rl.ComfortWeights()
+    ref = rl.comfort_plant(car, c, actuator=act, sensors=sen, weights=wts, speed=17.0,
+                           road="D")[0]
+    P = rl._plant_of(car, c, act, sen, wts, 17.0, "D")[0]
+    for m in ("A", "B", "C", "D"):
+        np.testing.assert_array_equal(getattr(P, m), getattr(ref, m))
+    D = np.array(P.D)
+    _, nmeas, ncon, _ = rl._plant_of(car, c, act, sen, wts, 17.0, "D")
+    Q, D22 = rl._shift_d22(P, nmeas, ncon)
+    assert D22 is not None and not np.any(np.asarray(Q.D)[-nmeas:, -ncon:])
+    np.testing.assert_array_equal(P.D, D)
+    assert rl._plant_of(car, c, act, sen, wts, 17.0, "D")[0] is P
+
+
+@pytest.mark.slow
+def test_cost_of_realism_judges_each_stage_by_its_exact_comfort_values():
+    """The cost-of-realism table of a non-default quarter car on class D, seed 3: its robust
+    row is the worst payload vertex, each vertex's loop against the passive car at that
+    payload, computed here directly; the row is the same whether the robust design is handed
+    in (each vertex a call of its own) or designed inside the stage."""
+    from ridebands.study import realism_costs
+
+    sc = rb.Scenario(vehicle=QC2.replace(c_t=0.0), road_class="D", seed=3, duration=3.0)
+    band = (1.0, 3.0)
+    t = np.linspace(0.0, 3.0, 151)
+    robust = rl.design_robust(sc.vehicle, sc.constraints, payload=sc.payload,
+                              actuator=sc.actuator, sensors=sc.sensors, report_band=band,
+                              check=sc.check(), speed=sc.design_speed, road=sc.road)
+    given = realism_costs(sc, band=band, t_rms=t, designs={"robust": robust})
+    inside = realism_costs(sc, band=band, t_rms=t)
+    axes = rb.comfort.seat_axes(sc.vehicle)
+    ratios = []
+    for v in sc.payload.vehicles(sc.vehicle):
+        loop = rl.output_feedback_loop(v, robust.controller, sc.actuator, sc.sensors)
+        noise = {f"n_{k}": a for k, a in sc.sensors.channels(v).items()}
+        ex = stochastic.comfort_value(loop, axes, sc.road, sc.motion, t, noise=noise)
+        pv = stochastic.comfort_value(rb.vehicle_model(v, road_input="velocity"), axes,
+                                      sc.road, sc.motion, t)
+        ratios.append(ex["a_v"] / pv["a_v"])
+    assert given[-1]["method"] == "robust" and given[-1]["status"] == "ok"
+    assert given[-1]["a_v_ratio"] == pytest.approx(max(ratios), rel=1e-12)
+    assert inside[-1]["a_v_ratio"] == pytest.approx(given[-1]["a_v_ratio"], rel=1e-9)
+    for a, b in zip(given[:-1], inside[:-1], strict=True):
+        assert a["a_v_ratio"] == pytest.approx(b["a_v_ratio"], rel=1e-12)

@@ -54,6 +54,7 @@ doubles the weight of its family (at most twice) before the design is reported a
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -943,7 +944,7 @@ def design_h2_of(car: VehicleParameters | None = None, constraints: Constraints 
 def _shift_d22(P, nmeas, ncon):
     """P with D22 removed (the controller measures y − D22·u: it knows its own command) and
     the D22 taken out; an ideal force reaches the accelerometers directly."""
-    D = np.asarray(P.D, dtype=float)
+    D = np.array(P.D, dtype=float)  # a copy: P is left as it is
     D22 = D[-nmeas:, -ncon:].copy()
     if not np.any(D22):
         return P, None
@@ -987,10 +988,26 @@ def _with_input_noise(P, nmeas, ncon, sigma):
     return Q
 
 
+def _plant_of(car, c, actuator, sensors, wts, speed, road):
+    """:func:`comfort_plant`, built once per process for the same arguments (the robust
+    design's candidates and vertex checks ask for the same four plants over and over; every
+    user of the result copies before changing it)."""
+    try:
+        return _plant_memo(car, c, actuator, sensors, wts, speed, road)
+    except TypeError:  # an unhashable argument (a user's road class): no memo
+        return comfort_plant(car, c, actuator=actuator, sensors=sensors, weights=wts,
+                             speed=speed, road=road)
+
+
+@functools.lru_cache(maxsize=16)
+def _plant_memo(car, c, actuator, sensors, wts, speed, road):
+    return comfort_plant(car, c, actuator=actuator, sensors=sensors, weights=wts,
+                         speed=speed, road=road)
+
+
 def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method, ltr=0.0,
                       riccati=True):
-    P, nmeas, ncon, limits = comfort_plant(car, c, actuator=actuator, sensors=sensors,
-                                           weights=wts, speed=speed, road=road)
+    P, nmeas, ncon, limits = _plant_of(car, c, actuator, sensors, wts, speed, road)
     P = _with_input_noise(P, nmeas, ncon, ltr)
     P, D22 = _shift_d22(P, nmeas, ncon)
     K, _, norm, info = h2syn(P, nmeas, ncon, constraints=limits, margin=c.margin,
@@ -1008,8 +1025,7 @@ def _h2_of_once(car, c, actuator, sensors, wts, speed, road, band, check, method
 
 def _comfort_norm(v, K, c, actuator, sensors, wts, speed, road):
     """The H2 objective of controller K on vehicle v's comfort plant."""
-    P, nmeas, ncon, _ = comfort_plant(v, c, actuator=actuator, sensors=sensors, weights=wts,
-                                      speed=speed, road=road)
+    P, nmeas, ncon, _ = _plant_of(v, c, actuator, sensors, wts, speed, road)
     cl = lft(P, K, nmeas, ncon)
     z = [o for o in cl.output_labels if not o.startswith("lim_")]
     from .norms import h2_norm
@@ -1226,10 +1242,19 @@ def payload_stability(car: VehicleParameters, K: control.StateSpace,
     # (I ⊗ M + M ⊗ I)·vec(X), so S0⁻¹·vec(C) = vec(X) with Aa·X + X·Aaᵀ = C
     U = np.hstack([np.kron(E, eye), np.kron(eye, E)])  # A1 ⊗ I = (E ⊗ I)(F ⊗ I)ᵀ
     V = np.hstack([np.kron(F, eye), np.kron(eye, F)])
-    Z = np.empty_like(U)
-    for j in range(U.shape[1]):
-        C = U[:, j].reshape(n, n, order="F")
-        Z[:, j] = scipy.linalg.solve_sylvester(Aa, Aa.T, C).ravel(order="F")
+    # scipy.linalg.solve_sylvester's steps with the one real Schur form Aa = Q·R·Qᵀ shared by
+    # every column (it would recompute two Schur forms a column): R·Y + Y·Rᵀ = Qᵀ·C·Q
+    R, Q = scipy.linalg.schur(Aa, output="real")
+    trsyl, = scipy.linalg.get_lapack_funcs(("trsyl",), (R,))
+    Cs = U.T.reshape(-1, n, n).transpose(0, 2, 1)  # column j as its n × n matrix (order F)
+    F = Q.T @ Cs @ Q
+    Y = np.empty_like(F)
+    for j in range(F.shape[0]):
+        y, scale, info = trsyl(R, R, F[j], tranb="C")
+        if info < 0:
+            raise np.linalg.LinAlgError(f"trsyl: illegal value in argument {-info}")
+        Y[j] = scale * y
+    Z = (Q @ Y @ Q.T).transpose(0, 2, 1).reshape(-1, n * n).T
     mu = np.linalg.eigvals(V.T @ Z)
     tol = 1e-6 * max(float(np.abs(mu).max()), 1e-300)
     real = mu[(np.abs(mu.imag) <= tol) & (np.abs(mu.real) > tol)].real
