@@ -218,6 +218,45 @@ def test_full_car_pem_inside_monte_carlo_band():
     assert np.max(q.rms["theta_c_ddot"]) < 1e-9 * np.max(p.rms["theta_c_ddot"])
 
 
+def test_full_car_pem_on_correlated_tracks_equals_covariance_propagation():
+    """The two coherence columns of a two-track road share one set of unit modal responses
+    (z = β·h): PEM (Padé rear, Eq. 2 spectrum, left–right correlation 0.5) of a non-default
+    full car accelerating from 2 m/s against Lyapunov propagation of the road filters and
+    the car. <= 1e-3 relative (the covariance's 1 ms step; 8e-5 measured); the correlation
+    changes heave by √1.5 and roll by √0.5, so a column mixed up could not pass."""
+    car = rb.FullCar(a=1.1, b=1.5, track_f=1.45, track_r=1.45)
+    sys = rb.vehicle_model(car)
+    outs = ["z_c_ddot", "phi_c_ddot", "theta_c_ddot"]
+    road = rb.FilteredNoiseRoad("D", correlation=0.5)
+    m = rb.ConstantAcceleration(1.5, 2.0)
+    t = np.linspace(0.0, 6.0, 301)
+    p = st.pem(sys, road, m, t, outputs=outs, delay="pade")
+    c = st.covariance(sys, road, m, np.linspace(0.0, 6.0, 6001), outputs=outs)
+    for k in outs:
+        np.testing.assert_allclose(p.rms[k], c.rms[k][::20], rtol=1e-3)
+
+
+def test_comfort_value_outputs_are_the_pem_of_the_loop():
+    """``comfort_value(..., outputs=)`` reads the unweighted RMS(t) off the PEM of the car
+    with its weighting filters (more modes, another eigendecomposition): equal to the PEM of
+    the car alone to 1e-12, and the noise's share equal to noise_variance's."""
+    d = rb.synthesis.design("h2-of", rb.QuarterCar(m_s=320.0, k_s=19000.0))
+    loop = d.closed_loop
+    axes = [("z_s_ddot", "Wk", 1.0)]
+    m = rb.ConstantAcceleration(1.0, 4.0)
+    t = np.linspace(0.5, 4.0, 176)
+    noise = {"n_acc": 0.02, "n_defl": 0.001}
+    outs = ["z_s_ddot", "defl", "tire"]
+    cv = st.comfort_value(loop, axes, "D", m, t, noise=noise, outputs=outs)
+    ref = st.pem(loop, "D", m, t, outputs=outs)
+    var = st.noise_variance(loop, noise, t, outputs=outs)
+    for k in outs:
+        np.testing.assert_allclose(cv["rms"].rms[k], np.sqrt(ref.rms[k]**2 + var[k]),
+                                   rtol=1e-12)
+    assert cv["a_v"] == pytest.approx(st.comfort_value(loop, axes, "D", m, t,
+                                                       noise=noise)["a_v"], rel=1e-13)
+
+
 def test_time_step_convergence():
     """With a fixed frequency grid the PEM time error falls at order >= 4."""
     m = rb.ConstantAcceleration(2.0)

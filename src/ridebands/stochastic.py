@@ -319,10 +319,8 @@ def _required_kappa(A) -> float:
 def _phi3(z, ez=None):
     """φ_3(z) = (e^z − 1 − z − z²/2)/z³ = Σ_m z^m/(m + 3)! for complex z.
 
-    abs(z) < 0.2: the series (Horner, 13 terms, truncation < 1e-19); otherwise the closed form,
-    which loses at most about two digits to cancellation there. ``ez``: e^z when the caller
-    has it (PEM forms it as a product of a per-mode and a per-frequency factor, one complex
-    exponential per mode and one per frequency instead of one per pair).
+    abs(z) < 0.2: the series (:func:`_phi3_series`); otherwise the closed form, which loses
+    at most about two digits to cancellation there. ``ez``: e^z when the caller has it.
     """
     z = np.asarray(z, dtype=complex)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -330,11 +328,53 @@ def _phi3(z, ez=None):
         out = (em1 - z - 0.5 * z * z) / (z * z * z)
     small = np.abs(z) < 0.2
     if small.any():
-        zs = z[small]
-        acc = np.full(zs.shape, 1.0 / math.factorial(15), dtype=complex)
-        for m in range(11, -1, -1):
-            acc = acc * zs + 1.0 / math.factorial(m + 3)
-        out[small] = acc
+        out[small] = _phi3_series(z[small])
+    return out
+
+
+def _phi3_series(z):
+    """φ_3 by its series Σ_{m≤11} z^m/(m + 3)! (Horner) for abs(z) < 0.2: the first term
+    left out is below 0.2¹²/15! = 3e-21, 2e-20 of φ_3 ≈ 1/6."""
+    acc = np.full(z.shape, 1.0 / math.factorial(14), dtype=complex)
+    for m in range(10, -1, -1):
+        acc = acc * z + 1.0 / math.factorial(m + 3)
+    return acc
+
+
+def _step_integral(z, ez, c0, c1, c2x2):
+    """∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ = c0φ1 + c1φ2 + 2c2φ3 for complex z and
+    coefficients that broadcast against it, ``ez`` = e^z. Overwrites z and ez (the kernel's
+    block temporaries: no allocation beyond the result).
+
+    abs(z) >= 0.2: with r = 1/z, φ2 = (φ1 − 1)·r, φ3 = (φ2 − 1/2)·r and e = φ1 − 1 =
+    (e^z − 1)·r − 1, the sum is c0 + e·(c0 + r·(c1 + 2c2·r)) − c2·r, eleven in-place
+    operations (it loses at most about three digits to cancellation at abs(z) = 0.2, as the
+    closed form of :func:`_phi3` does); below, φ3 by its series, φ2 = 1/2 + zφ3 and
+    φ1 = 1 + zφ2 (no cancellation).
+    """
+    small = np.abs(z) < 0.2
+    zs = z[small] if small.any() else None
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        r = np.reciprocal(z, out=z)
+        e = np.subtract(ez, 1.0, out=ez)
+        e *= r
+        e -= 1.0  # φ1 − 1
+        out = np.multiply(c2x2, r)
+        out += c1
+        out *= r
+        out += c0  # c0 + r·(c1 + 2c2·r)
+        out *= e
+        r *= 0.5 * c2x2
+        out -= r
+        out += c0
+    if zs is not None:
+        p3 = _phi3_series(zs)
+        p2 = 0.5 + zs * p3
+        p1 = 1.0 + zs * p2
+        shape = out.shape
+        out[small] = (np.broadcast_to(c0, shape)[small] * p1
+                      + np.broadcast_to(c1, shape)[small] * p2
+                      + np.broadcast_to(c2x2, shape)[small] * p3)
     return out
 
 
@@ -415,8 +455,9 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
     ----------
     lam : ndarray (J,)
         Eigenvalues, 1/s.
-    beta : ndarray (N, J)
-        Modal input of every frequency.
+    beta : ndarray (N, J) or None
+        Modal input of every frequency; None: unit inputs (the response is linear in β, so
+        one unit response serves every input direction: z = β·h).
     n : ndarray (N,)
         Spatial frequencies, cycles/m.
     motion : SpeedProfile
@@ -440,10 +481,22 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
     >>> bool(abs(z[0, -1, 0] - steady) < 1e-12)
     True
     """
-    t = np.asarray(timepts, dtype=float)
     lam = np.asarray(lam, dtype=complex)
-    beta = np.asarray(beta, dtype=complex)
     n = np.asarray(n, dtype=float)
+    beta = None if beta is None else np.asarray(beta, dtype=complex)
+    t = np.asarray(timepts, dtype=float)
+    z = np.empty((lam.size, t.size, n.size), dtype=complex)
+    for k, zb in _modal_blocks(lam, n, motion, t, velocity):
+        zb = zb.transpose(1, 0, 2)  # (J, b, N)
+        z[:, k:k + zb.shape[1]] = zb if beta is None else zb * beta.T[:, None, :]
+    return z
+
+
+def _modal_blocks(lam, n, motion: SpeedProfile, t, velocity: bool, size: float = 1e5):
+    """The unit modal responses h (β = 1) of :func:`harmonic_modal_response` a block of times
+    at a time: yields (k, h[k:k + b]) with the block laid out (b, J, N), about ``size``
+    elements (cache-sized; the consumer projects each block onto its outputs while it is
+    in cache, so the whole (J, K + 1, N) response is never stored)."""
     J, N, K = lam.size, n.size, t.size - 1
     dts = np.diff(t)
     # distance along the step at the Gauss points, and its deviation from the secant
@@ -455,37 +508,35 @@ def harmonic_modal_response(lam, beta, n, motion: SpeedProfile, timepts, *,
     dev = sg - s[:-1, None] - sig[None, :] * ds[:, None]  # (K, 3)
     mod = motion.v(tg) if velocity else np.ones_like(tg)
     Vand = np.linalg.inv(np.vander(sig, 3, increasing=True))  # samples -> σ^j coefficients
-    z = np.empty((J, K + 1, N), dtype=complex)
     v0 = float(motion.v(t[0]))
-    w0 = 2 * np.pi * n[:, None] * v0  # (N, 1)
-    den = 1j * w0 - lam[None, :]  # (N, J)
+    den = 1j * 2 * np.pi * n[:, None] * v0 - lam[None, :]  # (N, J)
     with np.errstate(divide="ignore", invalid="ignore"):
-        start = (v0 if velocity else 1.0) * beta / den
+        start = (v0 if velocity else 1.0) / den
     if velocity:  # λ = 0: the v → 0 limit of v·β/(i2πnv)
         zero = np.abs(lam) <= 1e-9 * max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)
-        start[:, zero] = beta[:, zero] / (2j * np.pi * n[:, None])
-    z[:, 0] = (start * np.exp(2j * np.pi * n * s[0])[:, None]).T
-    block = max(1, int(1.5e5 // (N * J)))  # cache-sized blocks of steps
+        start[:, zero] = 1.0 / (2j * np.pi * n[:, None])
+    prev = start.T * np.exp(2j * np.pi * n * s[0])[None, :]  # (J, N)
+    yield 0, prev[None]
+    # z_{k+1} = a_j·z_k + p_k, a_j = e^{λ_j·Δt_k}
+    a = np.exp(dts[:, None] * lam[None, :])  # (K, J)
+    block = max(1, int(size // (N * J)))
     for k0 in range(0, K, block):
         k1 = min(K, k0 + block)
         dt = dts[k0:k1, None]  # (b, 1)
-        wbar = 2 * np.pi * n[None, :] * (ds[k0:k1, None] / dt)  # (b, N) secant frequency
-        zz = (lam[:, None, None] - 1j * wbar[None]) * dt[None]  # (J, b, N)
+        wdt = ds[k0:k1, None] * (2 * np.pi * n[None, :])  # (b, N) secant frequency × Δt
+        zz = (dt * lam[None, :])[:, :, None] - 1j * wdt[:, None, :]  # (b, J, N)
         # e^{zz} = e^{λ·Δt}·e^{−i·w̄·Δt}: the phase factor shared by every mode
-        ez = np.exp(lam[:, None, None] * dt[None]) * np.exp(-1j * wbar * dt)[None]
+        ez = a[k0:k1, :, None] * np.exp(-1j * wdt)[:, None, :]
         g = mod[k0:k1, None, :] * np.exp(2j * np.pi * n[None, :, None] * dev[k0:k1, None, :])
-        c0, c1, c2 = np.einsum("ji,bni->jbn", Vand, g)  # g(σ) ≈ c0 + c1·σ + c2·σ²
-        # ∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ = c0φ1 + c1φ2 + 2c2φ3, written with φ3 alone
-        u = c0 * zz + c1
-        integ = c0 + 0.5 * u + (u * zz + 2.0 * c2) * _phi3(zz, ez)
-        theta1 = 2 * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]  # θ_{k+1}
-        z[:, k0 + 1:k1 + 1] = beta.T[:, None, :] * (dt * np.exp(1j * theta1))[None] * integ
-    # z_{k+1} = a_j·z_k + p_k: one step for every mode and frequency at once (a J × N
-    # product a step costs less than one lfilter per mode along the strided time axis)
-    a = np.exp(lam[:, None] * dts[None, :])  # (J, K)
-    for k in range(K):
-        z[:, k + 1] += a[:, k, None] * z[:, k]
-    return z
+        c0, c1, c2 = (x[:, None, :] for x in np.einsum("ji,bni->jbn", Vand, g))
+        zb = _step_integral(zz, ez, c0, c1, 2.0 * c2)  # g(σ) ≈ c0 + c1·σ + c2·σ²
+        zb *= (dt * np.exp(2j * np.pi * n[None, :] * s[k0 + 1:k1 + 1, None]))[:, None, :]
+        # the recurrence, one step for every mode and frequency at once
+        zb[0] += a[k0, :, None] * prev
+        for i in range(1, k1 - k0):
+            zb[i] += a[k0 + i, :, None] * zb[i - 1]
+        prev = zb[-1]
+        yield k0 + 1, zb
 
 
 def _setup(sys, road, wheels, outputs):
@@ -570,30 +621,32 @@ def pem(sys: control.StateSpace, road, motion: SpeedProfile, timepts, *, outputs
     Vinv = np.linalg.inv(V)
     if np.linalg.norm((V * lam) @ Vinv - A) > 1e-9 * np.linalg.norm(A):
         raise ParameterError("sys.A", "defective", "a diagonalisable system matrix")
-    # the modal responses are formed a block of frequencies at a time (each frequency is
-    # independent): at most ~128 MB of them, whatever the model and the grid
-    nb = max(1, min(n.size, int(1.28e8 // (16.0 * lam.size * t.size))))
-    check_memory("pem", 16.0 * lam.size * nb * t.size + 24.0 * len(names) * n.size * t.size,
+    check_memory("pem", 8.0 * len(names) * n.size * t.size * (3 if keep_spectrum else 1),
                  "ask for fewer times or outputs")
     bdir, ddir = _directions(B, D, cols, kind, road, wheels, n, delay)
     CV = C @ V  # (p, J)
     theta = 2 * np.pi * n[None, :] * motion.s(t)[:, None]  # (K+1, N)
     m_grid = motion.v(t) if kind == "velocity" else np.ones_like(t)
-    dens = np.zeros((len(names), n.size, t.size))
-    for c in range(bdir.shape[0]):
-        beta = bdir[c] @ Vinv.T  # (N, J) modal input of each frequency
-        if not np.any(beta) and not np.any(ddir[c]):
-            continue
-        for i0 in range(0, n.size, nb):
-            sl = slice(i0, min(n.size, i0 + nb))
-            z = harmonic_modal_response(lam, beta[sl], n[sl], motion, t,
-                                        velocity=kind == "velocity")
-            y = np.einsum("jkn,pj->pnk", z, CV, optimize=True)
-            del z
-            if np.any(ddir[c] != 0):  # direct feedthrough (tire loads in displacement form)
-                y += ddir[c][sl].T[:, :, None] * (np.exp(1j * theta[:, sl])
-                                                  * m_grid[:, None]).T[None]
-            dens[:, sl] += y.real**2 + y.imag**2
+    p_out = len(names)
+    dens = np.zeros((p_out, n.size, t.size))
+    beta = np.einsum("cnx,jx->cnj", bdir, Vinv)  # (T, N, J) modal input of each frequency
+    live = [c for c in range(bdir.shape[0]) if np.any(beta[c]) or np.any(ddir[c])]
+    if live:
+        # the modal response is linear in its input, z_j = β_j·h_j: the unit responses h are
+        # integrated once, and every block of them is projected at once onto the outputs of
+        # every coherence column (the two tracks of a full car): y = Σ_j CV_pj·β_cj·h_j
+        proj = np.concatenate([CV[None] * beta[c][:, None, :] for c in live],
+                              axis=1)  # (N, T·p, J)
+        feed = np.concatenate([ddir[c] for c in live], axis=1)  # (N, T·p)
+        has_feed = bool(np.any(feed != 0))  # direct feedthrough (tire loads, height input)
+        for k, h in _modal_blocks(lam, n, motion, t, kind == "velocity"):
+            y = np.matmul(proj, h.transpose(2, 1, 0))  # (N, T·p, b): a product a frequency
+            b = y.shape[2]
+            if has_feed:
+                y += feed[:, :, None] * (np.exp(1j * theta[k:k + b]) *
+                                         m_grid[k:k + b, None]).T[:, None, :]
+            yy = (y.real**2 + y.imag**2).reshape(n.size, len(live), p_out, b).sum(axis=1)
+            dens[:, :, k:k + b] += yy.transpose(1, 0, 2)
     var = np.einsum("n,pnk->pk", w, dens)
     w_half = _half_weights(n, kappa, h_max)
     var_half = np.einsum("n,pnk->pk", w_half, dens[:, ::2])
@@ -1113,7 +1166,8 @@ def noise_variance(sys: control.StateSpace, noise: dict, timepts, *,
 
 
 def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, timepts, *,
-                  wheels=None, delay: Delay = "exact", noise: dict | None = None) -> dict:
+                  wheels=None, delay: Delay = "exact", noise: dict | None = None,
+                  outputs=None) -> dict:
     """ISO 2631-1 point vibration total value a_v = sqrt(Σ k_i²·a_wi²) over a speed history,
     every a_wi exact by PEM.
 
@@ -1130,11 +1184,16 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
     delay : {"exact", "pade"}
     noise : dict, optional
         Measurement-noise inputs of ``sys`` → one-sided ASD (see :func:`weighted_rms`).
+    outputs : list of str, optional
+        Unweighted outputs of ``sys`` whose exact RMS(t) is wanted as well: computed by the
+        same PEM (the system's modes are integrated once for both), returned under
+        ``"rms"`` as an :class:`RMSResult` (with the noise's share when ``noise`` is given).
 
     Returns
     -------
     dict
-        ``"a_v"`` and, per axis output, its weighted RMS ``a_w`` (× factor) over the run.
+        ``"a_v"`` and, per axis output, its weighted RMS ``a_w`` (× factor) over the run;
+        ``"rms"`` when ``outputs`` are asked for.
 
     Examples
     --------
@@ -1145,12 +1204,18 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
     ...                   np.linspace(0.0, 1.0, 21))
     >>> bool(r["a_v"] >= r["z_c_ddot"])
     True
+    >>> r = comfort_value(rb.half_car_model(), axes, "C", rb.ConstantSpeed(20.0),
+    ...                   np.linspace(0.0, 1.0, 21), outputs=["z_c_ddot"])
+    >>> sorted(r["rms"].rms)
+    ['z_c_ddot']
     """
     from .comfort import weighting as iso_weighting
 
     axes = list(axes)
     names = [o for o, _, _ in axes]
     _output_rows(sys, names)
+    raw = [] if outputs is None else list(outputs)
+    _output_rows(sys, raw)
     # one system with every axis' filter in parallel: one PEM for all axes (the car's modes
     # are integrated once, not once per axis)
     blocks = [sys]
@@ -1160,17 +1225,21 @@ def comfort_value(sys: control.StateSpace, axes, road, motion: SpeedProfile, tim
                                  outputs=[f"{output}_w"], name=f"{wname}_{output}"))
     outs = [f"{o}_w" for o in names]
     road_in = [n for n in sys.input_labels if n.startswith("q")]
-    ws = control.interconnect(blocks, inputs=road_in, outputs=outs,
+    ws = control.interconnect(blocks, inputs=road_in, outputs=outs + raw,
                               name=f"{sys.name}_comfort", check_unused=False)
     ws.wheels = wheels_of(sys, wheels)
-    r = pem(ws, road, motion, timepts, outputs=outs, keep_spectrum=False, delay=delay)
+    r = pem(ws, road, motion, timepts, outputs=outs + raw, keep_spectrum=False, delay=delay)
     out = {}
     total = 0.0
     var_noise = {}
     if noise:
-        wn = control.interconnect(blocks, inputs=list(noise), outputs=outs,
+        wn = control.interconnect(blocks, inputs=list(noise), outputs=outs + raw,
                                   name=f"{sys.name}_comfort_noise", check_unused=False)
         var_noise = noise_variance(wn, noise, r.t)
+    if raw:
+        rms = {k: np.sqrt(r.rms[k]**2 + var_noise[k]) if noise else r.rms[k] for k in raw}
+        out["rms"] = RMSResult(r.t, r.speed, rms, "pem", delay,
+                               info={**r.info, **({"noise": noise} if noise else {})})
     for o, w in zip(names, outs, strict=True):
         y = r.rms[w]
         if noise:

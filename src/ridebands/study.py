@@ -215,15 +215,9 @@ def _loop_statistics(args):
     """RMS(t) of the performance outputs and the comfort values of one loop, exact by PEM
     (the sensor noise's share added by Van Loan)."""
     sys_, sc, t_rms, perf, axes = args
-    noise = loop_noise(sys_, sc)
-    rms = stochastic.pem(sys_, sc.road, sc.motion, t_rms, outputs=perf, delay=sc.delay,
-                         keep_spectrum=False)
-    if noise:
-        var = stochastic.noise_variance(sys_, noise, t_rms, outputs=perf)
-        rms.rms = {k: np.sqrt(v**2 + var[k]) for k, v in rms.rms.items()}
-        rms.info["noise"] = noise
-    return rms, stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms,
-                                         delay=sc.delay, noise=noise)
+    cv = stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms, delay=sc.delay,
+                                  noise=loop_noise(sys_, sc), outputs=perf)
+    return cv.pop("rms"), cv
 
 
 def _bar(progress, items, desc: str):
@@ -565,6 +559,30 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
                                                  sc.motion, t_rms, delay=sc.delay)
     rot = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
 
+    def ratios(ex, pv):
+        """A case's comfort values against its passive car's."""
+        r = {"a_v": ex["a_v"], "a_v_ratio": ex["a_v"] / pv["a_v"]}
+        for name, _, _ in axes[1:]:
+            r[rot[name]] = ex[name]
+            r[rot[name].replace("_w", "_ratio")] = ex[name] / pv[name]
+        return r
+
+    def loop_value(loop, sensors, v=car):
+        noise = {} if sensors is None else {f"n_{s}": a for s, a in sensors.channels(
+            v).items() if f"n_{s}" in loop.input_labels}
+        return stochastic.comfort_value(loop, axes, sc.road, sc.motion, t_rms,
+                                        delay=sc.delay, noise=noise)
+
+    def passive_value(v):
+        return stochastic.comfort_value(vehicle_model(v, road_input="velocity"), axes,
+                                        sc.road, sc.motion, t_rms, delay=sc.delay)
+
+    def finish(row, d, r):
+        row.update(r)
+        for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
+            row[k] = d.verified.get(k)
+        return row
+
     def evaluate(stage, method, make, sensors):
         """One stage's row: its design, judged by its exact comfort values."""
         row = {"stage": stage, "method": method, "status": "ok", "message": ""}
@@ -577,47 +595,48 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             return {**row, "status": "failed", "message": str(e)}
         if d is None:
             return row
-        cases = [(car, d.closed_loop, passive_exact)]
         known = exact.get(method) if designs.get(method) is d and method != "robust" else None
         if known is not None:
-            r = {"a_v": known["a_v"], "a_v_ratio": known["a_v"] / passive_exact["a_v"]}
-            for name, _, _ in axes[1:]:
-                r[rot[name]] = known[name]
-                r[rot[name].replace("_w", "_ratio")] = known[name] / passive_exact[name]
-            row.update(r)
-            for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
-                row[k] = d.verified.get(k)
-            return row
-        if method == "robust":
-            cases = []
-            for v in sc.payload.vehicles(car):
-                loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors,
-                                               "vertex")
-                pv = stochastic.comfort_value(vehicle_model(v, road_input="velocity"), axes,
-                                              sc.road, sc.motion, t_rms, delay=sc.delay)
-                cases.append((v, loop, pv))
+            return finish(row, d, ratios(known, passive_exact))
+        if method != "robust":
+            return finish(row, d, ratios(loop_value(d.closed_loop, sensors), passive_exact))
         worst = None
-        for v, loop, pv in cases:
-            noise = {} if sensors is None else {f"n_{s}": a for s, a in sensors.channels(
-                v).items() if f"n_{s}" in loop.input_labels}
-            ex = stochastic.comfort_value(loop, axes, sc.road, sc.motion, t_rms,
-                                          delay=sc.delay, noise=noise)
-            r = {"a_v": ex["a_v"], "a_v_ratio": ex["a_v"] / pv["a_v"]}
-            for name, _, _ in axes[1:]:
-                r[rot[name]] = ex[name]
-                r[rot[name].replace("_w", "_ratio")] = ex[name] / pv[name]
+        for v in sc.payload.vehicles(car):
+            loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors, "vertex")
+            r = ratios(loop_value(loop, sensors, v), passive_value(v))
             if worst is None or r["a_v_ratio"] > worst["a_v_ratio"]:
                 worst = r
-        row.update(worst)
-        for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
-            row[k] = d.verified.get(k)
-        return row
+        return finish(row, d, worst)
 
-    # the stages are independent: on worker processes (ridebands.parallel)
+    # the stages are independent: on worker processes (ridebands.parallel); a robust
+    # design already made is judged vertex by vertex, each vertex's loop and passive car a
+    # call of its own (the longest stage otherwise: four PEMs of the largest loops)
+    calls, plan = [], []
+    for st in stages:
+        d = designs.get("robust") if st[1] == "robust" else None
+        if d is None:
+            plan.append(("row", st, len(calls)))
+            calls.append(functools.partial(evaluate, *st))
+            continue
+        at = len(calls)
+        for v in sc.payload.vehicles(car):
+            loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors, "vertex")
+            calls += [functools.partial(loop_value, loop, st[3], v),
+                      functools.partial(passive_value, v)]
+        plan.append(("vertices", st, d, at, len(calls)))
     with _bar(progress, None, "study: cost of realism") as bar:
-        bar.total = len(stages)
-        return map_calls([functools.partial(evaluate, *st) for st in stages],
-                         done=lambda i, r: bar.update())
+        bar.total = len(calls)
+        out = map_calls(calls, done=lambda i, r: bar.update())
+    rows = []
+    for item in plan:
+        if item[0] == "row":
+            rows.append(out[item[2]])
+            continue
+        _, st, d, a, b = item
+        cases = [ratios(out[i], out[i + 1]) for i in range(a, b, 2)]
+        rows.append(finish({"stage": st[0], "method": st[1], "status": "ok", "message": ""},
+                           d, max(cases, key=lambda r: r["a_v_ratio"])))
+    return rows
 
 
 def loop_noise(sys, scenario: Scenario) -> dict:
