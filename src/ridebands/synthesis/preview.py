@@ -465,45 +465,56 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
         sig = math.sqrt(bank[0].noise_variance) / bank[0].speed  # tap RMS / v
 
     def measured(k, p, x, vk):
-        """The taps of track k as the controller knows them (look-ahead noise)."""
+        """The taps of track k as the controller knows them (look-ahead noise), for a
+        block of steps (rows)."""
         if r == 0 or M == 0:
             return p
-        j = np.floor((x[:M] - profile.x_start) / dx).astype(np.int64)
+        j = np.floor((x[:, :M] - profile.x_start) / dx).astype(np.int64)
         out = p.copy()
-        out[:M] = beta * (p[:M] + r * sig * vk * cells[k, j])
+        out[:, :M] = beta * (p[:, :M] + r * sig * vk[:, None] * cells[k, j])
         return out
 
-    x = np.zeros(n)
-    out = np.zeros((len(t), C.shape[0]))
-    forces = np.zeros((len(t), len(iu)))
-    # each wheel's road velocity over the whole run, on its own track
-    qw = np.stack([v * profile.slope(s - lag, track=k)
-                   for lag, k in zip(wheels.lags, wix, strict=True)])
-    for k in range(len(t)):
-        taps = []
+    def taps_of(k0, k1):
+        """Every track's taps at the steps k0 … k1 − 1, (steps, tracks·T), vectorised."""
+        cols = []
         for tr in range(len(tracks)):
             if constant_tau:
                 # the road velocity at the look-ahead point j·Δx/v̄ ago, as if v = v̄
-                tj = t[k] - dx * np.arange(1, T + 1) / vbar
-                past = np.interp(tj, t[: k + 1], s[: k + 1], left=s[0])
-                xs = np.clip(ell + past, profile.x_start, None)
-                p = np.interp(tj, t[: k + 1], v[: k + 1], left=0.0) * profile.slope(
-                    xs, track=tix[tr])
-                taps.append(measured(tr, p, xs, float(np.interp(tj[0], t, v))))
+                tj = t[k0:k1, None] - dx * np.arange(1, T + 1)[None, :] / vbar
+                xs = np.clip(ell + np.interp(tj, t, s, left=s[0]), profile.x_start, None)
+                p = np.interp(tj, t, v, left=0.0) * profile.slope(xs, track=tix[tr])
+                cols.append(measured(tr, p, xs, np.interp(tj[:, 0], t, v)))
             else:
-                xs = s[k] + taps_off
-                taps.append(measured(tr, v[k] * profile.slope(xs, track=tix[tr]), xs, v[k]))
-        Kx, Kp = (bank[0].Kx, bank[0].Kp) if constant_tau else _gains(bank, v[k])
-        u = Kx @ x + Kp @ np.concatenate(taps)
-        inp = np.zeros(m)
-        inp[iw] = qw[:, k]
-        inp[iu] = u
-        forces[k] = u
-        out[k] = C @ x + D @ inp
-        if k + 1 < len(t):
-            ramp = np.zeros(m)
-            ramp[iw] = qw[:, k + 1] - qw[:, k]
-            x = Ad @ x + G0 @ inp + G1 @ ramp
+                xs = s[k0:k1, None] + taps_off[None, :]
+                cols.append(measured(tr, v[k0:k1, None] * profile.slope(xs, track=tix[tr]),
+                                     xs, v[k0:k1]))
+        return np.concatenate(cols, axis=1)
+
+    # each wheel's road velocity over the whole run, on its own track, and its share of
+    # every step's state update (first-order hold), all steps at once
+    qw = np.stack([v * profile.slope(s - lag, track=k)
+                   for lag, k in zip(wheels.lags, wix, strict=True)])
+    dq = np.zeros_like(qw)
+    dq[:, :-1] = qw[:, 1:] - qw[:, :-1]
+    road_step = (G0[:, iw] @ qw + G1[:, iw] @ dq).T  # (K, n)
+    Gu = G0[:, iu]
+    X = np.zeros((len(t), n))
+    forces = np.zeros((len(t), len(iu)))
+    x = np.zeros(n)
+    block = 2048  # steps whose taps are formed at once (bounded memory on long runs)
+    for k0 in range(0, len(t), block):
+        k1 = min(len(t), k0 + block)
+        P = taps_of(k0, k1)
+        for k in range(k0, k1):
+            Kx, Kp = (bank[0].Kx, bank[0].Kp) if constant_tau else _gains(bank, v[k])
+            u = Kx @ x + Kp @ P[k - k0]
+            X[k] = x
+            forces[k] = u
+            x = Ad @ x + Gu @ u + road_step[k]
+    inp = np.zeros((len(t), m))
+    inp[:, iw] = qw.T
+    inp[:, iu] = forces
+    out = X @ C.T + inp @ D.T
     res = {"t": t}
     for i, o in enumerate(G.output_labels):
         res[o] = out[:, i]
