@@ -252,9 +252,9 @@ def spectrogram(x, fs: float, *, window: float = 2.0, hop: float = 0.1,
     Examples
     --------
     >>> import numpy as np
-    >>> tfr = spectrogram(np.random.default_rng(0).standard_normal(200000), 1000.0)
-    >>> round(float(np.mean(tfr.power[(tfr.f > 10) & (tfr.f < 400)])), 1)   # 2/fs m²/Hz
-    0.0
+    >>> tfr = spectrogram(np.random.default_rng(0).standard_normal(20000), 100.0)
+    >>> round(float(np.mean(tfr.power[(tfr.f > 1) & (tfr.f < 40)])), 3)   # white: 2/fs per Hz
+    0.02
     """
     x, fs = _check_signal(x, fs)
     nwin = int(round(check_positive("window", window) * fs))

@@ -41,9 +41,10 @@ doubles the weight of its family (at most twice) before the design is reported a
   the tracked DFD band) with the energy-to-peak limits of the state-feedback designs;
 * ``robust`` — ``h2-of`` made robust over the payload: the LQG of the nominal car, of the
   interval's centre in 1/m and of each vertex, and the nominal LQG with loop transfer
-  recovery (a fictitious input noise at four levels) are candidates; each is certified stable
-  (with the margin) over the whole payload interval exactly, by the guardian map
-  (:func:`payload_stability`), and the one with the best worst-vertex H2 objective is kept.
+  recovery (a fictitious input noise at four levels) are candidates; the one with the best
+  worst-vertex H2 objective among those certified stable (with the margin) over the whole
+  payload interval exactly, by the guardian map (:func:`payload_stability`), is kept (they
+  are certified in the order of that objective until one is).
   Every vertex is verified (limits in the time domain, norms). The engine's robust V–K
   iteration (a common Lyapunov matrix) took 455 s on the half car and ended in a solver
   failure, and a common quadratic Lyapunov function (:func:`quadratic_stability`) was not
@@ -1332,15 +1333,29 @@ def design_robust(car: VehicleParameters | None = None,
                  ("light vertex", verts[0], 0.0), ("heavy vertex", verts[1], 0.0)]
         cands += [(f"nominal car, LTR input noise {f * c.force:g} N/√Hz", car, f * c.force)
                   for f in _LTR]
-        # the candidates are independent: on worker processes (ridebands.parallel)
+        # the candidates are independent: on worker processes (ridebands.parallel); then
+        # certified in the order of their worst-vertex objective until one is (the same
+        # choice as certifying all and keeping the best certified, without the guardian maps
+        # of the candidates it beats)
         results = map_processes(_robust_candidate, [
             (car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts)
             for _, design_car, ltr in cands])
-        tried, best = [], None
-        for (label, _, _), (note, found) in zip(cands, results, strict=True):
-            tried.append(f"{label}: {note}")
-            if found is not None and (best is None or found[0] < best[0]):
-                best = (found[0], label, *found[1:])
+        notes = [note for note, _ in results]
+        best = None
+        for i in sorted((i for i, (_, f) in enumerate(results) if f is not None),
+                        key=lambda i: results[i][1][0]):
+            worst, K, norm, info = results[i][1]
+            if best is not None:
+                notes[i] = (f"worst-vertex objective {worst:.4g} (not certified: the kept "
+                            "candidate is better)")
+                continue
+            cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
+            if not cert["certified"]:
+                notes[i] = cert["status"]
+                continue
+            notes[i] = f"certified, worst-vertex objective {worst:.4g}"
+            best = (worst, cands[i][0], K, norm, info, cert)
+        tried = [f"{label}: {note}" for (label, _, _), note in zip(cands, notes, strict=True)]
         if best is None:
             raise DesignError("robust: no candidate controller is stable over the payload "
                               f"(±{100 * payload.mass:g} %): " + "; ".join(tried)
@@ -1376,9 +1391,8 @@ _LTR = (0.01, 0.03, 0.1, 0.3)  #: LTR input-noise levels of the robust candidate
 
 
 def _robust_candidate(args):
-    """One robust candidate: its LQG by Riccati equations, its exact certificate over the
-    payload (guardian map) and its worst-vertex objective → (note, (worst, K, norm, info,
-    cert) or None)."""
+    """One robust candidate: its LQG by Riccati equations and its worst-vertex objective →
+    (note, (worst, K, norm, info) or None); infinite when a vertex's loop is unstable."""
     car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts = args
     try:
         # a candidate is one Riccati solve; one outside that path is dropped, not handed to
@@ -1387,12 +1401,15 @@ def _robust_candidate(args):
                                           "robust", ltr, riccati="only")
     except DesignError as e:
         return str(e), None
-    cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
-    if not cert["certified"]:
-        return cert["status"], None
-    worst = max(_comfort_norm(v, K, c, actuator, sensors, wts, speed, road)
-                for v in [car, *verts])
-    return f"certified, worst-vertex objective {worst:.4g}", (worst, K, norm, info, cert)
+    norms = [_comfort_norm(v, K, c, actuator, sensors, wts, speed, road)
+             for v in [car, *verts]]
+    bad = [f"sprung mass × {_mass_ratio(v, car):.2f}" for v, x in zip([car, *verts], norms,
+                                                                     strict=True)
+           if not math.isfinite(x)]
+    if bad:
+        return "the loop is unstable at " + " and ".join(bad), None
+    worst = max(norms)
+    return f"worst-vertex objective {worst:.4g}", (worst, K, norm, info)
 
 
 def _mass_ratio(v, car):
