@@ -409,6 +409,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
             rms[m], exact[m] = hit
         else:
             todo.append((m, key, (sys_, sc, t_rms, perf, axes)))
+    # the largest loops first: the workers take the calls in order, so the last ones to
+    # finish are small (the PEM's cost grows with the states)
+    todo.sort(key=lambda item: -item[2][0].nstates)
     # the loops' statistics are independent: on worker processes (ridebands.parallel)
     with _bar(progress, None, "study: exact statistics (PEM)") as bar:
         bar.total = len(todo)
@@ -611,22 +614,30 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     # the stages are independent: on worker processes (ridebands.parallel); a robust
     # design already made is judged vertex by vertex, each vertex's loop and passive car a
     # call of its own (the longest stage otherwise: four PEMs of the largest loops)
-    calls, plan = [], []
+    calls, plan, cost = [], [], []
     for st in stages:
         d = designs.get("robust") if st[1] == "robust" else None
         if d is None:
             plan.append(("row", st, len(calls)))
             calls.append(functools.partial(evaluate, *st))
+            reused = st[1] != "robust" and st[1] in designs and st[1] in exact
+            cost.append(3 if reused else 0)  # a design and a PEM, or a look-up
             continue
         at = len(calls)
         for v in sc.payload.vehicles(car):
             loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors, "vertex")
             calls += [functools.partial(loop_value, loop, st[3], v),
                       functools.partial(passive_value, v)]
+            cost += [1, 2]  # the loop's PEM, then the smaller passive car's
         plan.append(("vertices", st, d, at, len(calls)))
+    # the longest calls first (the workers take them in order)
+    order = sorted(range(len(calls)), key=cost.__getitem__)
     with _bar(progress, None, "study: cost of realism") as bar:
         bar.total = len(calls)
-        out = map_calls(calls, done=lambda i, r: bar.update())
+        got = map_calls([calls[i] for i in order], done=lambda i, r: bar.update())
+    out = [None] * len(calls)
+    for j, i in enumerate(order):
+        out[i] = got[j]
     rows = []
     for item in plan:
         if item[0] == "row":
