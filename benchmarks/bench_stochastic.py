@@ -2,11 +2,13 @@
 against a 100-run Monte Carlo of the same case, side by side; covariance propagation (this
 round's block-wise Van Loan against the 2^N algorithm on the 2n × 2n block matrix, timed in the
 same run); and a 1000-run Monte Carlo (runs stepped together against the modal recurrence),
-with its peak traced memory.
+with its peak traced memory; the study's heaviest PEMs against the previous PEM kernel
+(_pem_before.py, commit a4ab108).
 
 Run: python benchmarks/bench_stochastic.py
 """
 
+import contextlib
 import tracemalloc
 
 import numpy as np
@@ -16,6 +18,19 @@ import ridebands as rb
 from ridebands import ptim
 from ridebands import stochastic as st
 from ridebands.scenario import Scenario
+
+
+@contextlib.contextmanager
+def _previous_pem():
+    """ridebands.stochastic.pem replaced by the kernel before this round (_pem_before.py)."""
+    from _pem_before import pem_before
+
+    new = st.pem
+    st.pem = pem_before
+    try:
+        yield
+    finally:
+        st.pem = new
 
 
 def van_loan_2n_block(A, BBt, dt):
@@ -89,9 +104,37 @@ def main():
     noise = loop_noise(d.closed_loop, sc)
     t_cv, cv = best_of(lambda: st.comfort_value(d.closed_loop, axes, sc.road, sc.motion, t,
                                                 delay=sc.delay, noise=noise), repeat=3)
+    with _previous_pem():
+        t_cv_old, cv_old = best_of(lambda: st.comfort_value(
+            d.closed_loop, axes, sc.road, sc.motion, t, delay=sc.delay, noise=noise), repeat=3)
     print(f"PEM comfort value a_v of the {d.closed_loop.nstates}-state h2-of loop (701 times) "
-          f"{t_cv:.3f} s (a_v {cv['a_v']:.6f} m/s²; the issue measured 2.43 s: "
-          f"{2.43 / t_cv:.1f}x)")
+          f"{t_cv:.3f} s; previous kernel {t_cv_old:.3f} s: {t_cv_old / t_cv:.1f}x; a_v "
+          f"{cv['a_v']:.6f} m/s², equal to {abs(cv['a_v'] / cv_old['a_v'] - 1):.0e} "
+          f"(the issue measured 2.43 s: {2.43 / t_cv:.1f}x)")
+    # the full car's study statistics of its h2-of loop: RMS(t) of the body accelerations and
+    # the comfort values; before, a PEM for each (previous kernel), now one PEM of both
+    fc = Scenario(vehicle=rb.FullCar())
+    df = design_h2_of(fc.vehicle, fc.constraints, actuator=fc.actuator, sensors=fc.sensors,
+                      speed=fc.design_speed)
+    fa = rb.comfort.seat_axes(fc.vehicle)
+    perf = ["z_c_ddot", "phi_c_ddot", "theta_c_ddot"]
+    fn = loop_noise(df.closed_loop, fc)
+    t_fs, fs = best_of(lambda: st.comfort_value(df.closed_loop, fa, fc.road, fc.motion, t,
+                                                delay=fc.delay, noise=fn, outputs=perf),
+                       repeat=3)
+    with _previous_pem():
+        t_fs_old, fs_old = best_of(lambda: (
+            st.pem(df.closed_loop, fc.road, fc.motion, t, outputs=perf, delay=fc.delay,
+                   keep_spectrum=False),
+            st.comfort_value(df.closed_loop, fa, fc.road, fc.motion, t, delay=fc.delay,
+                             noise=fn)), repeat=3)
+    d_fs = max(float(np.max(np.abs(np.sqrt(fs["rms"].rms[k]**2 - st.noise_variance(
+        df.closed_loop, fn, t, outputs=[k])[k]) - fs_old[0].rms[k])) / np.max(
+        fs_old[0].rms[k])) for k in perf)
+    print(f"full car, {df.closed_loop.nstates}-state h2-of loop: RMS(t) and a_v "
+          f"{t_fs:.3f} s; before (two PEMs, previous kernel) {t_fs_old:.3f} s: "
+          f"{t_fs_old / t_fs:.1f}x; RMS equal to {d_fs:.0e}, a_v to "
+          f"{abs(fs['a_v'] / fs_old[1]['a_v'] - 1):.0e}")
     half = np.interp(14.0, m100.t, (m100.upper['z_c_ddot'] - m100.lower['z_c_ddot']) / 2
                      / m100.rms['z_c_ddot'])
     print(f"(a 100-run Monte Carlo's 99 % band at 14 s is ±{100 * half:.0f} % of the RMS)")

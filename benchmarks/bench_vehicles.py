@@ -35,10 +35,14 @@ t_pem, _ = best_of(lambda: rb.stochastic.pem(sys, "C", motion, tt, outputs=["z_c
                                                                           "theta_c_ddot"],
                                              keep_spectrum=False), 3)
 print(f"full car exact RMS(t) by PEM, 701 times: {t_pem:.2f} s (target <= 2 s)")
-times = {}
-for kind, v in (("half", rb.HalfCar()), ("full", car)):
-    t0 = time.perf_counter()
-    rb.run_study(rb.Scenario(vehicle=v))
-    times[kind] = time.perf_counter() - t0
-print(f"default study: half car {times['half']:.1f} s, full car {times['full']:.1f} s: "
-      f"{times['full'] / times['half']:.2f}× (target <= 2×)")
+# the two studies alternately, three times each (this machine's speed drifts by ±15 %)
+times = {"half": [], "full": []}
+for _ in range(3):
+    for kind, v in (("half", rb.HalfCar()), ("full", car)):
+        t0 = time.perf_counter()
+        rb.run_study(rb.Scenario(vehicle=v))
+        times[kind].append(time.perf_counter() - t0)
+ratios = [f / h for h, f in zip(times["half"], times["full"], strict=True)]
+print(f"default study: half car {min(times['half']):.1f} s, full car {min(times['full']):.1f} s "
+      f"(best of 3): {min(times['full']) / min(times['half']):.2f}× (target <= 2×); "
+      f"run by run {', '.join(f'{r:.2f}' for r in ratios)}")

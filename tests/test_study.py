@@ -28,6 +28,16 @@ def small_study(tmp_path_factory):
     return r, out, paths
 
 
+def test_results_keep_the_controllers_order():
+    """The loops' statistics are computed largest first (on workers, as they finish), but the
+    results — which the figures colour by — keep the controllers' order."""
+    sc = Scenario(vehicle=rb.QuarterCar(m_s=300.0), duration=2.0, road_class="D", seed=4,
+                  controllers={"methods": ["passive", "lqr", "h2-of"], "band": [1.0, 3.0]})
+    r = study.run_study(sc)
+    assert r.designs["h2-of"].closed_loop.nstates > r.designs["lqr"].closed_loop.nstates
+    assert list(r.rms) == list(r.metrics) == ["passive", "lqr", "h2-of"]
+
+
 @pytest.mark.slow
 def test_summary_json_equals_the_api(small_study):
     r, out, _ = small_study

@@ -426,6 +426,10 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     for m, d in designs.items():
         if isinstance(d, ScheduledDesign):
             rms[m], exact[m] = _scheduled_ensemble(d, sc, mc_runs, perf, axes)
+    # the controllers' order (results arrive as the workers finish): figures and tables
+    order = ["passive", *designs]
+    rms = {m: rms[m] for m in order if m in rms}
+    exact = {m: exact[m] for m in order if m in exact}
     timings["statistics"] = time.perf_counter() - t1
     _say(progress, "study: RMS(t) and comfort by PEM"
          + (f" (scheduled: {mc_runs}-run Monte Carlo)" if any(
