@@ -285,14 +285,21 @@ def test_frequency_grid_quadrature():
     assert w @ f(n) == pytest.approx(ref, rel=1e-6)
 
 
-def test_phi3_against_quadrature():
-    for z in (1e-6 + 0j, 0.05 - 0.1j, 0.19 + 0.05j, 0.21j, -0.7 + 2j, -3.0 - 40.0j):
-        def f(s, part, z=z):
-            v = np.exp(z * (1 - s)) * s * s / 2
+def test_step_integral_against_quadrature():
+    """The exact-phase step's integral ∫_0^1 e^{z(1−σ)}(c0 + c1σ + c2σ²)dσ on both sides of
+    the series/recurrence switch at abs(z) = 0.2, against scipy's quad; one coefficient at a
+    time, so each of φ1, φ2 and 2φ3 is checked."""
+    zs = np.array([1e-6 + 0j, 0.05 - 0.1j, 0.19 + 0.05j, 0.21j, -0.7 + 2j, -3.0 - 40.0j])
+    for c in np.eye(3):
+        def f(s, z, part, c=c):
+            v = np.exp(z * (1 - s)) * (c[0] + c[1] * s + c[2] * s * s)
             return v.real if part == 0 else v.imag
-        ref = complex(scipy.integrate.quad(f, 0, 1, args=(0,), epsabs=1e-15, limit=200)[0],
-                      scipy.integrate.quad(f, 0, 1, args=(1,), epsabs=1e-15, limit=200)[0])
-        assert abs(st._phi3(np.array([z]))[0] - ref) < 1e-13
+        got = st._step_integral(zs.copy(), np.exp(zs), *(np.full(zs.shape, x, complex)
+                                                         for x in (c[0], c[1], 2 * c[2])))
+        for z, g in zip(zs, got, strict=True):
+            ref = complex(*(scipy.integrate.quad(f, 0, 1, args=(z, part), epsabs=1e-15,
+                                                 limit=200)[0] for part in (0, 1)))
+            assert abs(g - ref) < 1e-13
 
 
 def test_evolutionary_psd_integrates_to_the_variance():

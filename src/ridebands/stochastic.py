@@ -316,22 +316,6 @@ def _required_kappa(A) -> float:
 
 # -- φ-functions --------------------------------------------------------------------------------
 
-def _phi3(z, ez=None):
-    """φ_3(z) = (e^z − 1 − z − z²/2)/z³ = Σ_m z^m/(m + 3)! for complex z.
-
-    abs(z) < 0.2: the series (:func:`_phi3_series`); otherwise the closed form, which loses
-    at most about two digits to cancellation there. ``ez``: e^z when the caller has it.
-    """
-    z = np.asarray(z, dtype=complex)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        em1 = np.expm1(z) if ez is None else ez - 1.0
-        out = (em1 - z - 0.5 * z * z) / (z * z * z)
-    small = np.abs(z) < 0.2
-    if small.any():
-        out[small] = _phi3_series(z[small])
-    return out
-
-
 def _phi3_series(z):
     """φ_3 by its series Σ_{m≤11} z^m/(m + 3)! (Horner) for abs(z) < 0.2: the first term
     left out is below 0.2¹²/15! = 3e-21, 2e-20 of φ_3 ≈ 1/6."""
@@ -349,8 +333,8 @@ def _step_integral(z, ez, c0, c1, c2x2):
     abs(z) >= 0.2: with r = 1/z, φ2 = (φ1 − 1)·r, φ3 = (φ2 − 1/2)·r and e = φ1 − 1 =
     (e^z − 1)·r − 1, the sum is c0 + e·(c0 + r·(c1 + 2c2·r)) − c2·r, eleven in-place
     operations (it loses at most about three digits to cancellation at abs(z) = 0.2, as the
-    closed form of :func:`_phi3` does); below, φ3 by its series, φ2 = 1/2 + zφ3 and
-    φ1 = 1 + zφ2 (no cancellation).
+    closed form (e^z − 1 − z − z²/2)/z³ of φ3 would); below, φ3 by its series, φ2 = 1/2 + zφ3
+    and φ1 = 1 + zφ2 (no cancellation).
     """
     small = np.abs(z) < 0.2
     zs = z[small] if small.any() else None

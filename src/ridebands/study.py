@@ -584,6 +584,16 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         return stochastic.comfort_value(vehicle_model(v, road_input="velocity"), axes,
                                         sc.road, sc.motion, t_rms, delay=sc.delay)
 
+    def vertex_calls(d, sensors):
+        """Per payload vertex, the calls of its loop's and its passive car's comfort values."""
+        return [(functools.partial(loop_value, rl.output_feedback_loop(
+                    v, d.controller, sc.actuator, sc.sensors, "vertex"), sensors, v),
+                 functools.partial(passive_value, v)) for v in sc.payload.vehicles(car)]
+
+    def worst_vertex(values):
+        """The robust row's figures: the vertex whose a_v gains least on its passive car."""
+        return max((ratios(ex, pv) for ex, pv in values), key=lambda r: r["a_v_ratio"])
+
     def finish(row, d, r):
         row.update(r)
         for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
@@ -607,13 +617,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             return finish(row, d, ratios(known, passive_exact))
         if method != "robust":
             return finish(row, d, ratios(loop_value(d.closed_loop, sensors), passive_exact))
-        worst = None
-        for v in sc.payload.vehicles(car):
-            loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors, "vertex")
-            r = ratios(loop_value(loop, sensors, v), passive_value(v))
-            if worst is None or r["a_v_ratio"] > worst["a_v_ratio"]:
-                worst = r
-        return finish(row, d, worst)
+        return finish(row, d, worst_vertex([(lv(), pv()) for lv, pv in vertex_calls(d, sensors)]))
 
     # the stages are independent: on worker processes (ridebands.parallel); a robust
     # design already made is judged vertex by vertex, each vertex's loop and passive car a
@@ -628,10 +632,8 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             cost.append(3 if reused else 0)  # a design and a PEM, or a look-up
             continue
         at = len(calls)
-        for v in sc.payload.vehicles(car):
-            loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors, "vertex")
-            calls += [functools.partial(loop_value, loop, st[3], v),
-                      functools.partial(passive_value, v)]
+        for pair in vertex_calls(d, st[3]):
+            calls += pair
             cost += [1, 2]  # the loop's PEM, then the smaller passive car's
         plan.append(("vertices", st, d, at, len(calls)))
     # the longest calls first (the workers take them in order)
@@ -648,9 +650,8 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             rows.append(out[item[2]])
             continue
         _, st, d, a, b = item
-        cases = [ratios(out[i], out[i + 1]) for i in range(a, b, 2)]
         rows.append(finish({"stage": st[0], "method": st[1], "status": "ok", "message": ""},
-                           d, max(cases, key=lambda r: r["a_v_ratio"])))
+                           d, worst_vertex(zip(out[a:b:2], out[a + 1:b:2], strict=True))))
     return rows
 
 

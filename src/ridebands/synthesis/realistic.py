@@ -993,11 +993,13 @@ def _plant_of(car, c, actuator, sensors, wts, speed, road):
     """:func:`comfort_plant`, built once per process for the same arguments (the robust
     design's candidates and vertex checks ask for the same four plants over and over; every
     user of the result copies before changing it)."""
+    args = (car, c, actuator, sensors, wts, speed, road)
     try:
-        return _plant_memo(car, c, actuator, sensors, wts, speed, road)
+        hash(args)
     except TypeError:  # an unhashable argument (a user's road class): no memo
         return comfort_plant(car, c, actuator=actuator, sensors=sensors, weights=wts,
                              speed=speed, road=road)
+    return _plant_memo(*args)
 
 
 @functools.lru_cache(maxsize=16)
