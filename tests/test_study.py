@@ -176,13 +176,17 @@ def test_sigterm_is_an_interrupt_and_leaves_no_mixed_folder(tmp_path):
     """SIGTERM during a study exits 130 like Ctrl-C, leaves no temporary file, and the old
     results stay whole (the new set is swapped in only when complete)."""
     out = tmp_path / "o"
-    def args(duration):
-        return [sys.executable, "-m", "ridebands", "study", "--duration", duration, "--out",
-                str(out), "--vehicle", "quarter"]
+    def args(*extra):
+        return [sys.executable, "-m", "ridebands", "study", "--out", str(out), "--vehicle",
+                "quarter", *extra]
 
-    assert subprocess.run(args("3"), capture_output=True, timeout=600).returncode == 0
+    assert subprocess.run(args("--duration", "3"), capture_output=True,
+                          timeout=600).returncode == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    proc = subprocess.Popen(args("6"), stderr=subprocess.PIPE, text=True)
+    # 30 s without the cache: about 25 s of work, so the signal lands mid-run (at 6 s with
+    # the cache warm the study was done in 4.2 s, just after the signal)
+    proc = subprocess.Popen(args("--duration", "30", "--no-cache"), stderr=subprocess.PIPE,
+                            text=True)
     time.sleep(4.0)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)

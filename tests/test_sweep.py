@@ -24,6 +24,27 @@ duration = 2.0
 """
 
 
+# The 0.1 report's 40 cases at 14 s (about 10 s of work on one worker here), for the tests that
+# act on a sweep while it runs: the 12-case sweep finishes in 2 s, before a second process has
+# even started.
+LONG_SWEEP = """
+[simulation]
+duration = 14.0
+[grid]
+"vehicle.k_f" = [8000.0, 8500.0, 9000.0, 9500.0, 10000.0, 10500.0, 11000.0, 11500.0, 12000.0,
+                 12500.0]
+"vehicle.c_f" = [800.0, 1200.0]
+"road.class" = ["B", "C"]
+"""
+
+
+@pytest.fixture
+def long_sweep_file(tmp_path):
+    p = tmp_path / "long.toml"
+    p.write_text(LONG_SWEEP)
+    return p
+
+
 @pytest.fixture
 def sweep_file(tmp_path):
     p = tmp_path / "sweep.toml"
@@ -64,9 +85,9 @@ def test_threads_and_resume(sweep_file, tmp_path):
 
 
 @pytest.mark.slow
-def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
+def test_sigterm_then_resume_loses_and_duplicates_nothing(long_sweep_file, tmp_path):
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
+    cmd = [sys.executable, "-m", "ridebands", "sweep", str(long_sweep_file), "--out", str(out),
            "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
@@ -79,13 +100,13 @@ def test_sigterm_then_resume_loses_and_duplicates_nothing(sweep_file, tmp_path):
     text = (out / "results.csv").read_text()
     assert text.endswith("\n")  # never a half line
     first = _rows(out)
-    assert 2 <= len(first) < 12 and all(r["status"] in ("ok", "error") for r in first)
+    assert 2 <= len(first) < 40 and all(r["status"] in ("ok", "error") for r in first)
     r = subprocess.run(cmd + ["--resume", "--json"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     counts = json.loads(r.stdout)
     assert counts["skipped"] == len(first)
     rows = _rows(out)
-    assert len(rows) == 12 and len({row["case"] for row in rows}) == 12
+    assert len(rows) == 40 and len({row["case"] for row in rows}) == 40
 
 
 @pytest.mark.slow
@@ -139,23 +160,31 @@ def test_bad_input(tmp_path, sweep_file, capsys):
 
 
 @pytest.mark.slow
-def test_a_second_writer_is_refused(sweep_file, tmp_path):
+def test_a_second_writer_is_refused(long_sweep_file, tmp_path):
     """Two sweeps on one --out: the second is refused at once (0.1 wrote 72 rows for 40
     cases); the first finishes with every case once."""
+    p = long_sweep_file
     out = tmp_path / "shared"
-    cmd = [sys.executable, "-m", "ridebands", "sweep", str(sweep_file), "--out", str(out),
+    cmd = [sys.executable, "-m", "ridebands", "sweep", str(p), "--out", str(out),
            "--workers", "1"]
     first = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline and not (out / "results.csv").exists():
-        time.sleep(0.1)
-    time.sleep(0.5)
-    second = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
-    assert second.returncode == 2
-    assert "already running" in second.stderr and "Traceback" not in second.stderr
-    assert first.wait(timeout=300) == 0
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and first.poll() is None and not (
+                (out / "results.csv").exists() and _rows(out)):
+            time.sleep(0.1)
+        second = subprocess.run(cmd + ["--resume"], capture_output=True, text=True,
+                                timeout=120)
+        assert first.poll() is None, "the first sweep ended before the second started"
+        assert second.returncode == 2
+        assert "already running" in second.stderr and "Traceback" not in second.stderr
+        assert first.wait(timeout=300) == 0
+    finally:
+        if first.poll() is None:
+            first.kill()
+        first.wait()
     rows = _rows(out)
-    assert len(rows) == 12 and len({r["case"] for r in rows}) == 12
+    assert len(rows) == 40 and len({r["case"] for r in rows}) == 40
 
 
 def _running(pid: int) -> bool:
