@@ -1287,10 +1287,11 @@ def _rescale(sc: _Scale, v: _Vars, gamma_s: float | None) -> None:
 
 
 def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, scale_parts):
-    """Minimise γ, re-scaling from each solution until γ settles (an SDP's accuracy depends
-    on its scaling: the optimum of an ill-conditioned problem can sit percent above the
-    true one with status "optimal"), then take the most interior certificate at
-    (1 + conditioning)·γ_opt for output feedback."""
+    """Minimise γ, re-scaling from each solution until γ settles, then take the most interior
+    certificate at (1 + conditioning)·γ_opt for output feedback. The re-scaling conditions
+    the SDP, and — since the objective's normalisation sets how the one Lyapunov matrix is
+    shared with the limits — it moves the problem too (docs/control.md, "Shared slack"): the
+    loop moves towards γ_s = 1, where the −γI, −γI form equals the normalisation-free one."""
     if robust_of:
         return _robust_of(scale_parts(), limits, alpha, info, "hinf") + (scale_parts(),)
     previous = math.inf
