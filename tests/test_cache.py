@@ -49,6 +49,43 @@ def test_disabled_cache_neither_reads_nor_writes(tmp_path):
     assert c.get(k) is None and not any(tmp_path.iterdir())
 
 
+def test_a_change_of_the_source_or_of_a_library_misses(tmp_path, monkeypatch):
+    """The version number stays while a development tree changes: the key also hashes the
+    package's sources and the numerical libraries' versions (a design cached by an older
+    engine was served to a newer one before)."""
+    import hashlib
+    import shutil
+    from pathlib import Path
+
+    from ridebands import cache
+
+    pkg = Path(rb.__file__).parent
+    copy = tmp_path / "pkg"
+    shutil.copytree(pkg, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert cache.code_fingerprint(copy) == cache.code_fingerprint(pkg) == cache.code_fingerprint()
+    # an independent hash of the same files
+    h = hashlib.sha256()
+    for f in sorted(copy.rglob("*.py")):
+        h.update(f.relative_to(copy).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    assert cache.code_fingerprint(copy) == h.hexdigest()
+    engine = copy / "synthesis" / "engine.py"
+    engine.write_text(engine.read_text().replace("_EPS = 1e-7", "_EPS = 1e-8"))
+    assert cache.code_fingerprint(copy) != cache.code_fingerprint(pkg)
+    (copy / "synthesis" / "engine.py").rename(copy / "synthesis" / "engine2.py")
+    assert cache.code_fingerprint(copy) != cache.code_fingerprint(pkg)
+    before = DesignCache.key(method="lqr")
+    monkeypatch.setattr(cache, "_own_fingerprint", lambda: cache.code_fingerprint(copy))
+    assert DesignCache.key(method="lqr") != before
+    monkeypatch.undo()
+    assert DesignCache.key(method="lqr") == before
+    other = {**cache._library_versions(), "clarabel": "0.0.1"}
+    monkeypatch.setattr(cache, "_library_versions", lambda: other)
+    assert DesignCache.key(method="lqr") != before
+    monkeypatch.undo()
+    assert set(cache._library_versions()) == {"control", "cvxpy", "clarabel", "numpy", "scipy"}
+    assert cache._library_versions()["control"] == control.__version__
+
+
 def test_unreadable_entry_is_a_miss(tmp_path):
     c = DesignCache(tmp_path)
     k = c.key(a=2)

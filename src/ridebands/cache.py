@@ -2,11 +2,14 @@
 
 Each entry is keyed by the SHA-256 of everything it depends on — the scenario as its TOML
 dictionary (car, road, seed, motion, simulation, limits, actuator, sensors, payload), the
-method, the band — and the package version, so a change of any of them, or of ridebands,
-misses. Entries are pickles written to a temporary file in the cache folder and moved into
-place with ``os.replace`` (atomic on POSIX): two writers of the same key race harmlessly, a
-reader never sees half a file, and an unreadable entry is a miss. ``control.StateSpace`` is
-pickled as :mod:`ridebands.parallel` registers it (matrices, names, ridebands' attributes).
+method, the band — the package version, the package's own source (:func:`code_fingerprint`:
+a development tree keeps its version number while its designs change) and the versions of the
+numerical libraries a design comes from (python-control, cvxpy, Clarabel, numpy, scipy), so a
+change of any of them misses. Entries are pickles written to a temporary file in the cache
+folder and moved into place with ``os.replace`` (atomic on POSIX): two writers of the same key
+race harmlessly, a reader never sees half a file, and an unreadable entry is a miss.
+``control.StateSpace`` is pickled as :mod:`ridebands.parallel` registers it (matrices, names,
+ridebands' attributes).
 
 The folder: ``$RIDEBANDS_CACHE``, else ``$XDG_CACHE_HOME/ridebands``, else
 ``~/.cache/ridebands``.
@@ -14,16 +17,20 @@ The folder: ``$RIDEBANDS_CACHE``, else ``$XDG_CACHE_HOME/ridebands``, else
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 import pickle
 import tempfile
+from importlib import metadata
 from pathlib import Path
 
 from . import parallel  # noqa: F401  (registers the pickling of control.StateSpace)
 
-__all__ = ["DesignCache", "default_cache_dir"]
+__all__ = ["DesignCache", "code_fingerprint", "default_cache_dir"]
+
+_LIBRARIES = ("control", "cvxpy", "clarabel", "numpy", "scipy")
 
 
 def default_cache_dir() -> Path:
@@ -40,6 +47,45 @@ def default_cache_dir() -> Path:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "ridebands"
+
+
+def code_fingerprint(root=None) -> str:
+    """SHA-256 of the package's Python sources (relative paths and contents, sorted).
+
+    Parameters
+    ----------
+    root : str or Path, optional
+        The package folder (default: this package's).
+
+    Examples
+    --------
+    >>> len(code_fingerprint()) == 64 and code_fingerprint() == code_fingerprint()
+    True
+    """
+    if root is None:
+        return _own_fingerprint()
+    root = Path(root)
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
+        h.update(path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def _own_fingerprint() -> str:
+    return code_fingerprint(Path(__file__).parent)
+
+
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict:
+    versions = {}
+    for name in _LIBRARIES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
 
 
 class DesignCache:
@@ -70,7 +116,8 @@ class DesignCache:
 
     @staticmethod
     def key(**parts) -> str:
-        """SHA-256 of the parts (JSON, sorted keys) and the package version.
+        """SHA-256 of the parts (JSON, sorted keys), the package version, its source and the
+        numerical libraries' versions (module docstring).
 
         Parameters
         ----------
@@ -79,7 +126,9 @@ class DesignCache:
         """
         from . import __version__
 
-        text = json.dumps({"version": __version__, **parts}, sort_keys=True, default=str)
+        text = json.dumps({"version": __version__, "code": _own_fingerprint(),
+                           "libraries": _library_versions(), **parts}, sort_keys=True,
+                          default=str)
         return hashlib.sha256(text.encode()).hexdigest()
 
     def _path(self, key: str) -> Path:
