@@ -1,7 +1,8 @@
 """Realistic designs (#15) and the engine's Riccati path (#13): the comfort H2 output
 feedback by Riccati equations with Lagrange multipliers against the engine's LMIs on the same
 plant, the exact payload certificate against an eigenvalue grid, and the cost-of-realism
-stages of the paper case.
+stages of the paper case, and the output-feedback H∞ design (``hinf-of``) with its re-scaling
+stopped when γ moves by 0.1 % against the previous 1e-5.
 
 Run: python benchmarks/bench_realistic.py [--lmi-half]   (the half car's LMI takes minutes)
 """
@@ -13,7 +14,7 @@ import numpy as np
 
 import ridebands as rb
 from ridebands import study
-from ridebands.synthesis import h2syn
+from ridebands.synthesis import engine, h2syn
 from ridebands.synthesis import realistic as rl
 
 cars = [("quarter", rb.QuarterCar())] + ([("half", rb.HalfCar())] if "--lmi-half" in sys.argv
@@ -62,3 +63,19 @@ for r in rows:
     print(f"| {r['stage']} | {r.get('a_v_ratio', float('nan')):.3f} | "
           f"{r.get('pitch_ratio', float('nan')):.3f} |")
 
+
+print("\n| hinf-of | re-scaling settled at 0.1 % | at 1e-5 (previous) "
+      "| verified γ (0.1 % / 1e-5) |")
+print("|---|---|---|---|")
+for name, car in (("quarter", rb.QuarterCar()), ("half", rb.HalfCar())):
+    out = {}
+    for tol in (1e-3, 1e-5):
+        engine._HINF_SETTLED = tol
+        t0 = time.perf_counter()
+        d = rl.design_hinf_of(car)
+        out[tol] = (time.perf_counter() - t0, d.info.verified,
+                    sum(1 for s in d.info.solves if s.get("step") == "scaling"))
+    engine._HINF_SETTLED = 1e-3
+    (t1, g1, n1), (t0_, g0, n0) = out[1e-3], out[1e-5]
+    print(f"| {name} car | {t1:.1f} s ({n1} solves) | {t0_:.1f} s ({n0} solves) | "
+          f"{g1:.5g} / {g0:.5g} ({100 * (g1 / g0 - 1):+.3f} %) |")

@@ -91,6 +91,10 @@ __all__ = ["OutputLimit", "SynthesisInfo", "hinfsyn", "h2syn", "closed_loop_of",
 
 _EPS = 1e-7  # strictness of the LMIs in scaled units
 _RESCALES = 6  # at most this many solves while the scaling is refined
+# the H∞ re-scaling has settled when γ moves by less than this between two solves: above
+# Clarabel's own scatter at one scaling (1e-5 relative, seen as γ moving up and down once
+# settled) and far below the 0.5 % to which a certified bound must be reproducible
+_HINF_SETTLED = 1e-3
 
 
 @dataclass(frozen=True)
@@ -1312,7 +1316,7 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
         g_s = float(gamma.value)
         info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it,
                             "gamma": g_s * sc.g})
-        if (math.isfinite(previous) and abs(g_s * sc.g - previous) <= 1e-5 * previous) \
+        if (math.isfinite(previous) and abs(g_s * sc.g - previous) <= _HINF_SETTLED * previous) \
                 or it == _RESCALES - 1:
             break  # the scaling of this last solve is the one the controller uses
         previous = g_s * sc.g
