@@ -28,14 +28,21 @@ def small_study(tmp_path_factory):
     return r, out, paths
 
 
-def test_results_keep_the_controllers_order():
+def test_results_keep_the_controllers_order(tmp_path):
     """The loops' statistics are computed largest first (on workers, as they finish), but the
-    results — which the figures colour by — keep the controllers' order."""
+    results — which the figures colour by — keep the controllers' order. The RMS figure's
+    caption says which loops start above zero (their sensor noise), and it is so."""
     sc = Scenario(vehicle=rb.QuarterCar(m_s=300.0), duration=2.0, road_class="D", seed=4,
                   controllers={"methods": ["passive", "lqr", "h2-of"], "band": [1.0, 3.0]})
     r = study.run_study(sc)
     assert r.designs["h2-of"].closed_loop.nstates > r.designs["lqr"].closed_loop.nstates
     assert list(r.rms) == list(r.metrics) == ["passive", "lqr", "h2-of"]
+    z = list(r.rms["passive"].rms)[0]
+    early = {k: v.rms[z][1] / v.rms[z].max() for k, v in r.rms.items()}  # one step in
+    assert early["h2-of"] > 0.1 and early["lqr"] < 0.01 and early["passive"] < 0.01
+    report.write_study(r, tmp_path / "o")
+    page = (tmp_path / "o" / "report.html").read_text()
+    assert "; h2-of start above zero: the sensor noise reaches the body" in page
 
 
 @pytest.mark.slow

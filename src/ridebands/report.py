@@ -281,8 +281,13 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
             save_figure(fig, tmp / "bode.png")
         plt.close(fig)
         fig, _ = plotting.plot_rms(result.rms, outputs=list(result.rms["passive"].rms), x="time")
-        figures["RMS(t) of the body accelerations (PEM; scheduled: Monte Carlo, 99 % band)"] = \
-            save_figure(fig, tmp / "rms.png")
+        noisy = sorted(k for k, d in result.designs.items()
+                       if getattr(d.closed_loop, "noise_inputs", None))
+        caption = "RMS(t) of the body accelerations (PEM; scheduled: Monte Carlo, 99 % band)"
+        if noisy:
+            caption += (f"; {', '.join(noisy)} start above zero: the sensor noise reaches the "
+                        "body through the controller from t = 0, the road's share builds up")
+        figures[caption] = save_figure(fig, tmp / "rms.png")
         plt.close(fig)
         best = result.recommended() or "passive"
         z = list(result.rms["passive"].rms)[0]
