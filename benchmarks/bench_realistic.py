@@ -1,10 +1,12 @@
 """Realistic designs (#15) and the engine's Riccati path (#13): the comfort H2 output
 feedback by Riccati equations with Lagrange multipliers against the engine's LMIs on the same
 plant, the exact payload certificate against an eigenvalue grid, and the cost-of-realism
-stages of the paper case, and the output-feedback H∞ design (``hinf-of``) with its re-scaling
-stopped when γ moves by 0.1 % against the previous 1e-5.
+stages of the paper case, and the output-feedback H∞ design (``hinf-of``) in the classic
+family's γ² form with its re-scaling stopped when γ moves by 0.1 %, against the previous
+symmetric form stopped at 1e-5.
 
-Run: python benchmarks/bench_realistic.py [--lmi-half]   (the half car's LMI takes minutes)
+Run: python benchmarks/bench_realistic.py [--lmi-half] [--ffhinf-of]
+(the half car's H2 LMI takes minutes, ffhinf-of about 2.5)
 """
 
 import sys
@@ -64,18 +66,21 @@ for r in rows:
           f"{r.get('pitch_ratio', float('nan')):.3f} |")
 
 
-print("\n| hinf-of | re-scaling settled at 0.1 % | at 1e-5 (previous) "
-      "| verified γ (0.1 % / 1e-5) |")
+print("\n| design | γ² form, re-scaling settled at 0.1 % | previous: symmetric form, 1e-5 "
+      "| verified γ (now / previous) |")
 print("|---|---|---|---|")
-for name, car in (("quarter", rb.QuarterCar()), ("half", rb.HalfCar())):
+cases = [("hinf-of, quarter car", rb.QuarterCar(), None), ("hinf-of, half car", rb.HalfCar(), None)]
+if "--ffhinf-of" in sys.argv:  # about 2.5 min
+    cases.append(("ffhinf-of, half car, 6.55-9.25 Hz", rb.HalfCar(), (6.55, 9.25)))
+for name, car, band in cases:
     out = {}
-    for tol in (1e-3, 1e-5):
-        engine._HINF_SETTLED = tol
+    for form, tol in (("gamma2", 1e-3), ("symmetric", 1e-5)):
+        engine._CLASSIC_HINF, engine._HINF_SETTLED = form, tol
         t0 = time.perf_counter()
-        d = rl.design_hinf_of(car)
-        out[tol] = (time.perf_counter() - t0, d.info.verified,
-                    sum(1 for s in d.info.solves if s.get("step") == "scaling"))
-    engine._HINF_SETTLED = 1e-3
-    (t1, g1, n1), (t0_, g0, n0) = out[1e-3], out[1e-5]
-    print(f"| {name} car | {t1:.1f} s ({n1} solves) | {t0_:.1f} s ({n0} solves) | "
-          f"{g1:.5g} / {g0:.5g} ({100 * (g1 / g0 - 1):+.3f} %) |")
+        d = rl.design_hinf_of(car, band_hz=band)
+        out[form] = (time.perf_counter() - t0, d.info.verified,
+                     sum(1 for s in d.info.solves if s.get("step") == "scaling"))
+    engine._CLASSIC_HINF, engine._HINF_SETTLED = "gamma2", 1e-3
+    (t1, g1, n1), (t0_, g0, n0) = out["gamma2"], out["symmetric"]
+    print(f"| {name} | {t1:.1f} s ({n1} solves) | {t0_:.1f} s ({n0} solves) | "
+          f"{g1:.5g} / {g0:.5g} ({100 * (g1 / g0 - 1):+.2f} %) |")

@@ -317,6 +317,30 @@ def test_no_solver_warning_reaches_the_user():
 
 
 @pytest.mark.slow
+def test_classic_output_feedback_hinf_reproducible_across_tolerances_and_threads():
+    """The classic family's H∞ certificate to 0.5 % under Clarabel's tolerances and threads:
+    the quarter car's hinf-of was 0.51 % apart (3.7728 / 3.7535) in the symmetric −γI, −γI
+    form, whose re-scaling had not settled in six solves; 0.09 % in the γ² form."""
+    from ridebands.synthesis import lmi
+    from ridebands.synthesis.realistic import design_hinf_of
+
+    saved = dict(lmi.CLARABEL_OPTIONS)
+    values = []
+    try:
+        for opts in ({}, {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7},
+                     {"max_threads": 2}):
+            lmi.CLARABEL_OPTIONS.clear()
+            lmi.CLARABEL_OPTIONS.update({**saved, **opts})
+            d = design_hinf_of(rb.QuarterCar())
+            values.append(d.info.certificate)
+            assert d.info.verified <= d.info.certificate
+    finally:
+        lmi.CLARABEL_OPTIONS.clear()
+        lmi.CLARABEL_OPTIONS.update(saved)
+    assert max(values) / min(values) - 1 <= 5e-3, values
+
+
+@pytest.mark.slow
 def test_reproducible_across_tolerances_and_threads():
     """A certified bound must not depend on the solver's tolerance or thread count (0.5 %):
     the 14 m/s band of the scheduled bank moved 6.84 → 6.08 in 0.1."""

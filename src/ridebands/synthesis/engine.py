@@ -21,8 +21,17 @@ Lyapunov (or slack) matrix, every LMI below is written in the linearised blocks
   (S = I and X, Y symmetric in the classic family).
 
 *Classic* (one symmetric Lyapunov matrix shared by every objective; exact for a single H∞ or
-H2 objective): H∞ ``[[He(AA + αXX), BB, CCᵀ], [*, −γI, DDᵀ], [*, *, −γI]] ≺ 0, XX ≻ 0``;
-H2 ``[[He(AA + αXX), BB], [*, −I]] ≺ 0, [[XX, CCᵀ], [*, Z]] ⪰ 0, DD = 0, min tr Z``.
+H2 objective): H∞ ``[[He(AA + αXX), BB, CCᵀ], [*, −I, DDᵀ], [*, *, −γ²I]] ≺ 0, XX ≻ 0``,
+min γ²; H2 ``[[He(AA + αXX), BB], [*, −I]] ≺ 0, [[XX, CCᵀ], [*, Z]] ⪰ 0, DD = 0, min tr Z``.
+With −I on the disturbances the H∞ storage function V has dV/dt <= wᵀw − zᵀz/γ², so the very
+V the limits' energy-to-peak bound needs (dV/dt <= wᵀw), whatever the objective's
+normalisation (z/g and γ/g are the same set by a congruence). The symmetric −γI, −γI shares
+γ·V instead, which makes the optimum depend on the normalisation; the re-scaling loop moved
+the normalisation to γ_s = 1, where the two forms agree, and did not always get there (the
+quarter car's ``hinf-of``: γ 14.1 → 3.77 in six solves, still moving 2.7 % a solve, and 0.5 %
+apart across solver tolerances; in this form 4.09 → 3.60, 0.09 % apart; docs/control.md).
+The robust start keeps the symmetric form (its controller then admits one certificate on
+every vertex, which the start in this form did not on the quarter car's test).
 
 *Dilated* (Finsler slack, required by the finite-frequency bound; a fixed scalar σ per
 solve, searched): the generalized KYP lemma (Iwasaki & Hara 2005) for ω in a band with
@@ -95,6 +104,10 @@ _RESCALES = 6  # at most this many solves while the scaling is refined
 # Clarabel's own scatter at one scaling (1e-5 relative, seen as γ moving up and down once
 # settled) and far below the 0.5 % to which a certified bound must be reproducible
 _HINF_SETTLED = 1e-3
+# the classic family's nominal H∞ LMI: "gamma2" (−I, −γ²I, module docstring) or "symmetric"
+# (−γI, −γI: the form before issue #17's fourth round, which the robust start keeps; the
+# benchmarks time both)
+_CLASSIC_HINF = "gamma2"
 
 
 @dataclass(frozen=True)
@@ -483,10 +496,11 @@ def _zeros(r, c):
 
 # -- the LMIs -------------------------------------------------------------------------------
 
-def _classic_constraints(v: _Vars, parts, limits, alpha, *, gamma=None, Zobj=None,
-                         Zlim=None):
-    """LMIs of the classic family: an H∞ objective (``gamma``), an H2 objective (``Zobj``),
-    and the limits (peak; H2 with the slacks ``Zlim``), all with one Lyapunov matrix."""
+def _classic_constraints(v: _Vars, parts, limits, alpha, *, gamma2=None, gamma=None,
+                         Zobj=None, Zlim=None):
+    """LMIs of the classic family: an H∞ objective (``gamma2`` = γ² with −I, −γ²I, or
+    ``gamma`` with the symmetric −γI, −γI), an H2 objective (``Zobj``), and the limits (peak;
+    H2 with the slacks ``Zlim``), all with one Lyapunov matrix."""
     cons = []
     N = v.size
     XX = v.XX()
@@ -496,13 +510,14 @@ def _classic_constraints(v: _Vars, parts, limits, alpha, *, gamma=None, Zobj=Non
         AA = v.AA(p) + alpha * XX
         BB = _mat(v.BB(p))
         nw = p.B1.shape[1]
-        if gamma is not None:
+        if gamma2 is not None or gamma is not None:
             CC = v.CC(p.C1, p.D12)
             DD = _mat(v.DD(p.D11, p.D12))
             nz = p.C1.shape[0]
+            a, b = (1.0, gamma2) if gamma2 is not None else (gamma, gamma)
             M = cp.bmat([[He(AA), BB, CC.T],
-                         [BB.T, -gamma * np.eye(nw), DD.T],
-                         [CC, DD, -gamma * np.eye(nz)]])
+                         [BB.T, -a * np.eye(nw), DD.T],
+                         [CC, DD, -b * np.eye(nz)]])
             cons.append(M << -_EPS * np.eye(N + nw + nz))
         if Zobj is not None or limits:
             L = cp.bmat([[He(AA), BB], [BB.T, -np.eye(nw)]])
@@ -1291,11 +1306,10 @@ def _rescale(sc: _Scale, v: _Vars, gamma_s: float | None) -> None:
 
 
 def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, scale_parts):
-    """Minimise γ, re-scaling from each solution until γ settles, then take the most interior
-    certificate at (1 + conditioning)·γ_opt for output feedback. The re-scaling conditions
-    the SDP, and — since the objective's normalisation sets how the one Lyapunov matrix is
-    shared with the limits — it moves the problem too (docs/control.md, "Shared slack"): the
-    loop moves towards γ_s = 1, where the −γI, −γI form equals the normalisation-free one."""
+    """Minimise γ², re-scaling from each solution until γ settles (the state balancing and
+    γ_s -> 1 condition the SDP; the form itself does not depend on the normalisation, module
+    docstring), then take the most interior certificate at (1 + conditioning)·γ_opt for
+    output feedback."""
     if robust_of:
         return _robust_of(scale_parts(), limits, alpha, info, "hinf") + (scale_parts(),)
     previous = math.inf
@@ -1303,17 +1317,18 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
         sparts = scale_parts()
         p0 = sparts[0]
         v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], sf, False)
-        gamma = cp.Variable(nonneg=True)
-        cons = _classic_constraints(v, sparts, limits, alpha, gamma=gamma,
-                                    Zlim=_limit_slacks(limits))
-        prob = cp.Problem(cp.Minimize(gamma), cons)
+        obj = cp.Variable(nonneg=True)  # γ² (or γ in the symmetric form)
+        squared = _CLASSIC_HINF == "gamma2"
+        cons = _classic_constraints(v, sparts, limits, alpha, Zlim=_limit_slacks(limits),
+                                    **{"gamma2" if squared else "gamma": obj})
+        prob = cp.Problem(cp.Minimize(obj), cons)
         try:
             res = solve(prob, "H∞ LMI", "relax the limits or the margin")
         except DesignError as e:
             culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
                 pp, lims, alpha, sf, "hinf"), limits, sparts)
             raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") from None
-        g_s = float(gamma.value)
+        g_s = math.sqrt(max(float(obj.value), 0.0)) if squared else float(obj.value)
         info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it,
                             "gamma": g_s * sc.g})
         if (math.isfinite(previous) and abs(g_s * sc.g - previous) <= _HINF_SETTLED * previous) \
@@ -1330,7 +1345,7 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
         t = cp.Variable()
         XX = v.XX()
         n = v.n
-        cons2 = list(cons) + [gamma == (1 + conditioning) * g_s,
+        cons2 = list(cons) + [obj == ((1 + conditioning) * g_s) ** (2 if squared else 1),
                               XX >> t * np.eye(2 * n), v.X << R * np.eye(n),
                               v.Y << R * np.eye(n)]
         try:
