@@ -30,8 +30,8 @@ normalisation (z/g and γ/g are the same set by a congruence). The symmetric −
 the normalisation to γ_s = 1, where the two forms agree, and did not always get there (the
 quarter car's ``hinf-of``: γ 14.1 → 3.77 in six solves, still moving 2.7 % a solve, and 0.5 %
 apart across solver tolerances; in this form 4.09 → 3.60, 0.09 % apart; docs/control.md).
-The robust start keeps the symmetric form (its controller then admits one certificate on
-every vertex, which the start in this form did not on the quarter car's test).
+Robust output feedback (its start and the V–K steps) keeps the symmetric form: with this one
+there, the two-vertex quarter car of the tests failed (docs/control.md).
 
 *Dilated* (Finsler slack, required by the finite-frequency bound; a fixed scalar σ per
 solve, searched): the generalized KYP lemma (Iwasaki & Hara 2005) for ω in a band with
@@ -102,11 +102,10 @@ _EPS = 1e-7  # strictness of the LMIs in scaled units
 _RESCALES = 6  # at most this many solves while the scaling is refined
 # the H∞ re-scaling has settled when γ moves by less than this between two solves: above
 # Clarabel's own scatter at one scaling (1e-5 relative, seen as γ moving up and down once
-# settled) and far below the 0.5 % to which a certified bound must be reproducible
+# settled) and five times below the 0.5 % to which a certified bound must be reproducible
 _HINF_SETTLED = 1e-3
 # the classic family's nominal H∞ LMI: "gamma2" (−I, −γ²I, module docstring) or "symmetric"
-# (−γI, −γI: the form before issue #17's fourth round, which the robust start keeps; the
-# benchmarks time both)
+# (−γI, −γI: the previous form, which robust output feedback keeps; the benchmark times both)
 _CLASSIC_HINF = "gamma2"
 
 
@@ -1432,11 +1431,10 @@ def _dilated_hinf(parts, band_w, limits, alpha, sf, info, search):
 def _classic_feasible(parts, limits, alpha, sf, kind) -> bool:
     p0 = parts[0]
     v = _Vars(p0.A.shape[0], p0.B2.shape[1], p0.C2.shape[0], sf, False)
-    if kind == "hinf":
-        gamma = cp.Variable(nonneg=True)
-        cons = _classic_constraints(v, parts, limits, alpha, gamma=gamma,
-                                    Zlim=_limit_slacks(limits))
-        obj = gamma
+    if kind == "hinf":  # the form of the nominal design whose failure is being explained
+        obj = cp.Variable(nonneg=True)
+        cons = _classic_constraints(v, parts, limits, alpha, Zlim=_limit_slacks(limits), **{
+            "gamma2" if _CLASSIC_HINF == "gamma2" else "gamma": obj})
     else:
         Z = cp.Variable((p0.C1.shape[0],) * 2, symmetric=True)
         cons = _classic_constraints(v, parts, limits, alpha, Zobj=Z, Zlim=_limit_slacks(limits))
