@@ -143,6 +143,40 @@ def test_a_different_wheelbase_is_checked_with_its_own_geometry():
     assert sc.wheel_inputs().wheels.wheelbase == pytest.approx(2.0)
 
 
+def test_a_broken_limit_tightens_the_bounds():
+    """After a broken limit the redesign must be more constrained: E, the disturbance energy
+    the energy-to-peak bounds hold for, goes up by 1/0.6. It was multiplied by 0.6, which
+    loosened them: on this car the redesign then broke the stroke limit worse (0.032 m against
+    0.02 m) and the design was refused; now the first redesign holds it."""
+    from ridebands.synthesis.designs import with_tightening
+
+    car = rb.QuarterCar(m_s=300.0, k_s=18000.0)
+    sc = Scenario(vehicle=car, duration=6.0, road_class="D")
+    c = Constraints(stroke=0.02)
+    # the first design (E = 0.01) breaks the stroke limit on this road: simulated here
+    first = design_ffhinf(car, c, band_hz=(1.0, 3.0))
+    r = rb.simulate(first.closed_loop, sc.time_grid(), sc.wheel_inputs())
+    assert np.abs(r.outputs[list(r.output_labels).index("defl")]).max() > 0.02
+    d = design_ffhinf(car, c, band_hz=(1.0, 3.0), check=sc.check())
+    assert d.extra["energy_tightened"] == 1 and d.extra["energy"] == pytest.approx(0.01 / 0.6)
+    assert d.verified["stroke_peak_m"] <= 0.02 and d.bound > first.bound
+    seen = []
+
+    def once(cc):
+        seen.append(cc.energy)
+        raise LimitViolation("stroke", broken={"stroke": (0.1, 0.08)})
+
+    with pytest.raises(LimitViolation, match="after tightening the energy bound 2 times"):
+        with_tightening(once, Constraints(energy=0.01), check=object())
+    assert seen == pytest.approx([0.01, 0.01 / 0.6, 0.01 / 0.36])
+    # another road where the tightened bounds become infeasible: the broken design is
+    # reported as a limit violation, with the design attached, not as a bare LMI failure
+    rough = Scenario(vehicle=car, duration=6.0, road_class="D", seed=3)
+    with pytest.raises(LimitViolation, match="infeasible once the energy bound is tight") as e:
+        design_ffhinf(car, c, band_hz=(1.0, 3.0), check=rough.check())
+    assert e.value.broken and e.value.design is not None  # there: the tire-load ratio, 1.04
+
+
 def test_quarter_and_full_car_designs():
     qc = rb.QuarterCar()
     d = design_ffhinf(qc, band_hz=(1.0, 3.0), check=Scenario(vehicle=qc, duration=6.0).check())

@@ -10,9 +10,10 @@ verified :class:`Design`.
 
 Every design is verified on the closed loop (:func:`ridebands.synthesis.verify_design`) and,
 when the caller passes a :class:`TimeDomainCheck`, in the time domain on its case: a broken
-limit tightens the synthesis' disturbance energy (×0.6, at most twice) and designs again —
-the worst-case energy bound is a proxy for the road, the time-domain run is the judge — and
-a design still breaking a limit raises :class:`ridebands.LimitViolation`.
+limit tightens the synthesis' energy-to-peak bounds (they must then hold for a disturbance
+energy E larger by 1/0.6, so every limited output's certified gain falls) and designs again,
+at most twice — the worst-case energy bound is a proxy for the road, the time-domain run is
+the judge — and a design still breaking a limit raises :class:`ridebands.LimitViolation`.
 """
 
 from __future__ import annotations
@@ -224,8 +225,10 @@ def _constraints(c) -> Constraints:
 
 def with_tightening(design_once, constraints: Constraints, check, attempts: int = 3):
     """Run ``design_once(constraints)``; on a :class:`LimitViolation` in the time-domain
-    check, tighten the disturbance energy by 0.6 and design again (at most ``attempts``
-    designs). The last violation is raised with the last design attached (``e.design``).
+    check, tighten the limits — the energy E for which the energy-to-peak bounds must hold
+    raised by 1/0.6 (a bound that holds for more energetic disturbances allows a smaller
+    gain) — and design again (at most ``attempts`` designs). The last violation is raised
+    with the last design attached (``e.design``).
 
     Parameters
     ----------
@@ -248,10 +251,11 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
     ...     return types.SimpleNamespace(extra={})
     >>> d = with_tightening(once, Constraints(), check=object())
     >>> d.extra["energy_tightened"], round(seen[1] / seen[0], 3)
-    (1, 0.6)
+    (1, 1.667)
     """
     energy = constraints.energy
     last = None
+    why = f"after tightening the energy bound {attempts - 1} times"
     for attempt in range(attempts):
         c = dataclasses.replace(constraints, energy=energy)
         try:
@@ -263,11 +267,18 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
             last = e
             if check is None:
                 raise
-            energy *= 0.6
+            energy /= 0.6  # more energy to hold the limits for: tighter
+        except DesignError:
+            if last is None:
+                raise
+            # the tighter bounds are infeasible: the broken design is the last word
+            why = (f"the LMIs are infeasible once the energy bound is tightened {attempt} "
+                   f"time{'s' if attempt > 1 else ''}")
+            break
     limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
                        for k, (v, lim) in last.broken.items())
-    err = LimitViolation(f"{last} — after tightening the energy bound {attempts - 1} times; "
-                         f"relax {limits} or choose another design", last.broken, last.peaks)
+    err = LimitViolation(f"{last} — {why}; relax {limits} or choose another design",
+                         last.broken, last.peaks)
     err.design = getattr(last, "design", None)
     raise err
 
