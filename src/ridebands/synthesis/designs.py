@@ -11,7 +11,7 @@ verified :class:`Design`.
 Every design is verified on the closed loop (:func:`ridebands.synthesis.verify_design`) and,
 when the caller passes a :class:`TimeDomainCheck`, in the time domain on its case: a broken
 limit tightens the synthesis' energy-to-peak bounds (they must then hold for a disturbance
-energy E larger by 1/0.6, so every limited output's certified gain falls) and designs again,
+energy E larger by 1/0.6, so the gain each limited output is allowed falls) and designs again,
 at most twice — the worst-case energy bound is a proxy for the road, the time-domain run is
 the judge — and a design still breaking a limit raises :class:`ridebands.LimitViolation`.
 """
