@@ -11,6 +11,7 @@ import pytest
 
 import ridebands as rb
 from ridebands.cache import DesignCache
+from ridebands.errors import ParameterError
 
 
 def _scenario(**kw):
@@ -84,6 +85,8 @@ def test_a_change_of_the_source_or_of_a_library_misses(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert set(cache._library_versions()) == {"control", "cvxpy", "clarabel", "numpy", "scipy"}
     assert cache._library_versions()["control"] == control.__version__
+    with pytest.raises(ParameterError, match="root"):
+        cache.code_fingerprint(tmp_path / "missing")
 
 
 def test_unreadable_entry_is_a_miss(tmp_path):

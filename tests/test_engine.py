@@ -316,27 +316,34 @@ def test_no_solver_warning_reaches_the_user():
     assert all("warnings" in s for s in info.solves)
 
 
-@pytest.mark.slow
-def test_classic_output_feedback_hinf_reproducible_across_tolerances_and_threads():
-    """The classic family's H∞ certificate to 0.5 % under Clarabel's tolerances and threads:
-    the quarter car's hinf-of was 0.51 % apart (3.7728 / 3.7535) in the symmetric −γI, −γI
-    form, whose re-scaling had not settled in six solves; 0.09 % in the γ² form."""
+def _under_solver_settings(design):
+    """``design()`` under Clarabel's default settings, tolerances 1e-7 and two threads."""
     from ridebands.synthesis import lmi
-    from ridebands.synthesis.realistic import design_hinf_of
 
     saved = dict(lmi.CLARABEL_OPTIONS)
-    values = []
+    out = []
     try:
         for opts in ({}, {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7},
                      {"max_threads": 2}):
             lmi.CLARABEL_OPTIONS.clear()
             lmi.CLARABEL_OPTIONS.update({**saved, **opts})
-            d = design_hinf_of(rb.QuarterCar())
-            values.append(d.info.certificate)
-            assert d.info.verified <= d.info.certificate
+            out.append(design())
     finally:
         lmi.CLARABEL_OPTIONS.clear()
         lmi.CLARABEL_OPTIONS.update(saved)
+    return out
+
+
+@pytest.mark.slow
+def test_classic_output_feedback_hinf_reproducible_across_tolerances_and_threads():
+    """The classic family's H∞ certificate to 0.5 % under Clarabel's tolerances and threads:
+    the quarter car's hinf-of was 0.51 % apart (3.7728 / 3.7535) in the symmetric −γI, −γI
+    form, whose re-scaling had not settled in six solves; 0.09 % in the γ² form."""
+    from ridebands.synthesis.realistic import design_hinf_of
+
+    designs = _under_solver_settings(lambda: design_hinf_of(rb.QuarterCar()))
+    assert all(d.info.verified <= d.info.certificate for d in designs)
+    values = [d.info.certificate for d in designs]
     assert max(values) / min(values) - 1 <= 5e-3, values
 
 
@@ -344,18 +351,7 @@ def test_classic_output_feedback_hinf_reproducible_across_tolerances_and_threads
 def test_reproducible_across_tolerances_and_threads():
     """A certified bound must not depend on the solver's tolerance or thread count (0.5 %):
     the 14 m/s band of the scheduled bank moved 6.84 → 6.08 in 0.1."""
-    from ridebands.synthesis import lmi
-
     car = rb.HalfCar()
-    saved = dict(lmi.CLARABEL_OPTIONS)
-    values = []
-    try:
-        for opts in ({}, {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7},
-                     {"max_threads": 2}):
-            lmi.CLARABEL_OPTIONS.clear()
-            lmi.CLARABEL_OPTIONS.update({**saved, **opts})
-            values.append(rb.synthesis.design_ffhinf(car, band_hz=(0.66, 1.09)).bound)
-    finally:
-        lmi.CLARABEL_OPTIONS.clear()
-        lmi.CLARABEL_OPTIONS.update(saved)
+    values = _under_solver_settings(
+        lambda: rb.synthesis.design_ffhinf(car, band_hz=(0.66, 1.09)).bound)
     assert max(values) / min(values) - 1 <= 5e-3, values

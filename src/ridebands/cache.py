@@ -27,6 +27,7 @@ from importlib import metadata
 from pathlib import Path
 
 from . import parallel  # noqa: F401  (registers the pickling of control.StateSpace)
+from .errors import ParameterError
 
 __all__ = ["DesignCache", "code_fingerprint", "default_cache_dir"]
 
@@ -65,6 +66,8 @@ def code_fingerprint(root=None) -> str:
     if root is None:
         return _own_fingerprint()
     root = Path(root)
+    if not root.is_dir():
+        raise ParameterError("root", str(root), "a package folder that exists")
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
         h.update(path.relative_to(root).as_posix().encode() + b"\0")
