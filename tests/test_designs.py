@@ -3,6 +3,7 @@ EF-H∞, the invariant-point limit, the limits checked on the scenario the calle
 paper's), scheduling as an LTV loop, the quarter and full car, bad input."""
 
 import json
+import math
 
 import control
 import numpy as np
@@ -254,3 +255,20 @@ def test_time_domain_check_validates_its_inputs():
         TimeDomainCheck("road", np.arange(3.0))
     with pytest.raises(rb.ParameterTypeError):
         design_lqr(CAR, check="paper")
+
+
+@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.QuarterCar(m_s=450.0, m_u=50.0, c_s=1200.0),
+                                 rb.QuarterCar(m_s=300.0, k_s=18000.0)])
+def test_ef_hinf_reaches_the_tire_hop_invariant_point(car):
+    """EF-H∞ on a quarter car: no force between the masses moves |z̈_s/q̇| at the tire-hop
+    frequency √(k_t/m_u), where it equals √(k_t·m_u)/m_s, so that is the floor of the entire
+    band; design_hinf keeps the better of its two LMI families and must reach it (#28)."""
+    floor = math.sqrt(car.k_t * car.m_u) / car.m_s
+    d = design_hinf(car)
+    assert floor * (1 - 1e-6) <= d.verified["hinf"] <= 1.01 * floor
+    fams = d.extra["families"]
+    assert d.verified["hinf"] == min(f["gamma_verified"] for f in fams.values())
+    # the closed loop's response at the tire-hop frequency is the passive car's
+    f_hop = math.sqrt(car.k_t / car.m_u) / (2 * math.pi)
+    H = abs(np.asarray(d.closed_loop[["z_s_ddot"], ["q_dot"]](2j * math.pi * f_hop))).max()
+    assert H == pytest.approx(floor, rel=1e-3)

@@ -4,8 +4,9 @@ verified :class:`Design`.
 
 * :func:`design_lqr` — the H2-optimal full-information gain of weighted outputs (LQR),
   through :func:`ridebands.synthesis.h2syn`, cross-checked against ``control.lqr``;
-* :func:`design_hinf` — entire-frequency H∞ of road velocity → z̈ with the limits (dilated
-  family with Q̂ = 0, the same structure as FF-H∞, for a like-for-like comparison);
+* :func:`design_hinf` — entire-frequency H∞ of road velocity → z̈ with the limits: the best
+  verified of the classic family (one Lyapunov matrix shared with the limits) and the dilated
+  family with Q̂ = 0 (FF-H∞'s structure);
 * :func:`design_ffhinf` — finite-frequency H∞ on a band (generalized KYP, real gain).
 
 Every design is verified on the closed loop (:func:`ridebands.synthesis.verify_design`) and,
@@ -391,16 +392,40 @@ def _weighted_plant(car, c, w):
     return Pw, scale
 
 
-def _sf_hinf(method, car, c, band, report_band, check, search, time_scale):
+def _sf_hinf(method, car, c, band, report_band, check, search, time_scale,
+             family="dilated"):
     P = suspension_plant(car, c)
     nu = len(control_inputs(car))
     perf = performance_outputs(car)[:1]
+    opts = {"search": search} if family == "dilated" else {}
     K, _, gamma, info = hinfsyn(P, 0, nu, band_hz=band, objective=perf,
                                 constraints=c.limits(limit_outputs(car)),
-                                state_feedback=True, margin=c.margin, family="dilated",
-                                time_scale=time_scale, search=search, name=f"K_{method}")
+                                state_feedback=True, margin=c.margin, family=family,
+                                time_scale=time_scale, name=f"K_{method}", **opts)
     return _finish(method, car, c, K, info, report_band, check, info.certificate,
-                   {"gamma_verified": gamma})
+                   {"gamma_verified": gamma, "family": family})
+
+
+def _best_of_families(method, car, c, check, families):
+    """Design with each LMI family (``families``: name → ``once(constraints, family)``) and
+    keep the one with the lowest verified H∞ norm among those within the limits; the others'
+    verified γ (or why they failed) are kept in ``extra["families"]``. A family that fails
+    is not hidden: if every one fails, the first family's error is raised."""
+    results, errors = {}, {}
+    for fam, once in families.items():
+        try:
+            results[fam] = with_tightening(lambda cc, once=once: once(cc), c, check)
+        except (LimitViolation, DesignError) as e:
+            errors[fam] = e
+    if not results:
+        raise next(iter(errors.values()))
+    best = min(results, key=lambda f: results[f].verified["hinf"])
+    d = results[best]
+    d.extra["families"] = {
+        **{f: {"gamma_verified": float(r.verified["hinf"]), "bound": float(r.bound)}
+           for f, r in results.items()},
+        **{f: {"error": str(e)} for f, e in errors.items()}}
+    return d
 
 
 def design_hinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
@@ -408,8 +433,13 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
                 search: dict | None = None) -> Design:
     """Entire-frequency H∞ state feedback (road velocity → z̈) with the hard limits.
 
-    The scalar search is wider than FF-H∞'s (its real LMI is cheaper), so that comparisons
-    with it are not flattered by a poorly tuned EF design.
+    Both LMI families are solved and the design with the lower verified norm within the
+    limits is returned (``extra["family"]``; ``extra["families"]`` has both): on the default
+    quarter car the classic family reaches the tire-hop invariant point √(k_t·m_u)/m_s
+    (γ = 3.4894, the floor no controller passes) where the dilated one stops at 7.5, its
+    shared slack tying the limits to the objective's normalisation; on the half car the
+    classic family is also the better (4.02 against 4.25). The dilated family's scalar search
+    is wider than FF-H∞'s (its real LMI is cheaper).
 
     Parameters
     ----------
@@ -437,8 +467,11 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
     rb_ = check_band("report_band", report_band)
     search = {"sigmas": (0.3, 1.0, 3.0), "deltas": (0.3, 1.0, 3.0), "budget": 14,
               **(search or {})}
-    return with_tightening(lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, search,
-                                               2 * math.pi * 5.0), c, check)
+    ws = 2 * math.pi * 5.0
+    return _best_of_families("hinf", car, c, check, {
+        "classic": lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, None, ws,
+                                       family="classic"),
+        "dilated": lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, search, ws)})
 
 
 def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
