@@ -265,8 +265,8 @@ def test_preview_in_the_study_on_a_non_default_case():
     assert m["a_v_exact"] is None and m["a_v"] > 0
     # the rear axle is where wheelbase preview pays
     assert m["stroke_peak_r_m"] < r.metrics["lqr"]["stroke_peak_r_m"]
-    # one measure for the recommendation when a row has no exact value
-    assert r.recommended() in ("lqr", "preview")
+    # one measure for the best bound when a row has no exact value; neither is buildable
+    assert r.best_ideal() in ("lqr", "preview") and r.recommended() is None
     q = rb.run_study(rb.Scenario(vehicle=rb.QuarterCar(), duration=2.0,
                                  controllers={"methods": ["passive", "preview"],
                                               "band": [1.0, 3.0]}))

@@ -76,8 +76,9 @@ def test_report_is_self_contained_with_computed_conclusions(small_study):
     r, out, _ = small_study
     page = (out / "report.html").read_text()
     assert page.count("data:image/png;base64,") == 5 and "src=\"http" not in page
-    best = r.recommended()
-    assert f"comes from {best}" in page
+    best = r.best_ideal()  # passive, lqr, ffhinf: only ideal designs, so no recommendation
+    assert r.recommended() is None and "none is recommended" in page
+    assert f"Bound, not buildable: {best}" in page
     assert f"{r.metrics[best]['a_v']:.3f}" in page
     assert not list(out.parent.glob(".out.*"))  # no staging folder left behind
 

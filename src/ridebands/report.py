@@ -69,26 +69,24 @@ def conclusions(result: StudyResult) -> list[str]:
     if not active:
         return out + ["Only the passive car was studied."]
     best = result.recommended()
+    ideal = result.best_ideal()
     if best is None:
-        out.append("No active design stays within every limit on this scenario: none is "
-                   "recommended.")
+        out.append("No buildable design (measured outputs through the scenario's sensors, its "
+                   "actuator) stays within every limit on this scenario: none is recommended.")
     else:
         change = m[best]["a_v"] / p["a_v"] - 1
-        out.append(f"The lowest comfort value within every limit comes from {best}: a_v "
-                   f"{m[best]['a_v']:.3f} m/s² against {p['a_v']:.3f} m/s² passive "
-                   f"({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
-        from .synthesis import IDEAL_METHODS
-
-        ideal = (*IDEAL_METHODS, "preview")
-        if best in ideal:
-            real = [k for k in active if k not in ideal and k in m
-                    and result.status[k]["status"] == "ok"]
-            if real:
-                r = min(real, key=lambda k: m[k]["a_v"])
-                out.append(f"{best} measures every state through ideal actuators: of the "
-                           f"designs that can be built (sensors with noise, actuator lag), "
-                           f"{r} is best, a_v {m[r]['a_v']:.3f} m/s² "
-                           f"({100 * (m[r]['a_v'] / p['a_v'] - 1):+.0f} %).")
+        out.append(f"Recommended: {best}, the buildable design (measured outputs through the "
+                   f"scenario's sensors, its actuator) with the lowest comfort value within "
+                   f"every limit: a_v {m[best]['a_v']:.3f} m/s² against {p['a_v']:.3f} m/s² "
+                   f"passive ({100 * change:+.0f} %{', a reduction' if change < 0 else ''}).")
+    if ideal is not None:
+        out.append(f"Bound, not buildable: {ideal} measures every state through ideal "
+                   f"actuators and reaches a_v {m[ideal]['a_v']:.3f} m/s² "
+                   f"({100 * (m[ideal]['a_v'] / p['a_v'] - 1):+.0f} %): what better sensing "
+                   "and actuation could add at most for that objective.")
+    for k, by in result.dominated().items():
+        out.append(f"{k} is dominated: {by} is as good or better on every reported figure "
+                   "(a_v, a_w, weighted pitch, strokes, tire load, force).")
     for k in active:
         st = result.status[k]
         if st["status"] != "ok":
@@ -289,7 +287,9 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
                         "body through the controller from t = 0, the road's share builds up")
         figures[caption] = save_figure(fig, tmp / "rms.png")
         plt.close(fig)
-        best = result.recommended() or "passive"
+        best = result.recommended() or result.best_ideal() or "passive"
+        which = ("the recommended design" if best == result.recommended() else
+                 "the best ideal design (a bound)" if best != "passive" else "no active design")
         z = list(result.rms["passive"].rms)[0]
         tf = {k: timefreq.spectrogram(result.responses[k][z], sc.fs, speed=sc.motion.v)
               for k in {"passive", best}}
@@ -297,7 +297,7 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
         fig, _ = plotting.plot_spectrogram_pair(tf["passive"].weighted("Wk"), bands["passive"],
                                                 tf[best].weighted("Wk"), bands[best],
                                                 labels=("passive", best))
-        figures[f"Spectrograms of the realisation, passive and the recommended design ({best}), "
+        figures[f"Spectrograms of the realisation, passive and {which} ({best}), "
                 "with the tracked DFD"] = save_figure(fig, tmp / "spectrograms.png")
         plt.close(fig)
         fig, _ = plotting.plot_metrics(result.metrics)

@@ -176,12 +176,13 @@ class StudyResult:
     realism: list = field(default_factory=list)
     from_cache: list = field(default_factory=list)
 
-    def recommended(self) -> str | None:
-        """The active controller with the lowest comfort value a_v (exact when every candidate
-        has it, else the realisation's) among those within every limit on this scenario; None
-        if none is."""
-        ok = {k: v for k, v in self.metrics.items()
-              if k != "passive" and self.status[k]["status"] == "ok"}
+    def _within_limits(self, *, buildable: bool) -> dict:
+        return {k: v for k, v in self.metrics.items()
+                if k != "passive" and self.status[k]["status"] == "ok"
+                and is_buildable(k) == buildable}
+
+    @staticmethod
+    def _lowest(ok: dict) -> str | None:
         if not ok:
             return None
         # one measure for all: the exact a_v where every candidate has it, else the
@@ -190,20 +191,84 @@ class StudyResult:
             else "a_v"
         return min(ok, key=lambda k: ok[k][key])
 
+    def recommended(self) -> str | None:
+        """The **buildable** controller (measured outputs with the scenario's sensors, its
+        actuator: :func:`is_buildable`) with the lowest comfort value a_v (exact when every
+        candidate has it, else the realisation's) among those within every limit on this
+        scenario; None if none is. The ideal designs (every state measured, ideal
+        actuators) are bounds, never the recommendation: :meth:`best_ideal`."""
+        return self._lowest(self._within_limits(buildable=True))
+
+    def best_ideal(self) -> str | None:
+        """The ideal design (a bound on what sensing and actuation could add) with the lowest
+        a_v within every limit; None if none is."""
+        return self._lowest(self._within_limits(buildable=False))
+
+    def dominated(self) -> dict:
+        """Designs another design beats on every reported figure (:data:`DOMINANCE_KEYS` and
+        the stroke peaks, lower is better; at least one strictly): name → the first design that dominates it.
+        Only designs within their limits dominate; the passive car can dominate too."""
+        ok = {k: v for k, v in self.metrics.items()
+              if k == "passive" or self.status[k]["status"] == "ok"}
+        out = {}
+        for k, m in self.metrics.items():
+            if k == "passive":
+                continue
+            for j, o in ok.items():
+                if j == k:
+                    continue
+                pairs = [(o.get(f), m.get(f)) for f in _dominance_figures(m)]
+                pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
+                if pairs and all(a <= b for a, b in pairs) and any(a < b for a, b in pairs):
+                    out[k] = j
+                    break
+        return out
+
     def to_dict(self) -> dict:
         """The content of ``summary.json``."""
         controllers = {}
+        dominated = self.dominated()
         for k, m in self.metrics.items():
             controllers[k] = {**self.status[k], **m}
         for k, s in self.status.items():
             controllers.setdefault(k, dict(s))
+        for k, c in controllers.items():
+            c["buildable"] = k == "passive" or is_buildable(k)
+            c["dominated_by"] = dominated.get(k)
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
+                "best_ideal": self.best_ideal(),
                 "linear_model_valid": self.linear_model_valid, "notes": list(self.notes),
                 "realism": [dict(r) for r in self.realism],
                 "from_cache": list(self.from_cache),
                 "timings_s": dict(self.timings)}
+
+
+#: the figures a design must beat on all to dominate another (lower is better), with every
+#: ``stroke_peak*`` of the vehicle's wheels
+DOMINANCE_KEYS = ("a_v", "a_w", "pitch_w", "roll_w", "tire_load_ratio_peak", "force_peak_n")
+
+
+def _dominance_figures(m: dict) -> list:
+    return [f for f in m if f in DOMINANCE_KEYS or f.startswith("stroke_peak")]
+
+
+def is_buildable(method: str) -> bool:
+    """Whether a study method can be built as it is designed: it measures outputs through the
+    scenario's sensors (with their noise) and drives the scenario's actuator — ``h2-of``,
+    ``hinf-of``, ``ffhinf-of``, ``robust`` and the passive car. The ideal designs (``lqr``,
+    ``h2``, ``hinf``, ``ffhinf``, ``scheduled``, ``preview``: every state measured without
+    noise, ideal actuators) are bounds.
+
+    Examples
+    --------
+    >>> is_buildable("h2-of"), is_buildable("h2")
+    (True, False)
+    """
+    from .synthesis import IDEAL_METHODS
+
+    return method not in (*IDEAL_METHODS, "preview")
 
 
 def _say(progress, msg):
@@ -288,8 +353,8 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=4.0,
     ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
     >>> r = run_study(sc)
-    >>> r.recommended(), r.status["lqr"]["status"]
-    ('lqr', 'ok')
+    >>> r.recommended(), r.best_ideal(), r.status["lqr"]["status"]   # LQR is ideal: a bound
+    (None, 'lqr', 'ok')
     """
     sc = Scenario() if scenario is None else scenario
     if not isinstance(sc, Scenario):
