@@ -272,3 +272,50 @@ def test_ef_hinf_reaches_the_tire_hop_invariant_point(car):
     f_hop = math.sqrt(car.k_t / car.m_u) / (2 * math.pi)
     H = abs(np.asarray(d.closed_loop[["z_s_ddot"], ["q_dot"]](2j * math.pi * f_hop))).max()
     assert H == pytest.approx(floor, rel=1e-3)
+
+
+def test_tire_damping_designs_bound_the_spring_part_of_the_tire_load():
+    """With c_t > 0 the dynamic tire load passes the road velocity straight through (its
+    energy bound is infinite for every controller); the limit is on k_t·(z_u − q), and every
+    design family then works (#28). The time-domain check stays on the full load."""
+    from ridebands.synthesis import design_h2_of
+    from ridebands.synthesis.plants import suspension_plant, tire_spring_load
+
+    car = rb.QuarterCar(c_t=250.0, m_s=320.0)
+    G = rb.vehicle_model(car, road_input="velocity")
+    assert float(G.D[2, 0]) == -250.0
+    spring = tire_spring_load(G, car)
+    i = G.state_labels.index("tire_defl")
+    assert np.all(spring.D[2] == 0) and spring.C[2, i] == car.k_t
+    assert np.count_nonzero(spring.C[2]) == 1
+    P = suspension_plant(car)
+    lim = P.output_labels.index("load")
+    assert np.all(np.asarray(P.D)[lim] == 0)
+    assert np.asarray(P.C)[lim, i] == pytest.approx(car.k_t / car.static_tire_loads[0])
+    sc = Scenario(vehicle=car, duration=5.0, road_class="C", seed=2)
+    chk = sc.check()
+    for d in (design_lqr(car, check=chk), design_hinf(car, check=chk),
+              design_h2_of(car, check=chk)):
+        v = d.verified
+        assert all(np.isfinite(list(v["gramian_bound_ratio"].values())))
+        assert v["max_real_eig"] < 0 and v["tire_load_ratio_peak"] <= 1.0
+        if d.method == "hinf":  # its limits are the energy-to-peak bounds themselves
+            assert max(v["gramian_bound_ratio"].values()) <= 1.0 + 1e-6
+    # the check's tire load is the full one: k_t·e + c_t·ė from the simulated states
+    d = design_lqr(car, check=chk)
+    r = rb.simulate(d.closed_loop, chk.timepts, chk.inputs)
+    lab = list(r.output_labels)
+    tire = r.outputs[lab.index("tire")]
+    x = r.states
+    e, edot = x[i], np.gradient(x[i], chk.timepts)
+    full = car.k_t * e + 250.0 * edot
+    assert np.abs(tire).max() / car.static_tire_loads[0] == pytest.approx(
+        d.verified["tire_load_ratio_peak"], rel=1e-12)
+    # the check's load has the damping share (a finite difference of the state, to 1 %)
+    assert np.abs(full).max() == pytest.approx(np.abs(tire).max(), rel=0.01)
+    assert np.abs(full - car.k_t * e).max() > 0.05 * np.abs(tire).max()
+    # and without tire damping the spring part is the tire load itself
+    G0 = rb.vehicle_model(rb.QuarterCar(), road_input="velocity")
+    s0 = tire_spring_load(G0, rb.QuarterCar())
+    assert np.array_equal(np.asarray(s0.C), np.asarray(G0.C))
+    assert np.array_equal(np.asarray(s0.D), np.asarray(G0.D))

@@ -381,7 +381,7 @@ class Scenario:
         profile : RoadProfile, optional
         """
         t = self.time_grid()
-        check_sampling_rate(self.model(), self.fs)  # the passive car's rate, before a design
+        check_sampling_rate(self.model(road_input="velocity"), self.fs)  # the passive car's rate, before a design
         return TimeDomainCheck(self.wheel_inputs(profile).with_noise(self.sensor_noise()), t,
                                self.label())
 

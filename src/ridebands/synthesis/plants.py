@@ -32,8 +32,8 @@ from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import FullCar, VehicleParameters, vehicle_model
 from .engine import OutputLimit
 
-__all__ = ["Constraints", "suspension_plant", "limit_outputs", "performance_outputs",
-           "road_velocity_inputs", "control_inputs", "kinematic_modes", "WARP_LEAK"]
+__all__ = ["Constraints", "suspension_plant", "tire_spring_load", "limit_outputs",
+           "performance_outputs", "road_velocity_inputs", "control_inputs", "kinematic_modes", "WARP_LEAK"]
 
 WARP_LEAK = 0.5  #: rad/s, where the full car's warp mode sits in the synthesis plant
 
@@ -134,6 +134,60 @@ Constraints.DEFAULTS = {f: getattr(Constraints, f) for f in
 
 def _suffixes(vehicle) -> list[str]:
     return [("_" + w if w else "") for w in vehicle.wheels.names]
+
+
+def tire_spring_load(sys: control.StateSpace, vehicle: VehicleParameters
+                     ) -> control.StateSpace:
+    """``sys`` with each dynamic tire-load output ``tire<w>`` replaced by its spring part
+    k_t·(z_u − q), the stiffness times the tire-deflection state ``…tire_defl<w>``.
+
+    With tire damping c_t > 0 the full dynamic load k_t·e + c_t·(ż_u − q̇) passes the road
+    velocity straight through: under a white road velocity its variance and every energy
+    bound on it are infinite for every controller. The limit the literature puts on the tire
+    load is on the spring part, and so do the synthesis plants and the Gramian bounds; the
+    time-domain check of a design stays on the full dynamic load of the realisation (what
+    lifts a wheel). Without tire damping the two are the same signal.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        A system whose states include the vehicle's tire deflections (the velocity-form
+        model, a plant built on it, a closed loop made with ``control.interconnect``).
+    vehicle : QuarterCar, HalfCar or FullCar
+
+    Returns
+    -------
+    control.StateSpace
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.QuarterCar(c_t=300.0)
+    >>> G = rb.vehicle_model(car, road_input="velocity")
+    >>> float(G.D[2, 0]), float(tire_spring_load(G, car).D[2, 0])   # −c_t, then none
+    (-300.0, 0.0)
+    """
+    kt = vehicle.mechanics().Kt
+    C, D = np.array(sys.C, dtype=float), np.array(sys.D, dtype=float)
+    outs, states = list(sys.output_labels), list(sys.state_labels)
+    for s, k in zip(_suffixes(vehicle), kt, strict=True):
+        if f"tire{s}" not in outs:
+            continue
+        at = [j for j, x in enumerate(states) if x == f"tire_defl{s}"
+              or x.endswith(f"_tire_defl{s}")]
+        if len(at) != 1:
+            raise ParameterError("sys", sys.name, f"a system with one state tire_defl{s} "
+                                 "(the velocity-form vehicle model's)")
+        i = outs.index(f"tire{s}")
+        C[i] = 0.0
+        C[i, at[0]] = k
+        D[i] = 0.0
+    out = control.ss(sys.A, sys.B, C, D, states=states, inputs=sys.input_labels,
+                     outputs=outs, name=sys.name)
+    if getattr(sys, "wheels", None) is not None:
+        out.wheels = sys.wheels
+    return out
 
 
 def performance_outputs(vehicle: VehicleParameters) -> list[str]:
@@ -272,7 +326,7 @@ def suspension_plant(car: VehicleParameters, constraints: Constraints | None = N
     c = Constraints() if constraints is None else constraints
     if not isinstance(c, Constraints):
         raise ParameterTypeError("constraints", c, "a ridebands.synthesis.Constraints")
-    base = vehicle_model(car, actuators=True, road_input="velocity")
+    base = tire_spring_load(vehicle_model(car, actuators=True, road_input="velocity"), car)
     A, B = np.asarray(base.A), np.asarray(base.B)
     C, D = np.asarray(base.C), np.asarray(base.D)
     nw = len(car.wheels.names)

@@ -79,6 +79,7 @@ from .plants import (
     kinematic_modes,
     performance_outputs,
     road_velocity_inputs,
+    tire_spring_load,
 )
 from .verify import TimeDomainCheck, verify_design
 from .weights import comfort_weight
@@ -540,16 +541,9 @@ def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = 
     """
     vehicle, c = _vehicle(vehicle), _constraints(constraints)
     wts = ComfortWeights() if weights is None else weights
-    G = physical_plant(vehicle, actuator, sensors)
+    # the tire-load limit on its spring part k_t·(z_u − q) (plants.tire_spring_load)
+    G = tire_spring_load(physical_plant(vehicle, actuator, sensors), vehicle)
     w = road_velocity_inputs(vehicle)
-    tire = [i for i, o in enumerate(G.output_labels) if o.startswith("tire")]
-    wi = [list(G.input_labels).index(x) for x in w]
-    if np.any(np.asarray(G.D)[np.ix_(tire, wi)]):
-        raise DesignError("the tire load has a direct feedthrough of the road velocity (tire "
-                          "damping): under a white road velocity its variance is infinite, "
-                          "so no H2 design can bound it; set the tire damping to 0 for the "
-                          "H2 designs (its share of the tire force is small), or use the "
-                          "H∞ designs")
     ch = (Sensors() if sensors is None else sensors).channels(vehicle)
     S = road_velocity_density(road, _design_speed(speed))
     scales = {x: math.sqrt(S / 2) for x in w}
@@ -654,16 +648,9 @@ def hinf_plant(vehicle: VehicleParameters, constraints: Constraints | None = Non
     """
     vehicle, c = _vehicle(vehicle), _constraints(constraints)
     wts = ComfortWeights() if weights is None else weights
-    G = physical_plant(vehicle, actuator, sensors)
+    # the tire-load limit on its spring part k_t·(z_u − q) (plants.tire_spring_load)
+    G = tire_spring_load(physical_plant(vehicle, actuator, sensors), vehicle)
     w = road_velocity_inputs(vehicle)
-    tire = [i for i, o in enumerate(G.output_labels) if o.startswith("tire")]
-    wi = [list(G.input_labels).index(x) for x in w]
-    if np.any(np.asarray(G.D)[np.ix_(tire, wi)]):
-        raise DesignError("the tire load has a direct feedthrough of the road velocity (tire "
-                          "damping): under a white road velocity its variance is infinite, "
-                          "so no H2 design can bound it; set the tire damping to 0 for the "
-                          "H2 designs (its share of the tire force is small), or use the "
-                          "H∞ designs")
     ch = (Sensors() if sensors is None else sensors).channels(vehicle)
     S = road_velocity_density(road, _design_speed(speed))
     Gs = _scaled_inputs(G, {f"n_{s}": a / math.sqrt(S) for s, a in ch.items()})

@@ -19,7 +19,7 @@ from ..errors import LimitViolation, ParameterTypeError
 from ..excitation import WheelInputs
 from ..vehicles import VehicleParameters, vehicle_model
 from .norms import band_peak, hinf_norm, peak_gains
-from .plants import Constraints, performance_outputs, road_velocity_inputs
+from .plants import Constraints, performance_outputs, road_velocity_inputs, tire_spring_load
 
 __all__ = ["TimeDomainCheck", "check_limits", "verify_design", "time_domain_peaks",
            "deflate_kinematic"]
@@ -229,7 +229,10 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
         out["band_peak"] = out["band_peak_hz"] = out["passive_band_peak"] = math.nan
     out["hinf"] = hinf_norm(ex, inputs=w, outputs=[perf])
     lim = constraints.physical(vehicle)
-    gains = peak_gains(ex, inputs=w, outputs=[k for k in lim if k in ex.output_labels])
+    # the tire loads' bound on their spring part, as in the synthesis plants (with tire
+    # damping the full load passes the road velocity through: no finite bound)
+    spring = tire_spring_load(ex, vehicle)
+    gains = peak_gains(spring, inputs=w, outputs=[k for k in lim if k in ex.output_labels])
     out["gramian_bound_ratio"] = {k: math.sqrt(constraints.energy) * g / lim[k]
                                   for k, g in gains.items()}
     out["time_domain"] = None
