@@ -233,11 +233,20 @@ def test_quadratic_stability_refuses_a_pair_without_a_common_certificate():
     assert not rl.quadratic_stability(B, margin=2.0)["certified"]
 
 
-def test_tire_damping_is_refused_by_the_h2_designs():
-    """A damped tire passes the white road velocity straight to the tire load: its variance
-    is infinite, so an H2 limit on it cannot be met — a clean error naming the cause."""
-    with pytest.raises(rb.errors.DesignError, match="tire damping"):
-        rl.design_h2_of(QC2)
+def test_tire_damping_designs_limit_the_spring_part():
+    """A damped tire passes the white road velocity straight to the tire load (infinite
+    variance for every controller): the H2 designs limit its spring part k_t·(z_u − q)
+    (#28), so a car with tire damping gets a design, whose H2 limit on the spring load is
+    checked here on the closed loop by an independent Gramian."""
+    d = rl.design_h2_of(QC2)
+    cl = d.closed_loop
+    assert np.linalg.eigvals(np.asarray(cl.A)).real.max() < 0
+    i = [k for k, x in enumerate(cl.state_labels) if x.endswith("tire_defl")]
+    assert len(i) == 1
+    tire = cl.output_labels.index("tire")
+    # the full load has the feedthrough −c_t from the road velocity, the spring part none
+    assert np.asarray(cl.D)[tire, cl.input_labels.index("q_dot")] == pytest.approx(-QC2.c_t)
+    assert rl.design_h2(QC2).verified["max_real_eig"] < 0
 
 
 def test_robust_design_verifies_every_vertex_of_a_non_default_car():
@@ -341,7 +350,7 @@ def test_the_comfort_plant_memo_gives_the_plant_and_nothing_changes_it():
     accelerations leaves it as it was (the shift once zeroed P.D in place)."""
     from ridebands.synthesis import Constraints
 
-    car = QC2.replace(c_t=0.0)  # the H2 plants refuse tire damping
+    car = QC2.replace(c_t=0.0)
     # an ideal actuator: the force reaches the accelerometer directly (D22 ≠ 0)
     c, act, sen, wts = Constraints(), rl.Actuator(math.inf), rl.Sensors(), rl.ComfortWeights()
     ref = rl.comfort_plant(car, c, actuator=act, sensors=sen, weights=wts, speed=17.0,

@@ -516,8 +516,7 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     check = sc.check()  # a bad time grid fails here, before the band's PEM and the design
     b = _band(sc, band)
     return design(method, sc.vehicle, sc.constraints, band_hz=b, check=check,
-                  road=sc.road, progress=progress, actuator=sc.actuator, sensors=sc.sensors,
-                  payload=sc.payload, speed=sc.design_speed)
+                  progress=progress, **sc.design_options(method))
 
 
 def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8,

@@ -84,6 +84,17 @@ def conclusions(result: StudyResult) -> list[str]:
                    f"actuators and reaches a_v {m[ideal]['a_v']:.3f} m/s² "
                    f"({100 * (m[ideal]['a_v'] / p['a_v'] - 1):+.0f} %): what better sensing "
                    "and actuation could add at most for that objective.")
+    if "passive-opt" in m:
+        po = result.designs.get("passive-opt")
+        tuned = ", ".join(f"{n} {v:.0f} ({f:.2f}×)" for (n, v), f in zip(
+            po.extra["parameters"].items(), po.extra["factors"].values(), strict=True)) \
+            if po is not None else ""
+        out.append(f"Against the best passive suspension within the same limits (passive-opt: "
+                   f"{tuned}; a_v {m['passive-opt']['a_v']:.3f} m/s², "
+                   f"{100 * (m['passive-opt']['a_v'] / p['a_v'] - 1):+.0f} % on the scenario's "
+                   "car): " + ", ".join(
+                       f"{k} {100 * (m[k]['a_v'] / m['passive-opt']['a_v'] - 1):+.0f} %"
+                       for k in active if k in m and k != "passive-opt") + " on a_v.")
     for k, by in result.dominated().items():
         out.append(f"{k} is dominated: {by} is as good or better on every reported figure "
                    "(a_v, a_w, weighted pitch, strokes, tire load, force).")
@@ -138,6 +149,8 @@ def _realism_table(rows) -> str:
         + f"<td>{_fmt(r.get('stroke_peak_m'))}</td><td>{_fmt(r.get('tire_load_ratio_peak'))}"
         + f"</td><td>{_fmt(r.get('force_peak_n'))}</td></tr>"
         for r in rows)
+    notes = "".join(f"<p>{html.escape(r['stage'])}: {html.escape(r['note'])}.</p>"
+                    for r in rows if r.get("note"))
     return f"""<h2>The cost of realism</h2>
 <p>The comfort-weighted H2 design, one step at a time from the ideal (every state, an ideal
 force, no noise) to what an engineer can build; each verified on this scenario and judged by
@@ -145,7 +158,7 @@ its exact comfort value a_v (ISO 2631-1, by PEM, with the sensor noise's share).
 row gives its worst payload vertex, each vertex against the passive car at that payload.</p>
 <table><tr><th>stage</th><th>design</th><th>status</th><th>a_v (m/s²)</th>
 <th>a_v / passive</th>{head}<th>stroke peak (m)</th><th>tire-load ratio</th>
-<th>force peak (N)</th></tr>{body}</table>"""
+<th>force peak (N)</th></tr>{body}</table>{notes}"""
 
 
 def render_report(result: StudyResult, figures: dict) -> str:

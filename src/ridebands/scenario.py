@@ -37,7 +37,7 @@ __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motio
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
 #: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
 #: feedback), and the realistic designs
-DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "robust")
+DEFAULT_METHODS = ("passive", "passive-opt", "lqr", "h2", "h2-of", "robust")
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
            "actuator", "sensors", "payload")
 
@@ -381,7 +381,9 @@ class Scenario:
         profile : RoadProfile, optional
         """
         t = self.time_grid()
-        check_sampling_rate(self.model(road_input="velocity"), self.fs)  # the passive car's rate, before a design
+        # the passive car's rate, before a design (the velocity form: a car with tire damping
+        # has no displacement form)
+        check_sampling_rate(self.model(road_input="velocity"), self.fs)
         return TimeDomainCheck(self.wheel_inputs(profile).with_noise(self.sensor_noise()), t,
                                self.label())
 
@@ -395,6 +397,26 @@ class Scenario:
         """
         return SensorNoise(self.sensors.channels(self.vehicle), self.duration, self.fs,
                            seed=self.seed, n_realisations=n_realisations)
+
+    def design_options(self, method: str) -> dict:
+        """The scenario's options of :func:`ridebands.synthesis.design` for ``method``: its
+        road, actuator, sensors, payload and design speed, and for ``passive-opt`` its motion
+        and delay — the one place every caller (the study, ``design_for``) takes them from.
+
+        Parameters
+        ----------
+        method : str
+
+        Examples
+        --------
+        >>> sorted(Scenario().design_options("passive-opt"))[:3]
+        ['actuator', 'delay', 'motion']
+        """
+        out = {"road": self.road, "actuator": self.actuator, "sensors": self.sensors,
+               "payload": self.payload, "speed": self.design_speed}
+        if method == "passive-opt":
+            out.update(motion=self.motion, delay=self.delay)
+        return out
 
     @property
     def design_speed(self) -> float:

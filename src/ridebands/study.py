@@ -205,11 +205,13 @@ class StudyResult:
         return self._lowest(self._within_limits(buildable=False))
 
     def dominated(self) -> dict:
-        """Designs another design beats on every reported figure (:data:`DOMINANCE_KEYS` and
-        the stroke peaks, lower is better; at least one strictly): name → the first design that dominates it.
-        Only designs within their limits dominate; the passive car can dominate too."""
+        """Designs a buildable design (or the passive car) within its limits beats on every
+        reported figure (:data:`DOMINANCE_KEYS` and the stroke peaks, lower is better; at
+        least one strictly): name → the first design that dominates it."""
+        # only what can be built dominates: an ideal design beating a buildable one on
+        # every figure is what a bound does, not news
         ok = {k: v for k, v in self.metrics.items()
-              if k == "passive" or self.status[k]["status"] == "ok"}
+              if k == "passive" or (self.status[k]["status"] == "ok" and is_buildable(k))}
         out = {}
         for k, m in self.metrics.items():
             if k == "passive":
@@ -224,6 +226,22 @@ class StudyResult:
                     break
         return out
 
+    def a_v_ratio(self, method: str, baseline: str = "passive") -> float | None:
+        """a_v of ``method`` over the baseline's (``passive``: the scenario's car;
+        ``passive-opt``: its dampers tuned within the same limits), exact where both have it;
+        None when either is missing.
+
+        Parameters
+        ----------
+        method, baseline : str
+        """
+        m, b = self.metrics.get(method), self.metrics.get(baseline)
+        if m is None or b is None:
+            return None
+        key = "a_v_exact" if m.get("a_v_exact") is not None and \
+            b.get("a_v_exact") is not None else "a_v"
+        return float(m[key] / b[key])
+
     def to_dict(self) -> dict:
         """The content of ``summary.json``."""
         controllers = {}
@@ -235,6 +253,8 @@ class StudyResult:
         for k, c in controllers.items():
             c["buildable"] = k == "passive" or is_buildable(k)
             c["dominated_by"] = dominated.get(k)
+            for base in ("passive", "passive-opt"):
+                c[f"a_v_ratio_{base.replace('-', '_')}"] = self.a_v_ratio(k, base)
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
@@ -423,9 +443,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
             continue
         try:
             designs[m] = synthesis.design(m, car, sc.constraints, band_hz=band, check=check,
-                                          road=sc.road, actuator=sc.actuator,
-                                          sensors=sc.sensors, payload=sc.payload,
-                                          speed=sc.design_speed)
+                                          **sc.design_options(m))
             status[m] = {"status": "ok", "message": ""}
             msg = "designed and verified"
         except LimitViolation as e:
@@ -717,7 +735,27 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         _, st, d, a, b = item
         rows.append(finish({"stage": st[0], "method": st[1], "status": "ok", "message": ""},
                            d, worst_vertex(zip(out[a:b:2], out[a + 1:b:2], strict=True))))
+    for row in rows:
+        if row["method"] == "robust" and row["status"] == "ok":
+            row["note"] = robust_note(designs.get("robust"))
     return rows
+
+
+def robust_note(d) -> str:
+    """Why the robust row costs what it does: the nominal ``h2-of`` controller already robust
+    (then robustness costs nothing), or what it broke at a payload vertex."""
+    if d is None:
+        return ""
+    if d.extra.get("designed_for") == "nominal car" and not d.extra.get("weights_tightened"):
+        return ("the nominal h2-of controller is already robust (certified stable over the "
+                "payload interval and within every limit at every vertex): robustness costs "
+                "nothing here")
+    why = d.extra.get("tightened_because") or []
+    first = why[0].split(" — ")[0] if why else "its worst-vertex objective is not the lowest"
+    return (f"the nominal h2-of controller is not robust here ({first}); kept: the LQG of the "
+            f"{d.extra.get('designed_for')}"
+            + (f", after raising the broken limit's weight {d.extra['weights_tightened']} "
+               "times by 25 %" if d.extra.get("weights_tightened") else ""))
 
 
 def loop_noise(sys, scenario: Scenario) -> dict:

@@ -10,7 +10,8 @@ The engine (plant-agnostic, python-control's conventions):
 
 Its first client, the vehicle family: :func:`suspension_plant` and :class:`Constraints`, the
 designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
-:func:`design_scheduled`, each a verified :class:`Design`; :func:`design` dispatches by name;
+:func:`design_scheduled`, and the tuned passive baseline :func:`design_passive_opt`, each
+a verified :class:`Design`; :func:`design` dispatches by name;
 :func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
 
 Designs an engineer could build (:mod:`~ridebands.synthesis.realistic`): the blocks
@@ -37,6 +38,7 @@ from .designs import (
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .methods import IDEAL_METHODS, METHODS, design
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
+from .passive import design_passive_opt
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
 from .preview import PreviewDesign, design_preview, design_preview_bank, simulate_preview
 from .realistic import (
@@ -79,6 +81,7 @@ __all__ = [
     "design",
     "design_ffhinf",
     "design_h2",
+    "design_passive_opt",
     "design_h2_of",
     "design_hinf",
     "design_hinf_of",

@@ -4,7 +4,9 @@ and the sweeps: ``design(method, car, constraints, ...)``."""
 from __future__ import annotations
 
 from ..checks import check_choice
+from ..errors import ParameterError
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
+from .passive import design_passive_opt
 from .plants import Constraints
 from .realistic import (
     REALISTIC_METHODS,
@@ -21,12 +23,13 @@ __all__ = ["METHODS", "IDEAL_METHODS", "design"]
 #: the ideal state-feedback designs (every state measured, ideal actuators, no noise)
 IDEAL_METHODS = ("lqr", "hinf", "ffhinf", "scheduled", "h2")
 #: the design methods, in the order a study lists them
-METHODS = ("lqr", "hinf", "ffhinf", "scheduled") + REALISTIC_METHODS
+METHODS = ("passive-opt", "lqr", "hinf", "ffhinf", "scheduled") + REALISTIC_METHODS
 
 
 def design(method: str, car, constraints: Constraints | None = None, *, band_hz=None,
            check: TimeDomainCheck | None = None, road="C", progress=None, actuator=None,
-           sensors=None, payload=None, weights=None, speed: float = 20.0) -> Design:
+           sensors=None, payload=None, weights=None, speed: float = 20.0, motion=None,
+           delay: str = "exact") -> Design:
     """Design ``method`` for a vehicle and its limits.
 
     Parameters
@@ -53,6 +56,10 @@ def design(method: str, car, constraints: Constraints | None = None, *, band_hz=
         :class:`~ridebands.synthesis.realistic.ComfortWeights`.
     speed : float
         Design speed of the H2 designs (and the noise scaling of the H∞ ones), m/s.
+    motion : SpeedProfile, optional
+        ``passive-opt`` only (required there): the speed history of its exact a_v.
+    delay : {"exact", "pade"}
+        ``passive-opt`` only: the rear-wheel delay of its exact a_v.
 
     Returns
     -------
@@ -68,6 +75,13 @@ def design(method: str, car, constraints: Constraints | None = None, *, band_hz=
     """
     check_choice("method", method, METHODS)
     band = (4.0, 7.0) if band_hz is None else band_hz
+    if method == "passive-opt":
+        return design_passive_opt(car, constraints, road=road, motion=motion, check=check,
+                                  delay=delay, report_band=band)
+    if motion is not None or delay != "exact":
+        raise ParameterError("motion" if motion is not None else "delay",
+                             motion if motion is not None else delay,
+                             f"not an option of {method!r} (only of 'passive-opt')")
     if method == "lqr":
         return design_lqr(car, constraints, report_band=band, check=check)
     if method == "hinf":

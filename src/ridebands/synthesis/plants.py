@@ -33,7 +33,8 @@ from ..vehicles import FullCar, VehicleParameters, vehicle_model
 from .engine import OutputLimit
 
 __all__ = ["Constraints", "suspension_plant", "tire_spring_load", "limit_outputs",
-           "performance_outputs", "road_velocity_inputs", "control_inputs", "kinematic_modes", "WARP_LEAK"]
+           "performance_outputs", "road_velocity_inputs", "control_inputs", "kinematic_modes",
+           "WARP_LEAK"]
 
 WARP_LEAK = 0.5  #: rad/s, where the full car's warp mode sits in the synthesis plant
 

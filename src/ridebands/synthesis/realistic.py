@@ -780,27 +780,31 @@ def _sf_comfort_loop(vehicle, K, name):
 
 # -- the designs ---------------------------------------------------------------------------------
 
-def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int = 3):
-    """Run ``once(weights)``; a broken limit in the time-domain check doubles the weight of
-    its family (stroke, tire load, force) and designs again."""
+def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int = 3,
+                            factor: float = 2.0):
+    """Run ``once(weights)``; a broken limit in the time-domain check multiplies the weight of
+    its family (stroke, tire load, force) by ``factor`` and designs again."""
     family = {"stroke": "stroke", "tire_load_ratio": "load", "force": "force"}
     wts = weights
-    last = None
+    last, why = None, []
     for attempt in range(attempts):
         try:
             d = once(wts)
             d.extra["weights"] = wts.to_dict()
             d.extra["weights_tightened"] = attempt
+            d.extra["tightened_because"] = why
             return d
         except LimitViolation as e:
             last = e
+            why.append(str(e))
             if check is None or attempt == attempts - 1:
                 break
-            wts = dataclasses.replace(wts, **{family[k]: 2 * getattr(wts, family[k])
+            wts = dataclasses.replace(wts, **{family[k]: factor * getattr(wts, family[k])
                                               for k in e.broken})
     limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
                        for k, (v, lim) in last.broken.items())
-    err = LimitViolation(f"{last} — after doubling the weights of the broken limits "
+    how = "doubling" if factor == 2.0 else f"multiplying by {factor:g}"
+    err = LimitViolation(f"{last} — after {how} the weights of the broken limits "
                          f"{attempts - 1} times; relax {limits} or choose another design",
                          last.broken, last.peaks)
     err.design = getattr(last, "design", None)
@@ -1327,62 +1331,82 @@ def design_robust(car: VehicleParameters | None = None,
         # choice as certifying all and keeping the best certified, without the guardian maps
         # of the candidates it beats)
         results = map_processes(_robust_candidate, [
-            (car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts)
+            (car, design_car, ltr, c, actuator, sensors, wts, weights, speed, road, verts)
             for _, design_car, ltr in cands])
         notes = [note for note, _ in results]
-        best = None
+        # in the order of their worst-vertex objective, the first candidate certified stable
+        # over the interval (guardian map) whose loop holds every limit at every vertex on
+        # the scenario is kept (the nominal car's is the h2-of controller itself)
+        best, first_break = None, None
         for i in sorted((i for i, (_, f) in enumerate(results) if f is not None),
                         key=lambda i: results[i][1][0]):
             worst, K, norm, info = results[i][1]
             if best is not None:
-                notes[i] = (f"worst-vertex objective {worst:.4g} (not certified: the kept "
-                            "candidate is better)")
+                notes[i] = (f"worst-vertex objective {worst:.4g} (not needed: a better "
+                            "candidate holds)")
                 continue
             cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
             if not cert["certified"]:
                 notes[i] = cert["status"]
                 continue
-            notes[i] = f"certified, worst-vertex objective {worst:.4g}"
-            best = (worst, cands[i][0], K, norm, info, cert)
+            rows, broken = _vertex_rows(car, K, verts, actuator, sensors, c, band, check)
+            if broken is not None:
+                notes[i] = f"certified, but {broken}"
+                first_break = first_break or broken
+                continue
+            notes[i] = f"certified and within the limits, worst-vertex objective {worst:.4g}"
+            best = (worst, cands[i][0], K, norm, info, cert, rows)
         tried = [f"{label}: {note}" for (label, _, _), note in zip(cands, notes, strict=True)]
         if best is None:
+            if first_break is not None:  # certified candidates break a limit: tighten
+                raise first_break
             raise DesignError("robust: no candidate controller is stable over the payload "
                               f"(±{100 * payload.mass:g} %): " + "; ".join(tried)
                               + "; narrow the payload range")
-        worst, label, K, norm, info, cert = best
+        worst, label, K, norm, info, cert, vrows = best
         _say(progress, f"robust: the LQG of the {label} kept ({'; '.join(tried)})")
         cl = output_feedback_loop(car, K, actuator, sensors, "robust")
         d = _finish_loop("robust", car, c, K, cl, norm, band, info, check,
                          {"design_speed": speed, "h2_norm": norm, "worst_vertex_h2": worst,
                           "designed_for": label, "candidates": tried,
                           "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
-        loops = [output_feedback_loop(v, K, actuator, sensors, f"robust_{i}")
-                 for i, v in enumerate(verts)]
-        kind = "guardian map (exact over the payload interval)"
-        vrows = []
-        for v, loop in zip(verts, loops, strict=True):
-            try:
-                fig = verify_design(loop, v, c, band_hz=band, check=check)
-            except LimitViolation as e:
-                e.design = d
-                raise LimitViolation(f"payload vertex (sprung mass × {_mass_ratio(v, car):.2f}"
-                                     f"): {e}", e.broken, e.peaks) from None
-            vrows.append({"mass_ratio": _mass_ratio(v, car), **fig})
         d.extra["vertices"] = vrows
-        d.extra["certificate"] = {"kind": kind, **cert}
+        d.extra["certificate"] = {"kind": "guardian map (exact over the payload interval)",
+                                  **cert}
         d.extra["payload"] = payload.to_dict()
         return d
 
-    return _with_weight_tightening(once, weights, check)
+    # a broken limit at a vertex raises its family's weight by 25 % a round (doubling
+    # overshoots: on the paper case it made every LQG but the LTR ones unstable at a vertex)
+    return _with_weight_tightening(once, weights, check, attempts=6, factor=1.25)
+
+
+def _vertex_rows(car, K, verts, actuator, sensors, c, band, check):
+    """Each payload vertex's verified figures with controller K → (rows, None), or
+    (rows so far, the LimitViolation naming the vertex) when one breaks a limit."""
+    rows = []
+    for i, v in enumerate(verts):
+        loop = output_feedback_loop(v, K, actuator, sensors, f"robust_{i}")
+        try:
+            fig = verify_design(loop, v, c, band_hz=band, check=check)
+        except LimitViolation as e:
+            err = LimitViolation(f"payload vertex (sprung mass × {_mass_ratio(v, car):.2f}): "
+                                 f"{e}", e.broken, e.peaks)
+            return rows, err
+        rows.append({"mass_ratio": _mass_ratio(v, car), **fig})
+    return rows, None
 
 
 _LTR = (0.01, 0.03, 0.1, 0.3)  #: LTR input-noise levels of the robust candidates (× force limit)
 
 
 def _robust_candidate(args):
-    """One robust candidate: its LQG by Riccati equations and its worst-vertex objective →
-    (note, (worst, K, norm, info) or None); infinite when a vertex's loop is unstable."""
-    car, design_car, ltr, c, actuator, sensors, wts, speed, road, payload, verts = args
+    """One robust candidate: its LQG by Riccati equations (designed with the weights ``wts``
+    of this round) and its worst-vertex objective under the caller's weights ``base`` (the
+    same measure in every round, so that candidates of rounds with tightened weights compare
+    with the first) → (note, (worst, K, norm, info) or None); infinite when a vertex's loop
+    is unstable."""
+    car, design_car, ltr, c, actuator, sensors, wts, base, speed, road, verts = args
     try:
         # a candidate is one Riccati solve; one outside that path is dropped, not handed to
         # the LMIs (a full car's comfort plant would take many minutes)
@@ -1390,7 +1414,7 @@ def _robust_candidate(args):
                                           "robust", ltr, riccati="only")
     except DesignError as e:
         return str(e), None
-    norms = [_comfort_norm(v, K, c, actuator, sensors, wts, speed, road)
+    norms = [_comfort_norm(v, K, c, actuator, sensors, base, speed, road)
              for v in [car, *verts]]
     bad = [f"sprung mass × {_mass_ratio(v, car):.2f}" for v, x in zip([car, *verts], norms,
                                                                      strict=True)
