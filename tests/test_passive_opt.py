@@ -54,7 +54,22 @@ def test_the_tuned_half_car_holds_its_limits_on_a_non_default_case():
     ratio = max(np.abs(r.outputs[lab.index(f"tire_{w}")]).max() / L
                 for w, L in zip("fr", car.static_tire_loads, strict=True))
     assert ratio <= 1.0
-    assert d.extra["a_v"] < d.extra["a_v_start"]
+    r0 = rb.simulate(rb.vehicle_model(car, road_input="velocity"), chk.timepts, chk.inputs)
+    stroke0 = max(np.abs(r0.outputs[lab.index(k)]).max() for k in ("defl_f", "defl_r"))
+    if stroke0 <= 0.03:  # the starting car holds the limit: the tuned one is better
+        assert d.extra["a_v"] < d.extra["a_v_start"]
+    else:  # it breaks it: stiffer dampers bring the car inside, at a price in a_v
+        assert sum(d.extra["factors"].values()) > 2.0
+    # a small step from the optimum along each factor breaks a limit or raises a_v
+    t = np.linspace(0.0, 6.0, 36)
+    a_opt = _a_v(d.vehicle, sc.motion, sc.road, t)
+    for name in ("c_f", "c_r"):
+        for f in (0.9, 1.1):
+            v = d.vehicle.replace(**{name: getattr(d.vehicle, name) * f})
+            rv = rb.simulate(rb.vehicle_model(v, road_input="velocity"), chk.timepts,
+                             chk.inputs)
+            sv = max(np.abs(rv.outputs[lab.index(k)]).max() for k in ("defl_f", "defl_r"))
+            assert sv > 0.03 * 0.998 or _a_v(v, sc.motion, sc.road, t) >= a_opt * (1 - 2e-3)
 
 
 def test_passive_opt_options_are_checked():
