@@ -159,7 +159,7 @@ class StudyResult:
     ...                  controllers={"methods": ["passive"], "band": [1.0, 3.0]})
     >>> r = run_study(sc)
     >>> r.band_hz, sorted(r.to_dict())[:3]
-    ((1.0, 3.0), ['band_hz', 'controllers', 'dfd'])
+    ((1.0, 3.0), ['band_hz', 'best_ideal', 'controllers'])
     """
 
     scenario: Scenario

@@ -40,6 +40,12 @@ def passive_parameters(vehicle: VehicleParameters, springs: bool = False) -> lis
     """The fields ``passive-opt`` tunes: the dampers (``c_s``; ``c_f``, ``c_r``), and the
     springs too with ``springs=True``.
 
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar
+    springs : bool
+        Include the springs.
+
     Examples
     --------
     >>> import ridebands as rb
