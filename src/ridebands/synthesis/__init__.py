@@ -5,6 +5,8 @@ The engine (plant-agnostic, python-control's conventions):
 * :func:`hinfsyn` — H∞ (entire band) or finite-frequency H∞ (``band_hz``), state or
   output feedback, hard limits (:class:`OutputLimit`), robust over vertex plants;
 * :func:`h2syn` — H2 (LQG/LQR), the same options;
+* :func:`performance_limit` — the limit of performance (Youla/Q parametrization: a
+  verified upper bound and a lower bound for every stabilising controller), :func:`optimality`;
 * :func:`lft` — the closed loop u = K·y; :mod:`~ridebands.synthesis.norms` — the
   independent norms; :mod:`~ridebands.synthesis.riccati` — the Riccati references.
 
@@ -35,6 +37,7 @@ from .designs import (
     state_feedback_loop,
 )
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
+from .limits import PerformanceLimit, optimality, performance_limit
 from .methods import IDEAL_METHODS, METHODS, design
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
@@ -68,6 +71,7 @@ __all__ = [
     "METHODS",
     "OutputLimit",
     "Payload",
+    "PerformanceLimit",
     "PreviewDesign",
     "ScheduledDesign",
     "Sensors",
@@ -95,9 +99,11 @@ __all__ = [
     "lft",
     "limit_outputs",
     "norms",
+    "optimality",
     "output_feedback_loop",
     "payload_stability",
     "peak_gains",
+    "performance_limit",
     "performance_outputs",
     "physical_plant",
     "preview",
