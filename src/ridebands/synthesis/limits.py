@@ -308,23 +308,25 @@ def _default_poles(A, band_w, margin):
 
 # -- frequency data --------------------------------------------------------------------------
 
-def _quadrature(wmin, wmax, per_decade=16, nodes=8):
+def _quadrature(wmin, wmax, per_decade=16, nodes=8, poles=()):
     """Nodes and weights of ∫₀^∞ f(ω) dω: Gauss–Legendre on [0, ωmin], composite
-    Gauss–Legendre in log ω on [ωmin, ωmax], and the tail ω = ωmax/t, t ∈ (0, 1]."""
+    Gauss–Legendre on [ωmin, ωmax] between log-spaced breakpoints and, around every lightly
+    damped pole σ ± jω₀ of the integrand, breakpoints ω₀ ± c·abs(σ) (c = 1/4 … 64) so that a
+    resonance is resolved whatever its damping, and the tail ω = ωmax/t, t ∈ (0, 1]."""
     x, wt = np.polynomial.legendre.leggauss(nodes)
-    pts, wts = [], []
-    # [0, wmin]
-    pts.append(0.5 * wmin * (x + 1))
-    wts.append(0.5 * wmin * wt)
+    pts, wts = [0.5 * wmin * (x + 1)], [0.5 * wmin * wt]
     decades = math.log10(wmax / wmin)
-    npan = max(1, int(math.ceil(decades * per_decade)))
-    edges = np.geomspace(wmin, wmax, npan + 1)
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        la, lb = math.log(a), math.log(b)
-        u = 0.5 * (lb - la) * (x + 1) + la
-        om = np.exp(u)
-        pts.append(om)
-        wts.append(0.5 * (lb - la) * wt * om)
+    edges = [np.geomspace(wmin, wmax, max(1, int(math.ceil(decades * per_decade))) + 1)]
+    c = np.array([0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0])
+    for lam in np.asarray(poles, dtype=complex).ravel():
+        w0, sig = abs(lam.imag), abs(lam.real)
+        if w0 > 0 and sig < 0.5 * w0:
+            edges.append(np.concatenate([w0 - c * sig, w0 + c * sig]))
+    e = np.unique(np.concatenate(edges))
+    e = e[(e >= wmin) & (e <= wmax)]
+    a, b = e[:-1], e[1:]
+    pts.append((0.5 * (b - a)[:, None] * (x + 1)[None, :] + a[:, None]).ravel())
+    wts.append((0.5 * (b - a)[:, None] * wt[None, :]).ravel())
     t = 0.5 * (x + 1)
     pts.append(wmax / t)
     wts.append(0.5 * wt * wmax / t**2)
@@ -379,6 +381,35 @@ def _quadratic(t, M, wq):
     return 0.5 * (H + H.T), g, c
 
 
+def _form(P1, P2, P21, bvals, central, wq):
+    """The quadratic form of :func:`_quadratic` from the Kronecker structure
+    M_f = [b_fᵀ ⊗ (P21ᵀ ⊗ P2)_f, c_f] (c the central column) without forming M."""
+    F, r, nw = P1.shape
+    m, p = P2.shape[2], P21.shape[1]
+    kr = np.einsum("fjb,fia->fbija", P21, P2).reshape(F, nw * r, p * m)
+    t = np.transpose(P1, (0, 2, 1)).reshape(F, nw * r)
+    w = wq / math.pi
+    G = np.einsum("fri,frj->fij", kr.conj(), kr)  # (F, pm, pm)
+    L = bvals.shape[1]
+    Bb = (w[:, None, None] * bvals.conj()[:, :, None] * bvals[:, None, :]).reshape(F, L * L)
+    Hk = (Bb.T @ G.reshape(F, -1)).reshape(L, L, p * m, p * m)
+    Hk = Hk.transpose(0, 2, 1, 3).reshape(L * p * m, L * p * m).real
+    kt = np.einsum("fri,fr->fi", kr.conj(), t)  # (F, pm)
+    gk = np.einsum("fl,fi->li", w[:, None] * bvals.conj(), kt).reshape(-1).real
+    c = float(np.einsum("f,fr,fr->", w, t.conj(), t).real)
+    if central is None:
+        return 0.5 * (Hk + Hk.T), gk, c
+    cc = np.transpose(np.einsum("fia,fab,fbj->fij", P2, central, P21), (0, 2, 1)).reshape(
+        F, nw * r)
+    # cross terms: Σ_f w b̄_l (kr_fᴴ c_f)
+    kc = np.einsum("fri,fr->fi", kr.conj(), cc)
+    hc = np.einsum("fl,fi->li", w[:, None] * bvals.conj(), kc).reshape(-1).real
+    hcc = float(np.einsum("f,fr,fr->", w, cc.conj(), cc).real)
+    gc = float(np.einsum("f,fr,fr->", w, cc.conj(), t).real)
+    H = np.block([[Hk, hc[:, None]], [hc[None, :], np.array([[hcc]])]])
+    return 0.5 * (H + H.T), np.concatenate([gk, [gc]]), c
+
+
 def _soc_form(H, g, c, V):
     """Reduced coordinates θ = V·φ: (R, r, c0) with θᵀHθ + 2gᵀθ + c = ‖Rφ + r‖² + c0."""
     Hr = V.T @ H @ V
@@ -389,6 +420,40 @@ def _soc_form(H, g, c, V):
     r = (U[:, keep].T @ gr) / np.sqrt(lam[keep])
     c0 = max(c - float(r @ r), 0.0)
     return R, r, c0
+
+
+def _central_q(K0, pr: _Problem):
+    """Q0 = K0·(I − P22·K0)⁻¹ of a controller K0 (u = K0·y) that stabilises P."""
+    P22 = control.ss(pr.A, pr.B2, pr.C2, pr.D22)
+    Q0 = control.feedback(control.ss(K0.A, K0.B, K0.C, K0.D), P22, sign=1)
+    if Q0.nstates and max_real_eig(Q0.A) >= 0:
+        raise ParameterError("central", K0.name, "a controller that stabilises P (its Q is "
+                             f"unstable: max Re λ = {max_real_eig(Q0.A):.3g})")
+    return Q0
+
+
+def _central_values(Q0, pr, w):
+    return freqresp(Q0.A, Q0.B, Q0.C, Q0.D, w)
+
+
+def _h2_central(P, nmeas, ncon, obj, limits, sf, nz, nw, alpha):
+    """The engine's Riccati H2 design (H2 limits only) on the same objective, as K0 on y."""
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (P.A, P.B, P.C, P.D))
+    D22 = None
+    if not sf and np.any(D[nz:, nw:]):
+        D22 = D[nz:, nw:].copy()
+        D = D.copy()
+        D[nz:, nw:] = 0.0
+    Pn = control.ss(A, B, C, D, states=P.state_labels, inputs=P.input_labels,
+                    outputs=P.output_labels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        K0, _, _, _ = h2syn(Pn, nmeas, ncon, objective=obj,
+                            constraints=[lim for lim in limits if lim.kind == "h2"],
+                            state_feedback=sf or None, margin=alpha, riccati="only")
+    if D22 is not None:  # u = K0'·(y − D22·u)
+        K0 = control.feedback(K0, control.ss([], [], [], D22), sign=-1)
+    return K0
 
 
 # -- the driver ------------------------------------------------------------------------------
@@ -439,9 +504,13 @@ def _split(P, nmeas, ncon, outputs, limits, state_feedback):
     return pr, obj, limited, zn, nz, nw, sf, ynames
 
 
-def _controller(pr: _Problem, theta, poles, order, const, ynames, unames, name):
-    """K = Q·(I + P22·Q)⁻¹ for the Q of θ (a named StateSpace)."""
+def _controller(pr: _Problem, theta, poles, order, const, ynames, unames, name,
+                central=None):
+    """K = Q·(I + P22·Q)⁻¹ for the Q of θ (a named StateSpace); the last entry of θ weighs
+    the central Q when there is one."""
     m, p = pr.B2.shape[1], pr.C2.shape[0]
+    if central is not None:
+        theta, tc = theta[:-1], float(theta[-1])
     nb = len(poles) * order
     # θ blocks: basis index outer, then column-major vec of the m×p Θ
     blocks = [theta[i * m * p:(i + 1) * m * p].reshape(p, m).T
@@ -461,6 +530,8 @@ def _controller(pr: _Problem, theta, poles, order, const, ynames, unames, name):
         Q = control.ss(AQ, BQ, CQ, DQ)
     else:
         Q = control.ss([], [], [], DQ)
+    if central is not None:
+        Q = control.parallel(Q, tc * central)
     P22 = control.ss(pr.A, pr.B2, pr.C2, pr.D22)
     K = control.feedback(Q, P22, sign=-1)
     return control.ss(K.A, K.B, K.C, K.D, states=[f"xq{i + 1}" for i in range(K.nstates)],
@@ -477,12 +548,12 @@ def _verify(Pc, K, ny, ncon, obj, limits, kind, band_hz, nw_names):
         v, fpk = hinf_norm(cl, band_hz=band_hz, inputs=nw_names, outputs=obj,
                            return_frequency=True)
     lims = {}
+    # one Gramian for every limit: an H2 limit on one output is the same sqrt(c·W·cᵀ)
+    gains = peak_gains(cl, inputs=nw_names, outputs=[lim.output for lim in limits]) \
+        if limits else {}
     for lim in limits:
-        if lim.kind == "peak":
-            g = peak_gains(cl, inputs=nw_names, outputs=[lim.output])[lim.output]
-            val = g * math.sqrt(lim.energy)
-        else:
-            val = h2_norm(cl, inputs=nw_names, outputs=[lim.output])
+        g = gains[lim.output]
+        val = g * math.sqrt(lim.energy) if lim.kind == "peak" else g
         lims[lim.output] = {"kind": lim.kind, "bound": lim.bound, "verified": val,
                             "ratio": val / lim.bound}
     return cl, re, v, fpk, lims
@@ -504,7 +575,8 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
                       outputs=None, constraints=(), band_hz=None,
                       state_feedback: bool | None = None, margin: float = 0.0,
                       poles=None, orders=(1, 2, 3, 4), settle: float = _SETTLE,
-                      samples: int = 160, reduce: bool = True, lower: bool = True,
+                      samples: int = 160, central="auto", reduce: bool = True,
+                      lower: bool = True,
                       value: float | None = None, name: str = "K_limit") -> PerformanceLimit:
     """The limit of performance of a stable generalized plant: upper and lower bounds of the
     best H2 or (band) H∞ value any stabilising LTI controller reaches under the limits
@@ -538,6 +610,11 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
         Relative change of the verified value between two orders below which it has settled.
     samples : int
         H∞: frequency samples on the band (log-spaced, plus the plant's modal frequencies).
+    central : "auto", control.StateSpace or None
+        A stabilising controller K0 (u = K0·y) whose Q0 = K0·(I − P22·K0)⁻¹ joins the basis
+        with one scalar weight, so that the optimum is never worse than K0's loop (pass a
+        design's controller to bracket it). "auto": the engine's Riccati H2 design
+        (:func:`~ridebands.synthesis.h2syn`, the H2 limits) for an H2 objective, none for H∞.
     reduce : bool
         Also return a balanced truncation of the controller (verified).
     lower : bool
@@ -593,6 +670,26 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
     unames = list(P.input_labels[nw:])
     wnames = list(P.input_labels[:nw])
     diag: list[str] = []
+    if isinstance(central, str):
+        if central != "auto":
+            raise ParameterError("central", central, "'auto', a control.StateSpace or None")
+        K0 = None
+        if objective == "h2":
+            try:
+                K0 = _h2_central(P, nmeas, ncon, obj, limits, sf, nz, nw, alpha)
+            except (DesignError, ParameterError) as e:
+                diag.append(f"no Riccati central controller ({e})")
+    elif central is None or isinstance(central, control.StateSpace):
+        K0 = central
+    else:
+        raise ParameterTypeError("central", central, "'auto', a control.StateSpace or None")
+    if K0 is not None:
+        if K0.ninputs != pr.C2.shape[0] or K0.noutputs != pr.B2.shape[1]:
+            raise ParameterError("central", f"{K0.noutputs}×{K0.ninputs} controller",
+                                 f"a {pr.B2.shape[1]}×{pr.C2.shape[0]} controller u = K0·y")
+        central_ss = _central_q(K0, pr)
+    else:
+        central_ss = None
     m, p = pr.B2.shape[1], pr.C2.shape[0]
     # H2-type rows (the H2 objective, every limit) must be strictly proper: Θ0 = 0 where the
     # constant term would reach them (D12 ≠ 0 and D21 ≠ 0)
@@ -609,8 +706,12 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
     lam_scale = lam_scale[lam_scale > 0]
     wlo = float(min(lam_scale.min(initial=1.0), min(poles)))
     whi = float(max(lam_scale.max(initial=1.0), max(poles)))
-    wq, ww = _quadrature(1e-3 * wlo, 1e3 * whi)
+    qpoles = np.concatenate([np.linalg.eigvals(pr.A)] + (
+        [np.linalg.eigvals(central_ss.A)] if central_ss is not None and central_ss.nstates
+        else []))
+    wq, ww = _quadrature(1e-3 * wlo, 1e3 * whi, poles=qpoles)
     Pq = pr.blocks(wq)
+    Qc_q = None if central_ss is None else _central_values(central_ss, pr, wq)
     if objective == "hinf":
         if band is None:
             grid = np.geomspace(1e-2 * wlo, 1e2 * whi, samples)
@@ -633,118 +734,139 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
     grid_k = grid.copy() if objective == "hinf" else None
     for order in orders:
         ts = time.perf_counter()
-        bq = _basis_values(poles, order, wq)
-        if const:
-            bq = np.hstack([np.ones((len(wq), 1)), bq])
-        nb_total = bq.shape[1]
-        N = nb_total * m * p
-        lim_forms = []
-        for i, _ in enumerate(limits):
-            t, M = _affine(Pq[2][:, i:i + 1], Pq[3][:, i:i + 1], Pq[4], bq)
-            lim_forms.append(_quadratic(t, M, ww))
-        if objective == "h2":
-            t, M = _affine(Pq[0], Pq[1], Pq[4], bq)
-            obj_form = _quadratic(t, M, ww)
-        bounds2 = [(lim.gain_bound) ** 2 for lim in limits]
-        shrink = np.ones(len(limits))
-        for attempt in range(8):  # noqa: B007 (reported after the loop)
-            # reduced coordinates: the span every form (and every sample) sees
-            Hs = sum((f[0] / max(np.trace(f[0]), 1e-300) for f in lim_forms),
-                     np.zeros((N, N)))
+        try:
+            bq = _basis_values(poles, order, wq)
+            if const:
+                bq = np.hstack([np.ones((len(wq), 1)), bq])
+            nb_total = bq.shape[1]
+            N = nb_total * m * p
+            N += 1 if Qc_q is not None else 0
+            lim_forms = [_form(Pq[2][:, i:i + 1], Pq[3][:, i:i + 1], Pq[4], bq, Qc_q, ww)
+                         for i in range(len(limits))]
             if objective == "h2":
-                Hs = Hs + obj_form[0] / max(np.trace(obj_form[0]), 1e-300)
-            else:
-                bg = _basis_values(poles, order, grid_k)
-                if const:
-                    bg = np.hstack([np.ones((len(grid_k), 1)), bg])
-                G = pr.blocks(grid_k)
-                ts_, Ms_ = _affine(G[0], G[1], G[4], bg)
-                Hm = np.einsum("fri,frj->ij", Ms_.conj(), Ms_).real
-                Hs = Hs + Hm / max(np.trace(Hm), 1e-300)
-                if band is None or not math.isfinite(band[1]):
-                    # ω = ∞: D11 + D12·Θ0·D21
-                    if const:
-                        Dinf = np.kron(pr.D21.T, pr.D12)  # (nw·r, p·m): vec(D12 Θ0 D21)
-                        ts_ = np.concatenate([ts_, pr.D11.T.reshape(1, -1)])
-                        Minf = np.zeros((1, Dinf.shape[0], N), complex)
-                        Minf[0, :, :m * p] = Dinf
-                        Ms_ = np.concatenate([Ms_, Minf])
-            # θ scaled by the diagonal (the entries of Θ differ by orders of magnitude),
-            # then the directions no form sees dropped
-            dg = np.sqrt(np.clip(np.diag(Hs), 0.0, None))
-            seen = dg > 1e-14 * max(dg.max(initial=0.0), 1e-300)
-            Sd = np.zeros(N)
-            Sd[seen] = 1.0 / dg[seen]
-            Hn = Sd[:, None] * Hs * Sd[None, :]
-            lam, U = np.linalg.eigh(0.5 * (Hn + Hn.T))
-            V = Sd[:, None] * U[:, lam > 1e-12 * max(lam.max(initial=0.0), 1e-300)]
-            phi = cp.Variable(V.shape[1])
-            cons = []
-            for (H, g, c), b2, sh in zip(lim_forms, bounds2, shrink, strict=True):
-                R, r, c0 = _soc_form(H, g, c, V)
-                if c0 > b2 * sh**2:
-                    raise DesignError(f"a limit cannot be met by any controller of this basis "
-                                      f"(its part no controller reaches is {math.sqrt(c0):.4g}"
-                                      f" > {math.sqrt(b2):.4g})")
-                cons.append(cp.norm(cp.hstack([R @ phi + r, [math.sqrt(c0)]])) <=
-                            math.sqrt(b2) * sh)
-            if objective == "h2":
-                R, r, c0 = _soc_form(*obj_form, V)
-                tvar = cp.Variable()
-                cons.append(cp.norm(cp.hstack([R @ phi + r, [math.sqrt(c0)]])) <= tvar)
-                prob = cp.Problem(cp.Minimize(tvar), cons)
-            else:
-                gam = cp.Variable()
-                MV = Ms_ @ V  # (F, r·nw, k)
-                F_, rows, _ = MV.shape
-                nzo, nwo = pr.C1.shape[0], nw
-                if nzo == 1 or nwo == 1:
-                    Z = np.concatenate([MV.real, MV.imag], axis=1)  # (F, 2rows, k)
-                    z0 = np.concatenate([ts_.real, ts_.imag], axis=1)
-                    big = Z.reshape(F_ * 2 * rows, -1)
-                    expr = cp.reshape(big @ phi + z0.reshape(-1), (F_, 2 * rows), order="C")
-                    cons.append(cp.norm(expr, 2, axis=1) <= gam)
+                obj_form = _form(Pq[0], Pq[1], Pq[4], bq, Qc_q, ww)
+            bounds2 = [(lim.gain_bound) ** 2 for lim in limits]
+            shrink = np.ones(len(limits))
+            for attempt in range(8):  # noqa: B007 (reported after the loop)
+                # reduced coordinates: the span every form (and every sample) sees
+                Hs = sum((f[0] / max(np.trace(f[0]), 1e-300) for f in lim_forms),
+                         np.zeros((N, N)))
+                if objective == "h2":
+                    Hs = Hs + obj_form[0] / max(np.trace(obj_form[0]), 1e-300)
                 else:
-                    for k in range(F_):
-                        Tr = cp.reshape(MV[k].real @ phi + ts_[k].real, (nzo, nwo), order="F")
-                        Ti = cp.reshape(MV[k].imag @ phi + ts_[k].imag, (nzo, nwo), order="F")
-                        Tb = cp.bmat([[Tr, -Ti], [Ti, Tr]])
-                        cons.append(cp.bmat([[gam * np.eye(2 * nzo), Tb],
-                                             [Tb.T, gam * np.eye(2 * nwo)]]) >> 0)
-                prob = cp.Problem(cp.Minimize(gam), cons)
-            res = solve(prob, "performance-limit Ritz problem",
-                        "relax the limits or change the basis poles")
-            theta = V @ np.asarray(phi.value)
-            sampled = float(prob.value) if objective == "hinf" else \
-                float(tvar.value)
-            K = _controller(pr, theta, poles, order, const, ynames, unames, name)
-            cl, re, v, fpk, lims = _verify(Pc, K, ny, ncon, obj, limits, objective, band,
-                                           wnames)
-            slip = [i for i, lim in enumerate(limits)
-                    if lims[lim.output]["ratio"] > 1 + _LIMIT_SLIP]
-            refine = objective == "hinf" and v > sampled * (1 + _HINF_AGREE) and \
-                math.isfinite(fpk)
-            if re >= -alpha * (1 - 1e-9) - 1e-12:
-                raise DesignError(f"the Ritz controller's loop is not stable with the margin "
-                                  f"(max Re λ = {re:.3g}): the plant is not stable enough")
-            if not slip and not refine:
-                break
-            for i in slip:
-                shrink[i] /= lims[limits[i].output]["ratio"] * (1 + 10 * _LIMIT_SLIP)
-            if refine:
-                wp = 2 * math.pi * fpk
-                grid_k = np.unique(np.concatenate([grid_k, wp * np.array([0.995, 1.0,
-                                                                         1.005])]))
-        else:
-            diag.append(f"order {order}: the sampled and exact values did not agree after "
-                        "8 solves")
-        if slip:
-            diag.append(f"order {order}: limits {[limits[i].output for i in slip]} still "
-                        "above their bounds; this order is not used")
-            v = math.inf
-        history.append({"order": order, "basis_size": nb_total, "parameters": N,
-                        "sampled": sampled, "verified": v, "solver": res.status,
-                        "solves": attempt + 1, "time_s": time.perf_counter() - ts})
+                    bg = _basis_values(poles, order, grid_k)
+                    if const:
+                        bg = np.hstack([np.ones((len(grid_k), 1)), bg])
+                    G = pr.blocks(grid_k)
+                    ts_, Ms_ = _affine(G[0], G[1], G[4], bg)
+                    if central_ss is not None:
+                        Qg = _central_values(central_ss, pr, grid_k)
+                        cg = np.transpose(np.einsum("fia,fab,fbj->fij", G[1], Qg, G[4]),
+                                          (0, 2, 1)).reshape(len(grid_k), -1)
+                        Ms_ = np.concatenate([Ms_, cg[:, :, None]], axis=2)
+                    Hm = np.einsum("fri,frj->ij", Ms_.conj(), Ms_).real
+                    Hs = Hs + Hm / max(np.trace(Hm), 1e-300)
+                    if band is None or not math.isfinite(band[1]):
+                        # ω = ∞: D11 + D12·Θ0·D21
+                        if const:
+                            Dinf = np.kron(pr.D21.T, pr.D12)  # (nw·r, p·m): vec(D12 Θ0 D21)
+                            ts_ = np.concatenate([ts_, pr.D11.T.reshape(1, -1)])
+                            Minf = np.zeros((1, Dinf.shape[0], N), complex)
+                            Minf[0, :, :m * p] = Dinf
+                            if central_ss is not None:
+                                Minf[0, :, -1] = (pr.D12 @ np.asarray(central_ss.D) @ pr.D21
+                                                  ).T.reshape(-1)
+                            Ms_ = np.concatenate([Ms_, Minf])
+                # θ scaled by the diagonal (the entries of Θ differ by orders of magnitude),
+                # then the directions no form sees dropped
+                dg = np.sqrt(np.clip(np.diag(Hs), 0.0, None))
+                seen = dg > 1e-14 * max(dg.max(initial=0.0), 1e-300)
+                Sd = np.zeros(N)
+                Sd[seen] = 1.0 / dg[seen]
+                Hn = Sd[:, None] * Hs * Sd[None, :]
+                lam, U = np.linalg.eigh(0.5 * (Hn + Hn.T))
+                V = Sd[:, None] * U[:, lam > 1e-12 * max(lam.max(initial=0.0), 1e-300)]
+                phi = cp.Variable(V.shape[1])
+                cons = []
+                for (H, g, c), b2, sh, lim in zip(lim_forms, bounds2, shrink, limits,
+                                                  strict=True):
+                    R, r, c0 = _soc_form(H, g, c, V)
+                    if c0 > b2 * sh**2:
+                        raise DesignError(
+                            f"the limit on {lim.output} cannot be met by any controller of "
+                            f"this basis (its smallest gain over the basis is "
+                            f"{math.sqrt(c0):.4g} > {math.sqrt(b2) * sh:.4g}): relax it, or "
+                            "give a central controller that meets it")
+                    cons.append(cp.norm(cp.hstack([R @ phi + r, [math.sqrt(c0)]])) <=
+                                math.sqrt(b2) * sh)
+                if objective == "h2":
+                    R, r, c0 = _soc_form(*obj_form, V)
+                    tvar = cp.Variable()
+                    cons.append(cp.norm(cp.hstack([R @ phi + r, [math.sqrt(c0)]])) <= tvar)
+                    prob = cp.Problem(cp.Minimize(tvar), cons)
+                else:
+                    gam = cp.Variable()
+                    MV = Ms_ @ V  # (F, r·nw, k)
+                    F_, rows, _ = MV.shape
+                    nzo, nwo = pr.C1.shape[0], nw
+                    if nzo == 1 or nwo == 1:
+                        Z = np.concatenate([MV.real, MV.imag], axis=1)  # (F, 2rows, k)
+                        z0 = np.concatenate([ts_.real, ts_.imag], axis=1)
+                        big = Z.reshape(F_ * 2 * rows, -1)
+                        expr = cp.reshape(big @ phi + z0.reshape(-1), (F_, 2 * rows), order="C")
+                        cons.append(cp.norm(expr, 2, axis=1) <= gam)
+                    else:
+                        for k in range(F_):
+                            Tr = cp.reshape(MV[k].real @ phi + ts_[k].real, (nzo, nwo), order="F")
+                            Ti = cp.reshape(MV[k].imag @ phi + ts_[k].imag, (nzo, nwo), order="F")
+                            Tb = cp.bmat([[Tr, -Ti], [Ti, Tr]])
+                            cons.append(cp.bmat([[gam * np.eye(2 * nzo), Tb],
+                                                 [Tb.T, gam * np.eye(2 * nwo)]]) >> 0)
+                    prob = cp.Problem(cp.Minimize(gam), cons)
+                res = solve(prob, "performance-limit Ritz problem",
+                            "relax the limits or change the basis poles")
+                if phi.value is None or not np.all(np.isfinite(phi.value)):
+                    raise DesignError(f"the Ritz problem of order {order} returned no solution "
+                                      f"({res.status})")
+                theta = V @ np.asarray(phi.value)
+                sampled = float(prob.value) if objective == "hinf" else \
+                    float(tvar.value)
+                K = _controller(pr, theta, poles, order, const, ynames, unames, name,
+                                central_ss)
+                cl, re, v, fpk, lims = _verify(Pc, K, ny, ncon, obj, limits, objective, band,
+                                               wnames)
+                slip = [i for i, lim in enumerate(limits)
+                        if lims[lim.output]["ratio"] > 1 + _LIMIT_SLIP]
+                refine = objective == "hinf" and v > sampled * (1 + _HINF_AGREE) and \
+                    math.isfinite(fpk)
+                if re >= -alpha * (1 - 1e-9) - 1e-12:
+                    raise DesignError(f"the Ritz controller's loop is not stable with the margin "
+                                      f"(max Re λ = {re:.3g}): the plant is not stable enough")
+                if not slip and not refine:
+                    break
+                for i in slip:
+                    shrink[i] /= lims[limits[i].output]["ratio"] * (1 + 10 * _LIMIT_SLIP)
+                if refine:
+                    wp = 2 * math.pi * fpk
+                    grid_k = np.unique(np.concatenate([grid_k, wp * np.array([0.995, 1.0,
+                                                                             1.005])]))
+            else:
+                diag.append(f"order {order}: the sampled and exact values did not agree after "
+                            "8 solves")
+            if slip:
+                diag.append(f"order {order}: limits {[limits[i].output for i in slip]} still "
+                            "above their bounds; this order is not used")
+                v = math.inf
+            history.append({"order": order, "basis_size": nb_total, "parameters": N,
+                            "sampled": sampled, "verified": v, "solver": res.status,
+                            "solves": attempt + 1, "time_s": time.perf_counter() - ts})
+        except (DesignError, ValueError, np.linalg.LinAlgError) as e:
+            if best is None:
+                if isinstance(e, DesignError):
+                    raise
+                raise DesignError(f"the Ritz problem of order {order} failed ({e})") from None
+            diag.append(f"order {order}: stopped ({e}); the best of the lower orders is kept")
+            break
         if best is None or v < best[0]:
             best = (v, K, cl, re, lims, nb_total, N)
         if math.isfinite(prev) and abs(prev - v) <= settle * prev:
