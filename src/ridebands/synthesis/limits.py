@@ -134,6 +134,16 @@ class PerformanceLimit:
     time_lower_s : float
         Wall time of the lower bound alone.
     diagnostics : tuple of str
+
+    Examples
+    --------
+    >>> import control
+    >>> P = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]],
+    ...                inputs=["w", "u"], outputs=["z", "zu", "y"])
+    >>> lim = performance_limit(P, 1, 1, objective="h2", orders=(1,))
+    >>> lim.lower_kind, sorted(lim.to_dict())[:3]
+    ('riccati', ['band_hz', 'basis_size', 'controller_order'])
     """
 
     objective: str
@@ -203,11 +213,13 @@ def optimality(design_value, limit: PerformanceLimit) -> dict:
     Examples
     --------
     >>> import control
-    >>> P = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]],
-    ...                inputs=["w", "u"], outputs=["z", "y"])
+    >>> P = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]],
+    ...                inputs=["w", "u"], outputs=["z", "zu", "y"])
     >>> lim = performance_limit(P, 1, 1, objective="h2", orders=(1,))
-    >>> optimality(0.5, lim)["gap_lower"] > 0
-    True
+    >>> o = optimality(1.1 * lim.limit_upper, lim)
+    >>> round(o["gap"], 6), o["gap_lower"] >= o["gap"]
+    (0.1, True)
     """
     if not isinstance(limit, PerformanceLimit):
         raise ParameterTypeError("limit", limit, "a PerformanceLimit")
