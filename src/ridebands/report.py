@@ -126,6 +126,22 @@ def conclusions(result: StudyResult) -> list[str]:
     return out
 
 
+def _optimality_cell(o) -> str:
+    """One sentence: a design's value against the limit of its own objective."""
+    if not o:
+        return ""
+    if o.get("objective") is None or o.get("limit_upper") is None:
+        return o.get("reason", "")
+    up, lo = o["limit_upper"], o.get("limit_lower")
+    what = "H2" if o["objective"] == "h2" else "H∞" + (" on the band" if o.get("band_hz")
+                                                     else "")
+    if o.get("gap") == 0.0 and lo:
+        return f"{what} {o['value']:.4g}: at the optimum (lower bound {lo:.4g})"
+    low = f"lower bound {lo:.4g}" if lo else "lower bound not informative (two actuators)"
+    return (f"{what} {o['value']:.4g}: {100 * o['gap']:+.1f} % over the best controller found "
+            f"({up:.4g}); {low}")
+
+
 _LIFT_OFF = ('<p class="warn">The passive car lifts a wheel on this road: the linear model '
              'does not hold for this case.</p>')
 
@@ -193,7 +209,9 @@ def render_report(result: StudyResult, figures: dict) -> str:
         f"<tr><td>{html.escape(k)}</td><td>{_fmt(d.bound)}</td>"
         f"<td>{html.escape(str(d.solver.get('status')))}</td>"
         f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified.get('max_real_eig'))}"
-        f"</td><td>{html.escape(result.status[k]['status'])}</td></tr>"
+        f"</td><td>{html.escape(result.status[k]['status'])}</td>"
+        f"<td style='text-align:left'>{html.escape(_optimality_cell(result.optimality.get(k)))}"
+        "</td></tr>"
         for k, d in result.designs.items())
     figs = "".join(f"<figure>{_img(p)}<figcaption>{html.escape(c)}</figcaption></figure>"
                    for c, p in figures.items())
@@ -226,7 +244,12 @@ figcaption {{ color: #555; font-size: 0.9em; }}
 on this scenario (its road realisation, car, motion and delay); a scheduled bank has no single
 band, so its in-band and H∞ cells are empty.</p>
 <table><tr><th>design</th><th>bound</th><th>solver status</th><th>solve time (s)</th>
-<th>max Re λ (1/s)</th><th>on this scenario</th></tr>{designs}</table>
+<th>max Re λ (1/s)</th><th>on this scenario</th><th>against the limit of performance</th>
+</tr>{designs}</table>
+<p>The limit of performance of a design's own objective and limits is bracketed by an upper
+bound a real controller reaches (the Youla parametrization, verified) and a lower bound no
+stabilising controller can beat (frequency-wise for H∞, the Riccati optimum or its Lagrangian
+for H2); the design's gap is its value over the upper bound.</p>
 {cached}
 <h2>Comparison</h2>
 <p>Time-domain metrics from one road realisation shared by every controller; “exact” values

@@ -25,6 +25,7 @@ from .parallel import map_calls, map_processes
 from .scenario import CONTROLLER_METHODS, Scenario
 from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
+from .synthesis.optimality import design_optimality
 from .synthesis.plants import performance_outputs, road_velocity_inputs
 from .synthesis.verify import deflate_kinematic, time_domain_peaks
 from .vehicles import vehicle_model
@@ -151,6 +152,9 @@ class StudyResult:
         The cost of realism, stage by stage (:func:`realism_costs`).
     from_cache : list of str
         What came from the design cache.
+    optimality : dict
+        Per design, how far it is from the limit of performance of its own objective and
+        limits (:func:`ridebands.synthesis.optimality.design_optimality`).
 
     Examples
     --------
@@ -175,6 +179,7 @@ class StudyResult:
     linear_model_valid: bool = True
     realism: list = field(default_factory=list)
     from_cache: list = field(default_factory=list)
+    optimality: dict = field(default_factory=dict)
 
     def _within_limits(self, *, buildable: bool) -> dict:
         return {k: v for k, v in self.metrics.items()
@@ -255,6 +260,8 @@ class StudyResult:
             c["dominated_by"] = dominated.get(k)
             for base in ("passive", "passive-opt"):
                 c[f"a_v_ratio_{base.replace('-', '_')}"] = self.a_v_ratio(k, base)
+            if k in self.optimality:
+                c["optimality"] = dict(self.optimality[k])
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
@@ -459,6 +466,28 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         timings[f"design_{m}"] = time.perf_counter() - t1
         _say(progress, f"study: {m} {msg} [{timings[f'design_{m}']:.1f} s]")
 
+    # how far each design is from the limit of performance of its own objective
+    t1 = time.perf_counter()
+    optimality = {}
+    for m, d in designs.items():
+        if isinstance(d, ScheduledDesign):
+            optimality[m] = {"objective": None, "reason": "a speed-scheduled bank "
+                             "(time-varying): no single LTI objective"}
+            continue
+        key = cache.key(kind="optimality", method=m, **base)
+        hit = cache.get(key, f"optimality {m}")
+        if hit is None:
+            try:
+                hit = design_optimality(d, sc.constraints, road=sc.road)
+            except (DesignError, ParameterError) as e:
+                hit = {"objective": None, "reason": f"not computed: {e}"}
+            cache.put(key, hit)
+        optimality[m] = hit
+    if designs:
+        timings["optimality"] = time.perf_counter() - t1
+        _say(progress, f"study: distance to the limit of performance "
+                       f"[{timings['optimality']:.1f} s]")
+
     # one road realisation for every loop
     t1 = time.perf_counter()
     w = check.inputs
@@ -565,7 +594,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                      + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
                        metrics, responses, rms, timings, notes, linear, realism,
-                       list(cache.hits))
+                       list(cache.hits), optimality)
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
