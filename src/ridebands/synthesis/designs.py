@@ -185,6 +185,8 @@ def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
     ['u_f', 'u_r']
     """
     base = vehicle_model(car, actuators=True, road_input="velocity")
+    if isinstance(K, control.StateSpace) and K.nstates:
+        return _dynamic_state_feedback_loop(car, base, K, name)
     Kd = np.asarray(K.D if isinstance(K, control.StateSpace) else K, dtype=float)
     n = base.nstates
     u = control_inputs(car)
@@ -208,6 +210,59 @@ def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
         raise DesignError("closed loop from control.interconnect disagrees with A + B2·K")
     cl.wheels = car.wheels
     return cl
+
+
+def _dynamic_state_feedback_loop(car, base, K, name):
+    """u = K(s)·x for a dynamic controller on the states (a Youla design), by
+    :func:`ridebands.synthesis.lft` on the vehicle with its states as measurements."""
+    from .engine import lft
+
+    n, u, w = base.nstates, control_inputs(car), road_velocity_inputs(car)
+    if list(K.input_labels) != list(base.state_labels) or list(K.output_labels) != u:
+        raise ParameterError("K", f"{list(K.input_labels)} → {list(K.output_labels)}",
+                             f"a controller {list(base.state_labels)} → {u}")
+    G = control.ss(base.A, base.B, np.vstack([base.C, np.eye(n)]),
+                   np.vstack([base.D, np.zeros((n, base.ninputs))]), states=base.state_labels,
+                   inputs=base.input_labels,
+                   outputs=list(base.output_labels) + list(base.state_labels), name="car")
+    cl = lft(G, K, n, len(u), name)
+    # the forces as outputs: u = C_K·x_K + D_K·x of the loop's states
+    nk = K.nstates
+    Cu = np.hstack([np.asarray(K.D), np.asarray(K.C)])
+    keep = list(range(len(base.output_labels)))
+    C = np.vstack([np.asarray(cl.C)[keep], Cu])
+    D = np.vstack([np.asarray(cl.D)[keep], np.zeros((len(u), len(w)))])
+    if cl.nstates != n + nk:
+        raise DesignError("the dynamic state-feedback loop has an unexpected order")
+    out = control.ss(cl.A, cl.B, C, D, states=cl.state_labels, inputs=w,
+                     outputs=list(base.output_labels) + u, name=name)
+    out.wheels = car.wheels
+    return out
+
+
+def _youla_family(method, car, c, band, report_band, check, central=None):
+    """The Youla (Q) parametrization's controller of the band H∞ objective under the same
+    limits (:func:`ridebands.synthesis.performance_limit`, the dilated design as its central
+    element), its balanced truncation when that is within 1 %."""
+    from .limits import performance_limit
+
+    P = suspension_plant(car, c)
+    nu = len(control_inputs(car))
+    lim = performance_limit(P, 0, nu, objective="hinf", outputs=performance_outputs(car)[:1],
+                            constraints=c.limits(limit_outputs(car)), band_hz=band,
+                            margin=c.margin, central=central, orders=(1, 2),
+                            name=f"K_{method}")
+    K = lim.reduced if lim.reduced is not None else lim.controller
+    value = lim.reduced_value if lim.reduced is not None else lim.limit_upper
+    K = control.ss(K.A, K.B, K.C, K.D, inputs=list(P.state_labels),
+                   outputs=control_inputs(car), name=f"K_{method}")
+    info = {"status": "optimal", "time_s": lim.time_s, "family": "youla",
+            "basis_size": lim.basis_size, "controller_order": K.nstates,
+            "full_order": lim.controller.nstates}
+    cl = state_feedback_loop(car, K, name=method)
+    return finish_design(method, car, c, K, cl, value, report_band, info, check,
+                         {"gamma_verified": value, "family": "youla",
+                          "controller_order": K.nstates})
 
 
 def _vehicle(car) -> VehicleParameters:
@@ -406,7 +461,7 @@ def _sf_hinf(method, car, c, band, report_band, check, search, time_scale,
                    {"gamma_verified": gamma, "family": family})
 
 
-def _best_of_families(method, car, c, check, families):
+def _best_of_families(method, car, c, check, families, key="hinf"):
     """Design with each LMI family (``families``: name → ``once(constraints, family)``) and
     keep the one with the lowest verified H∞ norm among those within the limits; the others'
     verified γ (or why they failed) are kept in ``extra["families"]``. A family that fails
@@ -419,10 +474,10 @@ def _best_of_families(method, car, c, check, families):
             errors[fam] = e
     if not results:
         raise next(iter(errors.values()))
-    best = min(results, key=lambda f: results[f].verified["hinf"])
+    best = min(results, key=lambda f: results[f].verified[key])
     d = results[best]
     d.extra["families"] = {
-        **{f: {"gamma_verified": float(r.verified["hinf"]), "bound": float(r.bound)}
+        **{f: {"gamma_verified": float(r.verified[key]), "bound": float(r.bound)}
            for f, r in results.items()},
         **{f: {"error": str(e)} for f, e in errors.items()}}
     return d
@@ -476,7 +531,7 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
 
 def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
                   *, band_hz=(4.0, 7.0), check: TimeDomainCheck | None = None,
-                  search: dict | None = None) -> Design:
+                  search: dict | None = None, family: str = "best") -> Design:
     """Finite-frequency H∞ state feedback on ``band_hz`` (generalized KYP, real gain) with the
     hard limits; σ and δ searched from a small grid by a pattern search.
 
@@ -489,6 +544,11 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     check : TimeDomainCheck, optional
     search : dict, optional
         ``sigmas``, ``deltas``, ``budget`` (default (1, 3), (1,), 8 solves).
+    family : {"best", "dilated"}
+        "best": the dilated LMI design (a static gain) and the Youla-parametrization design
+        under the same limits with it as central element (a dynamic state feedback, reduced
+        by balanced truncation), the lower verified band peak kept (``extra["family"]``,
+        both in ``extra["families"]``); "dilated": the static gain only.
 
     Returns
     -------
@@ -504,5 +564,24 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
     band = check_band("band_hz", band_hz, fmax=50.0)
     search = {"sigmas": (1.0, 3.0), "deltas": (1.0,), "budget": 8, **(search or {})}
-    return with_tightening(lambda cc: _sf_hinf("ffhinf", car, cc, band, band, check, search,
-                                               None), c, check)
+    if family not in ("best", "dilated"):
+        raise ParameterError("family", family, "'best' or 'dilated'")
+    dilated = with_tightening(lambda cc: _sf_hinf("ffhinf", car, cc, band, band, check,
+                                                  search, None), c, check)
+    if family == "dilated":
+        return dilated
+    try:
+        youla = with_tightening(lambda cc: _youla_family("ffhinf", car, cc, band, band, check,
+                                                         central=dilated.controller), c, check)
+    except (DesignError, ParameterError, np.linalg.LinAlgError) as e:
+        dilated.extra["family"] = "dilated"
+        dilated.extra["families"] = {"dilated": {"gamma_verified":
+                                                 float(dilated.verified["band_peak"])},
+                                     "youla": {"error": str(e)}}
+        return dilated
+    best = youla if youla.verified["band_peak"] < dilated.verified["band_peak"] else dilated
+    best.extra["family"] = "youla" if best is youla else "dilated"
+    best.extra["families"] = {f: {"gamma_verified": float(d.verified["band_peak"]),
+                                  "controller_order": d.controller.nstates}
+                              for f, d in (("dilated", dilated), ("youla", youla))}
+    return best

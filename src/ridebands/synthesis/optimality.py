@@ -27,6 +27,7 @@ as its central element, so the upper bound is never above the design.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -81,6 +82,9 @@ def design_optimality(design: Design, constraints: Constraints | None = None, *,
     if not isinstance(design, Design):
         raise ParameterError("design", design, "a ridebands.synthesis.Design")
     c = Constraints() if constraints is None else constraints
+    if "energy" in design.extra:  # the limits as the design met them (a broken limit in the
+        # time domain tightens the energy bound: the same limits are the tightened ones)
+        c = dataclasses.replace(c, energy=design.extra["energy"])
     m, car = design.method, design.vehicle
     if m not in BOUNDED_METHODS:
         return {"objective": None, "reason": _REASONS.get(m, "no single LTI objective")}
