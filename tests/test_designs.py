@@ -180,7 +180,8 @@ def test_a_broken_limit_tightens_the_bounds():
 
 def test_quarter_and_full_car_designs():
     qc = rb.QuarterCar()
-    d = design_ffhinf(qc, band_hz=(1.0, 3.0), check=Scenario(vehicle=qc, duration=6.0).check())
+    chk = Scenario(vehicle=qc, duration=6.0).check()
+    d = design_ffhinf(qc, band_hz=(1.0, 3.0), check=chk, family="dilated")
     assert d.verified["band_peak"] < 0.8 * d.verified["passive_band_peak"]
     assert d.K.shape == (1, 4)
     full = rb.FullCar()
@@ -319,3 +320,33 @@ def test_tire_damping_designs_bound_the_spring_part_of_the_tire_load():
     s0 = tire_spring_load(G0, rb.QuarterCar())
     assert np.array_equal(np.asarray(s0.C), np.asarray(G0.C))
     assert np.array_equal(np.asarray(s0.D), np.asarray(G0.D))
+
+
+def test_ff_hinf_keeps_the_better_of_the_dilated_and_youla_families():
+    """design_ffhinf's default also designs by the Youla parametrization under the same
+    limits (the dilated gain as its central element) and keeps the lower verified band peak
+    (#28); the dynamic state-feedback loop is checked against the feedback formula
+    u = (I − K·G_xu)⁻¹·K·G_xw·w at a frequency in the band."""
+    car = rb.QuarterCar(m_s=360.0, c_s=1100.0)
+    chk = Scenario(vehicle=car, duration=6.0, seed=4).check()
+    d = design_ffhinf(car, band_hz=(1.0, 3.0), check=chk)
+    fams = d.extra["families"]
+    assert d.verified["band_peak"] <= fams["dilated"]["gamma_verified"] * (1 + 1e-9)
+    assert d.extra["family"] == min(fams, key=lambda f: fams[f]["gamma_verified"])
+    if d.extra["family"] == "youla":
+        K = d.controller
+        assert d.K is None and K.nstates == fams["youla"]["controller_order"] > 0
+        G = rb.vehicle_model(car, actuators=True, road_input="velocity")
+        s_ = 2j * np.pi * 2.0
+        n = G.nstates
+        A, B, C, D = (np.asarray(x) for x in (G.A, G.B, G.C, G.D))
+        X = np.linalg.solve(s_ * np.eye(n) - A, B)  # states from [q_dot, u]
+        Kj = np.asarray(K(s_)).reshape(1, n)
+        u = np.linalg.solve(np.eye(1) - Kj @ X[:, 1:], Kj @ X[:, :1])
+        z = (C @ X + D)[:, :1] + (C @ X + D)[:, 1:] @ u
+        i = d.closed_loop.output_labels.index("z_s_ddot")
+        got = np.asarray(d.closed_loop[["z_s_ddot"], ["q_dot"]](s_)).ravel()[0]
+        assert got == pytest.approx(z[G.output_labels.index("z_s_ddot"), 0], rel=1e-8)
+        assert d.closed_loop.output_labels[-1] == "u" and i == 0
+        assert max(d.verified["gramian_bound_ratio"].values()) <= 1 + 1e-5
+    assert d.verified["time_domain"] == chk.label
