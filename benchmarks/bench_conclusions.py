@@ -99,3 +99,40 @@ for m in ("h2-of", "robust"):
         print(f"| {m} | sprung mass × {v.m_c / sc.vehicle.m_c:.2f} | {ratio:.3f} | {ok} |")
 print(f"\nrobust kept: {designs['robust'].extra['designed_for']}, weights raised "
       f"{designs['robust'].extra['weights_tightened']} times")
+
+print("\n## 4. FF-H∞ on the DFD band: the dilated gain, the Youla family, the limit\n")
+print("| case | band (Hz) | dilated (static) | best of both (family, order) | time | "
+      "limit_upper | limit_lower (kind) | design gap |")
+print("|---|---|---|---|---|---|---|---|")
+from ridebands import timefreq  # noqa: E402
+from ridebands.synthesis.optimality import design_optimality  # noqa: E402
+
+cases = [("paper case", rb.Scenario()),
+         ("820 kg half car, class D, 25 m/s", rb.Scenario(
+             vehicle=rb.HalfCar(m_c=820.0, J_c=1350.0, k_f=14000.0, k_r=13000.0, c_f=1300.0,
+                                c_r=1250.0),
+             road_class="D", seed=7, motion=rb.ConstantSpeed(25.0), duration=10.0))]
+for name, case in cases:
+    passive = case.model(road_input="velocity")
+    dband, _ = timefreq.dfd_band(passive, case.road, case.motion, case.duration,
+                                 output="z_c_ddot", delay=case.delay)
+    s = dband.summary()
+    band = (round(s["f_lo"], 2), round(s["f_hi"], 2))
+    chk = case.check()
+    t0 = time.perf_counter()
+    try:
+        d = synthesis.design_ffhinf(case.vehicle, case.constraints, band_hz=band, check=chk,
+                                    family="best")
+    except LimitViolation as e:  # the road is too rough for the limits: Gramian bounds only
+        print(f"({name}: no design holds the limits on the realisation — "
+              f"{str(e).split(' — ')[0].split(': ', 1)[1]}; designed on the Gramian bounds "
+              "alone)")
+        d = synthesis.design_ffhinf(case.vehicle, case.constraints, band_hz=band, family="best")
+    t_d = time.perf_counter() - t0
+    o = design_optimality(d, case.constraints)
+    lo = (f"{o['limit_lower']:.4f} ({o['lower_kind'].split(' (')[0]})"
+          if o.get("limit_lower") else f"– ({o.get('lower_kind')})")
+    print(f"| {name} | {band[0]}–{band[1]} | {d.extra['families']['dilated']['gamma_verified']:.4f}"
+          f" | {d.verified['band_peak']:.4f} ({d.extra['family']}, "
+          f"{d.controller.nstates} states) | {t_d:.0f} s | {o['limit_upper']:.4f} | {lo} | "
+          f"{100 * o['gap']:+.2f} % |")

@@ -323,13 +323,13 @@ def test_tire_damping_designs_bound_the_spring_part_of_the_tire_load():
 
 
 def test_ff_hinf_keeps_the_better_of_the_dilated_and_youla_families():
-    """design_ffhinf's default also designs by the Youla parametrization under the same
+    """design_ffhinf(family="best") also designs by the Youla parametrization under the same
     limits (the dilated gain as its central element) and keeps the lower verified band peak
     (#28); the dynamic state-feedback loop is checked against the feedback formula
     u = (I − K·G_xu)⁻¹·K·G_xw·w at a frequency in the band."""
     car = rb.QuarterCar(m_s=360.0, c_s=1100.0)
     chk = Scenario(vehicle=car, duration=6.0, seed=4).check()
-    d = design_ffhinf(car, band_hz=(1.0, 3.0), check=chk)
+    d = design_ffhinf(car, band_hz=(1.0, 3.0), check=chk, family="best")
     fams = d.extra["families"]
     assert d.verified["band_peak"] <= fams["dilated"]["gamma_verified"] * (1 + 1e-9)
     assert d.extra["family"] == min(fams, key=lambda f: fams[f]["gamma_verified"])

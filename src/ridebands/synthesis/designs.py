@@ -250,7 +250,7 @@ def _youla_family(method, car, c, band, report_band, check, central=None):
     nu = len(control_inputs(car))
     lim = performance_limit(P, 0, nu, objective="hinf", outputs=performance_outputs(car)[:1],
                             constraints=c.limits(limit_outputs(car)), band_hz=band,
-                            margin=c.margin, central=central, orders=(1, 2),
+                            margin=c.margin, central=central, orders=(1, 2), lower=False,
                             name=f"K_{method}")
     K = lim.reduced if lim.reduced is not None else lim.controller
     value = lim.reduced_value if lim.reduced is not None else lim.limit_upper
@@ -531,7 +531,7 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
 
 def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
                   *, band_hz=(4.0, 7.0), check: TimeDomainCheck | None = None,
-                  search: dict | None = None, family: str = "best") -> Design:
+                  search: dict | None = None, family: str = "dilated") -> Design:
     """Finite-frequency H∞ state feedback on ``band_hz`` (generalized KYP, real gain) with the
     hard limits; σ and δ searched from a small grid by a pattern search.
 
@@ -544,11 +544,14 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     check : TimeDomainCheck, optional
     search : dict, optional
         ``sigmas``, ``deltas``, ``budget`` (default (1, 3), (1,), 8 solves).
-    family : {"best", "dilated"}
-        "best": the dilated LMI design (a static gain) and the Youla-parametrization design
-        under the same limits with it as central element (a dynamic state feedback, reduced
-        by balanced truncation), the lower verified band peak kept (``extra["family"]``,
-        both in ``extra["families"]``); "dilated": the static gain only.
+    family : {"dilated", "best"}
+        "dilated" (default): the static gain of the dilated LMIs. "best": also the
+        Youla-parametrization design under the same limits with that gain as its central
+        element (a dynamic state feedback, reduced by balanced truncation), the lower
+        verified band peak kept (``extra["family"]``, both in ``extra["families"]``). Not
+        the default: the Youla loop repeats the car's modes almost exactly (eigenvector
+        condition ~1e10 on the paper case), which the study's exact statistics (PEM, modal)
+        refuse.
 
     Returns
     -------

@@ -169,7 +169,7 @@ def design_scheduled(car: VehicleParameters | None = None,
 
 def _band_design(args):
     car, c, band, search = args
-    return design_ffhinf(car, c, band_hz=band, search=search, family="dilated")  # static gains
+    return design_ffhinf(car, c, band_hz=band, search=search)
 
 
 def _worst(statuses) -> str:
