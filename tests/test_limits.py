@@ -246,14 +246,35 @@ def test_bad_input_is_refused():
 
 
 @pytest.mark.slow
-def test_half_car_ffhinf_lower_bound_is_trivial_and_said_so():
+def test_band_dual_bound_lies_below_real_controllers():
+    """Quarter car on 3–4.5 Hz (below the invariant point, where the frequency-wise bound is
+    0) with a 4 cm stroke limit: the limits' dual bound is positive and below the verified
+    band peak of two real controllers, the engine's FF-H∞ design and the Ritz one (with the
+    design as its central element, so never above it)."""
+    car, c = rb.QuarterCar(), Constraints(stroke=0.04)
+    P = suspension_plant(car, c)
+    limits = c.limits(limit_outputs(car))
+    band = (3.0, 4.5)
+    d = rb.synthesis.design_ffhinf(car, c, band_hz=band)
+    lim = performance_limit(P, 0, 1, objective="hinf", outputs=["z_s_ddot"],
+                            constraints=limits, band_hz=band, margin=c.margin,
+                            orders=(1, 2), reduce=False, central=d.controller)
+    assert lim.lower_kind.startswith("band dual")
+    assert 0 < lim.limit_lower <= lim.limit_upper <= d.verified["band_peak"] * (1 + 1e-6)
+    _check_loop(P, lim, 0, 1, limits, band=band)
+
+
+@pytest.mark.slow
+def test_half_car_ffhinf_lower_bound_comes_from_the_limits():
     """Two actuators: the body-acceleration row of P12 never vanishes, so the frequency-wise
-    bound is 0 and reported as trivial; the upper bound is a verified controller."""
+    bound alone is 0; the limits' dual bound is positive (and weak), below the verified
+    controller."""
     car, c = rb.HalfCar(), Constraints()
     P = suspension_plant(car, c)
     limits = c.limits(limit_outputs(car))
     lim = performance_limit(P, 0, 2, objective="hinf", outputs=["z_c_ddot"],
                             constraints=limits, band_hz=(6.55, 9.25), margin=c.margin,
                             orders=(1, 2), reduce=False)
-    assert lim.limit_lower == 0.0 and lim.lower_kind == "trivial"
+    assert 0 < lim.limit_lower < lim.limit_upper
+    assert lim.lower_kind.startswith("band dual")
     _check_loop(P, lim, 0, 2, limits, band=(6.55, 9.25))

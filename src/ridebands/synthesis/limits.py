@@ -320,7 +320,7 @@ def _default_poles(A, band_w, margin):
 
 # -- frequency data --------------------------------------------------------------------------
 
-def _quadrature(wmin, wmax, per_decade=16, nodes=8, poles=()):
+def _quadrature(wmin, wmax, per_decade=16, nodes=8, poles=(), breaks=()):
     """Nodes and weights of ∫₀^∞ f(ω) dω: Gauss–Legendre on [0, ωmin], composite
     Gauss–Legendre on [ωmin, ωmax] between log-spaced breakpoints and, around every lightly
     damped pole σ ± jω₀ of the integrand, breakpoints ω₀ ± c·abs(σ) (c = 1/4 … 64) so that a
@@ -334,6 +334,7 @@ def _quadrature(wmin, wmax, per_decade=16, nodes=8, poles=()):
         w0, sig = abs(lam.imag), abs(lam.real)
         if w0 > 0 and sig < 0.5 * w0:
             edges.append(np.concatenate([w0 - c * sig, w0 + c * sig]))
+    edges.append(np.asarray(breaks, dtype=float))
     e = np.unique(np.concatenate(edges))
     e = e[(e >= wmin) & (e <= wmax)]
     a, b = e[:-1], e[1:]
@@ -897,6 +898,10 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
     if lower:
         lo, kind = (_lower_hinf(pr, band_w, wlo, whi) if objective == "hinf" else
                     _lower_h2(P, nmeas, ncon, obj, limits, sf, nz, nw))
+        if objective == "hinf" and band_w is not None and limits:
+            dual = _lower_band_dual(pr, band_w, limits, wlo, whi)
+            if dual > lo:
+                lo, kind = dual, "band dual (frequency-wise with the limits' multipliers)"
     else:
         lo, kind = math.nan, "not computed"
     time_lower = time.perf_counter() - tl
@@ -1020,6 +1025,81 @@ def _lower_hinf(pr: _Problem, band_w, wlo, whi):
         return 0.0, "trivial"
     where = f" (binding at the axis zero {at / (2 * math.pi):.4g} Hz)" if at else ""
     return best, "frequency-wise" + where
+
+
+def _lower_band_dual(pr: _Problem, band_w, limits, wlo, whi):
+    """A lower bound of the band H∞ objective under the limits, for every stabilising
+    controller (weak duality of the frequency-wise relaxation): for a density ρ = 1/(ω2 − ω1)
+    on the band, κ = min(objective rows, w), and λ >= 0,
+
+        γ² >= ∫ρ·σ̄(T_z)² dω >= ∫ρ·‖T_z‖_F²/κ dω + Σ λ_i·((1/π)∫‖T_li‖_F² dω − β_i)
+           >= ∫ min_X [ρ·‖T_z(X)‖²/κ + (1/π)·Σ λ_i·‖T_li(X)‖²] dω − Σ λ_i·β_i,
+
+    with T(X) = P11 + P12·X·P21 and X ∈ C^{m×p} free at each ω (a weighted least-squares
+    residual), β_i the squared gain bound of limit i (b²/E or b²). The dual function is
+    concave in λ; it is maximised by L-BFGS-B with its exact gradient (any λ >= 0 gives a
+    valid bound, so an early stop only loosens it). Returns the bound (0 without limits or
+    a finite band)."""
+    import scipy.optimize
+
+    lo, hi = band_w
+    if not limits or not (lo >= 0 and math.isfinite(hi)):
+        return 0.0
+    lam_all = np.linalg.eigvals(pr.A)
+    wq, ww = _quadrature(1e-3 * wlo, 1e3 * whi, poles=lam_all, breaks=(lo, hi))
+    inband = (wq >= lo) & (wq <= hi)
+    rho = np.where(inband, 1.0 / (hi - lo), 0.0)
+    G = pr.blocks(wq)
+    F = len(wq)
+    nzo, nw = G[0].shape[1], G[0].shape[2]
+    kappa = min(nzo, nw)
+    # X·P21 = (X·U·S)·V_rᴴ with P21 = U·S·Vᴴ: the same set with Z = X·U·S free, so P21 is
+    # replaced by V_rᴴ (r = its normal rank, at most nw) — a far smaller least squares
+    _, s21, Vh21 = np.linalg.svd(G[4], full_matrices=False)
+    r21 = int(np.max(np.sum(s21 > 1e-8 * np.maximum(s21[:, :1], 1e-300), axis=1)))
+    P21r = Vh21[:, :r21, :]
+    # T rows in vec form: t (F, r·nw), M (F, r·nw, m·r21) for the objective and each limit
+    ones = np.ones((F, 1))
+    tz, Mz = _affine(G[0], G[1], P21r, ones)
+    tl, Ml = [], []
+    for i in range(len(limits)):
+        t, M = _affine(G[2][:, i:i + 1], G[3][:, i:i + 1], P21r, ones)
+        tl.append(t)
+        Ml.append(M)
+    beta = np.array([lim.gain_bound ** 2 for lim in limits])
+    J0 = float(np.sum(ww * rho * np.sum(np.abs(tz) ** 2, axis=1)) / kappa)
+    if J0 <= 0:
+        return 0.0
+    scale = J0 / beta
+
+    def dual(mu):
+        lam = mu * scale
+        wz = np.sqrt(rho / kappa)[:, None]
+        rows_t = [wz * tz] + [np.sqrt(li / math.pi) * t for li, t in zip(lam, tl,
+                                                                        strict=True)]
+        rows_M = [wz[:, :, None] * Mz] + [np.sqrt(li / math.pi) * M for li, M in
+                                          zip(lam, Ml, strict=True)]
+        t = np.concatenate(rows_t, axis=1)
+        M = np.concatenate(rows_M, axis=1)
+        U, sv, Vh = np.linalg.svd(M, full_matrices=False)
+        keep = sv > 1e-10 * np.maximum(sv[:, :1], 1e-300)
+        c = np.einsum("fri,fr->fi", U.conj(), t) * keep
+        x = -np.einsum("fij,fi->fj", Vh.conj(), np.where(keep, c / np.where(keep, sv, 1.0),
+                                                          0.0))
+        resid = np.sum(np.abs(t) ** 2, axis=1) - np.sum(np.abs(c) ** 2, axis=1)
+        val = float(np.sum(ww * np.maximum(resid, 0.0))) - float(lam @ beta)
+        # gradient: (1/π)∫‖T_li(X*)‖² − β_i (envelope theorem), in μ units
+        grad = np.array([float(np.sum(ww * np.sum(np.abs(t_ + np.einsum("frj,fj->fr", M_, x))
+                                                  ** 2, axis=1)) / math.pi) - b
+                         for t_, M_, b in zip(tl, Ml, beta, strict=True)]) * scale
+        return -val / J0, -grad / J0
+
+    res = scipy.optimize.minimize(dual, np.full(len(limits), 1.0), jac=True,
+                                  method="L-BFGS-B", bounds=[(0.0, None)] * len(limits),
+                                  options={"maxiter": 60, "ftol": 1e-9, "gtol": 1e-7})
+    # any λ >= 0 gives a valid bound: the value at the last iterate is the one reported
+    v = -float(dual(res.x)[0]) * J0
+    return math.sqrt(max(v, 0.0))
 
 
 def _lower_h2(P, nmeas, ncon, obj, limits, sf, nz, nw):
