@@ -49,6 +49,12 @@ whose loop is within 1 % of the full one and meets every limit, verified again.
   binds: the invariant points of the quarter car). It ignores the limits (they only shrink the
   feasible set), and it is 0 when P12 has full row rank on the band (the two-actuator half
   car): reported as ``lower_kind = "trivial"``.
+* Band H∞ with limits: a bound *through* the limits (weak duality of the same relaxation):
+  γ² >= ∫ρ·‖T_z‖²/κ dω + Σλ_i·(‖T_li‖₂² − β_i) for a uniform density ρ on the band, minimised
+  over X(jω) frequency by frequency (a weighted least squares) and maximised over λ >= 0
+  (:func:`_lower_band_dual`); the larger of the two bounds is reported. It is positive on the
+  half car (the body cannot be held still in the band without stroke, tire load and force)
+  but weak: it bounds the band RMS of z̈, not its peak.
 * H2: the Riccati optimum (:func:`~ridebands.synthesis.h2syn`'s LQR/LQG without the margin);
   with H2 limits the Lagrangian (weak duality) J_LQG(λ) − Σλ_i·b_i² at the engine's
   multipliers λ, each J evaluated by a separate Riccati design of the weighted plant; an
