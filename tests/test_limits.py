@@ -227,6 +227,8 @@ def test_bad_input_is_refused():
         performance_limit(P, 1, 1, objective="l1")
     with pytest.raises(ParameterError, match="band_hz"):
         performance_limit(P, 1, 1, objective="h2", band_hz=(1.0, 2.0))
+    with pytest.raises(ParameterError, match="samples"):
+        performance_limit(P, 1, 1, objective="h2", samples=50)
     with pytest.raises(ParameterError, match="orders"):
         performance_limit(P, 1, 1, orders=(2, 1))
     with pytest.raises(ParameterError, match="outputs"):

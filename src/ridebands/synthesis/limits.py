@@ -594,7 +594,7 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
                       outputs=None, constraints=(), band_hz=None,
                       state_feedback: bool | None = None, margin: float = 0.0,
                       poles=None, orders=(1, 2, 3, 4), settle: float = _SETTLE,
-                      samples: int = 160, central="auto", reduce: bool = True,
+                      samples: int | None = None, central="auto", reduce: bool = True,
                       lower: bool = True,
                       value: float | None = None, name: str = "K_limit") -> PerformanceLimit:
     """The limit of performance of a stable generalized plant: upper and lower bounds of the
@@ -627,8 +627,9 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
         Increasing Laguerre orders tried until the value settles.
     settle : float
         Relative change of the verified value between two orders below which it has settled.
-    samples : int
-        H∞: frequency samples on the band (log-spaced, plus the plant's modal frequencies).
+    samples : int, optional
+        H∞ only: frequency samples on the band (log-spaced, plus the plant's modal
+        frequencies and axis zeros; default 160).
     central : "auto", control.StateSpace or None
         A stabilising controller K0 (u = K0·y) whose Q0 = K0·(I − P22·K0)⁻¹ joins the basis
         with one scalar weight, so that the optimum is never worse than K0's loop (pass a
@@ -674,7 +675,10 @@ def performance_limit(P: control.StateSpace, nmeas: int, ncon: int, *, objective
     if not orders or any(b <= a for a, b in zip(orders, orders[1:], strict=False)):
         raise ParameterError("orders", orders, "increasing positive integers")
     settle = check_positive("settle", settle)
-    samples = check_int("samples", samples, minimum=8)
+    if samples is not None and objective != "hinf":
+        raise ParameterError("samples", samples, "None for an H2 objective (its forms are "
+                             "integrated, not sampled)")
+    samples = 160 if samples is None else check_int("samples", samples, minimum=8)
     if max_real_eig(pr.A) >= -alpha:
         raise ParameterError("P", f"max Re λ = {max_real_eig(pr.A):.3g} 1/s",
                              f"a stable plant with every pole left of −margin = {-alpha:g} "
