@@ -138,6 +138,9 @@ def test_quarter_car_ef_hinf_reaches_the_invariant_point():
     assert lim.reduced_value <= 1.01 * lim.limit_upper
     d = lim.to_dict()
     assert d["limit_lower"] == lim.limit_lower and d["basis_size"] == lim.basis_size
+    import json
+
+    assert json.loads(json.dumps(d, allow_nan=False))["gap"] == pytest.approx(lim.gap)
 
 
 def test_another_quarter_car_has_its_own_invariant_point():

@@ -196,8 +196,20 @@ class PerformanceLimit:
              "time_lower_s": self.time_lower_s, "diagnostics": list(self.diagnostics)}
         if self.value is not None:
             d["optimality"] = optimality(self.value, self)
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in d.items()}
+        return _json(d)
+
+
+def _json(v):
+    """Non-finite floats → None, numpy scalars → Python, recursively."""
+    if isinstance(v, dict):
+        return {str(k): _json(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json(x) for x in v]
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
 
 
 def optimality(design_value, limit: PerformanceLimit) -> dict:
