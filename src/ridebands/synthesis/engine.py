@@ -91,8 +91,9 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from ..checks import check_band, check_positive, check_real
+from ..checks import check_band, check_int, check_positive, check_real
 from ..errors import DesignError, ParameterError, ParameterTypeError
+from .hinf_riccati import riccati_hinf, shift_d22
 from .lmi import FAST_OPTIONS, He, solve
 from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
 
@@ -186,6 +187,10 @@ class SynthesisInfo:
     multipliers : dict
         The Riccati family's Lagrange multipliers of the active H2 limits (limit output →
         λ, in the objective's units per bound²).
+    lower_bound : float
+        The Riccati route of :func:`hinfsyn`: the largest γ its γ-iteration found not
+        achievable (every controller has a norm above it), the optimality check of the
+        verified γ; NaN for the LMI routes.
 
     Examples
     --------
@@ -213,6 +218,7 @@ class SynthesisInfo:
     vertices: int = 1
     vertex_norms: list = field(default_factory=list)
     multipliers: dict = field(default_factory=dict)
+    lower_bound: float = math.nan
 
     @property
     def status(self) -> str:
@@ -229,7 +235,7 @@ class SynthesisInfo:
                 "status": self.status, "solves": self.solves, "scaling": self.scaling,
                 "time_s": self.time_s, "diagnostics": list(self.diagnostics),
                 "vertices": self.vertices, "vertex_norms": list(self.vertex_norms),
-                "multipliers": dict(self.multipliers)}
+                "multipliers": dict(self.multipliers), "lower_bound": self.lower_bound}
 
 
 # -- the plant ------------------------------------------------------------------------------
@@ -261,6 +267,10 @@ def _as_vertices(P) -> list[control.StateSpace]:
         if not isinstance(p, control.StateSpace) or not p.isctime():
             raise ParameterTypeError(f"P[{i}]" if len(plants) > 1 else "P", p,
                                      "a continuous control.StateSpace")
+        for m, what in ((p.A, "A"), (p.B, "B"), (p.C, "C"), (p.D, "D")):
+            if not np.all(np.isfinite(np.asarray(m, dtype=float))):
+                raise ParameterError(f"P[{i}].{what}" if len(plants) > 1 else f"P.{what}",
+                                     "NaN or inf entries", "a plant with finite matrices")
     first = plants[0]
     for i, p in enumerate(plants[1:], 1):
         if (list(p.input_labels) != list(first.input_labels)
@@ -728,6 +738,12 @@ def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind)
 
     nmeas = check_int("nmeas", nmeas, minimum=0)
     ncon = check_int("ncon", ncon, minimum=1)
+    if nmeas == 0 and not state_feedback:
+        raise ParameterError("nmeas", nmeas, "at least 1 measurement for output feedback "
+                             "(nmeas = 0 only with state_feedback=True)")
+    if isinstance(constraints, OutputLimit) or not isinstance(constraints, list | tuple):
+        raise ParameterTypeError("constraints", constraints,
+                                 "a list or tuple of OutputLimit (one limit: [limit])")
     limits = tuple(constraints)
     for lim in limits:
         if not isinstance(lim, OutputLimit):
@@ -746,12 +762,15 @@ def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind)
              "x": list(plants[0].state_labels)}
     for p in parts:
         _check_plant(p, sf, alpha, names, kind)
-    if not sf:
+    if not sf and any(np.any(p.D22) for p in parts):
+        # loop shift (hinf_riccati.shift_d22): design for y − D22·u, K = K0·(I + D22·K0)⁻¹
+        if any(not np.array_equal(p.D22, parts[0].D22) for p in parts):
+            raise ParameterError("P", "vertices with different D22", "vertex plants with "
+                                 "the same feedthrough D22 from the controls to the "
+                                 "measurements (one controller cannot shift several)")
+        names["D22"] = parts[0].D22.copy()
         for p in parts:
-            if np.any(p.D22):
-                raise DesignError("D22 ≠ 0 (a control reaches a measurement directly): "
-                                  "shift it out of the plant (measure y − D22·u) or add "
-                                  "actuator dynamics")
+            p.D22 = np.zeros_like(p.D22)
     return plants, parts, limits, obj, nz, nw, sf, alpha, names
 
 
@@ -825,6 +844,8 @@ def _controller_system(AK, BK, CK, DK, names, sf, name="K"):
         return control.ss(np.zeros((0, 0)), np.zeros((0, len(names["x"]))),
                           np.zeros((DK.shape[0], 0)), DK, inputs=names["x"],
                           outputs=names["u"], name=name)
+    if names.get("D22") is not None:  # designed for D22 = 0: shift the loop back
+        AK, BK, CK, DK = shift_d22(AK, BK, CK, DK, names["D22"])
     n = AK.shape[0]
     return control.ss(AK, BK, CK, DK, states=[f"xk{i + 1}" for i in range(n)],
                       inputs=names["y"], outputs=names["u"], name=name)
@@ -874,9 +895,13 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         noise-free).
     margin : float
         Required stability margin: closed-loop Re λ <= −margin, 1/s.
-    family : {"auto", "classic", "dilated"}
-        LMI family (module docstring): "auto" is classic for the entire band and dilated for
-        a finite band.
+    family : {"auto", "riccati", "classic", "dilated"}
+        Route: "riccati" is the two-Riccati γ-iteration (one plant, output feedback, the
+        entire band, no limit, no margin; D12, D21 of full rank and no imaginary-axis zeros:
+        :mod:`ridebands.synthesis.hinf_riccati`); "classic" and "dilated" the LMI families
+        (module docstring). "auto" takes the Riccati route where it applies and falls back
+        to the LMIs (the reason in ``info.diagnostics``), classic for the entire band and
+        dilated for a finite band. ``info.family`` is the route taken.
     time_scale : float, optional
         ω_s, rad/s (default: the band centre, or the plant's mean mode frequency).
     normalize : bool
@@ -885,8 +910,9 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         Dilated family: ``sigmas``, ``deltas`` (start grids, default (1, 3) and (1,)) and
         ``budget`` (solves, default 8) of the pattern search on σ and δ.
     conditioning : float
-        Classic output feedback: the controller is taken at γ = (1 + conditioning)·γ_opt with
-        the most interior certificate, which keeps it well conditioned.
+        In [0, 1]. Classic output feedback: the controller is taken at
+        γ = (1 + conditioning)·γ_opt with the most interior certificate, which keeps it well
+        conditioned; the Riccati route: the central controller at that γ.
     name : str
         Name of the controller system.
 
@@ -912,20 +938,79 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
     (True, True)
     """
     t0 = time.perf_counter()
+    nmeas, ncon = check_int("nmeas", nmeas, minimum=0), check_int("ncon", ncon, minimum=1)
     band = None if band_hz is None else check_band("band_hz", band_hz, allow_edges=True)
+    conditioning = check_real("conditioning", conditioning, minimum=0.0, maximum=1.0)
+    if family not in ("auto", "riccati", "classic", "dilated"):
+        raise ParameterError("family", family, "'auto', 'riccati', 'classic' or 'dilated'")
+    if search is not None:
+        if not isinstance(search, dict):
+            raise ParameterTypeError("search", search, "a dict")
+        unknown = sorted(set(search) - {"sigmas", "deltas", "budget"})
+        if unknown:
+            raise ParameterError("search", unknown[0], "the keys 'sigmas', 'deltas', "
+                                 "'budget'")
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
         P, nmeas, ncon, objective, constraints, state_feedback, margin, "hinf")
+    plain = band is None and not limits and len(plants) == 1 and not sf and alpha == 0
+    if family == "riccati" and not plain:
+        raise ParameterError("family", family, "'auto', 'classic' or 'dilated' (the Riccati "
+                             "route is for one plant, output feedback, the entire band, no "
+                             "limit and no margin)")
     fam = family if family != "auto" else ("classic" if band is None else "dilated")
-    if fam not in ("classic", "dilated"):
-        raise ParameterError("family", family, "'auto', 'classic' or 'dilated'")
     if band is not None and fam == "classic":
         raise ParameterError("family", family, "'dilated' (or 'auto') for a finite band")
+    if search and fam != "dilated":
+        raise ParameterError("search", search, "None: the σ, δ search is the dilated "
+                             "family's (a finite band)")
     ws = _time_scale(parts, band, time_scale)
     g = _normalisation(plants, nw, obj, band, normalize)
     sc = _choose_scale(parts, ws, g, limits, sf)
     info = SynthesisInfo("ffhinf" if band else "hinf", math.nan, math.nan, band, sf, fam,
                          vertices=len(plants))
     robust_of = len(plants) > 1 and not sf
+
+    def finish(AK, BK, CK, DK, cert, diag, g):
+        info.diagnostics.append(", ".join(f"{k} = {v:.3g}" for k, v in diag.items()
+                                          if isinstance(v, float | int)))
+        info.lower_bound *= g
+        info.scaling = sc.to_dict()
+        AK, BK, CK, DK = _unscale_controller(AK, BK, CK, DK, sc, sf)
+        K = _controller_system(AK, BK, CK, DK, names, sf, name)
+        info.certificate = cert * g
+        cplants = _state_feedback_plants(plants, nz, nw, sf, names)
+        ny = len(names["x"]) if sf else nmeas
+        cls, gamma = _verify(cplants, K, ny, ncon, obj, limits, band, "hinf",
+                             info.certificate, alpha, info, "closed_loop")
+        if math.isfinite(info.lower_bound):
+            info.diagnostics.append(
+                f"optimality: γ > {info.lower_bound:.6g} for every controller (the "
+                f"γ-iteration found it infeasible); the verified γ {gamma:.6g} is "
+                f"{100 * (gamma / info.lower_bound - 1):.3g} % above it"
+                if info.lower_bound > 0 else "optimality: the lower bound of γ is 0")
+        info.time_s = time.perf_counter() - t0
+        return K, (cls if len(cls) > 1 else cls[0]), gamma, info
+
+    if plain and family in ("auto", "riccati"):
+        # the central controller at γ·(1 + c); a larger c if the verification refuses it
+        bracket = None
+        for c in sorted({conditioning, max(5 * conditioning, 0.01), 0.03, 0.1}):
+            fast = _riccati_hinf_route(parts[0], sc, c, info, bracket)
+            if isinstance(fast, str):
+                break
+            bracket = fast[-1]["bracket"]
+            try:
+                return finish(*fast, g)
+            except DesignError as e:
+                fast = f"the verification refused the central controller ({e})"
+                info.diagnostics.append(f"the central controller at γ·(1 + {c:g}) was "
+                                        f"refused by the verification ({e})")
+                info.lower_bound, info.certificate = math.nan, math.nan
+                info.limits = {}
+        if family == "riccati":
+            raise DesignError(f"H∞ by the Riccati route: {fast}")
+        info.diagnostics.append(f"Riccati route not taken: {fast}; LMIs")
+        info.family = fam
     if fam == "classic":
         AK, BK, CK, DK, cert, diag, sparts = _classic_hinf(
             parts, limits, alpha / ws, sf, info, conditioning, robust_of, sc,
@@ -940,17 +1025,25 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
                                  "feedback (robust output feedback uses the classic family)")
         AK, BK, CK, DK, cert, diag = _dilated_hinf(sparts, band_w, limits, alpha / ws, sf,
                                                     info, search or {})
-    info.diagnostics.append(", ".join(f"{k} = {v:.3g}" for k, v in diag.items()))
-    info.scaling = sc.to_dict()
-    AK, BK, CK, DK = _unscale_controller(AK, BK, CK, DK, sc, sf)
-    K = _controller_system(AK, BK, CK, DK, names, sf, name)
-    info.certificate = cert * g
-    cplants = _state_feedback_plants(plants, nz, nw, sf, names)
-    ny = len(names["x"]) if sf else nmeas
-    cls, gamma = _verify(cplants, K, ny, ncon, obj, limits, band, "hinf", info.certificate,
-                         alpha, info, "closed_loop")
-    info.time_s = time.perf_counter() - t0
-    return K, (cls if len(cls) > 1 else cls[0]), gamma, info
+    return finish(AK, BK, CK, DK, cert, diag, g)
+
+
+def _riccati_hinf_route(p: _Parts, sc: _Scale, conditioning, info, bracket=None):
+    """The two-Riccati γ-iteration (hinf_riccati) on the scaled plant: the scaled controller,
+    certificate and diagnostics, or the reason the route does not apply."""
+    sp = _scaled(p, sc, ())
+    t = time.perf_counter()
+    got = riccati_hinf(sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21,
+                       conditioning=conditioning, bracket=bracket)
+    if isinstance(got, str):
+        return got
+    AK, BK, CK, DK, gk, lo, diag = got
+    info.family = "riccati"
+    info.lower_bound = lo
+    info.solves.append({"step": "riccati", "solver": "scipy.linalg.solve_continuous_are",
+                        "status": "solved", "time_s": time.perf_counter() - t,
+                        "chosen": True, "evaluations": diag["riccati_tests"]})
+    return AK, BK, CK, DK, gk, diag
 
 
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
