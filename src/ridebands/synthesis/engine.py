@@ -81,6 +81,7 @@ verified value; the certificate is ``info.certificate``.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -93,6 +94,7 @@ import numpy as np
 
 from ..checks import check_band, check_int, check_positive, check_real
 from ..errors import DesignError, ParameterError, ParameterTypeError
+from .elimination import elimination_gamma, regularised
 from .hinf_riccati import riccati_hinf, shift_d22
 from .lmi import FAST_OPTIONS, He, solve
 from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
@@ -326,7 +328,8 @@ def _uncontrollable(A, B, alpha):
     return bad
 
 
-def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str):
+def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str,
+                 singular_ok: bool = False):
     bad = _uncontrollable(p.A, p.B2, alpha)
     if bad:
         raise DesignError(f"(A, B2) is not stabilisable: the mode(s) {_fmt_eigs(bad)} cannot be "
@@ -337,12 +340,12 @@ def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str):
         if bad:
             raise DesignError(f"(C2, A) is not detectable: the mode(s) {_fmt_eigs(bad)} are "
                               "not seen by the measurements y; measure more signals")
-        if p.D21.size and np.linalg.matrix_rank(p.D21) < p.D21.shape[0]:
+        if p.D21.size and np.linalg.matrix_rank(p.D21) < p.D21.shape[0] and not singular_ok:
             raise DesignError("D21 does not have full row rank: a measurement is free of "
                               "noise; add a noise input on every measurement (or use state "
                               "feedback)")
     D12 = np.vstack([p.D12, p.Dl2])
-    if np.linalg.matrix_rank(D12) < D12.shape[1]:
+    if np.linalg.matrix_rank(D12) < D12.shape[1] and not (singular_ok and not sf):
         raise DesignError("D12 does not have full column rank: a control has no cost in "
                           "the performance or limited outputs; add a weight or a limit on "
                           + ", ".join(names["u"]))
@@ -732,7 +735,8 @@ def closed_loop_of(P, K, nmeas, ncon, name="closed_loop"):
 
 # -- the drivers ----------------------------------------------------------------------------
 
-def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind):
+def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind,
+           singular_ok=False):
     plants = _as_vertices(P)
     from ..checks import check_int
 
@@ -761,7 +765,7 @@ def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind)
     names = {"u": list(plants[0].input_labels[nw:]), "y": list(plants[0].output_labels[nz:]),
              "x": list(plants[0].state_labels)}
     for p in parts:
-        _check_plant(p, sf, alpha, names, kind)
+        _check_plant(p, sf, alpha, names, kind, singular_ok)
     if not sf and any(np.any(p.D22) for p in parts):
         # loop shift (hinf_riccati.shift_d22): design for y − D22·u, K = K0·(I + D22·K0)⁻¹
         if any(not np.array_equal(p.D22, parts[0].D22) for p in parts):
@@ -941,8 +945,9 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
     nmeas, ncon = check_int("nmeas", nmeas, minimum=0), check_int("ncon", ncon, minimum=1)
     band = None if band_hz is None else check_band("band_hz", band_hz, allow_edges=True)
     conditioning = check_real("conditioning", conditioning, minimum=0.0, maximum=1.0)
-    if family not in ("auto", "riccati", "classic", "dilated"):
-        raise ParameterError("family", family, "'auto', 'riccati', 'classic' or 'dilated'")
+    if family not in ("auto", "riccati", "elimination", "classic", "dilated"):
+        raise ParameterError("family", family, "'auto', 'riccati', 'elimination', 'classic' "
+                             "or 'dilated'")
     if search is not None:
         if not isinstance(search, dict):
             raise ParameterTypeError("search", search, "a dict")
@@ -950,13 +955,16 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         if unknown:
             raise ParameterError("search", unknown[0], "the keys 'sigmas', 'deltas', "
                                  "'budget'")
+    # singular D12, D21 only where the elimination LMIs can take them
+    singular_ok = (band is None and not constraints and not isinstance(P, list | tuple)
+                   and margin == 0 and family in ("auto", "elimination"))
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
-        P, nmeas, ncon, objective, constraints, state_feedback, margin, "hinf")
+        P, nmeas, ncon, objective, constraints, state_feedback, margin, "hinf", singular_ok)
     plain = band is None and not limits and len(plants) == 1 and not sf and alpha == 0
-    if family == "riccati" and not plain:
+    if family in ("riccati", "elimination") and not plain:
         raise ParameterError("family", family, "'auto', 'classic' or 'dilated' (the Riccati "
-                             "route is for one plant, output feedback, the entire band, no "
-                             "limit and no margin)")
+                             "and elimination routes are for one plant, output feedback, the "
+                             "entire band, no limit and no margin)")
     fam = family if family != "auto" else ("classic" if band is None else "dilated")
     if band is not None and fam == "classic":
         raise ParameterError("family", family, "'dilated' (or 'auto') for a finite band")
@@ -984,8 +992,10 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
                              info.certificate, alpha, info, "closed_loop")
         if math.isfinite(info.lower_bound):
             info.diagnostics.append(
-                f"optimality: γ > {info.lower_bound:.6g} for every controller (the "
-                f"γ-iteration found it infeasible); the verified γ {gamma:.6g} is "
+                f"optimality: γ > {info.lower_bound:.6g} for every controller ("
+                + ("the γ-iteration found it infeasible" if info.family == "riccati" else
+                   "the elimination LMIs' infimum, to the solver's accuracy")
+                + f"); the verified γ {gamma:.6g} is "
                 f"{100 * (gamma / info.lower_bound - 1):.3g} % above it"
                 if info.lower_bound > 0 else "optimality: the lower bound of γ is 0")
         info.time_s = time.perf_counter() - t0
@@ -1010,6 +1020,15 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         if family == "riccati":
             raise DesignError(f"H∞ by the Riccati route: {fast}")
         info.diagnostics.append(f"Riccati route not taken: {fast}; LMIs")
+    if plain and family in ("auto", "elimination"):
+        try:
+            return _singular_route(parts[0], sc, conditioning, info, finish, g)
+        except DesignError as e:
+            if family == "elimination":
+                raise DesignError(f"H∞ by the elimination LMIs: {e}") from None
+            info.diagnostics.append(f"elimination LMIs failed ({e}); the classic LMIs")
+            info.solves = [dict(x, chosen=False) for x in info.solves]
+            info.lower_bound = math.nan
         info.family = fam
     if fam == "classic":
         AK, BK, CK, DK, cert, diag, sparts = _classic_hinf(
@@ -1026,6 +1045,51 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         AK, BK, CK, DK, cert, diag = _dilated_hinf(sparts, band_w, limits, alpha / ws, sf,
                                                     info, search or {})
     return finish(AK, BK, CK, DK, cert, diag, g)
+
+
+def _singular_route(p: _Parts, sc: _Scale, conditioning, info, finish, g):
+    """Singular problems (synthesis.elimination): the elimination LMIs' infimum γ_inf, then
+    the Riccati route on the plant regularised by ε (z += ε·x, ε·u; w += ε on ẋ and on y),
+    ε from 1e-2 down in the scaled units (where the plant's entries are of order one),
+    each controller verified on the original plant; the first within 1 % of γ_inf, else the
+    best, is returned and ε with the γ it costs reported."""
+    sp = _scaled(p, sc, ())
+    m = (sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21)
+    g_inf, cond, solves = elimination_gamma(*m)
+    info.solves.extend(solves)
+    best, errors, base = None, [], list(info.diagnostics)
+    for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
+        info.diagnostics = list(base)
+        got = riccati_hinf(*regularised(*m, eps), conditioning=conditioning)
+        if isinstance(got, str):
+            errors.append(f"ε = {eps:g}: {got}")
+            continue
+        AK, BK, CK, DK, gk, lo, diag = got
+        info.family, info.lower_bound = "elimination", g_inf * (1 - 1e-6)
+        try:
+            out = finish(AK, BK, CK, DK, gk, {"epsilon": eps}, g)
+        except DesignError as e:
+            errors.append(f"ε = {eps:g}: {e}")
+            continue
+        if best is None or out[2] < best[0][2]:
+            best = (out[:3], eps, copy.deepcopy(info.__dict__))
+        if out[2] <= 1.01 * g_inf * g:
+            break
+    if best is None:
+        raise DesignError("the elimination LMIs give γ_inf = "
+                          f"{g_inf * g:.6g}, but no regularised controller passed the "
+                          "verification (" + "; ".join(errors[:3]) + ")")
+    out, eps, state = best
+    info.__dict__.update(state)
+    out = (*out, info)
+    info.diagnostics.append(
+        f"singular problem: the infimum γ_inf = {g_inf * g:.6g} (elimination LMIs); the "
+        f"controller is the Riccati central controller of the plant regularised by ε = "
+        f"{eps:g} (scaled units), verified on the original plant: γ = {out[2]:.6g}, "
+        f"{100 * (out[2] / (g_inf * g) - 1):.3g} % above the infimum"
+        + (f"; the infimum is not attained (the certificate at it has condition number "
+           f"{cond:.2g})" if cond > 1e8 else ""))
+    return out
 
 
 def _riccati_hinf_route(p: _Parts, sc: _Scale, conditioning, info, bracket=None):

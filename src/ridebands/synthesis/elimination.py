@@ -1,0 +1,110 @@
+"""H∞ output feedback by the elimination LMIs (layer 6): singular problems and the LMI route
+for size.
+
+**γ** (Gahinet & Apkarian, Int. J. Robust Nonlinear Control 4, 1994): with N_R a basis of
+ker [B2ᵀ, D12ᵀ] and N_S one of ker [C2, D21], γ is achievable by a full-order controller
+iff there are R = Rᵀ, S = Sᵀ with
+
+    diag(N_R, I)ᵀ [[AR + RAᵀ, RC1ᵀ, B1], [C1R, −γI, D11], [B1ᵀ, D11ᵀ, −γI]] diag(N_R, I) ≺ 0,
+    diag(N_S, I)ᵀ [[AᵀS + SA, SB1, C1ᵀ], [B1ᵀS, −γI, D11ᵀ], [C1, D11, −γI]] diag(N_S, I) ≺ 0,
+    [[R, I], [I, S]] ⪰ 0.
+
+No rank assumption on D12 or D21, no condition on imaginary-axis zeros: the singular problems
+the Riccati route refuses. Only R and S are variables (n(n + 1) of them, against the
+3n² + … of the change of variables), which is also what makes it the LMI route for size.
+
+**Controller.** At γ_c = (1 + conditioning)·γ_inf, R and S are re-solved as the most
+interior pair ([[R, I], [I, S]] ⪰ t·I, max t, with R, S capped): S − R⁻¹ ≻ 0 then has a
+well-conditioned factor N·Nᵀ = S − R⁻¹ and X_cl = [[S, N], [Nᵀ, I]] is a closed-loop
+Lyapunov matrix with (X_cl⁻¹)₁₁ = R. With X_cl fixed, the bounded-real LMI of the closed
+loop is affine in Θ = [[A_K, B_K], [C_K, D_K]] and feasible at γ_c (the projection lemma);
+the Θ of least Frobenius norm is taken (a controller of moderate gain). When the infimum is
+not attained (a singular problem), R or S grows without bound, or [[R, I], [I, S]] becomes
+singular, as γ → γ_inf: the condition number of the certificate at γ_inf is reported, and the
+controller's distance from the infimum is the verified γ over γ_inf.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+
+from ..errors import DesignError
+from .lmi import solve
+
+__all__: list[str] = []  # internal, called by the engine
+
+_EPS = 1e-7  # strictness of the LMIs (scaled units)
+
+
+def _outer(N, k):
+    return scipy.linalg.block_diag(N, np.eye(k))
+
+
+def _lmis(A, B1, B2, C1, D11, D12, C2, D21, R, S, gam, margin=_EPS):
+    n = A.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    NR = scipy.linalg.null_space(np.hstack([B2.T, D12.T]))
+    NS = scipy.linalg.null_space(np.hstack([C2, D21]))
+    cons = []
+    MR = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1],
+                  [C1 @ R, -gam * np.eye(nz), D11],
+                  [B1.T, D11.T, -gam * np.eye(nw)]])
+    WR = _outer(NR, nw)
+    cons.append(WR.T @ MR @ WR << -margin * np.eye(WR.shape[1]))
+    MS = cp.bmat([[A.T @ S + S @ A, S @ B1, C1.T],
+                  [B1.T @ S, -gam * np.eye(nw), D11.T],
+                  [C1, D11, -gam * np.eye(nz)]])
+    WS = _outer(NS, nz)
+    cons.append(WS.T @ MS @ WS << -margin * np.eye(WS.shape[1]))
+    XX = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
+    return cons, XX
+
+
+def elimination_gamma(A, B1, B2, C1, D11, D12, C2, D21):
+    """The infimum γ of the elimination LMIs (module docstring), D22 = 0, scaled data.
+
+    Returns
+    -------
+    (gamma_inf, cond, solves): the infimum, the condition number of [[R, I], [I, S]] there
+    (large: the infimum is not attained by a controller of bounded gain), the solves.
+    """
+    n = A.shape[0]
+    solves = []
+    k = 1.0  # z is divided by k: γ of order one, the scaling the LMIs are conditioned for
+    for _ in range(3):
+        R = cp.Variable((n, n), symmetric=True)
+        S = cp.Variable((n, n), symmetric=True)
+        gam = cp.Variable(nonneg=True)
+        cons, XX = _lmis(A, B1, B2, C1 / k, D11 / k, D12 / k, C2, D21, R, S, gam)
+        cons.append(XX >> 0)
+        prob = cp.Problem(cp.Minimize(gam), cons)
+        res = solve(prob, "H∞ elimination LMI", "check that the plant is stabilisable and "
+                    "detectable")
+        solves.append({**res.to_dict(), "step": "elimination", "z_scale": k})
+        g_s = float(gam.value)
+        if not (math.isfinite(g_s) and g_s >= 0):
+            raise DesignError(f"H∞ elimination LMI: γ = {g_s}")
+        if g_s * k < 1e-9 or abs(math.log(g_s)) < math.log(2.0):
+            break
+        k *= g_s
+    cond = float(np.linalg.cond(np.block([[R.value, np.eye(n)], [np.eye(n), S.value]])))
+    return g_s * k, cond, solves
+
+
+def regularised(A, B1, B2, C1, D11, D12, C2, D21, eps):
+    """The plant with z_ε = [z; ε·x; ε·u] and w_ε = [w; ε·w_x; ε·v] (ẋ gains ε·w_x, y gains
+    ε·v): D12 and D21 of full rank and no imaginary-axis zeros, its H∞ norm under any
+    controller at least that of the original (outputs and inputs are only added)."""
+    n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    B1e = np.hstack([B1, eps * np.eye(n), np.zeros((n, ny))])
+    C1e = np.vstack([C1, eps * np.eye(n), np.zeros((nu, n))])
+    D11e = scipy.linalg.block_diag(D11, np.zeros((n + nu, n + ny)))
+    D12e = np.vstack([D12, np.zeros((n, nu)), eps * np.eye(nu)])
+    D21e = np.hstack([D21, np.zeros((ny, n)), eps * np.eye(ny)])
+    assert D11e.shape == (nz + n + nu, nw + n + ny)
+    return A, B1e, B2, C1e, D11e, D12e, C2, D21e
