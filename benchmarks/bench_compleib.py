@@ -15,7 +15,7 @@ Problems with n <= NMAX (default 30) are run; REA4 is discrete-time in the libra
 skipped.
 
 Run: OPENBLAS_NUM_THREADS=1 python benchmarks/bench_compleib.py [--nmax 30] [--timeout 60]
-     [--only AC1,HE1] [--json out.json]
+     [--slycot-timeout 20] [--only AC1,HE1] [--json out.json]
 """
 
 from __future__ import annotations
@@ -147,6 +147,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--nmax", type=int, default=30)
     ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--slycot-timeout", type=float, default=20.0)
     ap.add_argument("--only", default="")
     ap.add_argument("--json", default="")
     a = ap.parse_args()
@@ -161,7 +162,7 @@ def main():
     rows = []
     for name, (P, ny, nu, published) in sorted(probs.items(), key=lambda kv: kv[1][0].nstates):
         r = _run(_ridebands, (P, ny, nu), a.timeout)
-        s = _run(_slycot, (P, ny, nu), a.timeout)
+        s = _run(_slycot, (P, ny, nu), a.slycot_timeout)
         rg = r.get("gamma", math.inf)
         sa = s.get("achieved", math.inf)
         cands = [x for x in (rg, sa, published) if x is not None and math.isfinite(x)]

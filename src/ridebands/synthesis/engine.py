@@ -1164,8 +1164,14 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
     True
     """
     t0 = time.perf_counter()
+    nmeas, ncon = check_int("nmeas", nmeas, minimum=0), check_int("ncon", ncon, minimum=1)
+    if not (riccati is True or riccati is False or riccati == "only"):
+        raise ParameterError("riccati", riccati, "True, False or 'only'")
+    conditioning = check_real("conditioning", conditioning, minimum=0.0, maximum=1.0)
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
         P, nmeas, ncon, objective, constraints, state_feedback, margin, "h2")
+    if not sf:
+        _h2_feedthrough(parts[0], obj, names)
     if riccati and len(plants) == 1:
         fast = _riccati_h2(plants, parts[0], nmeas, ncon, obj, limits, alpha, names, name, t0,
                            sf, nz, nw)
@@ -1196,11 +1202,12 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                                         Zlim=_limit_slacks(limits))
             prob = cp.Problem(cp.Minimize(cp.trace(Z)), cons)
             try:
-                res = solve(prob, "H2 LMI", "relax the limits or check the weights")
+                res = solve(prob, "H2 LMI", "no feasible point")
             except DesignError as e:
                 culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
                     pp, lims, alpha / ws, sf, "h2"), limits, sparts)
-                raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") \
+                msg = _relax_message(culprits, "or the margin", limits, alpha)
+                raise DesignError(f"{e}; {msg}") \
                     from None
             tr = max(float(prob.value), 1e-300)
             info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it})
@@ -1244,6 +1251,30 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                         alpha, info, "closed_loop")
     info.time_s = time.perf_counter() - t0
     return K, (cls if len(cls) > 1 else cls[0]), norm, info
+
+
+def _h2_feedthrough(p: _Parts, obj, names) -> None:
+    """An H2 objective with D11 ≠ 0: infinite for every controller unless some D_K cancels
+    it (D11 + D12·D_K·D21 = 0); the outputs that no D_K can clear are named."""
+    if not np.any(p.D11):
+        return
+    M = np.kron(p.D21.T, p.D12)  # vec(D12·D_K·D21) = (D21ᵀ ⊗ D12)·vec(D_K)
+    b = -p.D11.ravel(order="F")
+    x = np.linalg.lstsq(M, b, rcond=None)[0] if M.size else np.zeros(0)
+    r = (M @ x - b if M.size else -b).reshape(p.D11.shape, order="F")
+    scale = max(float(np.abs(p.D11).max()), 1e-300)
+    bad = [obj[i] for i in range(r.shape[0]) if np.abs(r[i]).max() > 1e-9 * scale]
+    if bad:
+        raise DesignError("the H2 norm is infinite for every controller: the feedthrough D11 "
+                          "from the disturbances to " + ", ".join(bad) + " cannot be "
+                          "cancelled by any controller feedthrough D_K (D11 + D12·D_K·D21 = "
+                          "0 has no solution); weight those outputs by a strictly proper "
+                          "filter or remove the direct path")
+    raise DesignError("the H2 objective has a feedthrough D11 from the disturbances to "
+                      + ", ".join(obj[i] for i in range(p.D11.shape[0])
+                                  if np.any(p.D11[i])) + ": only a controller with the "
+                      "feedthrough D_K that cancels it has a finite H2 norm, and h2syn's "
+                      "controllers are strictly proper; remove the direct path")
 
 
 def _riccati_h2(plants, p: _Parts, nmeas, ncon, obj, limits, alpha, names, name, t0, sf, nz,
@@ -1479,11 +1510,12 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
                                     **{"gamma2" if squared else "gamma": obj})
         prob = cp.Problem(cp.Minimize(obj), cons)
         try:
-            res = solve(prob, "H∞ LMI", "relax the limits or the margin")
+            res = solve(prob, "H∞ LMI", "no feasible point")
         except DesignError as e:
             culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
                 pp, lims, alpha, sf, "hinf"), limits, sparts)
-            raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") from None
+            raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin', limits, alpha)}"
+                              ) from None
         g_s = math.sqrt(max(float(obj.value), 0.0)) if squared else float(obj.value)
         info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it,
                             "gamma": g_s * sc.g})
@@ -1642,7 +1674,11 @@ def _blocking_limits(feasible, limits, parts) -> list[str]:
     return [f"{name}_*" for name, idx in families.items() if len(idx) > 1 and ok(idx)]
 
 
-def _relax_message(culprits, other: str) -> str:
+def _relax_message(culprits, other: str, limits=(1,), alpha=1.0) -> str:
+    if not limits and not alpha and "band" not in other:
+        return ("no limit and no margin were asked for, so the plant itself: check that it "
+                "is stabilisable by the controls, detectable from the measurements and "
+                "scaled sensibly")
     if culprits:
         return ("relax the limit on " + " or on ".join(culprits) +
                 " (each alone makes it infeasible)")
