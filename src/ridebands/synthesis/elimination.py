@@ -11,21 +11,23 @@ iff there are R = Rᵀ, S = Sᵀ with
 
 No rank assumption on D12 or D21, no condition on imaginary-axis zeros: the singular problems
 the Riccati route refuses. Only R and S are variables (n(n + 1) of them, against the
-3n² + … of the change of variables), which is also what makes it the LMI route for size.
+3n² + … of the change of variables).
 
-**Controller.** At γ_c = (1 + conditioning)·γ_inf, R and S are re-solved as the most
-interior pair ([[R, I], [I, S]] ⪰ t·I, max t, with R, S capped): S − R⁻¹ ≻ 0 then has a
-well-conditioned factor N·Nᵀ = S − R⁻¹ and X_cl = [[S, N], [Nᵀ, I]] is a closed-loop
-Lyapunov matrix with (X_cl⁻¹)₁₁ = R. With X_cl fixed, the bounded-real LMI of the closed
-loop is affine in Θ = [[A_K, B_K], [C_K, D_K]] and feasible at γ_c (the projection lemma);
-the Θ of least Frobenius norm is taken (a controller of moderate gain). When the infimum is
-not attained (a singular problem), R or S grows without bound, or [[R, I], [I, S]] becomes
-singular, as γ → γ_inf: the condition number of the certificate at γ_inf is reported, and the
-controller's distance from the infimum is the verified γ over γ_inf.
+**Controller** (:func:`regularised`): the plant with z_ε = [z; ε·x; ε·u] and
+w_ε = [w; ε·w_x; ε·v] (a disturbance ε·w_x on ẋ, a noise ε·v on y) has D12, D21 of full rank
+and no imaginary-axis zero, so the two-Riccati central controller of
+:mod:`ridebands.synthesis.hinf_riccati` exists for it; its norm under any controller is at
+least the original's (outputs and inputs are only added), so the controller's verified γ on
+the original plant lies between γ_inf and the regularised optimum. The engine tries
+ε = 1e-2, 1e-3, … in its scaled units (entries of order one) and keeps the first controller
+within 1 % of γ_inf (else the best), reporting ε and the γ it costs. When the infimum is not
+attained (a singular problem), [[R, I], [I, S]] becomes singular as γ → γ_inf: its condition
+number at γ_inf is reported.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 
 import cvxpy as cp
@@ -33,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import DesignError
+from .hinf_riccati import riccati_hinf
 from .lmi import solve
 
 __all__: list[str] = []  # internal, called by the engine
@@ -100,11 +103,54 @@ def regularised(A, B1, B2, C1, D11, D12, C2, D21, eps):
     ε·v): D12 and D21 of full rank and no imaginary-axis zeros, its H∞ norm under any
     controller at least that of the original (outputs and inputs are only added)."""
     n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
-    nw, nz = B1.shape[1], C1.shape[0]
+    nw = B1.shape[1]
     B1e = np.hstack([B1, eps * np.eye(n), np.zeros((n, ny))])
     C1e = np.vstack([C1, eps * np.eye(n), np.zeros((nu, n))])
     D11e = scipy.linalg.block_diag(D11, np.zeros((n + nu, n + ny)))
+    assert B1e.shape[1] == nw + n + ny
     D12e = np.vstack([D12, np.zeros((n, nu)), eps * np.eye(nu)])
     D21e = np.hstack([D21, np.zeros((ny, n)), eps * np.eye(ny)])
-    assert D11e.shape == (nz + n + nu, nw + n + ny)
     return A, B1e, B2, C1e, D11e, D12e, C2, D21e
+
+
+def singular_route(m, conditioning, info, finish, g):
+    """Singular problems (synthesis.elimination): the elimination LMIs' infimum γ_inf, then
+    the Riccati route on the plant regularised by ε (z += ε·x, ε·u; w += ε on ẋ and on y),
+    ε from 1e-2 down in the scaled units (where the plant's entries are of order one),
+    each controller verified on the original plant; the first within 1 % of γ_inf, else the
+    best, is returned and ε with the γ it costs reported."""
+    g_inf, cond, solves = elimination_gamma(*m)
+    info.solves.extend(solves)
+    best, errors, base = None, [], list(info.diagnostics)
+    for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
+        info.diagnostics = list(base)
+        got = riccati_hinf(*regularised(*m, eps), conditioning=conditioning)
+        if isinstance(got, str):
+            errors.append(f"ε = {eps:g}: {got}")
+            continue
+        AK, BK, CK, DK, gk, lo, diag = got
+        info.family, info.lower_bound = "elimination", g_inf * (1 - 1e-6)
+        try:
+            out = finish(AK, BK, CK, DK, gk, {"epsilon": eps}, g)
+        except DesignError as e:
+            errors.append(f"ε = {eps:g}: {e}")
+            continue
+        if best is None or out[2] < best[0][2]:
+            best = (out[:3], eps, copy.deepcopy(info.__dict__))
+        if out[2] <= 1.01 * g_inf * g:
+            break
+    if best is None:
+        raise DesignError("the elimination LMIs give γ_inf = "
+                          f"{g_inf * g:.6g}, but no regularised controller passed the "
+                          "verification (" + "; ".join(errors[:3]) + ")")
+    out, eps, state = best
+    info.__dict__.update(state)
+    out = (*out, info)
+    info.diagnostics.append(
+        f"singular problem: the infimum γ_inf = {g_inf * g:.6g} (elimination LMIs); the "
+        f"controller is the Riccati central controller of the plant regularised by ε = "
+        f"{eps:g} (scaled units), verified on the original plant: γ = {out[2]:.6g}, "
+        f"{100 * (out[2] / (g_inf * g) - 1):.3g} % above the infimum"
+        + (f"; the infimum is not attained (the certificate at it has condition number "
+           f"{cond:.2g})" if cond > 1e8 else ""))
+    return out

@@ -9,6 +9,17 @@ performance outputs z). The controller closes ``u = K·y`` (positive feedback, a
 ``control.hinfsyn`` and MATLAB's ``lft``). State feedback (``state_feedback=True``, or
 measurements equal to the states without noise) returns a static gain on the states.
 
+**Routes of a plain H∞ problem** (one plant, output feedback, the entire band, no limit, no
+margin; ``family="auto"``): the two-Riccati γ-iteration with general D-terms
+(:mod:`~ridebands.synthesis.hinf_riccati`, ``info.family == "riccati"``) when D12 and D21
+have full rank and no imaginary-axis zero; otherwise (a singular problem) the elimination
+LMIs' infimum and a Riccati controller of the ε-regularised plant
+(:mod:`~ridebands.synthesis.elimination`, ``"elimination"``); the classic LMIs below when
+both fail. ``info.lower_bound`` is the γ no controller reaches (the γ-iteration's infeasible
+end, or the LMI infimum). A plant with D22 ≠ 0 is designed for the measurement y − D22·u and
+the controller returned is K = K0·(I + D22·K0)⁻¹, verified on the original plant, on every
+route and in :func:`h2syn`.
+
 **One set of variables, two LMI families.** With the closed loop A_cl, B_cl, C_cl, D_cl and a
 Lyapunov (or slack) matrix, every LMI below is written in the linearised blocks
 
@@ -81,7 +92,6 @@ verified value; the certificate is ``info.certificate``.
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 import warnings
@@ -94,7 +104,7 @@ import numpy as np
 
 from ..checks import check_band, check_int, check_positive, check_real
 from ..errors import DesignError, ParameterError, ParameterTypeError
-from .elimination import elimination_gamma, regularised
+from .elimination import singular_route
 from .hinf_riccati import riccati_hinf, shift_d22
 from .lmi import FAST_OPTIONS, He, solve
 from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
@@ -1048,48 +1058,10 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
 
 
 def _singular_route(p: _Parts, sc: _Scale, conditioning, info, finish, g):
-    """Singular problems (synthesis.elimination): the elimination LMIs' infimum γ_inf, then
-    the Riccati route on the plant regularised by ε (z += ε·x, ε·u; w += ε on ẋ and on y),
-    ε from 1e-2 down in the scaled units (where the plant's entries are of order one),
-    each controller verified on the original plant; the first within 1 % of γ_inf, else the
-    best, is returned and ε with the γ it costs reported."""
+    """Singular problems: synthesis.elimination.singular_route on the scaled plant."""
     sp = _scaled(p, sc, ())
-    m = (sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21)
-    g_inf, cond, solves = elimination_gamma(*m)
-    info.solves.extend(solves)
-    best, errors, base = None, [], list(info.diagnostics)
-    for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
-        info.diagnostics = list(base)
-        got = riccati_hinf(*regularised(*m, eps), conditioning=conditioning)
-        if isinstance(got, str):
-            errors.append(f"ε = {eps:g}: {got}")
-            continue
-        AK, BK, CK, DK, gk, lo, diag = got
-        info.family, info.lower_bound = "elimination", g_inf * (1 - 1e-6)
-        try:
-            out = finish(AK, BK, CK, DK, gk, {"epsilon": eps}, g)
-        except DesignError as e:
-            errors.append(f"ε = {eps:g}: {e}")
-            continue
-        if best is None or out[2] < best[0][2]:
-            best = (out[:3], eps, copy.deepcopy(info.__dict__))
-        if out[2] <= 1.01 * g_inf * g:
-            break
-    if best is None:
-        raise DesignError("the elimination LMIs give γ_inf = "
-                          f"{g_inf * g:.6g}, but no regularised controller passed the "
-                          "verification (" + "; ".join(errors[:3]) + ")")
-    out, eps, state = best
-    info.__dict__.update(state)
-    out = (*out, info)
-    info.diagnostics.append(
-        f"singular problem: the infimum γ_inf = {g_inf * g:.6g} (elimination LMIs); the "
-        f"controller is the Riccati central controller of the plant regularised by ε = "
-        f"{eps:g} (scaled units), verified on the original plant: γ = {out[2]:.6g}, "
-        f"{100 * (out[2] / (g_inf * g) - 1):.3g} % above the infimum"
-        + (f"; the infimum is not attained (the certificate at it has condition number "
-           f"{cond:.2g})" if cond > 1e8 else ""))
-    return out
+    return singular_route((sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21),
+                          conditioning, info, finish, g)
 
 
 def _riccati_hinf_route(p: _Parts, sc: _Scale, conditioning, info, bracket=None):
