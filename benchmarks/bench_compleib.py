@@ -114,7 +114,7 @@ def _ridebands(P, ny, nu, q):
         q.put({"gamma": gamma, "time": dt, "route": info.family, "lower": info.lower_bound,
                "independent": ind})
     except Exception as e:  # noqa: BLE001 - reported in the table
-        q.put({"error": f"{type(e).__name__}: {str(e)[:120]}"})
+        q.put({"error": f"{type(e).__name__}: {' '.join(str(e).split())[:120]}"})
 
 
 def _slycot(P, ny, nu, q):
@@ -128,7 +128,7 @@ def _slycot(P, ny, nu, q):
         ach = norms.hinf_norm(control.ss(P.A, P.B, P.C, P.D).lft(Kn, nu=nu, ny=ny))
         q.put({"printed": float(gprinted), "achieved": ach, "time": dt})
     except Exception as e:  # noqa: BLE001
-        q.put({"error": f"{type(e).__name__}: {str(e)[:120]}"})
+        q.put({"error": f"{type(e).__name__}: {' '.join(str(e).split())[:120]}"})
 
 
 def _run(fn, args, timeout):
@@ -143,6 +143,63 @@ def _run(fn, args, timeout):
     return q.get() if not q.empty() else {"error": f"crashed (exit code {p.exitcode})"}
 
 
+def _f(x):
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.5g}"
+
+
+def row_line(x) -> str:
+    r, s = x["ridebands"], x["slycot"]
+    notes = []
+    if x["wrong"]:
+        notes.append(f"ridebands WRONG (independent {r['independent']:.6g})")
+    if "error" in r:
+        notes.append("ridebands: " + " ".join(r["error"].split())[:70])
+    if "error" in s:
+        notes.append("slycot: " + " ".join(s["error"].split())[:70])
+    elif s["printed"] < s["achieved"] * (1 - 1e-2):
+        notes.append("slycot printed < achieved")
+    return (f"| {x['name']} | {x['n']} | {x['sizes']} | {_f(r.get('gamma'))} | "
+            f"{r.get('route', '—')} | {_f(r.get('time'))} | {_f(s.get('printed'))} | "
+            f"{_f(s.get('achieved'))} | {_f(s.get('time'))} | {_f(x['best'])} | "
+            f"{'; '.join(notes)} |")
+
+
+HEADER = ("| problem | n | nw, nu, nz, ny | ridebands γ | route | time s | slycot printed γ | "
+          "slycot achieved γ | time s | best known | note |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def _close(g, best):
+    """Within 1 % of the best known γ (or both below 1e-6: an optimum of zero)."""
+    return g <= 1.01 * best or (g < 1e-6 and best < 1e-6)
+
+
+def summary(rows) -> list[str]:
+    have = [x for x in rows if math.isfinite(x["best"])]
+    within = [x for x in have if _close(x["ridebands"].get("gamma", math.inf), x["best"])]
+    s_within = [x for x in have if _close(x["slycot"].get("achieved", math.inf), x["best"])]
+    ratios = [x["ridebands"]["time"] / x["slycot"]["time"] for x in rows
+              if "time" in x["ridebands"] and "time" in x["slycot"]
+              and x["slycot"]["time"] > 0]
+    wrong = sum(bool(x["wrong"]) for x in rows)
+    s_bad = sum(1 for x in rows if "printed" in x["slycot"]
+                and x["slycot"]["printed"] < x["slycot"]["achieved"] * (1 - 1e-2))
+    n_r = sum("gamma" in x["ridebands"] for x in rows)
+    n_s = sum("achieved" in x["slycot"] and math.isfinite(x["slycot"]["achieved"])
+              for x in rows)
+    out = [f"problems: {len(rows)}; with a design by either: {len(have)}; ridebands "
+           f"designs: {n_r}; slycot designs (stable closed loop): {n_s}",
+           f"ridebands within 1 % of the best known γ: {len(within)}/{len(have)} "
+           f"({100 * len(within) / max(len(have), 1):.0f} %); slycot: {len(s_within)}/"
+           f"{len(have)} ({100 * len(s_within) / max(len(have), 1):.0f} %)"]
+    if ratios:
+        out.append(f"median time ratio ridebands/slycot where both returned "
+                   f"({len(ratios)} problems): {float(np.median(ratios)):.2f}")
+    out.append(f"ridebands wrong answers: {wrong}; slycot printed γ more than 1 % below what "
+               f"its controller achieves: {s_bad}")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--nmax", type=int, default=30)
@@ -150,15 +207,25 @@ def main():
     ap.add_argument("--slycot-timeout", type=float, default=20.0)
     ap.add_argument("--only", default="")
     ap.add_argument("--json", default="")
+    ap.add_argument("--render", default="", help="print the table of a saved --json run")
     a = ap.parse_args()
+    if a.render:
+        with open(a.render) as fh:
+            rows = json.load(fh)
+        for x in rows:
+            x.setdefault("sizes", "")
+        print(HEADER)
+        for x in rows:
+            print(row_line(x))
+        print()
+        print("\n".join(summary(rows)))
+        return 0
     probs = {**test_plants(), **compleib(a.nmax)}
     if a.only:
         keep = set(a.only.split(","))
         probs = {k: v for k, v in probs.items() if k in keep}
     print(f"# {machine()}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
-    print("| problem | n | nw, nu, nz, ny | ridebands γ | route | time s | slycot printed γ | "
-          "slycot achieved γ | time s | best known | note |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print(HEADER)
     rows = []
     for name, (P, ny, nu, published) in sorted(probs.items(), key=lambda kv: kv[1][0].nstates):
         r = _run(_ridebands, (P, ny, nu), a.timeout)
@@ -166,52 +233,17 @@ def main():
         rg = r.get("gamma", math.inf)
         sa = s.get("achieved", math.inf)
         cands = [x for x in (rg, sa, published) if x is not None and math.isfinite(x)]
-        best = min(cands) if cands else math.nan
-        notes = []
         wrong = "gamma" in r and abs(r["independent"] - rg) > 1e-6 * max(rg, 1e-300)
-        if wrong:
-            notes.append(f"ridebands WRONG (independent {r['independent']:.6g})")
-        if "error" in r:
-            notes.append("ridebands: " + r["error"])
-        if "error" in s:
-            notes.append("slycot: " + s["error"])
-        elif s["printed"] < s["achieved"] * (1 - 1e-2):
-            notes.append("slycot printed < achieved")
-        n = P.nstates
-        sizes = f"{P.ninputs - nu}, {nu}, {P.noutputs - ny}, {ny}"
-        rows.append({"name": name, "n": n, "ridebands": r, "slycot": s, "best": best,
-                     "published": published, "wrong": wrong})
-
-        def f(x):
-            return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.5g}"
-        print(f"| {name} | {n} | {sizes} | {f(r.get('gamma'))} | {r.get('route', '—')} | "
-              f"{f(r.get('time'))} | {f(s.get('printed'))} | {f(s.get('achieved'))} | "
-              f"{f(s.get('time'))} | {f(best)} | {'; '.join(notes)} |", flush=True)
-    # summary
-    have = [x for x in rows if math.isfinite(x["best"])]
-    within = [x for x in have if x["ridebands"].get("gamma", math.inf) <= 1.01 * x["best"]]
-    s_within = [x for x in have if x["slycot"].get("achieved", math.inf) <= 1.01 * x["best"]]
-    ratios = [x["ridebands"]["time"] / x["slycot"]["time"] for x in rows
-              if "time" in x["ridebands"] and "time" in x["slycot"]
-              and x["slycot"]["time"] > 0]
-    wrong = sum(x["wrong"] for x in rows)
-    s_bad = sum(1 for x in rows if "printed" in x["slycot"]
-                and x["slycot"]["printed"] < x["slycot"]["achieved"] * (1 - 1e-2))
+        x = {"name": name, "n": P.nstates, "ridebands": r, "slycot": s,
+             "best": min(cands) if cands else math.nan, "published": published,
+             "wrong": bool(wrong), "sizes": f"{P.ninputs - nu}, {nu}, {P.noutputs - ny}, {ny}"}
+        rows.append(x)
+        print(row_line(x), flush=True)
+        if a.json:  # after every problem: a run cut short keeps what it measured
+            with open(a.json, "w") as fh:
+                json.dump(rows, fh, indent=1, default=str)
     print()
-    print(f"problems: {len(rows)}; with a design by either: {len(have)}")
-    print(f"ridebands within 1 % of the best known γ: {len(within)}/{len(have)} "
-          f"({100 * len(within) / max(len(have), 1):.0f} %); slycot: {len(s_within)}/"
-          f"{len(have)}")
-    print(f"ridebands designs: {sum('gamma' in x['ridebands'] for x in rows)}; slycot "
-          f"designs: {sum('achieved' in x['slycot'] and math.isfinite(x['slycot']['achieved']) for x in rows)}")  # noqa: E501
-    if ratios:
-        print(f"median time ratio ridebands/slycot (both succeeded, {len(ratios)} problems): "
-              f"{float(np.median(ratios)):.2f}")
-    print(f"ridebands wrong answers: {wrong}; slycot printed γ more than 1 % below what its "
-          f"controller achieves: {s_bad}")
-    if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(rows, fh, indent=1, default=str)
+    print("\n".join(summary(rows)))
     return 0
 
 

@@ -282,8 +282,16 @@ def test_every_failure_names_its_cause(case, match):
         D12 = np.zeros((2, 1))
     if case == "d21":
         D21 = np.zeros((1, 2))
+    P = _plant(A, B1, B2, C1, D12, C2, D21)
+    # singular D12/D21 is refused by the classic LMIs (and wherever limits, bands, margins or
+    # vertices are asked for); the plain problem has the elimination route (test_hinfsyn.py)
+    fam = "classic" if case in ("d12", "d21") else "auto"
     with pytest.raises(DesignError, match=match):
-        hinfsyn(_plant(A, B1, B2, C1, D12, C2, D21), 1, 1)
+        hinfsyn(P, 1, 1, family=fam)
+    if case in ("d12", "d21"):
+        K, _, gamma, info = hinfsyn(P, 1, 1)
+        assert info.family == "elimination"
+        assert info.lower_bound <= gamma <= 1.01 * info.lower_bound
 
 
 def test_infeasible_limits_name_the_limit():
