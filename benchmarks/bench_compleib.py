@@ -195,6 +195,12 @@ def summary(rows) -> list[str]:
     if ratios:
         out.append(f"median time ratio ridebands/slycot where both returned "
                    f"({len(ratios)} problems): {float(np.median(ratios)):.2f}")
+    lb = [x for x in rows if "gamma" in x["ridebands"]
+          and math.isfinite(float(x["ridebands"].get("lower", math.nan)))]
+    tight = [x for x in lb if _close(x["ridebands"]["gamma"],
+                                     max(float(x["ridebands"]["lower"]), 0.0))]
+    out.append(f"ridebands γ within 1 % of its own lower bound (γ-iteration or elimination "
+               f"infimum): {len(tight)}/{len(lb)}")
     out.append(f"ridebands wrong answers: {wrong}; slycot printed γ more than 1 % below what "
                f"its controller achieves: {s_bad}")
     return out

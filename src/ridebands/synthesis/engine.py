@@ -818,9 +818,11 @@ def _verify(plants, K, nmeas, ncon, obj, limits, band_hz, kind, certificate, alp
     worst_re = max(max_real_eig(c.A) for c in cls)
     info.max_real_eig = worst_re
     if worst_re > -alpha * (1 - 1e-6) - 1e-12:
+        advice = ("relax the limits or the band" if limits or band_hz is not None or alpha
+                  else "the solver's result is not trustworthy (no limit, band or margin "
+                  "was asked for)")
         raise DesignError(f"the closed loop is not stable with the margin: max Re λ = "
-                          f"{worst_re:.3g} 1/s (required <= {-alpha:g}); relax the limits "
-                          "or the band")
+                          f"{worst_re:.3g} 1/s (required <= {-alpha:g}); {advice}")
     wn = list(plants[0].input_labels[:plants[0].ninputs - ncon])
     norms = []
     for c in cls:
