@@ -46,8 +46,10 @@ __all__: list[str] = []  # internal, called by the engine
 
 #: relative rank tolerance of D12 and D21 (singular values below this × the largest are zero)
 RANK_TOL = 1e-8
-#: a zero λ is on the imaginary axis when abs(Re λ) <= this × max(1, abs(λ)) (scaled units)
-AXIS_TOL = 1e-7
+#: a zero λ is on the imaginary axis when abs(Re λ) <= this × max(1, abs(λ)) (scaled units):
+#: tight, because a lightly damped zero (COMPleib EB3: ζ ≈ 1e-7) is a regular problem the
+#: γ-iteration solves; nearer the axis its Hamiltonian Schur test refuses it anyway
+AXIS_TOL = 1e-10
 
 
 def shift_d22(AK, BK, CK, DK, D22):
