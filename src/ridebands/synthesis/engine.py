@@ -9,6 +9,17 @@ performance outputs z). The controller closes ``u = K·y`` (positive feedback, a
 ``control.hinfsyn`` and MATLAB's ``lft``). State feedback (``state_feedback=True``, or
 measurements equal to the states without noise) returns a static gain on the states.
 
+**Routes of a plain H∞ problem** (one plant, output feedback, the entire band, no limit, no
+margin; ``family="auto"``): the two-Riccati γ-iteration with general D-terms
+(:mod:`~ridebands.synthesis.hinf_riccati`, ``info.family == "riccati"``) when D12 and D21
+have full rank and no imaginary-axis zero; otherwise (a singular problem) the elimination
+LMIs' infimum and a Riccati controller of the ε-regularised plant
+(:mod:`~ridebands.synthesis.elimination`, ``"elimination"``); the classic LMIs below when
+both fail. ``info.lower_bound`` is the γ no controller reaches (the γ-iteration's infeasible
+end, or the LMI infimum). A plant with D22 ≠ 0 is designed for the measurement y − D22·u and
+the controller returned is K = K0·(I + D22·K0)⁻¹, verified on the original plant, on every
+route and in :func:`h2syn`.
+
 **One set of variables, two LMI families.** With the closed loop A_cl, B_cl, C_cl, D_cl and a
 Lyapunov (or slack) matrix, every LMI below is written in the linearised blocks
 
@@ -91,8 +102,10 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from ..checks import check_band, check_positive, check_real
+from ..checks import check_band, check_int, check_positive, check_real
 from ..errors import DesignError, ParameterError, ParameterTypeError
+from .elimination import singular_route
+from .hinf_riccati import riccati_hinf, shift_d22
 from .lmi import FAST_OPTIONS, He, solve
 from .norms import h2_norm, hinf_norm, max_real_eig, peak_gains
 
@@ -186,6 +199,10 @@ class SynthesisInfo:
     multipliers : dict
         The Riccati family's Lagrange multipliers of the active H2 limits (limit output →
         λ, in the objective's units per bound²).
+    lower_bound : float
+        The Riccati route of :func:`hinfsyn`: the largest γ its γ-iteration found not
+        achievable (every controller has a norm above it), the optimality check of the
+        verified γ; NaN for the LMI routes.
 
     Examples
     --------
@@ -213,6 +230,7 @@ class SynthesisInfo:
     vertices: int = 1
     vertex_norms: list = field(default_factory=list)
     multipliers: dict = field(default_factory=dict)
+    lower_bound: float = math.nan
 
     @property
     def status(self) -> str:
@@ -229,7 +247,7 @@ class SynthesisInfo:
                 "status": self.status, "solves": self.solves, "scaling": self.scaling,
                 "time_s": self.time_s, "diagnostics": list(self.diagnostics),
                 "vertices": self.vertices, "vertex_norms": list(self.vertex_norms),
-                "multipliers": dict(self.multipliers)}
+                "multipliers": dict(self.multipliers), "lower_bound": self.lower_bound}
 
 
 # -- the plant ------------------------------------------------------------------------------
@@ -261,6 +279,10 @@ def _as_vertices(P) -> list[control.StateSpace]:
         if not isinstance(p, control.StateSpace) or not p.isctime():
             raise ParameterTypeError(f"P[{i}]" if len(plants) > 1 else "P", p,
                                      "a continuous control.StateSpace")
+        for m, what in ((p.A, "A"), (p.B, "B"), (p.C, "C"), (p.D, "D")):
+            if not np.all(np.isfinite(np.asarray(m, dtype=float))):
+                raise ParameterError(f"P[{i}].{what}" if len(plants) > 1 else f"P.{what}",
+                                     "NaN or inf entries", "a plant with finite matrices")
     first = plants[0]
     for i, p in enumerate(plants[1:], 1):
         if (list(p.input_labels) != list(first.input_labels)
@@ -316,7 +338,8 @@ def _uncontrollable(A, B, alpha):
     return bad
 
 
-def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str):
+def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str,
+                 singular_ok: bool = False):
     bad = _uncontrollable(p.A, p.B2, alpha)
     if bad:
         raise DesignError(f"(A, B2) is not stabilisable: the mode(s) {_fmt_eigs(bad)} cannot be "
@@ -327,12 +350,12 @@ def _check_plant(p: _Parts, sf: bool, alpha: float, names, objective_kind: str):
         if bad:
             raise DesignError(f"(C2, A) is not detectable: the mode(s) {_fmt_eigs(bad)} are "
                               "not seen by the measurements y; measure more signals")
-        if p.D21.size and np.linalg.matrix_rank(p.D21) < p.D21.shape[0]:
+        if p.D21.size and np.linalg.matrix_rank(p.D21) < p.D21.shape[0] and not singular_ok:
             raise DesignError("D21 does not have full row rank: a measurement is free of "
                               "noise; add a noise input on every measurement (or use state "
                               "feedback)")
     D12 = np.vstack([p.D12, p.Dl2])
-    if np.linalg.matrix_rank(D12) < D12.shape[1]:
+    if np.linalg.matrix_rank(D12) < D12.shape[1] and not (singular_ok and not sf):
         raise DesignError("D12 does not have full column rank: a control has no cost in "
                           "the performance or limited outputs; add a weight or a limit on "
                           + ", ".join(names["u"]))
@@ -722,12 +745,19 @@ def closed_loop_of(P, K, nmeas, ncon, name="closed_loop"):
 
 # -- the drivers ----------------------------------------------------------------------------
 
-def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind):
+def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind,
+           singular_ok=False):
     plants = _as_vertices(P)
     from ..checks import check_int
 
     nmeas = check_int("nmeas", nmeas, minimum=0)
     ncon = check_int("ncon", ncon, minimum=1)
+    if nmeas == 0 and not state_feedback:
+        raise ParameterError("nmeas", nmeas, "at least 1 measurement for output feedback "
+                             "(nmeas = 0 only with state_feedback=True)")
+    if isinstance(constraints, OutputLimit) or not isinstance(constraints, list | tuple):
+        raise ParameterTypeError("constraints", constraints,
+                                 "a list or tuple of OutputLimit (one limit: [limit])")
     limits = tuple(constraints)
     for lim in limits:
         if not isinstance(lim, OutputLimit):
@@ -745,13 +775,16 @@ def _setup(P, nmeas, ncon, objective, constraints, state_feedback, margin, kind)
     names = {"u": list(plants[0].input_labels[nw:]), "y": list(plants[0].output_labels[nz:]),
              "x": list(plants[0].state_labels)}
     for p in parts:
-        _check_plant(p, sf, alpha, names, kind)
-    if not sf:
+        _check_plant(p, sf, alpha, names, kind, singular_ok)
+    if not sf and any(np.any(p.D22) for p in parts):
+        # loop shift (hinf_riccati.shift_d22): design for y − D22·u, K = K0·(I + D22·K0)⁻¹
+        if any(not np.array_equal(p.D22, parts[0].D22) for p in parts):
+            raise ParameterError("P", "vertices with different D22", "vertex plants with "
+                                 "the same feedthrough D22 from the controls to the "
+                                 "measurements (one controller cannot shift several)")
+        names["D22"] = parts[0].D22.copy()
         for p in parts:
-            if np.any(p.D22):
-                raise DesignError("D22 ≠ 0 (a control reaches a measurement directly): "
-                                  "shift it out of the plant (measure y − D22·u) or add "
-                                  "actuator dynamics")
+            p.D22 = np.zeros_like(p.D22)
     return plants, parts, limits, obj, nz, nw, sf, alpha, names
 
 
@@ -785,9 +818,11 @@ def _verify(plants, K, nmeas, ncon, obj, limits, band_hz, kind, certificate, alp
     worst_re = max(max_real_eig(c.A) for c in cls)
     info.max_real_eig = worst_re
     if worst_re > -alpha * (1 - 1e-6) - 1e-12:
+        advice = ("relax the limits or the band" if limits or band_hz is not None or alpha
+                  else "the solver's result is not trustworthy (no limit, band or margin "
+                  "was asked for)")
         raise DesignError(f"the closed loop is not stable with the margin: max Re λ = "
-                          f"{worst_re:.3g} 1/s (required <= {-alpha:g}); relax the limits "
-                          "or the band")
+                          f"{worst_re:.3g} 1/s (required <= {-alpha:g}); {advice}")
     wn = list(plants[0].input_labels[:plants[0].ninputs - ncon])
     norms = []
     for c in cls:
@@ -825,6 +860,8 @@ def _controller_system(AK, BK, CK, DK, names, sf, name="K"):
         return control.ss(np.zeros((0, 0)), np.zeros((0, len(names["x"]))),
                           np.zeros((DK.shape[0], 0)), DK, inputs=names["x"],
                           outputs=names["u"], name=name)
+    if names.get("D22") is not None:  # designed for D22 = 0: shift the loop back
+        AK, BK, CK, DK = shift_d22(AK, BK, CK, DK, names["D22"])
     n = AK.shape[0]
     return control.ss(AK, BK, CK, DK, states=[f"xk{i + 1}" for i in range(n)],
                       inputs=names["y"], outputs=names["u"], name=name)
@@ -874,9 +911,13 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         noise-free).
     margin : float
         Required stability margin: closed-loop Re λ <= −margin, 1/s.
-    family : {"auto", "classic", "dilated"}
-        LMI family (module docstring): "auto" is classic for the entire band and dilated for
-        a finite band.
+    family : {"auto", "riccati", "classic", "dilated"}
+        Route: "riccati" is the two-Riccati γ-iteration (one plant, output feedback, the
+        entire band, no limit, no margin; D12, D21 of full rank and no imaginary-axis zeros:
+        :mod:`ridebands.synthesis.hinf_riccati`); "classic" and "dilated" the LMI families
+        (module docstring). "auto" takes the Riccati route where it applies and falls back
+        to the LMIs (the reason in ``info.diagnostics``), classic for the entire band and
+        dilated for a finite band. ``info.family`` is the route taken.
     time_scale : float, optional
         ω_s, rad/s (default: the band centre, or the plant's mean mode frequency).
     normalize : bool
@@ -885,8 +926,9 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         Dilated family: ``sigmas``, ``deltas`` (start grids, default (1, 3) and (1,)) and
         ``budget`` (solves, default 8) of the pattern search on σ and δ.
     conditioning : float
-        Classic output feedback: the controller is taken at γ = (1 + conditioning)·γ_opt with
-        the most interior certificate, which keeps it well conditioned.
+        In [0, 1]. Classic output feedback: the controller is taken at
+        γ = (1 + conditioning)·γ_opt with the most interior certificate, which keeps it well
+        conditioned; the Riccati route: the central controller at that γ.
     name : str
         Name of the controller system.
 
@@ -912,20 +954,94 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
     (True, True)
     """
     t0 = time.perf_counter()
+    nmeas, ncon = check_int("nmeas", nmeas, minimum=0), check_int("ncon", ncon, minimum=1)
     band = None if band_hz is None else check_band("band_hz", band_hz, allow_edges=True)
+    conditioning = check_real("conditioning", conditioning, minimum=0.0, maximum=1.0)
+    if family not in ("auto", "riccati", "elimination", "classic", "dilated"):
+        raise ParameterError("family", family, "'auto', 'riccati', 'elimination', 'classic' "
+                             "or 'dilated'")
+    if search is not None:
+        if not isinstance(search, dict):
+            raise ParameterTypeError("search", search, "a dict")
+        unknown = sorted(set(search) - {"sigmas", "deltas", "budget"})
+        if unknown:
+            raise ParameterError("search", unknown[0], "the keys 'sigmas', 'deltas', "
+                                 "'budget'")
+    # singular D12, D21 only where the elimination LMIs can take them
+    singular_ok = (band is None and not constraints and not isinstance(P, list | tuple)
+                   and margin == 0 and family in ("auto", "elimination"))
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
-        P, nmeas, ncon, objective, constraints, state_feedback, margin, "hinf")
+        P, nmeas, ncon, objective, constraints, state_feedback, margin, "hinf", singular_ok)
+    plain = band is None and not limits and len(plants) == 1 and not sf and alpha == 0
+    if family in ("riccati", "elimination") and not plain:
+        raise ParameterError("family", family, "'auto', 'classic' or 'dilated' (the Riccati "
+                             "and elimination routes are for one plant, output feedback, the "
+                             "entire band, no limit and no margin)")
     fam = family if family != "auto" else ("classic" if band is None else "dilated")
-    if fam not in ("classic", "dilated"):
-        raise ParameterError("family", family, "'auto', 'classic' or 'dilated'")
     if band is not None and fam == "classic":
         raise ParameterError("family", family, "'dilated' (or 'auto') for a finite band")
+    if search and fam != "dilated":
+        raise ParameterError("search", search, "None: the σ, δ search is the dilated "
+                             "family's (a finite band)")
     ws = _time_scale(parts, band, time_scale)
     g = _normalisation(plants, nw, obj, band, normalize)
     sc = _choose_scale(parts, ws, g, limits, sf)
     info = SynthesisInfo("ffhinf" if band else "hinf", math.nan, math.nan, band, sf, fam,
                          vertices=len(plants))
     robust_of = len(plants) > 1 and not sf
+
+    def finish(AK, BK, CK, DK, cert, diag, g):
+        info.diagnostics.append(", ".join(f"{k} = {v:.3g}" for k, v in diag.items()
+                                          if isinstance(v, float | int)))
+        info.lower_bound *= g
+        info.scaling = sc.to_dict()
+        AK, BK, CK, DK = _unscale_controller(AK, BK, CK, DK, sc, sf)
+        K = _controller_system(AK, BK, CK, DK, names, sf, name)
+        info.certificate = cert * g
+        cplants = _state_feedback_plants(plants, nz, nw, sf, names)
+        ny = len(names["x"]) if sf else nmeas
+        cls, gamma = _verify(cplants, K, ny, ncon, obj, limits, band, "hinf",
+                             info.certificate, alpha, info, "closed_loop")
+        if math.isfinite(info.lower_bound):
+            info.diagnostics.append(
+                f"optimality: γ > {info.lower_bound:.6g} for every controller ("
+                + ("the γ-iteration found it infeasible" if info.family == "riccati" else
+                   "the elimination LMIs' infimum, to the solver's accuracy")
+                + f"); the verified γ {gamma:.6g} is "
+                f"{100 * (gamma / info.lower_bound - 1):.3g} % above it"
+                if info.lower_bound > 0 else "optimality: the lower bound of γ is 0")
+        info.time_s = time.perf_counter() - t0
+        return K, (cls if len(cls) > 1 else cls[0]), gamma, info
+
+    if plain and family in ("auto", "riccati"):
+        # the central controller at γ·(1 + c); a larger c if the verification refuses it
+        bracket = None
+        for c in sorted({conditioning, max(5 * conditioning, 0.01), 0.03, 0.1}):
+            fast = _riccati_hinf_route(parts[0], sc, c, info, bracket)
+            if isinstance(fast, str):
+                break
+            bracket = fast[-1]["bracket"]
+            try:
+                return finish(*fast, g)
+            except DesignError as e:
+                fast = f"the verification refused the central controller ({e})"
+                info.diagnostics.append(f"the central controller at γ·(1 + {c:g}) was "
+                                        f"refused by the verification ({e})")
+                info.lower_bound, info.certificate = math.nan, math.nan
+                info.limits = {}
+        if family == "riccati":
+            raise DesignError(f"H∞ by the Riccati route: {fast}")
+        info.diagnostics.append(f"Riccati route not taken: {fast}; LMIs")
+    if plain and family in ("auto", "elimination"):
+        try:
+            return _singular_route(parts[0], sc, conditioning, info, finish, g)
+        except DesignError as e:
+            if family == "elimination":
+                raise DesignError(f"H∞ by the elimination LMIs: {e}") from None
+            info.diagnostics.append(f"elimination LMIs failed ({e}); the classic LMIs")
+            info.solves = [dict(x, chosen=False) for x in info.solves]
+            info.lower_bound = math.nan
+        info.family = fam
     if fam == "classic":
         AK, BK, CK, DK, cert, diag, sparts = _classic_hinf(
             parts, limits, alpha / ws, sf, info, conditioning, robust_of, sc,
@@ -940,17 +1056,32 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
                                  "feedback (robust output feedback uses the classic family)")
         AK, BK, CK, DK, cert, diag = _dilated_hinf(sparts, band_w, limits, alpha / ws, sf,
                                                     info, search or {})
-    info.diagnostics.append(", ".join(f"{k} = {v:.3g}" for k, v in diag.items()))
-    info.scaling = sc.to_dict()
-    AK, BK, CK, DK = _unscale_controller(AK, BK, CK, DK, sc, sf)
-    K = _controller_system(AK, BK, CK, DK, names, sf, name)
-    info.certificate = cert * g
-    cplants = _state_feedback_plants(plants, nz, nw, sf, names)
-    ny = len(names["x"]) if sf else nmeas
-    cls, gamma = _verify(cplants, K, ny, ncon, obj, limits, band, "hinf", info.certificate,
-                         alpha, info, "closed_loop")
-    info.time_s = time.perf_counter() - t0
-    return K, (cls if len(cls) > 1 else cls[0]), gamma, info
+    return finish(AK, BK, CK, DK, cert, diag, g)
+
+
+def _singular_route(p: _Parts, sc: _Scale, conditioning, info, finish, g):
+    """Singular problems: synthesis.elimination.singular_route on the scaled plant."""
+    sp = _scaled(p, sc, ())
+    return singular_route((sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21),
+                          conditioning, info, finish, g)
+
+
+def _riccati_hinf_route(p: _Parts, sc: _Scale, conditioning, info, bracket=None):
+    """The two-Riccati γ-iteration (hinf_riccati) on the scaled plant: the scaled controller,
+    certificate and diagnostics, or the reason the route does not apply."""
+    sp = _scaled(p, sc, ())
+    t = time.perf_counter()
+    got = riccati_hinf(sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21,
+                       conditioning=conditioning, bracket=bracket)
+    if isinstance(got, str):
+        return got
+    AK, BK, CK, DK, gk, lo, diag = got
+    info.family = "riccati"
+    info.lower_bound = lo
+    info.solves.append({"step": "riccati", "solver": "scipy.linalg.solve_continuous_are",
+                        "status": "solved", "time_s": time.perf_counter() - t,
+                        "chosen": True, "evaluations": diag["riccati_tests"]})
+    return AK, BK, CK, DK, gk, diag
 
 
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
@@ -1007,8 +1138,14 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
     True
     """
     t0 = time.perf_counter()
+    nmeas, ncon = check_int("nmeas", nmeas, minimum=0), check_int("ncon", ncon, minimum=1)
+    if not (riccati is True or riccati is False or riccati == "only"):
+        raise ParameterError("riccati", riccati, "True, False or 'only'")
+    conditioning = check_real("conditioning", conditioning, minimum=0.0, maximum=1.0)
     plants, parts, limits, obj, nz, nw, sf, alpha, names = _setup(
         P, nmeas, ncon, objective, constraints, state_feedback, margin, "h2")
+    if not sf:
+        _h2_feedthrough(parts[0], obj, names)
     if riccati and len(plants) == 1:
         fast = _riccati_h2(plants, parts[0], nmeas, ncon, obj, limits, alpha, names, name, t0,
                            sf, nz, nw)
@@ -1039,11 +1176,12 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                                         Zlim=_limit_slacks(limits))
             prob = cp.Problem(cp.Minimize(cp.trace(Z)), cons)
             try:
-                res = solve(prob, "H2 LMI", "relax the limits or check the weights")
+                res = solve(prob, "H2 LMI", "no feasible point")
             except DesignError as e:
                 culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
                     pp, lims, alpha / ws, sf, "h2"), limits, sparts)
-                raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") \
+                msg = _relax_message(culprits, "or the margin", limits, alpha)
+                raise DesignError(f"{e}; {msg}") \
                     from None
             tr = max(float(prob.value), 1e-300)
             info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it})
@@ -1087,6 +1225,30 @@ def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
                         alpha, info, "closed_loop")
     info.time_s = time.perf_counter() - t0
     return K, (cls if len(cls) > 1 else cls[0]), norm, info
+
+
+def _h2_feedthrough(p: _Parts, obj, names) -> None:
+    """An H2 objective with D11 ≠ 0: infinite for every controller unless some D_K cancels
+    it (D11 + D12·D_K·D21 = 0); the outputs that no D_K can clear are named."""
+    if not np.any(p.D11):
+        return
+    M = np.kron(p.D21.T, p.D12)  # vec(D12·D_K·D21) = (D21ᵀ ⊗ D12)·vec(D_K)
+    b = -p.D11.ravel(order="F")
+    x = np.linalg.lstsq(M, b, rcond=None)[0] if M.size else np.zeros(0)
+    r = (M @ x - b if M.size else -b).reshape(p.D11.shape, order="F")
+    scale = max(float(np.abs(p.D11).max()), 1e-300)
+    bad = [obj[i] for i in range(r.shape[0]) if np.abs(r[i]).max() > 1e-9 * scale]
+    if bad:
+        raise DesignError("the H2 norm is infinite for every controller: the feedthrough D11 "
+                          "from the disturbances to " + ", ".join(bad) + " cannot be "
+                          "cancelled by any controller feedthrough D_K (D11 + D12·D_K·D21 = "
+                          "0 has no solution); weight those outputs by a strictly proper "
+                          "filter or remove the direct path")
+    raise DesignError("the H2 objective has a feedthrough D11 from the disturbances to "
+                      + ", ".join(obj[i] for i in range(p.D11.shape[0])
+                                  if np.any(p.D11[i])) + ": only a controller with the "
+                      "feedthrough D_K that cancels it has a finite H2 norm, and h2syn's "
+                      "controllers are strictly proper; remove the direct path")
 
 
 def _riccati_h2(plants, p: _Parts, nmeas, ncon, obj, limits, alpha, names, name, t0, sf, nz,
@@ -1322,11 +1484,12 @@ def _classic_hinf(parts, limits, alpha, sf, info, conditioning, robust_of, sc, s
                                     **{"gamma2" if squared else "gamma": obj})
         prob = cp.Problem(cp.Minimize(obj), cons)
         try:
-            res = solve(prob, "H∞ LMI", "relax the limits or the margin")
+            res = solve(prob, "H∞ LMI", "no feasible point")
         except DesignError as e:
             culprits = _blocking_limits(lambda pp, lims: _classic_feasible(
                 pp, lims, alpha, sf, "hinf"), limits, sparts)
-            raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin')}") from None
+            raise DesignError(f"{e}; {_relax_message(culprits, 'or the margin', limits, alpha)}"
+                              ) from None
         g_s = math.sqrt(max(float(obj.value), 0.0)) if squared else float(obj.value)
         info.solves.append({**res.to_dict(), "step": "scaling", "iteration": it,
                             "gamma": g_s * sc.g})
@@ -1485,7 +1648,11 @@ def _blocking_limits(feasible, limits, parts) -> list[str]:
     return [f"{name}_*" for name, idx in families.items() if len(idx) > 1 and ok(idx)]
 
 
-def _relax_message(culprits, other: str) -> str:
+def _relax_message(culprits, other: str, limits=(1,), alpha=1.0) -> str:
+    if not limits and not alpha and "band" not in other:
+        return ("no limit and no margin were asked for, so the plant itself: check that it "
+                "is stabilisable by the controls, detectable from the measurements and "
+                "scaled sensibly")
     if culprits:
         return ("relax the limit on " + " or on ".join(culprits) +
                 " (each alone makes it infeasible)")
