@@ -126,3 +126,169 @@ def test_bad_worker_count_is_a_clean_error(monkeypatch, value):
     monkeypatch.setenv("RIDEBANDS_WORKERS", value)
     with pytest.raises(ParameterError, match="RIDEBANDS_WORKERS"):
         parallel.workers_available(4)
+
+
+def _descendants(pid):
+    import psutil
+
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def _start_study(tmp_path, *extra):
+    import subprocess
+    import sys
+
+    env = {**os.environ, "RIDEBANDS_CACHE": str(tmp_path / "cache")}
+    return subprocess.Popen([sys.executable, "-m", "ridebands", "study", "--no-cache",
+                             "--vehicle", "quarter", "--duration", "30",
+                             "--out", str(tmp_path / "out"), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+
+
+def _wait_for_workers(proc, n, timeout=120.0):
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        kids = _descendants(proc.pid)
+        if len(kids) >= n:
+            return kids
+        assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        time.sleep(0.1)
+    raise AssertionError(f"fewer than {n} processes under the command after {timeout} s")
+
+
+def _eof_within(stream, seconds):
+    """True if ``stream`` (a pipe) reaches end of file within ``seconds``."""
+    import select
+    import time
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([stream], [], [], max(0.0, deadline - time.monotonic()))
+        if ready and not os.read(stream.fileno(), 65536):
+            return True
+    return False
+
+
+@pytest.mark.slow
+def test_sigkill_of_a_command_leaves_no_process_and_closes_its_pipes(tmp_path):
+    """SIGKILL of ``ridebands study`` while its pool works: the command process and every
+    worker are gone within 3 s, and its stdout and stderr pipes reach end of file (so
+    ``ridebands study | tee log`` returns)."""
+    import signal
+    import sys
+    import time
+
+    import psutil
+
+    if os.cpu_count() < 2 or not sys.platform.startswith("linux"):
+        pytest.skip("the pool needs two cores and Linux")
+    proc = _start_study(tmp_path)
+    try:
+        kids = _wait_for_workers(proc, 3)  # the command and at least two pool workers
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 3.0
+        alive = kids
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.1)
+            alive = [k for k in alive if k.is_running() and k.status() != psutil.STATUS_ZOMBIE]
+        assert alive == [], [(k.pid, k.name()) for k in alive]
+        assert _eof_within(proc.stdout, 3.0)
+        assert _eof_within(proc.stderr, 3.0)
+    finally:
+        for k in _descendants(proc.pid):
+            k.kill()
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_command_within_two_seconds_even_in_a_native_solve(tmp_path):
+    """SIGTERM while the study's pool works: the command exits 130 within 2 s (the signal is
+    passed on, and a command stuck in native code is killed after the grace period) and
+    leaves no process; a worker prints no KeyboardInterrupt traceback."""
+    import signal
+    import time
+
+    proc = _start_study(tmp_path)
+    try:
+        kids = _wait_for_workers(proc, 2)
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=10)
+        elapsed = time.monotonic() - t0
+        err = proc.stderr.read().decode()
+        assert code == 130, err[-2000:]
+        assert elapsed < 2.0, elapsed
+        assert "interrupted" in err and "Traceback" not in err, err[-2000:]
+        time.sleep(0.5)
+        assert not [k for k in kids if k.is_running() and k.status() != "zombie"]
+    finally:
+        for k in _descendants(proc.pid):
+            k.kill()
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
+
+
+def test_a_worker_killed_from_outside_is_a_ridebands_error_and_quiet(capfd):
+    """A worker SIGTERMed by hand dies without a traceback (no Python handler) and the
+    caller gets a WorkerError, not BrokenProcessPool."""
+    import signal
+    import sys
+
+    from ridebands.errors import WorkerError
+
+    if parallel.workers_available(2) == 1 or not sys.platform.startswith("linux"):
+        pytest.skip("one core, no fork, or other threads here: the pool is not used")
+    with pytest.raises(WorkerError, match="worker process died"):
+        parallel.map_processes(_kill_self, [signal.SIGTERM, signal.SIGTERM], workers=2)
+    assert "Traceback" not in capfd.readouterr().err
+
+
+def _kill_self(sig):
+    import time
+
+    os.kill(os.getpid(), sig)
+    time.sleep(5)
+    return sig
+
+
+@pytest.mark.slow
+def test_sigterm_inside_a_long_native_solve_ends_the_command(tmp_path):
+    """A full-car H∞ design spends minutes in one Clarabel solve, where Python cannot act on
+    a signal: the command is stopped GRACE_S (1.5 s) after the SIGTERM all the same, with
+    status 130 and one line. Asserted below 3 s (the target is 2 s; the margin is for a
+    loaded machine)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "ridebands", "design", "--method", "hinf",
+                             "--vehicle", "full", "--duration", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _wait_for_workers(proc, 1)
+        time.sleep(20.0)  # past the imports and the plant: inside the solve
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=30)
+        elapsed = time.monotonic() - t0
+        err = proc.stderr.read().decode()
+        assert code == 130 and "interrupted" in err and "Traceback" not in err, err[-2000:]
+        assert elapsed < 3.0, elapsed
+    finally:
+        for k in _descendants(proc.pid):
+            k.kill()
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()

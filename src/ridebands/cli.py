@@ -5,6 +5,13 @@ TOML; flags given on the command line override it), ``--out DIR`` for files and 
 one JSON object on stdout. Human text and progress go to stderr. Bad input prints one line
 and exits with status 2; an interrupt (Ctrl-C or SIGTERM) exits with 130 and says what was
 done.
+
+On Linux the command runs in a child process and the ``ridebands`` process only waits for it
+(:func:`_supervise`): a SIGTERM is passed on, and a command that has not stopped
+:data:`GRACE_S` seconds later — inside a long native solve, where Python cannot act on a
+signal — is killed, so SIGTERM ends any command within 2 s. The child (and its workers, see
+:mod:`ridebands.parallel`) dies with the ``ridebands`` process, so a SIGKILL leaves nothing
+behind. ``sweep`` runs in the process itself (it only dispatches cases to its workers).
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -522,13 +530,101 @@ def _on_sigterm(signum, frame):  # SIGTERM is an interrupt like Ctrl-C
     raise KeyboardInterrupt
 
 
-def main(argv=None) -> int:
+#: seconds a command is given to stop by itself after a SIGTERM before it is killed
+GRACE_S = 1.5
+_SUPERVISED = ("simulate", "validate", "rms", "dfd", "design", "study", "bode", "paper")
+
+
+def _leftovers(out) -> set:
+    """The staging folders and temporary files of ``out`` (files.py's names)."""
+    if not out:
+        return set()
+    from pathlib import Path
+
+    out = Path(out)
+    try:
+        return {p for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.")} | (
+            {p for p in out.iterdir() if p.name.endswith(".tmp")} if out.is_dir() else set())
+    except OSError:
+        return set()
+
+
+def _supervise(args) -> int | None:
+    """Fork: the child returns None and runs the command; this process waits for it and
+    returns its exit status (module docstring)."""
+    parent = os.getpid()
+    before = _leftovers(getattr(args, "out", None))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:
+        from .parallel import die_with_parent
+
+        die_with_parent(parent)
+        return None
+    got: list[int] = []
+    handlers = {}
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        handlers[sig] = signal.signal(sig, lambda signum, frame: got.append(signum))
+    try:
+        start, forwarded_int, killed = None, False, False
+        while True:
+            wpid, status = os.waitpid(pid, os.WNOHANG)
+            if wpid:
+                break
+            if got and start is None:
+                start = time.monotonic()
+                if got[0] != signal.SIGINT:  # a Ctrl-C reached the child's process group
+                    os.kill(pid, signal.SIGTERM)
+            if start is not None:
+                elapsed = time.monotonic() - start
+                if got[0] == signal.SIGINT and not forwarded_int and elapsed > 0.3:
+                    forwarded_int = True  # sent to this process alone (kill -INT)
+                    os.kill(pid, signal.SIGINT)
+                if elapsed > GRACE_S:
+                    os.kill(pid, signal.SIGKILL)
+                    os.waitpid(pid, 0)
+                    killed = True
+                    break
+            time.sleep(0.02)
+    finally:
+        for sig, h in handlers.items():
+            signal.signal(sig, h)
+    if killed:
+        import shutil
+
+        for p in _leftovers(getattr(args, "out", None)) - before:
+            shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+        print(f"ridebands {args.command}: interrupted (stopped {GRACE_S:g} s after the signal, "
+              "inside a native solve)", file=sys.stderr)
+        return 130
+    code = os.waitstatus_to_exitcode(status)
+    if code < 0:
+        if got:
+            print(f"ridebands {args.command}: interrupted", file=sys.stderr)
+            return 130
+        print(f"ridebands {args.command}: error: the command died of signal {-code} "
+              f"({signal.Signals(-code).name})", file=sys.stderr)
+        return 128 - code
+    return code
+
+
+def _can_supervise() -> bool:
+    return sys.platform.startswith("linux") and hasattr(os, "fork")
+
+
+def main(argv=None, *, supervise: bool | None = None) -> int:
     """Run the ``ridebands`` command; returns the exit status.
 
     Parameters
     ----------
     argv : list of str, optional
         Arguments (``sys.argv[1:]`` by default).
+    supervise : bool, optional
+        Run the command in a child process that this one can stop (module docstring; Linux).
+        Default: when ``argv`` is None (the ``ridebands`` and ``python -m ridebands``
+        commands), not when called with arguments (in-process, as in tests). A supervised
+        command ends this process with the command's status (it does not return).
 
     Examples
     --------
@@ -542,6 +638,30 @@ def main(argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2
+    if supervise is None:
+        supervise = argv is None
+    if supervise and args.command in _SUPERVISED and _can_supervise():
+        code = _supervise(args)
+        if code is not None:  # leave at once: the interpreter's shutdown takes a second
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+        # the child: run the command, then leave without returning into the caller's code
+        code = 1
+        try:
+            code = _run(args)
+        except BaseException:  # a bug: the traceback, as an unsupervised run shows it
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    return _run(args)
+
+
+def _run(args) -> int:
     old = None
     try:
         old = signal.signal(signal.SIGTERM, _on_sigterm)

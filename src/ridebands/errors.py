@@ -33,6 +33,7 @@ __all__ = [
     "ResourceError",
     "DesignError",
     "LimitViolation",
+    "WorkerError",
 ]
 
 
@@ -221,3 +222,14 @@ class LimitViolation(DesignError):
 
     def __reduce__(self):
         return (type(self), (str(self), self.broken, self.peaks))
+
+
+class WorkerError(RidebandsError, RuntimeError):
+    """A worker process died before returning its result (killed from outside, or out of
+    memory).
+
+    Examples
+    --------
+    >>> isinstance(WorkerError("a worker process died"), RuntimeError)
+    True
+    """
