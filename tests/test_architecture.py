@@ -17,6 +17,7 @@ LAYERS = {
     "stochastic": 5, "timefreq": 5, "beam": 5, "plotting": 5,
     "synthesis": 6,
     "scenario": 7, "study": 7, "sweep": 7, "paper": 7, "analyses": 7, "cache": 7,
+    "budget": 7,
     "report": 8, "cli": 8, "__main__": 8,
 }
 

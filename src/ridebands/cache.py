@@ -7,7 +7,10 @@ a development tree keeps its version number while its designs change) and the ve
 numerical libraries a design comes from (python-control, cvxpy, Clarabel, numpy, scipy), so a
 change of any of them misses. Entries are pickles written to a temporary file in the cache
 folder and moved into place with ``os.replace`` (atomic on POSIX): two writers of the same key
-race harmlessly, a reader never sees half a file, and an unreadable entry is a miss.
+race harmlessly, a reader never sees half a file, and an unreadable entry is a miss. Each
+entry is stored in an envelope that names its key and the type of its value: a file that
+unpickles to anything else (another program's pickle, an entry moved to another key, a value
+of another type than the caller expects) is a miss too, never a traceback.
 ``control.StateSpace`` is pickled as :mod:`ridebands.parallel` registers it (matrices, names,
 ridebands' attributes).
 
@@ -32,6 +35,7 @@ from .errors import ParameterError
 __all__ = ["DesignCache", "code_fingerprint", "default_cache_dir"]
 
 _LIBRARIES = ("control", "cvxpy", "clarabel", "numpy", "scipy")
+_MAGIC = "ridebands-cache-1"  # the envelope of an entry: (_MAGIC, key, type name, value)
 
 
 def default_cache_dir() -> Path:
@@ -137,22 +141,31 @@ class DesignCache:
     def _path(self, key: str) -> Path:
         return self.directory / key[:2] / f"{key}.pkl"
 
-    def get(self, key: str, label: str | None = None):
-        """The entry, or None (missing, disabled or unreadable).
+    def get(self, key: str, label: str | None = None, expect=None):
+        """The entry, or None (missing, disabled, unreadable or not a ridebands entry of
+        this key and of the expected type).
 
         Parameters
         ----------
         key : str
         label : str, optional
             Recorded in ``hits`` when found.
+        expect : type or tuple of types, optional
+            The value must be an instance of it (else a miss).
         """
         if not self.enabled:
             return None
         try:
             with open(self._path(key), "rb") as f:
-                value = pickle.load(f)
-        except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError,
-                TypeError, ValueError):
+                entry = pickle.load(f)
+        except Exception:  # noqa: BLE001 - any damaged or foreign file is a miss
+            return None
+        if not (isinstance(entry, tuple) and len(entry) == 4 and entry[0] == _MAGIC
+                and entry[1] == key):
+            return None
+        value = entry[3]
+        if type(value).__qualname__ != entry[2] or (
+                expect is not None and not isinstance(value, expect)):
             return None
         if label is not None:
             self.hits.append(label)
@@ -176,7 +189,8 @@ class DesignCache:
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".tmp")
             with os.fdopen(fd, "wb") as f:
-                pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+                pickle.dump((_MAGIC, key, type(value).__qualname__, value), f,
+                            protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(tmp, path)
         except (OSError, pickle.PicklingError, TypeError, AttributeError):
             if tmp is not None:

@@ -2,7 +2,13 @@
 keyword aliases, and a memory estimate before a large allocation.
 
 Every helper returns the cleaned value or raises a :mod:`ridebands.errors` exception that
-names the field, the value and what is allowed.
+names the field, the value and what is allowed. One validator per kind, shared by the
+configuration layer (which names the field by its TOML path, ``actuator.bandwidth``, and
+re-raises as :class:`ridebands.errors.ConfigError` through :func:`config_value`) and the API:
+:func:`check_real` (a number), :func:`check_positive` (a positive number), :func:`check_int`,
+:func:`check_choice` and :func:`check_bool`. A number is a real number that is not a bool
+(``True``, ``numpy.bool_``) nor a string; NaN is never a number here, and inf only where a
+field allows it (``allow_inf``).
 
 Examples
 --------
@@ -55,15 +61,41 @@ def check_real(field: str, value, *, minimum: float | None = None,
     return x
 
 
-def check_positive(field: str, value, *, allow_zero: bool = False) -> float:
-    """``float(value)`` if finite and > 0 (or >= 0 with ``allow_zero``); a wrong type is a
-    :class:`ParameterTypeError`, a bad value a :class:`ParameterError`."""
+def check_positive(field: str, value, *, allow_zero: bool = False, allow_inf: bool = False,
+                   maximum: float | None = None) -> float:
+    """``float(value)`` if finite and > 0 (or >= 0 with ``allow_zero``; inf accepted with
+    ``allow_inf``; at most ``maximum``); a wrong type is a :class:`ParameterTypeError`, a bad
+    value a :class:`ParameterError`."""
     x = _to_float(field, value)
     ok = x >= 0.0 if allow_zero else x > 0.0
-    if not (math.isfinite(x) and ok):
-        raise ParameterError(field, value, "a finite number >= 0" if allow_zero
-                             else "a finite number > 0")
+    if not (ok and (math.isfinite(x) or (allow_inf and x == math.inf))):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ParameterError(field, value, f"a number {bound} (or inf)" if allow_inf
+                             else f"a finite number {bound}")
+    if maximum is not None and x > maximum and not (allow_inf and x == math.inf):
+        raise ParameterError(field, value, f"a number <= {maximum:g}")
     return x
+
+
+def config_value(check, field: str, value, **options):
+    """``check(field, value, **options)`` for a configuration key: its errors (of value or
+    type) become a :class:`ridebands.errors.ConfigError` naming the TOML path ``field``.
+
+    Examples
+    --------
+    >>> config_value(check_positive, "actuator.bandwidth", 60)
+    60.0
+    >>> config_value(check_positive, "actuator.bandwidth", "60")
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ConfigError: actuator.bandwidth = '60' is not allowed: a real number
+    """
+    from .errors import ConfigError
+
+    try:
+        return check(field, value, **options)
+    except (ParameterError, ParameterTypeError) as e:
+        raise ConfigError(field, value, e.allowed) from None
 
 
 def check_int(field: str, value, *, minimum: int | None = None,

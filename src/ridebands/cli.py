@@ -64,6 +64,34 @@ def _add_scenario_flags(p: argparse.ArgumentParser, motion: bool = True) -> None
                    help="vehicle model with its default parameters (paper: half)")
     p.add_argument("--delay", choices=("exact", "pade"),
                    help="rear-wheel model: exact spatial delay (default) or the paper's Padé")
+    p.add_argument("--max-time", type=_positive, metavar="S",
+                   help="refuse the work if its up-front estimate exceeds S seconds "
+                   "(default: no limit; the estimate is printed when above "
+                   "10 s)")
+
+
+def _positive(text: str) -> float:
+    """A float option that is a number > 0 (inf allowed: no limit)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number > 0")
+    return x
+
+
+def _budget(args, command: str, sc, **options):
+    """The up-front estimate (ridebands.budget): memory refused first, then --max-time;
+    printed when long."""
+    from .budget import ANNOUNCE_S, check_estimate, estimate
+
+    e = estimate(command, sc, **options)
+    check_estimate(e, getattr(args, "max_time", None),
+                   hint=_SIZE_HINTS.get(args.command, "a smaller case"))
+    if e.seconds > ANNOUNCE_S:
+        _say(f"{args.command}: {e.describe()} (--max-time refuses long work)")
+    return e
 
 
 def _scenario(args):
@@ -107,9 +135,13 @@ def _band_arg(values):
     if len(values) != 2:
         raise ParameterError("--band", " ".join(values), "two frequencies F1 F2 in Hz, or 'auto'")
     try:
-        return (float(values[0]), float(values[1]))
+        band = (float(values[0]), float(values[1]))
     except ValueError:
         raise ParameterError("--band", " ".join(values), "numbers in Hz, or 'auto'") from None
+    if not all(math.isfinite(f) for f in band):
+        raise ParameterError("--band", " ".join(values), "two finite frequencies F1 F2 in Hz "
+                             "(0 < F1 < F2 <= 50), or 'auto'")
+    return band
 
 
 def _print_json(obj) -> None:
@@ -133,6 +165,7 @@ def cmd_simulate(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "simulate", sc)
     out = prepare_out(args.out) if args.out is not None else None
     _say(f"simulate: {sc.label()}")
     s = simulation_summary(sc)
@@ -203,6 +236,7 @@ def cmd_rms(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "rms", sc, accels=args.accels, runs=args.runs, rms_method=args.method)
     out = prepare_out(args.out) if args.out is not None else None
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
     t0 = time.perf_counter()
@@ -228,6 +262,7 @@ def cmd_dfd(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "dfd", sc)
     out = prepare_out(args.out) if args.out is not None else None
     t0 = time.perf_counter()
     a = dfd_analysis(sc, source=args.source, weighting=args.weighting, fmin=args.fmin,
@@ -244,9 +279,23 @@ def cmd_dfd(args) -> int:
     return 0
 
 
-def _cmd_preview(args, sc, out) -> int:
+def _cmd_preview(args, sc) -> int:
     from .analyses import preview_for
-    from .files import write_text
+    from .files import prepare_out, write_text
+    from .synthesis.preview import check_preview_size
+
+    if args.band is not None:
+        raise ConfigError("--band", " ".join(args.band), "no band with --method preview (an "
+                          "LQ design: it has no design band)")
+    if args.lookahead_noise and not args.lookahead:
+        raise ConfigError("--lookahead-noise", args.lookahead_noise, "0 without --lookahead "
+                          "(the wheelbase preview reads the road its front wheels met, exactly)")
+    try:
+        check_preview_size(sc.vehicle, args.lookahead, 0.025)
+    except RidebandsError as e:  # named as the command line's flags
+        raise type(e)("--lookahead", e.value, e.allowed) from None
+    _budget(args, "design", sc, method="preview", lookahead=args.lookahead)
+    out = prepare_out(args.out) if args.out is not None else None
 
     t0 = time.perf_counter()
     r = preview_for(sc, lookahead=args.lookahead, lookahead_noise=args.lookahead_noise)
@@ -290,16 +339,19 @@ def cmd_design(args) -> int:
     from .files import prepare_out, save_figure, write_text
 
     sc = _scenario(args)
-    out = prepare_out(args.out) if args.out is not None else None
     if args.method == "preview":
-        return _cmd_preview(args, sc, out)
+        return _cmd_preview(args, sc)
+    band = _band_arg(args.band)
+    _budget(args, "design", sc, method=args.method,
+            band=band if band is not None else sc.controllers["band"])
+    out = prepare_out(args.out) if args.out is not None else None
     if args.lookahead:
         raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
     if args.lookahead_noise:
         raise ConfigError("--lookahead-noise", args.lookahead_noise,
                           "only with --method preview")
     t0 = time.perf_counter()
-    d = design_for(sc, args.method, band=_band_arg(args.band), progress=_say)
+    d = design_for(sc, args.method, band=band, progress=_say)
     v = d.verified
     line = f"design: {args.method} in {time.perf_counter() - t0:.1f} s; bound {d.bound:.4g}"
     if d.band_hz:
@@ -332,6 +384,7 @@ def cmd_study(args) -> int:
     from .study import run_study
 
     sc = _scenario(args)
+    _budget(args, "study", sc)
     check_replaceable(args.out)
     done = []
 
@@ -358,6 +411,7 @@ def cmd_bode(args) -> int:
     from .files import prepare_out, save_figure
 
     sc = _scenario(args)
+    _budget(args, "bode", sc, methods=args.controller)
     out = prepare_out(args.out)
     _say("bode: designing " + ", ".join(args.controller) + " …")
     fig = bode_figure(sc, args.controller, band=_band_arg(args.band))
@@ -526,6 +580,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: what makes each command's work large, for the out-of-memory message
+_SIZE_HINTS = {
+    "simulate": "a shorter --duration or a lower --fs",
+    "rms": "a shorter --duration, a lower --fs or fewer --runs",
+    "dfd": "a shorter --duration or a lower --fs",
+    "design": "a shorter --duration, a lower --fs, a shorter --lookahead or a smaller "
+              "--vehicle",
+    "study": "a shorter --duration, a lower --fs or a smaller --vehicle",
+    "bode": "a smaller --vehicle",
+    "validate": "fewer --elements, larger --dt steps or a shorter --duration",
+    "sweep": "a smaller grid, a shorter duration or a lower rate in the sweep file",
+}
+
+
 def _on_sigterm(signum, frame):  # SIGTERM is an interrupt like Ctrl-C
     raise KeyboardInterrupt
 
@@ -674,7 +742,7 @@ def _run(args) -> int:
         return 2
     except MemoryError:
         print(f"ridebands {args.command}: error: out of memory; ask for a smaller case "
-              "(shorter, a lower rate, fewer runs)", file=sys.stderr)
+              f"({_SIZE_HINTS.get(args.command, 'a smaller scenario')})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"ridebands {args.command}: interrupted", file=sys.stderr)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import check_memory
+from .checks import check_memory, check_positive, check_real, config_value
 from .errors import ConfigError, ParameterError
 from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
@@ -43,13 +43,10 @@ _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controller
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(key, value, "a number")
-    x = float(value)
-    if not math.isfinite(x) or (positive and (x < 0 or (x == 0 and not allow_zero))):
-        raise ConfigError(key, value, ("a finite number " + (">= 0" if allow_zero else "> 0"))
-                          if positive else "a finite number")
-    return x
+    # the shared validators of checks.py, as a ConfigError naming the TOML path
+    if positive:
+        return config_value(check_positive, key, value, allow_zero=allow_zero)
+    return config_value(check_real, key, value)
 
 
 def _check_keys(table: str, data, allowed) -> None:

@@ -28,7 +28,14 @@ import control
 import numpy as np
 
 from . import ptim
-from .checks import check_choice, check_finite_array, check_int, check_memory, pop_aliases
+from .checks import (
+    check_bool,
+    check_choice,
+    check_finite_array,
+    check_int,
+    check_memory,
+    pop_aliases,
+)
 from .errors import ParameterError, ParameterTypeError, SimulationError
 from .excitation import RandomInputs, RoadSystem, WheelInputs
 
@@ -229,6 +236,8 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
                        {"initial_state": initial_state, "return_states": return_states},
                        {"initial_state": "equilibrium", "return_states": True}, "simulate")
     initial_state, return_states = vals["initial_state"], vals["return_states"]
+    return_states = check_bool("return_states", return_states)
+    check_rate = check_bool("check_rate", check_rate)
     if not isinstance(sys, control.StateSpace | control.InterconnectedSystem | RoadSystem):
         raise ParameterTypeError("sys", sys, "a continuous control.StateSpace (or an "
                                  "interconnection with a ridebands road system)")

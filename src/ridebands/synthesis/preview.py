@@ -35,13 +35,21 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..checks import check_positive
-from ..errors import DesignError, ParameterError
+from ..checks import check_bool, check_memory, check_positive, check_seed
+from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..road import as_road
 from .designs import _weighted_plant, lqr_weights
 from .plants import Constraints, control_inputs
 
-__all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "simulate_preview"]
+__all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "preview_size",
+           "simulate_preview"]
+
+#: the cost model of one preview design (the discrete Riccati equation and the Lyapunov
+#: solves on the augmented state of size N): bytes ≈ MEMORY_PER_STATE2·N², seconds ≈
+#: SECONDS_PER_STATE3·N³ — measured on the development machine (2 shared cores) at
+#: N = 120 … 600 (benchmarks/bench_estimate.py)
+MEMORY_PER_STATE2 = 450.0
+SECONDS_PER_STATE3 = 2.0e-7
 
 
 @dataclass
@@ -150,6 +158,51 @@ def _preview_wheels(car, dx, lookahead):
         raise ParameterError("lookahead", lookahead, f"a look-ahead > 0 m for a "
                              f"{type(car).__name__} (one axle: no wheelbase preview)")
     return wheels, tracks, track_of, delays, n_ahead, T
+
+
+def preview_size(car, lookahead: float, dx: float) -> dict:
+    """The size of a preview design before it is made: taps per track, the augmented state,
+    and the memory (bytes) and time (s) the cost model (:data:`MEMORY_PER_STATE2`,
+    :data:`SECONDS_PER_STATE3`) expects.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+    lookahead : float
+        ℓ, m.
+    dx : float
+        Tap spacing, m.
+
+    Returns
+    -------
+    dict
+        ``taps``, ``tracks``, ``states``, ``bytes``, ``seconds``.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> preview_size(rb.HalfCar(), 0.0, 0.025)["taps"]
+    112
+    """
+    ell = check_positive("lookahead", lookahead, allow_zero=True)
+    dx = check_positive("dx", dx)
+    wheels = car.wheels
+    front = min(wheels.lags)
+    nt = len({y for y, lag in zip(wheels.y, wheels.lags, strict=True) if lag == front})
+    taps = (ell + max(wheels.lags)) / dx
+    n = 2 * len(wheels.names) + 8  # the car's states and the weights' (a bound)
+    na = n + nt * taps
+    return {"taps": int(round(taps)), "tracks": nt, "states": na,
+            "bytes": MEMORY_PER_STATE2 * na * na, "seconds": SECONDS_PER_STATE3 * na ** 3}
+
+
+def check_preview_size(car, lookahead: float, dx: float) -> dict:
+    """:func:`preview_size`, refused (ResourceError) when it would not fit in memory."""
+    size = preview_size(car, lookahead, dx)
+    check_memory("lookahead and dx", size["bytes"],
+                 f"a shorter look-ahead or a larger tap spacing dx: the delay line has "
+                 f"(lookahead + wheelbase)/dx = {size['taps']:.3g} taps per track")
+    return size
 
 
 def _augmented(car, c, w, v, dx, lookahead):
@@ -302,6 +355,11 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     dx = check_positive("dx", dx)
     ell = check_positive("lookahead", lookahead, allow_zero=True)
     r = check_positive("lookahead_noise", lookahead_noise, allow_zero=True)
+    if r > 0 and ell == 0:
+        raise ParameterError("lookahead_noise", lookahead_noise, "0 without a look-ahead "
+                             "(lookahead = 0: the wheelbase preview reads the road the front "
+                             "wheels met, exactly)")
+    check_preview_size(car, ell, dx)  # before anything is allocated
     w = lqr_weights(weights)
     a = _augmented(car, c, w, v, dx, ell)
     dt = a["dt"]
@@ -354,12 +412,66 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
     >>> [d.n_taps for d in bank]
     [112, 112, 112]
     """
+    if isinstance(speeds, str) or not hasattr(speeds, "__iter__"):
+        raise ParameterTypeError("speeds", speeds, "a sequence of speeds in m/s")
     vs = [check_positive("speeds", s) for s in speeds]
     if len(vs) < 1 or any(b <= a for a, b in zip(vs, vs[1:], strict=False)):
         raise ParameterError("speeds", speeds, "increasing speeds")
     return [design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
                            weights=weights, road=road, lookahead_noise=lookahead_noise)
             for s in vs]
+
+
+def _check_bank(bank) -> list:
+    """A non-empty list of PreviewDesign of one car, tap spacing, look-ahead and noise."""
+    if isinstance(bank, PreviewDesign):
+        bank = [bank]
+    if isinstance(bank, str) or not hasattr(bank, "__iter__"):
+        raise ParameterTypeError("bank", bank, "a list of PreviewDesign (design_preview_bank)")
+    bank = list(bank)
+    if not bank:
+        raise ParameterError("bank", bank, "at least one PreviewDesign (design_preview_bank)")
+    for i, d in enumerate(bank):
+        if not isinstance(d, PreviewDesign):
+            raise ParameterTypeError(f"bank[{i}]", d, "a PreviewDesign")
+        if (d.car, d.dx, d.lookahead, d.n_taps, d.lookahead_noise) != (
+                bank[0].car, bank[0].dx, bank[0].lookahead, bank[0].n_taps,
+                bank[0].lookahead_noise):
+            raise ParameterError(f"bank[{i}]", f"a design at {d.speed:g} m/s",
+                                 "designs of one car, dx, look-ahead and look-ahead noise")
+        if i and d.speed <= bank[i - 1].speed:
+            raise ParameterError("bank", [b.speed for b in bank], "designs at increasing "
+                                 "speeds")
+    return bank
+
+
+#: how far (relative) the run's speed may leave the bank's range before it is refused
+SPEED_TOLERANCE = 0.05
+#: the slowest design of a bank may hold its gains down to a standstill if at most this, m/s
+#: (:func:`ridebands.analyses.preview_for` designs from 1 m/s for a start from rest)
+STANDSTILL_SPEED = 1.0
+
+
+def _check_speeds(bank, v, h, constant_tau) -> None:
+    """The run's speeds within the bank's range (gains are interpolated in it, held below
+    its slowest design only from :data:`STANDSTILL_SPEED`), and a step at most twice the
+    period Δx/v the fastest design updates at."""
+    lo, hi = bank[0].speed, bank[-1].speed
+    vmax, vmin = float(v.max()), float(v.min())
+    if not constant_tau:
+        if vmax > hi * (1 + SPEED_TOLERANCE) or (
+                vmin < lo * (1 - SPEED_TOLERANCE) and lo > STANDSTILL_SPEED):
+            raise ParameterError("motion", f"speeds {vmin:g} … {vmax:g} m/s",
+                                 f"speeds within the bank's {lo:g} … {hi:g} m/s (5 % "
+                                 f"margin; below it only if its slowest design is at <= "
+                                 f"{STANDSTILL_SPEED:g} m/s): design the bank over the run's "
+                                 "speeds")
+    dt_min = bank[0].dx / max(vmax, 1e-300)
+    if h > 2.0 * dt_min:
+        raise ParameterError("timepts", f"a step of {h:g} s",
+                             f"a step <= 2·Δx/v_max = {2.0 * dt_min:.3g} s (the preview "
+                             f"controller updates every Δx/v = {dt_min:.3g} s at "
+                             f"{vmax:g} m/s)")
 
 
 def _gains(bank, v):
@@ -397,7 +509,10 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
         :class:`ridebands.WheelInputs`) to the last distance plus ℓ, with the car's tracks.
     motion : SpeedProfile
     timepts : array_like
-        Uniform times, s (the step should be ≤ Δx/v_max).
+        Uniform times, s: a step at most 2·Δx/v_max (the controller is designed to update
+        every Δx/v) and fast enough for the car (10 × its fastest mode, as
+        :func:`ridebands.simulate`). The run's speeds must lie in the bank's range (5 %
+        margin), or below it down to rest when its slowest design is at <= 1 m/s.
     constant_tau : bool
     constraints : Constraints, optional
     seed : int
@@ -418,8 +533,20 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     >>> out["z_c_ddot"].shape
     (3000,)
     """
+    from ..motion import SpeedProfile
+    from ..road import RoadProfile
+    from ..simulation import _check_times, check_sampling_rate
     from ..vehicles import vehicle_model
 
+    bank = _check_bank(bank)
+    if not isinstance(profile, RoadProfile):
+        raise ParameterTypeError("profile", profile, "a ridebands.RoadProfile")
+    if not isinstance(motion, SpeedProfile):
+        raise ParameterTypeError("motion", motion, "a speed history (ConstantSpeed, "
+                                 "ConstantAcceleration, SpeedTable…)")
+    constant_tau = check_bool("constant_tau", constant_tau)
+    seed = check_seed("seed", seed)
+    t, h = _check_times(timepts)
     car = bank[0].car
     dx, ell, T = bank[0].dx, bank[0].lookahead, bank[0].n_taps
     wheels, tracks, track_of, _, M, _ = _preview_wheels(car, dx, ell)
@@ -429,9 +556,9 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     except ValueError:
         raise ParameterError("profile", f"tracks {profile.tracks}", f"the car's tracks "
                              f"{wheels.tracks} (lateral positions, m)") from None
-    t = np.asarray(timepts, dtype=float)
-    h = float(t[1] - t[0])
     G = vehicle_model(car, actuators=True, road_input="velocity")
+    check_sampling_rate(G, 1.0 / h)  # simulate's rule: 10 × the fastest mode
+    _check_speeds(bank, np.asarray(motion.v(t), dtype=float), h, constant_tau)
     A, B = np.asarray(G.A), np.asarray(G.B)
     C, D = np.asarray(G.C), np.asarray(G.D)
     n, m = A.shape[0], B.shape[1]

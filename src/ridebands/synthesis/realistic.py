@@ -96,6 +96,10 @@ _SEAT = {"phi_c_ddot": 0.40, "theta_c_ddot": 0.63}  # ISO 2631-1 §8.2 multiplyi
 
 # -- the blocks ---------------------------------------------------------------------------------
 
+#: the fastest finite actuator lag, rad/s (16 kHz: beyond, use an ideal actuator)
+MAX_BANDWIDTH = 1e5
+
+
 @dataclass(frozen=True)
 class Actuator:
     """Corner actuators: first-order lag and optional transport delay.
@@ -118,10 +122,14 @@ class Actuator:
     delay: float = 0.0
 
     def __post_init__(self):
-        bw = float(self.bandwidth) if not isinstance(self.bandwidth, bool) else -1.0
-        if not (bw > 0):
-            raise ParameterError("actuator.bandwidth", self.bandwidth, "a bandwidth > 0 rad/s "
-                                 "(inf: an ideal actuator)")
+        try:  # a number (not a string, a bool or None), 0 < ω <= MAX_BANDWIDTH, or inf
+            bw = check_positive("actuator.bandwidth", self.bandwidth, allow_inf=True,
+                                maximum=MAX_BANDWIDTH)
+        except ParameterError:
+            raise ParameterError("actuator.bandwidth", self.bandwidth, "a bandwidth > 0 rad/s, "
+                                 f"at most {MAX_BANDWIDTH:g} (inf or 'ideal': an ideal "
+                                 "actuator; faster lags only make the synthesis "
+                                 "ill-conditioned)") from None
         object.__setattr__(self, "bandwidth", bw)
         object.__setattr__(self, "delay", check_positive("actuator.delay", self.delay,
                                                          allow_zero=True))
@@ -338,8 +346,9 @@ def _from_table(cls, d, source, convert=None):
     try:
         return cls(**kw)
     except (ParameterError, ParameterTypeError, TypeError, ValueError) as e:
-        field = getattr(e, "field", source).split(".")[-1]
-        raise ConfigError(f"{source}.{field}", getattr(e, "value", d),
+        field = getattr(e, "field", None)
+        path = f"{source}.{field.split('.')[-1]}" if field else source
+        raise ConfigError(path, getattr(e, "value", d),
                           getattr(e, "allowed", str(e))) from None
 
 
@@ -1089,9 +1098,13 @@ def design_hinf_of(car: VehicleParameters | None = None,
                                             weights=weights, speed=speed, road=road,
                                             band_hz=band)
         nobj = len(performance_outputs(car))
+        # an ideal force reaches the accelerometers directly (D22 ≠ 0): design on y − D22·u,
+        # which the controller knows, and close that loop inside it (the same closed loop)
+        P, D22 = _shift_d22(P, nmeas, ncon)
         K, _, gamma, info = hinfsyn(P, nmeas, ncon, objective=list(P.output_labels[:nobj]),
                                     constraints=limits, margin=cc.margin, family="classic",
                                     name=f"K_{method}")
+        K = _unshift(K, D22)
         cl = output_feedback_loop(car, K, actuator, sensors, method)
         return _finish_loop(method, car, cc, K, cl, info.certificate, rep, info, check,
                             {"gamma_verified": gamma, "design_speed": speed,
@@ -1210,7 +1223,12 @@ def payload_stability(car: VehicleParameters, K: control.StateSpace,
 
     t0 = time.perf_counter()
     car = _vehicle(car)
+    if not isinstance(K, control.StateSpace):
+        raise ParameterTypeError("K", K, "a control.StateSpace controller (measurements → "
+                                 "commands), e.g. a Design's .controller")
     payload = Payload() if payload is None else payload
+    if not isinstance(payload, Payload):
+        raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
     alpha = check_positive("margin", margin, allow_zero=True)
     lo, hi = payload.vehicles(car)
     f = "m_s" if car.kind == "quarter" else "m_c"

@@ -1,0 +1,250 @@
+"""How big a piece of work is before it starts (layer 7): samples, states, runs, the memory it
+needs and the time it is expected to take, from a simple cost model measured on the
+development machine (2 shared cores; ``python benchmarks/bench_estimate.py`` measures it
+again and prints measured/estimated for each term).
+
+The command line (:mod:`ridebands.cli`) asks for the estimate of every command before it
+starts: a memory estimate above the limit (:func:`ridebands.checks.memory_limit`) is refused
+first, before anything slow; an expected time above ``--max-time`` is refused; one above
+:data:`ANNOUNCE_S` is printed. The model is an order of magnitude, not a promise: it is
+within a factor of about 2 on the machine it was measured on (benchmarks/README.md), and a
+faster machine finishes sooner.
+
+The terms:
+
+- a simulation: ``SIM_S_PER_SAMPLE``·(1 + n/30) per time sample (n states) plus
+  ``ROAD_S_PER_M`` per metre of road and track (the random road's synthesis); memory
+  ``SIM_BYTES_PER_SAMPLE + 8·(4m + 2n + p)`` bytes per sample (m inputs, p outputs) plus
+  ``ROAD_BYTES_PER_M`` per metre and track;
+- exact statistics (PEM): ``PEM_S_PER_SAMPLE`` per sample and acceleration;
+- a design: the measured time of the method on that vehicle (:data:`DESIGN_S`) plus its
+  time-domain check (a simulation of the loop);
+- a preview bank: :func:`ridebands.synthesis.preview.preview_size` per speed;
+- a study: its designs, one simulation per loop, the PEM statistics per loop and the cost
+  of realism's stages (about one design of each realistic method per stage).
+
+Examples
+--------
+>>> from ridebands.scenario import Scenario
+>>> e = estimate("simulate", Scenario())
+>>> e.samples, e.seconds < 5.0
+(14001, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .checks import check_memory, check_positive
+from .errors import ResourceError
+
+__all__ = ["Estimate", "estimate", "check_estimate", "ANNOUNCE_S"]
+
+#: an estimate above this many seconds is printed before the work starts
+ANNOUNCE_S = 10.0
+
+SIM_S_PER_SAMPLE = 3.0e-6
+SIM_BYTES_PER_SAMPLE = 200.0
+ROAD_S_PER_M = 1.0e-4
+ROAD_BYTES_PER_M = 4000.0
+PEM_S_PER_SAMPLE = 1.1e-4
+
+#: seconds of one design (band given, the time-domain check excluded) by vehicle and method,
+#: measured one process at a time (RIDEBANDS_WORKERS=1; two workers make the bank-based ones
+#: faster) on the development machine
+DESIGN_S = {
+    "quarter": {"lqr": 0.3, "h2": 0.3, "hinf": 1.7, "ffhinf": 1.6, "h2-of": 2.9,
+                "hinf-of": 6.1, "ffhinf-of": 17.0, "scheduled": 28.0, "robust": 3.0,
+                "preview": 0.0},
+    "half": {"lqr": 0.3, "h2": 0.4, "hinf": 4.0, "ffhinf": 4.0, "h2-of": 5.0,
+             "hinf-of": 30.0, "ffhinf-of": 60.0, "scheduled": 60.0, "robust": 10.0,
+             "preview": 0.0},
+    "full": {"lqr": 1.0, "h2": 1.0, "hinf": 150.0, "ffhinf": 150.0, "h2-of": 20.0,
+             "hinf-of": 300.0, "ffhinf-of": 600.0, "scheduled": 600.0, "robust": 60.0,
+             "preview": 0.0},
+}
+
+
+@dataclass
+class Estimate:
+    """The size of a piece of work and what it is expected to cost.
+
+    Attributes
+    ----------
+    what : str
+        The work, in words.
+    seconds : float
+        Expected wall time, s.
+    bytes : float
+        Expected peak memory of its largest allocation, bytes.
+    samples, states, runs : int
+        Its size.
+    parts : dict
+        Term → seconds.
+    """
+
+    what: str
+    seconds: float = 0.0
+    bytes: float = 0.0
+    samples: int = 0
+    states: int = 0
+    runs: int = 1
+    parts: dict = field(default_factory=dict)
+
+    def add(self, name: str, seconds: float) -> None:
+        self.parts[name] = self.parts.get(name, 0.0) + seconds
+        self.seconds += seconds
+
+    def describe(self) -> str:
+        """One line: the size and the expected time."""
+        big = sorted(self.parts.items(), key=lambda kv: -kv[1])[:3]
+        detail = ", ".join(f"{k} {_t(v)}" for k, v in big if v >= 0.05 * self.seconds)
+        return (f"{self.what}: {self.samples} samples, {self.states} states"
+                + (f", {self.runs} runs" if self.runs > 1 else "")
+                + f"; expected about {_t(self.seconds)}" + (f" ({detail})" if detail else "")
+                + f", {_bytes(self.bytes)} of memory")
+
+
+def _t(s: float) -> str:
+    return f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200 else f"{s / 3600:.1f} h"
+
+
+def _bytes(n: float) -> str:
+    from .checks import _size
+
+    return _size(n)
+
+
+def _sizes(sc):
+    m = sc.model()
+    samples = int(round(sc.duration * sc.fs)) + 1
+    distance = float(sc.motion.s(sc.duration)) + sc.vehicle.wheelbase + 2.0
+    tracks = len(set(sc.vehicle.wheels.y))
+    return m, samples, distance, tracks
+
+
+def _simulation(e: Estimate, sc, runs: int = 1, label: str = "simulation",
+                extra_states: int = 0) -> None:
+    m, samples, distance, tracks = _sizes(sc)
+    n = m.nstates + extra_states
+    e.samples, e.states = samples, max(e.states, n)
+    e.add(label, runs * (samples * SIM_S_PER_SAMPLE * (1 + n / 30.0)
+                         + distance * tracks * ROAD_S_PER_M))
+    e.bytes = max(e.bytes, samples * (SIM_BYTES_PER_SAMPLE + 8.0 * (4 * m.ninputs + 2 * n
+                                                                     + m.noutputs))
+                  + distance * tracks * ROAD_BYTES_PER_M)
+
+
+def _design(e: Estimate, sc, method: str, band) -> None:
+    kind = sc.vehicle.kind
+    e.add(f"{method} design", DESIGN_S[kind].get(method, 0.0))
+    if band == "auto" or band is None:
+        _pem(e, sc, 1, "auto band (PEM)")
+    _simulation(e, sc, label=f"{method} check", extra_states=sc.model().nstates)
+
+
+def _pem(e: Estimate, sc, cases: int, label: str) -> None:
+    _, samples, _, _ = _sizes(sc)
+    e.add(label, cases * samples * PEM_S_PER_SAMPLE)
+    e.samples = max(e.samples, samples)
+
+
+def estimate(command: str, sc, **options) -> Estimate:
+    """The estimate of one command on a scenario.
+
+    Parameters
+    ----------
+    command : {"simulate", "rms", "dfd", "design", "study", "bode", "preview"}
+    sc : Scenario
+    **options
+        ``method``, ``band`` (design), ``accels``, ``runs``, ``rms_method`` (rms),
+        ``lookahead``, ``n_speeds``, ``dx`` (preview), ``methods`` (bode).
+
+    Returns
+    -------
+    Estimate
+    """
+    from .synthesis.preview import preview_size
+
+    e = Estimate(command)
+    if command == "simulate":
+        _simulation(e, sc)
+    elif command == "dfd":
+        _simulation(e, sc)
+        _pem(e, sc, 1, "spectrum")
+    elif command == "rms":
+        accels = list(options.get("accels", [2.0]))
+        if options.get("rms_method", "pem") == "montecarlo":
+            runs = int(options.get("runs", 200))
+            _simulation(e, sc, runs=runs * len(accels), label="Monte Carlo runs")
+            e.runs = runs
+        else:
+            _pem(e, sc, 2 * len(accels), "PEM")  # exact and Padé rear
+    elif command == "design":
+        method = options.get("method", "ffhinf")
+        if method == "preview":
+            size = preview_size(sc.vehicle, options.get("lookahead", 0.0),
+                                options.get("dx", 0.025))
+            k = int(options.get("n_speeds", 8))
+            e.add("preview bank", k * size["seconds"])
+            e.states, e.bytes = int(size["states"]), size["bytes"]
+            _simulation(e, sc, runs=3, label="three loops")
+            e.bytes = max(e.bytes, size["bytes"])
+        else:
+            _design(e, sc, method, options.get("band"))
+    elif command == "bode":
+        for method in options.get("methods", ()):
+            e.add(f"{method} design", DESIGN_S[sc.vehicle.kind].get(method, 0.0))
+        _pem(e, sc, 1, "auto band (PEM)")
+        e.states = sc.model().nstates
+    elif command == "study":
+        methods = [m for m in sc.controllers["methods"] if m != "passive"]
+        if sc.controllers["band"] == "auto":
+            _pem(e, sc, 1, "auto band (PEM)")
+        for m in methods:
+            e.add("designs", DESIGN_S[sc.vehicle.kind].get(m, 0.0))
+        _simulation(e, sc, runs=len(methods) + 1, label="loops",
+                    extra_states=sc.model().nstates)
+        _pem(e, sc, len(methods) + 1, "statistics (PEM)")
+        realistic = [m for m in methods if m in ("h2-of", "robust", "hinf-of", "ffhinf-of")]
+        if realistic:
+            e.add("cost of realism", 5 * sum(DESIGN_S[sc.vehicle.kind][m] for m in realistic)
+                  + 5 * e.parts["statistics (PEM)"] / (len(methods) + 1))
+    else:
+        raise ValueError(f"no estimate for {command!r}")
+    return e
+
+
+def check_estimate(e: Estimate, max_time: float | None = None, *,
+                   field: str = "--max-time", hint: str = "a smaller case") -> Estimate:
+    """Refuse an estimate: its memory above the limit first (a
+    :class:`ridebands.errors.ResourceError`), then its time above ``max_time`` seconds.
+
+    Parameters
+    ----------
+    e : Estimate
+    max_time : float, optional
+        Seconds (None: no limit).
+    field : str
+        The option that sets ``max_time``, for the message.
+    hint : str
+        What would make the work smaller.
+
+    Examples
+    --------
+    >>> e = Estimate("simulate", seconds=120.0, bytes=1e6)
+    >>> check_estimate(e, 300.0) is e
+    True
+    >>> try:
+    ...     check_estimate(e, 60.0)
+    ... except ResourceError as err:
+    ...     print(err)
+    simulate would need about 2 min: at most --max-time = 60 s; a smaller case
+    """
+    check_memory(e.what, e.bytes, hint)
+    if max_time is not None:
+        limit = check_positive(field, max_time, allow_inf=True)
+        if e.seconds > limit:
+            raise ResourceError(e.what, _t(e.seconds), f"at most {field} = {limit:g} s; {hint}")
+    return e
+
