@@ -56,6 +56,15 @@ def _configs(tmp):
         "seed": b"[road]\nseed = 1.5\n",
         "delay": b"[simulation]\ndelay = 'soon'\n",
         "top_level": b"class = 'C'\n",
+        "actuator_string": b"[actuator]\nbandwidth = '60'\n",
+        "actuator_list": b"[actuator]\nbandwidth = [1, 2]\n",
+        "actuator_bool": b"[actuator]\nbandwidth = true\n",
+        "actuator_huge": b"[actuator]\nbandwidth = 1e9\n",
+        "actuator_nan": b"[actuator]\nbandwidth = nan\n",
+        "sensor_string": b"[sensors]\nbody_accel = '0.01'\n",
+        "sensor_bool": b"[sensors]\ndeflection = false\n",
+        "payload_inf": b"[payload]\nmass = inf\n",
+        "motion_string": b"[motion]\nkind = 'constant_speed'\nv = '20'\n",
     }
 
 
@@ -114,6 +123,22 @@ CLI_CASES += [
     ("simulate", ["@config", "table", "--v0", "3"]),
     ("simulate", ["@config", "table", "--accel", "1"]),
     ("nonsense", []), ("simulate", ["--unknown-flag"]),
+    # #25: bands, preview, estimates and memory, before anything slow
+    ("design", ["--method", "hinf-of", "--band", "4", "inf"]),
+    ("design", ["--method", "ffhinf-of", "--band", "nan", "7"]),
+    ("bode", ["--band", "4", "inf"]),
+    ("design", ["--method", "preview", "--lookahead-noise", "0.5"]),
+    ("design", ["--method", "preview", "--lookahead", "1e6"]),
+    ("design", ["--method", "preview", "--band", "4", "7"]),
+    ("design", ["--method", "lqr", "--lookahead", "2"]),
+    ("simulate", ["--fs", "2e6", "--max-time", "10"]),
+    ("simulate", ["--vehicle", "full", "--duration", "3e4"]),
+    ("simulate", ["--duration", "5e4", "--fs", "2000"]),
+    ("rms", ["--method", "montecarlo", "--runs", "5000", "--max-time", "60"]),
+    ("design", ["--method", "hinf", "--vehicle", "full", "--max-time", "30"]),
+    ("study", ["--vehicle", "full", "--max-time", "60"]),
+    ("simulate", ["--max-time", "0"]), ("simulate", ["--max-time", "-5"]),
+    ("simulate", ["--max-time", "x"]), ("simulate", ["--max-time", "nan"]),
 ]
 
 
@@ -177,6 +202,7 @@ def test_cli_bad_input_is_one_line_and_status_2(cmd, flags, inputs, capsys):
     lines = [ln for ln in err.strip().splitlines() if "error" in ln.lower()]
     assert len(lines) == 1, err
     assert "np.float64" not in err and "rayleigh" not in err and "Last: None" not in err
+    assert "actuator.actuator" not in err and "D22" not in err  # the field, a user's reason
     assert (tmp / "foreign" / "thesis.tex").read_text() == "mine"
 
 
@@ -227,6 +253,19 @@ def test_full_disk_on_every_writer_is_one_line(monkeypatch, capsys, tmp_path):
 
 def _raises(fn, kind, field):
     return (fn, kind, field)
+
+
+_rl = rb.synthesis.realistic
+_pv = rb.synthesis.preview
+_ROAD = rb.RoadProfile.iso8608("C", x_end=60.0, seed=1, x_start=-5.0)
+_BANK = []
+
+
+def _bank():
+    """A preview bank at 10 and 25 m/s (made once, when a case first needs it)."""
+    if not _BANK:
+        _BANK.extend(_pv.design_preview_bank(rb.HalfCar(), speeds=[10.0, 25.0], dx=0.1))
+    return _BANK
 
 
 _T = np.linspace(0.0, 1.0, 11)
@@ -366,6 +405,58 @@ API_CASES = [
     (lambda: rb.Scenario().replace(colour="red"), ValueError, "colour"),
     (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "full", "m_s": 1.0}}), ValueError,
      "vehicle.m_s"),
+    # #25: the v0.2 blocks, one validator per kind (no strings, bools or None for numbers)
+    (lambda: _rl.Actuator(bandwidth="60"), TypeError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(bandwidth=np.bool_(True)), TypeError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(bandwidth=True), TypeError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(bandwidth=None), TypeError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(bandwidth=math.nan), ValueError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(bandwidth=1e9), ValueError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator(delay="0.01"), TypeError, "actuator.delay"),
+    (lambda: _rl.Sensors(body_accel=np.bool_(True)), TypeError, "sensors.body_accel"),
+    (lambda: _rl.Sensors(deflection=None), TypeError, "sensors.deflection"),
+    (lambda: _rl.Payload(mass="0.2"), TypeError, "payload.mass"),
+    (lambda: _rl.Payload(mass=math.inf), ValueError, "payload.mass"),
+    (lambda: rb.HalfCar(m_c=np.bool_(True)), TypeError, "m_c"),
+    (lambda: _rl.Actuator.from_dict({"bandwidth": "60"}), ValueError, "actuator.bandwidth"),
+    (lambda: _rl.Actuator.from_dict({"bandwidth": [1, 2]}), ValueError, "actuator.bandwidth"),
+    (lambda: rb.Scenario.from_dict({"actuator": {"bandwidth": "60"}}), ValueError,
+     "actuator.bandwidth"),
+    (lambda: rb.Scenario.from_dict({"sensors": {"body_accel": True}}), ValueError,
+     "sensors.body_accel"),
+    (lambda: rb.Scenario.from_dict({"motion": {"kind": "constant_speed", "v": "20"}}),
+     ValueError, "motion.v"),
+    (lambda: rb.Scenario.from_dict({"simulation": {"fs": np.bool_(True)}}), ValueError,
+     "simulation.fs"),
+    (lambda: _rl.payload_stability(rb.QuarterCar(), np.zeros((1, 2))), TypeError, "K"),
+    (lambda: _rl.payload_stability(rb.QuarterCar(), "K"), TypeError, "K"),
+    # simulation options: a bool is a bool ("no" is not False)
+    (lambda: rb.simulate(_SYS, _TF, np.zeros((2, 1001)), check_rate="no"), TypeError,
+     "check_rate"),
+    (lambda: rb.simulate(_SYS, _TF, np.zeros((2, 1001)), return_states=0), TypeError,
+     "return_states"),
+    # preview: what the docs state, checked
+    (lambda: _pv.design_preview(speed=10.0, lookahead_noise=0.5), ValueError,
+     "lookahead_noise"),
+    (lambda: _pv.design_preview(speed=10.0, lookahead=1e6), ValueError, "lookahead"),
+    (lambda: _pv.design_preview(speed=10.0, dx=1e-5), ValueError, "dx"),
+    (lambda: _pv.design_preview(speed="10"), TypeError, "speed"),
+    (lambda: _pv.design_preview_bank(speeds="fast"), TypeError, "speeds"),
+    (lambda: _pv.simulate_preview([], _ROAD, _M, _TF), ValueError, "bank"),
+    (lambda: _pv.simulate_preview(["a design"], _ROAD, _M, _TF), TypeError, "bank[0]"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, "fast", _TF), TypeError, "motion"),
+    (lambda: _pv.simulate_preview(_bank(), "road", _M, _TF), TypeError, "profile"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, [0.0, 1e-3, 3e-3]), ValueError,
+     "timepts"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, rb.ConstantSpeed(25.0),
+                                  np.arange(0.0, 2.0, 1e-2)), ValueError, "timepts"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, rb.ConstantSpeed(40.0), _TF), ValueError,
+     "motion"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, rb.ConstantSpeed(2.0), _TF), ValueError,
+     "motion"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, constant_tau="yes"), TypeError,
+     "constant_tau"),
+    (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, seed=-1), ValueError, "seed"),
 ]
 
 
@@ -377,3 +468,80 @@ def test_api_bad_input_is_a_ridebands_error_naming_the_field(fn, kind, field):
     assert isinstance(e.value, kind), (type(e.value).__mro__, e.value)
     assert field in str(e.value), e.value
     assert "np.float64" not in str(e.value)
+
+
+# -- #25: valid inputs that were refused for the wrong reason, and damaged caches ----------
+
+def test_hinf_of_with_the_documented_ideal_actuator_designs_and_verifies():
+    """``[actuator] bandwidth = "ideal"`` (documented) made hinf-of fail with the engine's
+    internal advice (D22 ≠ 0). The design is now made on y − D22·u and the measurement loop
+    is closed inside the controller: the H∞ norm of the objective rows of the real plant
+    closed by K (python-control's LFT and the Hamiltonian norm of norms.py, independent of
+    the synthesis) equals the γ the design reports, to 1e-6 relative (the two evaluate the
+    same closed loop: a difference is round-off)."""
+    from ridebands.synthesis.engine import lft
+    from ridebands.synthesis.norms import hinf_norm
+    from ridebands.synthesis.plants import performance_outputs
+
+    car = rb.QuarterCar(m_s=300.0)  # not the default car
+    act = _rl.Actuator(math.inf)
+    d = _rl.design_hinf_of(car, actuator=act)
+    P, nmeas, ncon, _ = _rl.hinf_plant(car, rb.synthesis.Constraints(), actuator=act,
+                                       sensors=_rl.Sensors(), speed=20.0, road="C")
+    assert np.any(np.asarray(P.D)[-nmeas:, -ncon:])  # the case: D22 ≠ 0
+    cl = lft(P, d.controller, nmeas, ncon)
+    nobj = len(performance_outputs(car))
+    g = hinf_norm(cl[:nobj, :])
+    assert g == pytest.approx(d.extra["gamma_verified"], rel=1e-6)
+    assert np.max(np.linalg.eigvals(np.asarray(cl.A)).real) < 0
+
+
+def test_a_cache_entry_of_the_wrong_kind_is_a_miss(tmp_path):
+    """A file at an entry's path that unpickles to something else — another program's
+    pickle, an old entry without the envelope, an entry of another key, a value of a type
+    the caller does not expect — is a miss, as an unreadable one is."""
+    import pickle
+
+    from ridebands.cache import DesignCache
+
+    c = DesignCache(tmp_path)
+    k = c.key(method="lqr")
+    c.put(k, ("design", "ok"))
+    assert c.get(k) == ("design", "ok")
+    assert c.get(k, expect=dict) is None
+    path = c._path(k)
+    for foreign in ({"x": 1}, None, ("design", "ok"), ("ridebands-cache-1", "other key",
+                                                         "tuple", ("design", "ok")),
+                    ("ridebands-cache-1", k, "dict", ("design", "ok"))):
+        path.write_bytes(pickle.dumps(foreign))
+        assert c.get(k, "design lqr") is None, foreign
+    path.write_bytes(b"\x80\x05K")  # a truncated pickle
+    assert c.get(k) is None
+    assert c.hits == []
+
+
+def test_the_out_of_memory_hint_names_the_commands_settings(monkeypatch, capsys):
+    """A MemoryError that no estimate caught names what makes that command large (the
+    preview's look-ahead, not "runs")."""
+    from ridebands import analyses
+
+    def boom(*a, **k):
+        raise MemoryError
+
+    monkeypatch.setattr(analyses, "preview_for", boom)
+    assert main(["design", "--method", "preview", "--duration", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "--lookahead" in err and "runs" not in err, err
+
+
+def test_the_estimate_is_printed_before_long_work_and_max_time_refuses_it(capsys):
+    """``simulate --fs 2e6`` (28 M samples, inside the memory limit here or not) is announced
+    or refused up front, with its size; --max-time refuses work above it."""
+    from ridebands.budget import estimate
+    from ridebands.scenario import Scenario
+
+    e = estimate("simulate", Scenario(fs=2e6))
+    assert e.samples == 28_000_001 and e.seconds > 60
+    assert main(["simulate", "--fs", "2e6", "--max-time", "30"]) == 2
+    err = capsys.readouterr().err
+    assert "28000001 samples" in err or "would need about" in err, err
