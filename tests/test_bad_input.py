@@ -452,8 +452,6 @@ API_CASES = [
                                   np.arange(0.0, 2.0, 1e-2)), ValueError, "timepts"),
     (lambda: _pv.simulate_preview(_bank(), _ROAD, rb.ConstantSpeed(40.0), _TF), ValueError,
      "motion"),
-    (lambda: _pv.simulate_preview(_bank(), _ROAD, rb.ConstantSpeed(2.0), _TF), ValueError,
-     "motion"),
     (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, constant_tau="yes"), TypeError,
      "constant_tau"),
     (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, seed=-1), ValueError, "seed"),

@@ -445,27 +445,20 @@ def _check_bank(bank) -> list:
     return bank
 
 
-#: how far (relative) the run's speed may leave the bank's range before it is refused
+#: how far (relative) the run's speed may exceed the bank's fastest design before it is refused
 SPEED_TOLERANCE = 0.05
-#: the slowest design of a bank may hold its gains down to a standstill if at most this, m/s
-#: (:func:`ridebands.analyses.preview_for` designs from 1 m/s for a start from rest)
-STANDSTILL_SPEED = 1.0
 
 
 def _check_speeds(bank, v, h, constant_tau) -> None:
-    """The run's speeds within the bank's range (gains are interpolated in it, held below
-    its slowest design only from :data:`STANDSTILL_SPEED`), and a step at most twice the
-    period Δx/v the fastest design updates at."""
-    lo, hi = bank[0].speed, bank[-1].speed
-    vmax, vmin = float(v.max()), float(v.min())
-    if not constant_tau:
-        if vmax > hi * (1 + SPEED_TOLERANCE) or (
-                vmin < lo * (1 - SPEED_TOLERANCE) and lo > STANDSTILL_SPEED):
-            raise ParameterError("motion", f"speeds {vmin:g} … {vmax:g} m/s",
-                                 f"speeds within the bank's {lo:g} … {hi:g} m/s (5 % "
-                                 f"margin; below it only if its slowest design is at <= "
-                                 f"{STANDSTILL_SPEED:g} m/s): design the bank over the run's "
-                                 "speeds")
+    """The run no faster than the bank's fastest design (5 % margin: gains are interpolated
+    within the bank, and held at its slowest design below it, as for a start from rest),
+    and a step at most twice the period Δx/v the controller updates at, at the top speed."""
+    hi = bank[-1].speed
+    vmax = float(v.max())
+    if not constant_tau and vmax > hi * (1 + SPEED_TOLERANCE):
+        raise ParameterError("motion", f"speeds up to {vmax:g} m/s",
+                             f"speeds up to the bank's fastest design, {hi:g} m/s (5 % "
+                             "margin): design the bank over the run's speeds")
     dt_min = bank[0].dx / max(vmax, 1e-300)
     if h > 2.0 * dt_min:
         raise ParameterError("timepts", f"a step of {h:g} s",
@@ -511,8 +504,8 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     timepts : array_like
         Uniform times, s: a step at most 2·Δx/v_max (the controller is designed to update
         every Δx/v) and fast enough for the car (10 × its fastest mode, as
-        :func:`ridebands.simulate`). The run's speeds must lie in the bank's range (5 %
-        margin), or below it down to rest when its slowest design is at <= 1 m/s.
+        :func:`ridebands.simulate`). The run may not be faster than the bank's fastest
+        design (5 % margin); below its slowest design that design's gains are held.
     constant_tau : bool
     constraints : Constraints, optional
     seed : int
