@@ -455,6 +455,16 @@ API_CASES = [
     (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, constant_tau="yes"), TypeError,
      "constant_tau"),
     (lambda: _pv.simulate_preview(_bank(), _ROAD, _M, _TF, seed=-1), ValueError, "seed"),
+    # found by tests/test_properties.py
+    (lambda: _rl.Sensors.from_dict({"body_accel": 0.0, "deflection": 0.0}), ValueError,
+     "sensors ="),
+    (lambda: rb.Scenario.from_dict({"simulation": {"duration": 1e300}}), ValueError,
+     "simulation.duration"),
+    (lambda: rb.Scenario(fs=1e300), ValueError, "simulation.fs"),
+    (lambda: _pv.design_preview(rb.QuarterCar(), speed=5.0, lookahead=416.0, dx=416.0),
+     ValueError, "dx"),
+    (lambda: _pv.design_preview(rb.QuarterCar(), speed=5.0, lookahead=0.4, dx=3e-280),
+     ValueError, "dx"),
 ]
 
 
@@ -466,6 +476,7 @@ def test_api_bad_input_is_a_ridebands_error_naming_the_field(fn, kind, field):
     assert isinstance(e.value, kind), (type(e.value).__mro__, e.value)
     assert field in str(e.value), e.value
     assert "np.float64" not in str(e.value)
+    assert not any(f"{t}.{t}" in str(e.value) for t in ("actuator", "sensors", "payload"))
 
 
 # -- #25: valid inputs that were refused for the wrong reason, and damaged caches ----------

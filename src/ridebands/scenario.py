@@ -38,6 +38,8 @@ CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
 #: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
 #: feedback), and the realistic designs
 DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "robust")
+#: the longest simulated time (s) and the highest rate (Hz) a scenario may ask for
+MAX_DURATION, MAX_RATE = 1e7, 1e8
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
            "actuator", "sensors", "payload")
 
@@ -196,6 +198,10 @@ class Scenario:
             raise ConfigError("motion", self.motion, "a speed history")
         object.__setattr__(self, "duration", _number("simulation.duration", self.duration))
         object.__setattr__(self, "fs", _number("simulation.fs", self.fs))
+        for key, value, top in (("simulation.duration", self.duration, MAX_DURATION),
+                                ("simulation.fs", self.fs, MAX_RATE)):
+            if value > top:  # beyond, the speed history and the grid overflow
+                raise ConfigError(key, value, f"at most {top:g}")
         if self.delay not in ("exact", "pade"):
             raise ConfigError("simulation.delay", self.delay, "'exact' or 'pade'")
         if self.duration * self.fs < 2:

@@ -49,6 +49,9 @@ __all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "preview_si
 #: SECONDS_PER_STATE3·N³ — measured on the development machine (2 shared cores) at
 #: N = 120 … 600 (benchmarks/bench_estimate.py)
 MEMORY_PER_STATE2 = 450.0
+#: the coarsest tap spacing, m: the taps sample the white road velocity, and a coarser line
+#: holds a road sample over metres (the design degenerates; its variances lose all digits)
+MAX_DX = 0.5
 SECONDS_PER_STATE3 = 2.0e-7
 
 
@@ -185,15 +188,15 @@ def preview_size(car, lookahead: float, dx: float) -> dict:
     112
     """
     ell = check_positive("lookahead", lookahead, allow_zero=True)
-    dx = check_positive("dx", dx)
+    dx = check_positive("dx", dx, maximum=MAX_DX)
     wheels = car.wheels
     front = min(wheels.lags)
     nt = len({y for y, lag in zip(wheels.y, wheels.lags, strict=True) if lag == front})
-    taps = (ell + max(wheels.lags)) / dx
+    taps = (ell + float(max(wheels.lags))) / dx  # Python floats: inf, not an overflow
     n = 2 * len(wheels.names) + 8  # the car's states and the weights' (a bound)
     na = n + nt * taps
-    return {"taps": int(round(taps)), "tracks": nt, "states": na,
-            "bytes": MEMORY_PER_STATE2 * na * na, "seconds": SECONDS_PER_STATE3 * na ** 3}
+    return {"taps": int(round(taps)) if taps < 1e15 else taps, "tracks": nt, "states": na,
+            "bytes": MEMORY_PER_STATE2 * na * na, "seconds": SECONDS_PER_STATE3 * na * na * na}
 
 
 def check_preview_size(car, lookahead: float, dx: float) -> dict:
@@ -320,7 +323,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     lookahead : float
         Look-ahead ℓ of a road sensor ahead of the front axle, m (0: wheelbase preview).
     dx : float
-        Tap spacing, m (divides the wheelbase and ℓ).
+        Tap spacing, m (divides the wheelbase and ℓ; at most :data:`MAX_DX`).
     weights : dict, optional
         As :func:`ridebands.synthesis.design_lqr`.
     road : str or ISORoad
@@ -352,7 +355,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     car = HalfCar() if car is None else _vehicle(car)
     c = _constraints(constraints)
     v = check_positive("speed", speed)
-    dx = check_positive("dx", dx)
+    dx = check_positive("dx", dx, maximum=MAX_DX)
     ell = check_positive("lookahead", lookahead, allow_zero=True)
     r = check_positive("lookahead_noise", lookahead_noise, allow_zero=True)
     if r > 0 and ell == 0:
@@ -378,8 +381,15 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     ref, ref_cost, ref_var = _evaluate(a, F0a, s2)
     sc = a["scale"]
     names = a["outputs"]
-    rms = {o: float(math.sqrt(x) / s) for o, x, s in zip(names, var, sc, strict=True)}
-    rrms = {o: float(math.sqrt(x) / s) for o, x, s in zip(names, ref_var, sc, strict=True)}
+    for vv in (var, ref_var):
+        if not np.all(np.isfinite(vv)) or np.min(vv) < -1e-9 * max(np.max(np.abs(vv)), 1e-300):
+            raise DesignError("preview: the stationary output variances are not reliable "
+                              f"(smallest {np.min(vv):.3g}): a finer tap spacing dx or a "
+                              "shorter look-ahead")
+    rms = {o: float(math.sqrt(max(x, 0.0)) / s)  # a round-off negative of at most 1e-9
+           for o, x, s in zip(names, var, sc, strict=True)}
+    rrms = {o: float(math.sqrt(max(x, 0.0)) / s)
+            for o, x, s in zip(names, ref_var, sc, strict=True)}
     return PreviewDesign(car, v, dx, ell, a["T"], F[:, :a["n"]], F[:, a["n"]:], cl, ref, s2,
                          cost, ref_cost, rms, rrms,
                          {"time_s": time.perf_counter() - t0, "dt": dt, "weights": w,

@@ -346,8 +346,8 @@ def _from_table(cls, d, source, convert=None):
     try:
         return cls(**kw)
     except (ParameterError, ParameterTypeError, TypeError, ValueError) as e:
-        field = getattr(e, "field", None)
-        path = f"{source}.{field.split('.')[-1]}" if field else source
+        field = str(getattr(e, "field", "") or "")  # "actuator.delay", or the block itself
+        path = f"{source}.{field.split('.', 1)[1]}" if "." in field else source
         raise ConfigError(path, getattr(e, "value", d),
                           getattr(e, "allowed", str(e))) from None
 
