@@ -57,9 +57,9 @@ DESIGN_S = {
                 "hinf-of": 6.1, "ffhinf-of": 17.0, "scheduled": 28.0, "robust": 3.0,
                 "preview": 0.0},
     "half": {"lqr": 0.3, "h2": 0.4, "hinf": 12.0, "ffhinf": 11.0, "h2-of": 0.7,
-             "hinf-of": 420.0, "ffhinf-of": 600.0, "scheduled": 60.0, "robust": 10.0,
+             "hinf-of": 420.0, "ffhinf-of": 420.0, "scheduled": 420.0, "robust": 20.0,
              "preview": 0.0},
-    "full": {"lqr": 1.0, "h2": 1.0, "hinf": 150.0, "ffhinf": 150.0, "h2-of": 20.0,
+    "full": {"lqr": 2.3, "h2": 2.0, "hinf": 300.0, "ffhinf": 300.0, "h2-of": 20.0,
              "hinf-of": 300.0, "ffhinf-of": 600.0, "scheduled": 600.0, "robust": 60.0,
              "preview": 0.0},
 }
