@@ -81,6 +81,12 @@ class Estimate:
         Its size.
     parts : dict
         Term → seconds.
+
+    Examples
+    --------
+    >>> e = Estimate("simulate", samples=14001, states=8)
+    >>> e.add("simulation", 0.2); e.seconds
+    0.2
     """
 
     what: str
@@ -92,6 +98,13 @@ class Estimate:
     parts: dict = field(default_factory=dict)
 
     def add(self, name: str, seconds: float) -> None:
+        """Add a term.
+
+        Parameters
+        ----------
+        name : str
+        seconds : float
+        """
         self.parts[name] = self.parts.get(name, 0.0) + seconds
         self.seconds += seconds
 
@@ -163,6 +176,14 @@ def estimate(command: str, sc, **options) -> Estimate:
     Returns
     -------
     Estimate
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> from ridebands.vehicles import FullCar
+    >>> e = estimate("design", Scenario(vehicle=FullCar()), method="hinf", band=(4.0, 7.0))
+    >>> e.seconds > 60
+    True
     """
     from .synthesis.preview import preview_size
 
