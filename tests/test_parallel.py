@@ -292,3 +292,21 @@ def test_sigterm_inside_a_long_native_solve_ends_the_command(tmp_path):
         proc.kill()
         proc.wait()
         proc.stderr.close()
+
+
+@pytest.mark.slow
+def test_a_long_command_is_announced_and_then_reported_while_it_runs(tmp_path):
+    """A simulation expected above 10 s prints its estimate before it starts, and the
+    supervising process prints the elapsed time against it while it runs (every
+    HEARTBEAT_S; 2 s here)."""
+    import subprocess
+    import sys
+
+    script = ("import sys, ridebands.cli as c; c.HEARTBEAT_S = 2.0; "
+              "sys.argv = ['ridebands', 'simulate', '--vehicle', 'full', '--duration', '300']; "
+              "raise SystemExit(c.main())")
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "300001 samples, 14 states; expected about" in r.stderr, r.stderr[-2000:]
+    assert "still working after" in r.stderr, r.stderr[-2000:]

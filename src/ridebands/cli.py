@@ -91,6 +91,11 @@ def _budget(args, command: str, sc, **options):
                    hint=_SIZE_HINTS.get(args.command, "a smaller case"))
     if e.seconds > ANNOUNCE_S:
         _say(f"{args.command}: {e.describe()} (--max-time refuses long work)")
+        if _REPORT_FD is not None:  # the supervisor shows the elapsed time against it
+            try:
+                os.write(_REPORT_FD, f"{e.seconds!r}\n".encode())
+            except OSError:
+                pass
     return e
 
 
@@ -600,6 +605,9 @@ def _on_sigterm(signum, frame):  # SIGTERM is an interrupt like Ctrl-C
 
 #: seconds a command is given to stop by itself after a SIGTERM before it is killed
 GRACE_S = 1.5
+#: the supervisor prints the elapsed time of a long command this often, s
+HEARTBEAT_S = 30.0
+_REPORT_FD = None  # in a supervised command: where it sends its estimate to the supervisor
 _SUPERVISED = ("simulate", "validate", "rms", "dfd", "design", "study", "bode", "paper")
 
 
@@ -624,12 +632,19 @@ def _supervise(args) -> int | None:
     before = _leftovers(getattr(args, "out", None))
     sys.stdout.flush()
     sys.stderr.flush()
+    report_r, report_w = os.pipe()
     pid = os.fork()
     if pid == 0:
         from .parallel import die_with_parent
 
+        global _REPORT_FD
+        os.close(report_r)
+        _REPORT_FD = report_w
         die_with_parent(parent)
         return None
+    os.close(report_w)
+    os.set_blocking(report_r, False)
+    expected, t_start, beat = None, time.monotonic(), HEARTBEAT_S
     got: list[int] = []
     handlers = {}
     for sig in (signal.SIGTERM, signal.SIGINT):
@@ -640,6 +655,19 @@ def _supervise(args) -> int | None:
             wpid, status = os.waitpid(pid, os.WNOHANG)
             if wpid:
                 break
+            if expected is None:
+                try:
+                    text = os.read(report_r, 64)
+                    expected = float(text.split()[0]) if text else math.nan
+                except (BlockingIOError, ValueError, IndexError):
+                    pass
+            elapsed_all = time.monotonic() - t_start
+            if expected is not None and math.isfinite(expected) and start is None and \
+                    elapsed_all > beat:
+                beat += HEARTBEAT_S
+                lead = "\n" if sys.stderr.isatty() else ""  # below a progress bar
+                print(f"{lead}{args.command}: still working after {elapsed_all:.0f} s "
+                      f"(expected about {expected:.0f} s)", file=sys.stderr, flush=True)
             if got and start is None:
                 start = time.monotonic()
                 if got[0] != signal.SIGINT:  # a Ctrl-C reached the child's process group
@@ -656,6 +684,7 @@ def _supervise(args) -> int | None:
                     break
             time.sleep(0.02)
     finally:
+        os.close(report_r)
         for sig, h in handlers.items():
             signal.signal(sig, h)
     if killed:
