@@ -59,7 +59,7 @@ DESIGN_S = {
     "half": {"lqr": 0.3, "h2": 0.4, "hinf": 12.0, "ffhinf": 11.0, "h2-of": 0.7,
              "hinf-of": 420.0, "ffhinf-of": 420.0, "scheduled": 420.0, "robust": 20.0,
              "preview": 0.0},
-    "full": {"lqr": 2.3, "h2": 2.0, "hinf": 300.0, "ffhinf": 300.0, "h2-of": 20.0,
+    "full": {"lqr": 2.3, "h2": 1.0, "hinf": 600.0, "ffhinf": 600.0, "h2-of": 20.0,
              "hinf-of": 300.0, "ffhinf-of": 600.0, "scheduled": 600.0, "robust": 60.0,
              "preview": 0.0},
 }
