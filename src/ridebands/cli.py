@@ -87,8 +87,13 @@ def _budget(args, command: str, sc, **options):
     from .budget import ANNOUNCE_S, check_estimate, estimate
 
     e = estimate(command, sc, **options)
-    check_estimate(e, getattr(args, "max_time", None),
-                   hint=_SIZE_HINTS.get(args.command, "a smaller case"))
+    hint = _SIZE_HINTS.get(args.command, "a smaller case")
+    if command == "design":
+        hint = ("a shorter --lookahead, a shorter --duration or a lower --fs"
+                if options.get("method") == "preview" else
+                "a smaller --vehicle, a faster --method (lqr, h2, h2-of), a shorter "
+                "--duration or a lower --fs")
+    check_estimate(e, getattr(args, "max_time", None), hint=hint)
     if e.seconds > ANNOUNCE_S:
         _say(f"{args.command}: {e.describe()} (--max-time refuses long work)")
         if _REPORT_FD is not None:  # the supervisor shows the elapsed time against it
