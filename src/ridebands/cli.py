@@ -5,6 +5,13 @@ TOML; flags given on the command line override it), ``--out DIR`` for files and 
 one JSON object on stdout. Human text and progress go to stderr. Bad input prints one line
 and exits with status 2; an interrupt (Ctrl-C or SIGTERM) exits with 130 and says what was
 done.
+
+On Linux the command runs in a child process and the ``ridebands`` process only waits for it
+(:func:`_supervise`): a SIGTERM is passed on, and a command that has not stopped
+:data:`GRACE_S` seconds later — inside a long native solve, where Python cannot act on a
+signal — is killed, so SIGTERM ends any command within 2 s. The child (and its workers, see
+:mod:`ridebands.parallel`) dies with the ``ridebands`` process, so a SIGKILL leaves nothing
+behind. ``sweep`` runs in the process itself (it only dispatches cases to its workers).
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -56,6 +64,44 @@ def _add_scenario_flags(p: argparse.ArgumentParser, motion: bool = True) -> None
                    help="vehicle model with its default parameters (paper: half)")
     p.add_argument("--delay", choices=("exact", "pade"),
                    help="rear-wheel model: exact spatial delay (default) or the paper's Padé")
+    p.add_argument("--max-time", type=_positive, metavar="S",
+                   help="refuse the work if its up-front estimate exceeds S seconds "
+                   "(default: no limit; the estimate is printed when above "
+                   "10 s)")
+
+
+def _positive(text: str) -> float:
+    """A float option that is a number > 0 (inf allowed: no limit)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number > 0")
+    return x
+
+
+def _budget(args, command: str, sc, **options):
+    """The up-front estimate (ridebands.budget): memory refused first, then --max-time;
+    printed when long."""
+    from .budget import ANNOUNCE_S, check_estimate, estimate
+
+    e = estimate(command, sc, **options)
+    hint = _SIZE_HINTS.get(args.command, "a smaller case")
+    if command == "design":
+        hint = ("a shorter --lookahead, a shorter --duration or a lower --fs"
+                if options.get("method") == "preview" else
+                "a smaller --vehicle, a faster --method (lqr, h2, h2-of), a shorter "
+                "--duration or a lower --fs")
+    check_estimate(e, getattr(args, "max_time", None), hint=hint)
+    if e.seconds > ANNOUNCE_S:
+        _say(f"{args.command}: {e.describe()} (--max-time refuses long work)")
+        if _REPORT_FD is not None:  # the supervisor shows the elapsed time against it
+            try:
+                os.write(_REPORT_FD, f"{e.seconds!r}\n".encode())
+            except OSError:
+                pass
+    return e
 
 
 def _scenario(args):
@@ -99,9 +145,13 @@ def _band_arg(values):
     if len(values) != 2:
         raise ParameterError("--band", " ".join(values), "two frequencies F1 F2 in Hz, or 'auto'")
     try:
-        return (float(values[0]), float(values[1]))
+        band = (float(values[0]), float(values[1]))
     except ValueError:
         raise ParameterError("--band", " ".join(values), "numbers in Hz, or 'auto'") from None
+    if not all(math.isfinite(f) for f in band):
+        raise ParameterError("--band", " ".join(values), "two finite frequencies F1 F2 in Hz "
+                             "(0 < F1 < F2 <= 50), or 'auto'")
+    return band
 
 
 def _print_json(obj) -> None:
@@ -125,6 +175,7 @@ def cmd_simulate(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "simulate", sc)
     out = prepare_out(args.out) if args.out is not None else None
     _say(f"simulate: {sc.label()}")
     s = simulation_summary(sc)
@@ -195,6 +246,7 @@ def cmd_rms(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "rms", sc, accels=args.accels, runs=args.runs, rms_method=args.method)
     out = prepare_out(args.out) if args.out is not None else None
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
     t0 = time.perf_counter()
@@ -220,6 +272,7 @@ def cmd_dfd(args) -> int:
     from .files import prepare_out
 
     sc = _scenario(args)
+    _budget(args, "dfd", sc)
     out = prepare_out(args.out) if args.out is not None else None
     t0 = time.perf_counter()
     a = dfd_analysis(sc, source=args.source, weighting=args.weighting, fmin=args.fmin,
@@ -236,9 +289,23 @@ def cmd_dfd(args) -> int:
     return 0
 
 
-def _cmd_preview(args, sc, out) -> int:
+def _cmd_preview(args, sc) -> int:
     from .analyses import preview_for
-    from .files import write_text
+    from .files import prepare_out, write_text
+    from .synthesis.preview import check_preview_size
+
+    if args.band is not None:
+        raise ConfigError("--band", " ".join(args.band), "no band with --method preview (an "
+                          "LQ design: it has no design band)")
+    if args.lookahead_noise and not args.lookahead:
+        raise ConfigError("--lookahead-noise", args.lookahead_noise, "0 without --lookahead "
+                          "(the wheelbase preview reads the road its front wheels met, exactly)")
+    try:
+        check_preview_size(sc.vehicle, args.lookahead, 0.025)
+    except RidebandsError as e:  # named as the command line's flags
+        raise type(e)("--lookahead", e.value, e.allowed) from None
+    _budget(args, "design", sc, method="preview", lookahead=args.lookahead)
+    out = prepare_out(args.out) if args.out is not None else None
 
     t0 = time.perf_counter()
     r = preview_for(sc, lookahead=args.lookahead, lookahead_noise=args.lookahead_noise)
@@ -282,16 +349,19 @@ def cmd_design(args) -> int:
     from .files import prepare_out, save_figure, write_text
 
     sc = _scenario(args)
-    out = prepare_out(args.out) if args.out is not None else None
     if args.method == "preview":
-        return _cmd_preview(args, sc, out)
+        return _cmd_preview(args, sc)
+    band = _band_arg(args.band)
+    _budget(args, "design", sc, method=args.method,
+            band=band if band is not None else sc.controllers["band"])
+    out = prepare_out(args.out) if args.out is not None else None
     if args.lookahead:
         raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
     if args.lookahead_noise:
         raise ConfigError("--lookahead-noise", args.lookahead_noise,
                           "only with --method preview")
     t0 = time.perf_counter()
-    d = design_for(sc, args.method, band=_band_arg(args.band), progress=_say)
+    d = design_for(sc, args.method, band=band, progress=_say)
     v = d.verified
     line = f"design: {args.method} in {time.perf_counter() - t0:.1f} s; bound {d.bound:.4g}"
     if d.band_hz:
@@ -324,6 +394,7 @@ def cmd_study(args) -> int:
     from .study import run_study
 
     sc = _scenario(args)
+    _budget(args, "study", sc)
     check_replaceable(args.out)
     done = []
 
@@ -350,6 +421,7 @@ def cmd_bode(args) -> int:
     from .files import prepare_out, save_figure
 
     sc = _scenario(args)
+    _budget(args, "bode", sc, methods=args.controller)
     out = prepare_out(args.out)
     _say("bode: designing " + ", ".join(args.controller) + " …")
     fig = bode_figure(sc, args.controller, band=_band_arg(args.band))
@@ -518,17 +590,143 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: what makes each command's work large, for the out-of-memory message
+_SIZE_HINTS = {
+    "simulate": "a shorter --duration or a lower --fs",
+    "rms": "a shorter --duration, a lower --fs or fewer --runs",
+    "dfd": "a shorter --duration or a lower --fs",
+    "design": "a shorter --duration, a lower --fs, a shorter --lookahead or a smaller "
+              "--vehicle",
+    "study": "a shorter --duration, a lower --fs or a smaller --vehicle",
+    "bode": "a smaller --vehicle",
+    "validate": "fewer --elements, larger --dt steps or a shorter --duration",
+    "sweep": "a smaller grid, a shorter duration or a lower rate in the sweep file",
+}
+
+
 def _on_sigterm(signum, frame):  # SIGTERM is an interrupt like Ctrl-C
     raise KeyboardInterrupt
 
 
-def main(argv=None) -> int:
+#: seconds a command is given to stop by itself after a SIGTERM before it is killed
+GRACE_S = 1.5
+#: the supervisor prints the elapsed time of a long command this often, s
+HEARTBEAT_S = 30.0
+_REPORT_FD = None  # in a supervised command: where it sends its estimate to the supervisor
+_SUPERVISED = ("simulate", "validate", "rms", "dfd", "design", "study", "bode", "paper")
+
+
+def _leftovers(out) -> set:
+    """The staging folders and temporary files of ``out`` (files.py's names)."""
+    if not out:
+        return set()
+    from pathlib import Path
+
+    out = Path(out)
+    try:
+        return {p for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.")} | (
+            {p for p in out.iterdir() if p.name.endswith(".tmp")} if out.is_dir() else set())
+    except OSError:
+        return set()
+
+
+def _supervise(args) -> int | None:
+    """Fork: the child returns None and runs the command; this process waits for it and
+    returns its exit status (module docstring)."""
+    parent = os.getpid()
+    before = _leftovers(getattr(args, "out", None))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    report_r, report_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        from .parallel import die_with_parent
+
+        global _REPORT_FD
+        os.close(report_r)
+        _REPORT_FD = report_w
+        die_with_parent(parent)
+        return None
+    os.close(report_w)
+    os.set_blocking(report_r, False)
+    expected, t_start, beat = None, time.monotonic(), HEARTBEAT_S
+    got: list[int] = []
+    handlers = {}
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        handlers[sig] = signal.signal(sig, lambda signum, frame: got.append(signum))
+    try:
+        start, forwarded_int, killed = None, False, False
+        while True:
+            wpid, status = os.waitpid(pid, os.WNOHANG)
+            if wpid:
+                break
+            if expected is None:
+                try:
+                    text = os.read(report_r, 64)
+                    expected = float(text.split()[0]) if text else math.nan
+                except (BlockingIOError, ValueError, IndexError):
+                    pass
+            elapsed_all = time.monotonic() - t_start
+            if expected is not None and math.isfinite(expected) and start is None and \
+                    elapsed_all > beat:
+                beat += HEARTBEAT_S
+                lead = "\n" if sys.stderr.isatty() else ""  # below a progress bar
+                print(f"{lead}{args.command}: still working after {elapsed_all:.0f} s "
+                      f"(expected about {expected:.0f} s)", file=sys.stderr, flush=True)
+            if got and start is None:
+                start = time.monotonic()
+                if got[0] != signal.SIGINT:  # a Ctrl-C reached the child's process group
+                    os.kill(pid, signal.SIGTERM)
+            if start is not None:
+                elapsed = time.monotonic() - start
+                if got[0] == signal.SIGINT and not forwarded_int and elapsed > 0.3:
+                    forwarded_int = True  # sent to this process alone (kill -INT)
+                    os.kill(pid, signal.SIGINT)
+                if elapsed > GRACE_S:
+                    os.kill(pid, signal.SIGKILL)
+                    os.waitpid(pid, 0)
+                    killed = True
+                    break
+            time.sleep(0.02)
+    finally:
+        os.close(report_r)
+        for sig, h in handlers.items():
+            signal.signal(sig, h)
+    if killed:
+        import shutil
+
+        for p in _leftovers(getattr(args, "out", None)) - before:
+            shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+        print(f"ridebands {args.command}: interrupted (stopped {GRACE_S:g} s after the signal, "
+              "inside a native solve)", file=sys.stderr)
+        return 130
+    code = os.waitstatus_to_exitcode(status)
+    if code < 0:
+        if got:
+            print(f"ridebands {args.command}: interrupted", file=sys.stderr)
+            return 130
+        print(f"ridebands {args.command}: error: the command died of signal {-code} "
+              f"({signal.Signals(-code).name})", file=sys.stderr)
+        return 128 - code
+    return code
+
+
+def _can_supervise() -> bool:
+    return sys.platform.startswith("linux") and hasattr(os, "fork")
+
+
+def main(argv=None, *, supervise: bool | None = None) -> int:
     """Run the ``ridebands`` command; returns the exit status.
 
     Parameters
     ----------
     argv : list of str, optional
         Arguments (``sys.argv[1:]`` by default).
+    supervise : bool, optional
+        Run the command in a child process that this one can stop (module docstring; Linux).
+        Default: when ``argv`` is None (the ``ridebands`` and ``python -m ridebands``
+        commands), not when called with arguments (in-process, as in tests). A supervised
+        command ends this process with the command's status (it does not return).
 
     Examples
     --------
@@ -542,6 +740,30 @@ def main(argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2
+    if supervise is None:
+        supervise = argv is None
+    if supervise and args.command in _SUPERVISED and _can_supervise():
+        code = _supervise(args)
+        if code is not None:  # leave at once: the interpreter's shutdown takes a second
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+        # the child: run the command, then leave without returning into the caller's code
+        code = 1
+        try:
+            code = _run(args)
+        except BaseException:  # a bug: the traceback, as an unsupervised run shows it
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    return _run(args)
+
+
+def _run(args) -> int:
     old = None
     try:
         old = signal.signal(signal.SIGTERM, _on_sigterm)
@@ -554,7 +776,7 @@ def main(argv=None) -> int:
         return 2
     except MemoryError:
         print(f"ridebands {args.command}: error: out of memory; ask for a smaller case "
-              "(shorter, a lower rate, fewer runs)", file=sys.stderr)
+              f"({_SIZE_HINTS.get(args.command, 'a smaller scenario')})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"ridebands {args.command}: interrupted", file=sys.stderr)

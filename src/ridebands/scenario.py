@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import check_memory
+from .checks import check_memory, check_positive, check_real, config_value
 from .errors import ConfigError, ParameterError
 from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
@@ -35,21 +35,20 @@ from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehi
 __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion"]
 
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
-#: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
-#: feedback), and the realistic designs
+#: the default study: passive, the tuned passive baseline, today's LQR, the ideal comfort
+#: design (the upper bound of feedback), and the realistic designs
 DEFAULT_METHODS = ("passive", "passive-opt", "lqr", "h2", "h2-of", "robust")
+#: the longest simulated time (s) and the highest rate (Hz) a scenario may ask for
+MAX_DURATION, MAX_RATE = 1e7, 1e8
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
            "actuator", "sensors", "payload")
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(key, value, "a number")
-    x = float(value)
-    if not math.isfinite(x) or (positive and (x < 0 or (x == 0 and not allow_zero))):
-        raise ConfigError(key, value, ("a finite number " + (">= 0" if allow_zero else "> 0"))
-                          if positive else "a finite number")
-    return x
+    # the shared validators of checks.py, as a ConfigError naming the TOML path
+    if positive:
+        return config_value(check_positive, key, value, allow_zero=allow_zero)
+    return config_value(check_real, key, value)
 
 
 def _check_keys(table: str, data, allowed) -> None:
@@ -199,6 +198,10 @@ class Scenario:
             raise ConfigError("motion", self.motion, "a speed history")
         object.__setattr__(self, "duration", _number("simulation.duration", self.duration))
         object.__setattr__(self, "fs", _number("simulation.fs", self.fs))
+        for key, value, top in (("simulation.duration", self.duration, MAX_DURATION),
+                                ("simulation.fs", self.fs, MAX_RATE)):
+            if value > top:  # beyond, the speed history and the grid overflow
+                raise ConfigError(key, value, f"at most {top:g}")
         if self.delay not in ("exact", "pade"):
             raise ConfigError("simulation.delay", self.delay, "'exact' or 'pade'")
         if self.duration * self.fs < 2:

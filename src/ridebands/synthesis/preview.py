@@ -35,13 +35,24 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..checks import check_positive
-from ..errors import DesignError, ParameterError
+from ..checks import check_bool, check_memory, check_positive, check_seed
+from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..road import as_road
 from .designs import _weighted_plant, lqr_weights
 from .plants import Constraints, control_inputs
 
-__all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "simulate_preview"]
+__all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "preview_size",
+           "simulate_preview"]
+
+#: the cost model of one preview design (the discrete Riccati equation and the Lyapunov
+#: solves on the augmented state of size N): bytes ≈ MEMORY_PER_STATE2·N², seconds ≈
+#: SECONDS_PER_STATE3·N³ — measured on the development machine (2 shared cores) at
+#: N = 120 … 600 (benchmarks/bench_estimate.py)
+MEMORY_PER_STATE2 = 450.0
+#: the coarsest tap spacing, m: the taps sample the white road velocity, and a coarser line
+#: holds a road sample over metres (the design degenerates; its variances lose all digits)
+MAX_DX = 0.5
+SECONDS_PER_STATE3 = 2.0e-7
 
 
 @dataclass
@@ -150,6 +161,51 @@ def _preview_wheels(car, dx, lookahead):
         raise ParameterError("lookahead", lookahead, f"a look-ahead > 0 m for a "
                              f"{type(car).__name__} (one axle: no wheelbase preview)")
     return wheels, tracks, track_of, delays, n_ahead, T
+
+
+def preview_size(car, lookahead: float, dx: float) -> dict:
+    """The size of a preview design before it is made: taps per track, the augmented state,
+    and the memory (bytes) and time (s) the cost model (:data:`MEMORY_PER_STATE2`,
+    :data:`SECONDS_PER_STATE3`) expects.
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+    lookahead : float
+        ℓ, m.
+    dx : float
+        Tap spacing, m.
+
+    Returns
+    -------
+    dict
+        ``taps``, ``tracks``, ``states``, ``bytes``, ``seconds``.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> preview_size(rb.HalfCar(), 0.0, 0.025)["taps"]
+    112
+    """
+    ell = check_positive("lookahead", lookahead, allow_zero=True)
+    dx = check_positive("dx", dx, maximum=MAX_DX)
+    wheels = car.wheels
+    front = min(wheels.lags)
+    nt = len({y for y, lag in zip(wheels.y, wheels.lags, strict=True) if lag == front})
+    taps = (ell + float(max(wheels.lags))) / dx  # Python floats: inf, not an overflow
+    n = 2 * len(wheels.names) + 8  # the car's states and the weights' (a bound)
+    na = n + nt * taps
+    return {"taps": int(round(taps)) if taps < 1e15 else taps, "tracks": nt, "states": na,
+            "bytes": MEMORY_PER_STATE2 * na * na, "seconds": SECONDS_PER_STATE3 * na * na * na}
+
+
+def check_preview_size(car, lookahead: float, dx: float) -> dict:
+    """:func:`preview_size`, refused (ResourceError) when it would not fit in memory."""
+    size = preview_size(car, lookahead, dx)
+    check_memory("lookahead and dx", size["bytes"],
+                 f"a shorter look-ahead or a larger tap spacing dx: the delay line has "
+                 f"(lookahead + wheelbase)/dx = {size['taps']:.3g} taps per track")
+    return size
 
 
 def _augmented(car, c, w, v, dx, lookahead):
@@ -267,7 +323,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     lookahead : float
         Look-ahead ℓ of a road sensor ahead of the front axle, m (0: wheelbase preview).
     dx : float
-        Tap spacing, m (divides the wheelbase and ℓ).
+        Tap spacing, m (divides the wheelbase and ℓ; at most :data:`MAX_DX`).
     weights : dict, optional
         As :func:`ridebands.synthesis.design_lqr`.
     road : str or ISORoad
@@ -299,9 +355,14 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     car = HalfCar() if car is None else _vehicle(car)
     c = _constraints(constraints)
     v = check_positive("speed", speed)
-    dx = check_positive("dx", dx)
+    dx = check_positive("dx", dx, maximum=MAX_DX)
     ell = check_positive("lookahead", lookahead, allow_zero=True)
     r = check_positive("lookahead_noise", lookahead_noise, allow_zero=True)
+    if r > 0 and ell == 0:
+        raise ParameterError("lookahead_noise", lookahead_noise, "0 without a look-ahead "
+                             "(lookahead = 0: the wheelbase preview reads the road the front "
+                             "wheels met, exactly)")
+    check_preview_size(car, ell, dx)  # before anything is allocated
     w = lqr_weights(weights)
     a = _augmented(car, c, w, v, dx, ell)
     dt = a["dt"]
@@ -320,8 +381,15 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     ref, ref_cost, ref_var = _evaluate(a, F0a, s2)
     sc = a["scale"]
     names = a["outputs"]
-    rms = {o: float(math.sqrt(x) / s) for o, x, s in zip(names, var, sc, strict=True)}
-    rrms = {o: float(math.sqrt(x) / s) for o, x, s in zip(names, ref_var, sc, strict=True)}
+    for vv in (var, ref_var):
+        if not np.all(np.isfinite(vv)) or np.min(vv) < -1e-9 * max(np.max(np.abs(vv)), 1e-300):
+            raise DesignError("preview: the stationary output variances are not reliable "
+                              f"(smallest {np.min(vv):.3g}): a finer tap spacing dx or a "
+                              "shorter look-ahead")
+    rms = {o: float(math.sqrt(max(x, 0.0)) / s)  # a round-off negative of at most 1e-9
+           for o, x, s in zip(names, var, sc, strict=True)}
+    rrms = {o: float(math.sqrt(max(x, 0.0)) / s)
+            for o, x, s in zip(names, ref_var, sc, strict=True)}
     return PreviewDesign(car, v, dx, ell, a["T"], F[:, :a["n"]], F[:, a["n"]:], cl, ref, s2,
                          cost, ref_cost, rms, rrms,
                          {"time_s": time.perf_counter() - t0, "dt": dt, "weights": w,
@@ -354,12 +422,59 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
     >>> [d.n_taps for d in bank]
     [112, 112, 112]
     """
+    if isinstance(speeds, str) or not hasattr(speeds, "__iter__"):
+        raise ParameterTypeError("speeds", speeds, "a sequence of speeds in m/s")
     vs = [check_positive("speeds", s) for s in speeds]
     if len(vs) < 1 or any(b <= a for a, b in zip(vs, vs[1:], strict=False)):
         raise ParameterError("speeds", speeds, "increasing speeds")
     return [design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
                            weights=weights, road=road, lookahead_noise=lookahead_noise)
             for s in vs]
+
+
+def _check_bank(bank) -> list:
+    """A non-empty list of PreviewDesign of one car, tap spacing, look-ahead and noise."""
+    if isinstance(bank, PreviewDesign):
+        bank = [bank]
+    if isinstance(bank, str) or not hasattr(bank, "__iter__"):
+        raise ParameterTypeError("bank", bank, "a list of PreviewDesign (design_preview_bank)")
+    bank = list(bank)
+    if not bank:
+        raise ParameterError("bank", bank, "at least one PreviewDesign (design_preview_bank)")
+    for i, d in enumerate(bank):
+        if not isinstance(d, PreviewDesign):
+            raise ParameterTypeError(f"bank[{i}]", d, "a PreviewDesign")
+        if (d.car, d.dx, d.lookahead, d.n_taps, d.lookahead_noise) != (
+                bank[0].car, bank[0].dx, bank[0].lookahead, bank[0].n_taps,
+                bank[0].lookahead_noise):
+            raise ParameterError(f"bank[{i}]", f"a design at {d.speed:g} m/s",
+                                 "designs of one car, dx, look-ahead and look-ahead noise")
+        if i and d.speed <= bank[i - 1].speed:
+            raise ParameterError("bank", [b.speed for b in bank], "designs at increasing "
+                                 "speeds")
+    return bank
+
+
+#: how far (relative) the run's speed may exceed the bank's fastest design before it is refused
+SPEED_TOLERANCE = 0.05
+
+
+def _check_speeds(bank, v, h, constant_tau) -> None:
+    """The run no faster than the bank's fastest design (5 % margin: gains are interpolated
+    within the bank, and held at its slowest design below it, as for a start from rest),
+    and a step at most twice the period Δx/v the controller updates at, at the top speed."""
+    hi = bank[-1].speed
+    vmax = float(v.max())
+    if not constant_tau and vmax > hi * (1 + SPEED_TOLERANCE):
+        raise ParameterError("motion", f"speeds up to {vmax:g} m/s",
+                             f"speeds up to the bank's fastest design, {hi:g} m/s (5 % "
+                             "margin): design the bank over the run's speeds")
+    dt_min = bank[0].dx / max(vmax, 1e-300)
+    if h > 2.0 * dt_min:
+        raise ParameterError("timepts", f"a step of {h:g} s",
+                             f"a step <= 2·Δx/v_max = {2.0 * dt_min:.3g} s (the preview "
+                             f"controller updates every Δx/v = {dt_min:.3g} s at "
+                             f"{vmax:g} m/s)")
 
 
 def _gains(bank, v):
@@ -397,7 +512,10 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
         :class:`ridebands.WheelInputs`) to the last distance plus ℓ, with the car's tracks.
     motion : SpeedProfile
     timepts : array_like
-        Uniform times, s (the step should be ≤ Δx/v_max).
+        Uniform times, s: a step at most 2·Δx/v_max (the controller is designed to update
+        every Δx/v) and fast enough for the car (10 × its fastest mode, as
+        :func:`ridebands.simulate`). The run may not be faster than the bank's fastest
+        design (5 % margin); below its slowest design that design's gains are held.
     constant_tau : bool
     constraints : Constraints, optional
     seed : int
@@ -418,8 +536,20 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     >>> out["z_c_ddot"].shape
     (3000,)
     """
+    from ..motion import SpeedProfile
+    from ..road import RoadProfile
+    from ..simulation import _check_times, check_sampling_rate
     from ..vehicles import vehicle_model
 
+    bank = _check_bank(bank)
+    if not isinstance(profile, RoadProfile):
+        raise ParameterTypeError("profile", profile, "a ridebands.RoadProfile")
+    if not isinstance(motion, SpeedProfile):
+        raise ParameterTypeError("motion", motion, "a speed history (ConstantSpeed, "
+                                 "ConstantAcceleration, SpeedTable…)")
+    constant_tau = check_bool("constant_tau", constant_tau)
+    seed = check_seed("seed", seed)
+    t, h = _check_times(timepts)
     car = bank[0].car
     dx, ell, T = bank[0].dx, bank[0].lookahead, bank[0].n_taps
     wheels, tracks, track_of, _, M, _ = _preview_wheels(car, dx, ell)
@@ -429,9 +559,9 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     except ValueError:
         raise ParameterError("profile", f"tracks {profile.tracks}", f"the car's tracks "
                              f"{wheels.tracks} (lateral positions, m)") from None
-    t = np.asarray(timepts, dtype=float)
-    h = float(t[1] - t[0])
     G = vehicle_model(car, actuators=True, road_input="velocity")
+    check_sampling_rate(G, 1.0 / h)  # simulate's rule: 10 × the fastest mode
+    _check_speeds(bank, np.asarray(motion.v(t), dtype=float), h, constant_tau)
     A, B = np.asarray(G.A), np.asarray(G.B)
     C, D = np.asarray(G.C), np.asarray(G.D)
     n, m = A.shape[0], B.shape[1]
