@@ -105,7 +105,7 @@ print("| case | band (Hz) | dilated (static) | best of both (family, order) | ti
       "limit_upper | limit_lower (kind) | design gap |")
 print("|---|---|---|---|---|---|---|---|")
 from ridebands import timefreq  # noqa: E402
-from ridebands.synthesis.optimality import design_optimality  # noqa: E402
+from ridebands.synthesis.gap import design_optimality  # noqa: E402
 
 cases = [("paper case", rb.Scenario()),
          ("820 kg half car, class D, 25 m/s", rb.Scenario(

@@ -8,7 +8,7 @@ import pytest
 import ridebands as rb
 from ridebands.synthesis import design_hinf, design_lqr, h2syn
 from ridebands.synthesis.designs import _weighted_plant
-from ridebands.synthesis.optimality import design_optimality
+from ridebands.synthesis.gap import design_optimality
 from ridebands.synthesis.plants import Constraints
 
 

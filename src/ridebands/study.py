@@ -25,7 +25,7 @@ from .parallel import map_calls, map_processes
 from .scenario import CONTROLLER_METHODS, Scenario
 from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
-from .synthesis.optimality import design_optimality
+from .synthesis.gap import design_optimality
 from .synthesis.plants import performance_outputs, road_velocity_inputs
 from .synthesis.verify import deflate_kinematic, time_domain_peaks
 from .vehicles import vehicle_model
@@ -154,7 +154,7 @@ class StudyResult:
         What came from the design cache.
     optimality : dict
         Per design, how far it is from the limit of performance of its own objective and
-        limits (:func:`ridebands.synthesis.optimality.design_optimality`).
+        limits (:func:`ridebands.synthesis.gap.design_optimality`).
 
     Examples
     --------
