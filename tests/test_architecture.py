@@ -12,9 +12,9 @@ SRC = pathlib.Path(rb.__file__).parent
 LAYERS = {
     "errors": 1, "checks": 1, "files": 1, "parallel": 1,
     "vehicles": 2, "road": 2, "motion": 2, "comfort": 2,
-    "excitation": 3,
-    "ptim": 4, "simulation": 4, "response": 4,
-    "stochastic": 5, "timefreq": 5, "beam": 5, "plotting": 5,
+    "excitation": 3, "nonlinear": 3,
+    "ptim": 4, "simulation": 4, "response": 4, "nonlinear_sim": 4, "semiactive": 4,
+    "stochastic": 5, "nonlinear_stats": 5, "timefreq": 5, "beam": 5, "plotting": 5,
     "synthesis": 6,
     "scenario": 7, "study": 7, "sweep": 7, "paper": 7, "analyses": 7, "cache": 7,
     "report": 8, "cli": 8, "__main__": 8,

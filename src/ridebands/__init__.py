@@ -21,8 +21,11 @@ from . import (
     errors,
     excitation,
     motion,
+    nonlinear,
+    nonlinear_sim,
     ptim,
     road,
+    semiactive,
     simulation,
     stochastic,
     timefreq,
@@ -40,6 +43,14 @@ from .errors import (
 )
 from .excitation import RandomInputs, WheelInputs, road_subsystem, road_system, wheel_inputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
+from .nonlinear import (
+    ActuatorLimits,
+    BumpStop,
+    Nonlinearities,
+    SemiActiveDamper,
+    TireContact,
+)
+from .nonlinear_sim import simulate_nonlinear
 from .road import FilteredNoiseRoad, ISORoad, RoadProfile, iso8608_psd, road_filter
 from .simulation import simulate, simulate_ensemble
 from .vehicles import (
@@ -56,11 +67,18 @@ from .vehicles import (
 
 __version__ = "0.2.0"
 
-_LAZY_MODULES = ("synthesis", "beam", "scenario", "study", "sweep", "paper", "report",
+_LAZY_MODULES = ("synthesis", "nonlinear_stats", "beam", "scenario", "study", "sweep", "paper",
+                 "report",
                  "plotting", "cache", "files", "checks")
 _LAZY_NAMES = {"Scenario": "scenario", "run_study": "study"}
 
 __all__ = [
+    "ActuatorLimits",
+    "BumpStop",
+    "Nonlinearities",
+    "SemiActiveDamper",
+    "TireContact",
+    "simulate_nonlinear",
     "ConfigError",
     "ConstantAcceleration",
     "ConstantSpeed",
@@ -102,9 +120,13 @@ __all__ = [
     "errors",
     "excitation",
     "motion",
+    "nonlinear",
+    "nonlinear_sim",
+    "nonlinear_stats",
     "ptim",
     "road",
     "scenario",
+    "semiactive",
     "simulation",
     "stochastic",
     "study",

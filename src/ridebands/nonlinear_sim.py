@@ -1,0 +1,675 @@
+"""``simulate_nonlinear`` (layer 4): the linear car with its nonlinear elements
+(:mod:`ridebands.nonlinear`) and a control law, by PTIM, for one road or a Monte Carlo
+ensemble in one batched loop over time.
+
+The scheme (REFERENCE.md §14): the car's velocity-form model (its passive dampers included) is
+exact over each step (the PTIM kernels of :mod:`ridebands.ptim`); the elements add forces —
+the damper's departure ``−(c − c_passive)·v`` from the passive damper, the bump-stop and
+actuator forces between body and wheel, and at each wheel the force that cancels the tire's
+pull when the contact force would be negative. Those forces are linear over each step between
+their values at its ends (a predictor step with them held, one corrector: second order in the
+step), and where a bump-stop or contact switch happens inside a step its instant is located
+(linear interpolation of the switching function) and the force's kink there integrated exactly
+(the ramp kernel of the step's remainder, by its series). The law is sampled once per step
+(a digital controller at the simulation rate): it sees the states at t_k, and its command is
+held over the step; a semi-active damper's coefficient follows the held command through the
+exact first-order valve lag.
+
+Examples
+--------
+>>> import numpy as np
+>>> import ridebands as rb
+>>> car = rb.QuarterCar()
+>>> w = rb.wheel_inputs(rb.RoadProfile.iso8608("C", 20.0), rb.ConstantSpeed(10.0), car)
+>>> t = np.arange(0, 1.0 + 1e-9, 1e-3)
+>>> r = rb.simulate_nonlinear(car, t, w)                    # no element: the linear car
+>>> lin = rb.simulate(rb.quarter_car_model(car, road_input="velocity"), t, w)
+>>> bool(np.max(np.abs(r.outputs[:3] - lin.outputs)) < 1e-10 * np.max(np.abs(lin.outputs)))
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from . import ptim
+from .checks import check_bool, check_choice, check_finite_array, check_int, check_memory
+from .errors import ParameterError, ParameterTypeError, SimulationError
+from .excitation import RandomInputs, WheelInputs
+from .nonlinear import Nonlinearities, corner_damping
+from .simulation import _check_times, _equilibrium, check_sampling_rate
+from .vehicles import VehicleParameters
+from .vehicles._base import assemble
+
+__all__ = ["simulate_nonlinear", "Signals", "NonlinearCar"]
+
+
+class Signals:
+    """What a control law sees at a sampling instant (arrays (n_runs, n_corners) per corner,
+    corners in the order of ``car.wheels.names``).
+
+    Attributes
+    ----------
+    t : float
+        Time, s.
+    defl, tire_defl : ndarray
+        Suspension and tire deflections, m.
+    rel_vel, body_vel, wheel_vel : ndarray
+        ż_body − ż_wheel, the body point's and the wheel's velocities above each corner, m/s.
+    body_acc, wheel_acc : ndarray
+        Accelerations of the body point and of the wheel, m/s² (with the forces of the past
+        step: what an accelerometer reads just before the new command).
+    tire_load : ndarray
+        Dynamic tire load, N (positive when the contact force falls).
+    x : ndarray (n_runs, n)
+        The car's velocity-form states, named ``state_labels``.
+    """
+
+    def __init__(self, car: NonlinearCar, t, x, sig):
+        self.t = t
+        self.x = x
+        self.state_labels = car.state_labels
+        self.corners = car.corners
+        for k, v in sig.items():
+            setattr(self, k, v)
+
+    def measure(self, name: str) -> np.ndarray:
+        """One named signal (n_runs,): a state name, or a sensor of
+        :class:`ridebands.synthesis.Sensors` (``acc_f_m``, ``defl_f_m``, ``wheel_acc_f_m``,
+        ``pitch_rate_m``, ``roll_rate_m``; the ``_m`` suffix optional).
+
+        Parameters
+        ----------
+        name : str
+        """
+        if name in self.state_labels:
+            return self.x[:, self.state_labels.index(name)]
+        base = name[:-2] if name.endswith("_m") else name
+        for prefix, attr in (("wheel_acc", "wheel_acc"), ("acc", "body_acc"),
+                             ("defl", "defl")):
+            for i, c in enumerate(self.corners):
+                if base == prefix + (f"_{c}" if c else ""):
+                    return getattr(self, attr)[:, i]
+        for rate, state in (("pitch_rate", "phi_c_dot"), ("roll_rate", "theta_c_dot")):
+            if base == rate and state in self.state_labels:
+                return self.x[:, self.state_labels.index(state)]
+        raise ParameterError("measurement", name, "a state (" + ", ".join(self.state_labels)
+                             + ") or a sensor acc_<corner>_m, defl_<corner>_m, "
+                             "wheel_acc_<corner>_m, pitch_rate_m, roll_rate_m")
+
+
+class NonlinearCar:
+    """The matrices of a car and its elements for :func:`simulate_nonlinear` (velocity form).
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+    elements : Nonlinearities
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> nc = NonlinearCar(rb.HalfCar(), rb.Nonlinearities())
+    >>> nc.corners, nc.model.input_labels
+    (['f', 'r'], ['q_f_dot', 'q_r_dot', 'u_f', 'u_r'])
+    """
+
+    def __init__(self, car: VehicleParameters, elements: Nonlinearities):
+        mech = car.mechanics()
+        self.car, self.elements = car, elements
+        self.model = assemble(mech, True, "velocity")
+        c, n = mech.E.shape
+        self.nc, self.ng = c, n
+        self.corners = list(car.wheels.names)
+        self.state_labels = list(self.model.state_labels)
+        A = np.asarray(self.model.A, float)
+        B = np.asarray(self.model.B, float)
+        Minv = np.diag(1.0 / np.diag(mech.M))
+        S = np.zeros((c, n))
+        S[:, n - c:] = np.eye(c)
+        Bw = np.zeros((A.shape[0], c))
+        Bw[2 * c:] = Minv @ S.T
+        self.A = A
+        self.Br = B[:, :c]
+        self.Bf = np.hstack([B[:, c:], Bw])  # forces [u (c), w (c)]
+        self.C = np.asarray(self.model.C, float)
+        Dw = np.zeros((self.C.shape[0], c))
+        Dw[-c:] = -np.eye(c)  # tire output: the real dynamic load L − w
+        n_acc = self.C.shape[0] - 2 * c
+        racc = np.array([r for _, r in mech.accel_outputs])
+        Dw[:n_acc] = racc @ Minv @ S.T
+        D = np.asarray(self.model.D, float)
+        self.Dr, self.Df = D[:, :c], np.hstack([D[:, c:], Dw])
+        self.output_labels = list(self.model.output_labels)
+        Eb = mech.E.copy()
+        Eb[:, n - c:] = 0.0
+        self.E, self.Eb, self.S = mech.E, Eb, S
+        self.Kt, self.Ct = mech.Kt.astype(float), mech.Ct.astype(float)
+        self.static = np.asarray(car.static_tire_loads, float)
+        self.c_nom = corner_damping(car)
+        self.Agg = A[2 * c:]  # ġ̇ = Agg·x + Bgr·q̇ + Bgf·f
+        self.Bgr, self.Bgf = self.Br[2 * c:], self.Bf[2 * c:]
+        # signals linear in the state: [v, L_x (tire load less its road term), d, body
+        # velocity, wheel velocity] = x·Wx; accelerations [body, wheel] = x·Wa_x + q̇·Wa_r +
+        # f·Wa_f
+        N = A.shape[0]
+        Ev, Eb_, Sw, Lx, D_ = (np.zeros((N, c)) for _ in range(5))
+        Ev[2 * c:], Eb_[2 * c:], Sw[2 * c:] = mech.E.T, Eb.T, S.T
+        Lx[c:2 * c] = np.diag(self.Kt)
+        Lx += Sw * self.Ct
+        D_[:c] = np.eye(c)
+        self.Wx = np.hstack([Ev, Lx, D_, Eb_, Sw])
+        Pa = np.hstack([Eb.T, S.T])  # (n_g, 2c)
+        self.Wa_x, self.Wa_r, self.Wa_f = self.Agg.T @ Pa, self.Bgr.T @ Pa, self.Bgf.T @ Pa
+        d = elements.damper
+        if d is not None:
+            self.c_lo, self.c_hi = d.limits(car)
+
+
+def _law_kind(law, elements: Nonlinearities) -> str | None:
+    if law is None:
+        if elements.damper is not None:
+            raise ParameterError("law", None, "a damper law (a ridebands.semiactive law or a "
+                                 "callable (t, signals) -> coefficients in N·s/m) for the "
+                                 "semi-active damper")
+        if elements.actuator is not None:
+            raise ParameterError("elements.actuator", elements.actuator,
+                                 "None without a force law (nothing drives the actuators)")
+        return None
+    if not callable(law):
+        raise ParameterTypeError("law", law, "a callable (t, signals) -> (n_runs, corners)")
+    kind = getattr(law, "kind", "damper" if elements.damper is not None else "force")
+    check_choice("law.kind", kind, ("damper", "force"))
+    if kind == "damper" and elements.damper is None:
+        raise ParameterError("law", law, "a force law, or elements with a SemiActiveDamper "
+                             "for a damper law")
+    if kind == "force" and elements.damper is not None:
+        raise ParameterError("law", law, "a damper law for the semi-active damper (wrap a "
+                             "force law in ridebands.semiactive.Clipped)")
+    return kind
+
+
+def _ramp_series(A, B, dt):
+    """Coefficients R_j (J, n, m) with R(τ) = Σ_j R_j·τ^(j+1) = (1/τ)∫_0^τ e^{A(τ−s)}B·s ds."""
+    x = float(np.max(np.sum(np.abs(A), axis=0))) * dt
+    if x > 20:
+        raise SimulationError("dt", dt, f"a step with ‖A·dt‖₁ <= 20 for the event kernels "
+                              f"(here {x:.3g})")
+    J = int(30 + 4 * x)
+    out = np.empty((J,) + B.shape)
+    P = B.copy()
+    fact = 2.0
+    for j in range(J):
+        out[j] = P / fact
+        P = A @ P
+        fact *= j + 3
+    return out
+
+
+def _ramp(Rj, tau):
+    """R(τ) for taus (k,) → (k, n, m)."""
+    powers = tau[:, None] ** np.arange(1, Rj.shape[0] + 1)[None, :]
+    return np.einsum("kj,jnm->knm", powers, Rj)
+
+
+def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
+                       elements: Nonlinearities | None = None, n_runs: int | None = None,
+                       outputs=None, initial_state="equilibrium", method: str = "auto",
+                       events: bool = True, return_states: bool = False,
+                       chunk: int | None = None, first: int = 0) -> control.TimeResponseData:
+    """Simulate a car with nonlinear elements and a control law (see the module docstring).
+
+    Parameters
+    ----------
+    car : QuarterCar, HalfCar or FullCar
+        The car; its linear part is the velocity-form model with its passive dampers
+        (``vehicle_model(car, road_input="velocity")``).
+    timepts : array_like
+        Evenly spaced times, s (the law's sampling instants).
+    inputs : WheelInputs, RandomInputs or array_like
+        The road: ``WheelInputs`` (its road velocities, GL3 over each step, as
+        :func:`ridebands.simulate`), ``RandomInputs`` with ``n_runs`` (a Monte Carlo
+        ensemble, realisation j the road of ``default_rng([seed, j])`` as
+        :func:`ridebands.simulate_ensemble`; road linear between samples), or road velocities
+        (c, len t) or (R, c, len t), m/s, linear between samples.
+    law : callable, optional
+        ``law(t, signals) -> (R, c)`` at each sampling instant (``signals`` a
+        :class:`Signals`): damper coefficients in N·s/m (``law.kind == "damper"``, needs a
+        semi-active damper; a request outside [c_min, c_max] is clipped and counts as
+        saturated) or suspension forces in N (``"force"``, positive pushing body and wheel
+        apart). ``law.reset(n_runs, dt)`` is called first when it exists.
+        :mod:`ridebands.semiactive` has the laws and the adapters for linear designs.
+    elements : Nonlinearities, optional
+        The elements (none by default: the linear car).
+    n_runs : int, optional
+        Realisations of a ``RandomInputs`` road (only with one).
+    outputs : list of str, optional
+        Outputs kept (default all): the car's (``tire_*`` the real dynamic load, which stops
+        at the static load when a wheel flies), ``u_*`` (force laws), ``c_*`` and
+        ``damper_*`` (semi-active: coefficient, N·s/m, and force, N), ``bump_*`` (N).
+    initial_state : "equilibrium" or None
+        At rest on the road at t[0] (default) or zero.
+    method : {"auto", "gl3", "linear"}
+        The road's particular solution (``"auto"``: gl3 for ``WheelInputs``, linear
+        otherwise).
+    events : bool
+        Locate the bump-stop and contact switches inside a step (default True).
+    return_states : bool
+        Keep the states.
+    chunk : int, optional
+        Realisations integrated together (default: as many as fit in about 600 MB).
+    first : int
+        Index of the first realisation of a ``RandomInputs`` road (default 0).
+
+    Returns
+    -------
+    control.TimeResponseData
+        Outputs (p, len t), or (p, R, len t) for several realisations. ``r.events`` holds
+        per realisation (arrays (R,)): ``lift_off`` (a wheel left the road), ``bump_stop``
+        (a stop was touched), ``saturated`` (a command was clipped), the time fractions
+        ``airborne_fraction``, ``bump_fraction``, ``saturation_fraction`` (of the run with at
+        least one corner so), and ``lift_off_time`` (R, c): the first instant each wheel left
+        the road, s (nan: never).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.HalfCar()
+    >>> road = rb.RandomInputs("E", rb.ConstantSpeed(20.0), car, seed=1)
+    >>> nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0, valve_hz=15.0),
+    ...                        tire_contact=rb.TireContact())
+    >>> r = rb.simulate_nonlinear(car, np.arange(0, 2.0, 1e-3), road, n_runs=4,
+    ...                           law=rb.semiactive.Skyhook(), elements=nl,
+    ...                           outputs=["z_c_ddot", "tire_f"])
+    >>> r.outputs.shape, r.events["lift_off"].shape
+    ((2, 4, 2000), (4,))
+    """
+    from .vehicles import vehicle_model
+
+    if not isinstance(car, VehicleParameters):
+        raise ParameterTypeError("car", car, "a ridebands QuarterCar, HalfCar or FullCar")
+    elements = Nonlinearities() if elements is None else elements
+    if not isinstance(elements, Nonlinearities):
+        raise ParameterTypeError("elements", elements, "a ridebands Nonlinearities")
+    kind = _law_kind(law, elements)
+    check_choice("method", method, ("auto", "gl3", "linear"))
+    events = check_bool("events", events)
+    return_states = check_bool("return_states", return_states)
+    t, dt = _check_times(timepts)
+    nc = NonlinearCar(car, elements)
+    check_sampling_rate(vehicle_model(car, road_input="velocity"), 1.0 / dt)
+    c = nc.nc
+    # -- the road ------------------------------------------------------------------------
+    road_names = car.wheels.inputs("velocity")
+    single = False
+    if isinstance(inputs, RandomInputs):
+        if n_runs is None:
+            raise ParameterError("n_runs", None, "the number of realisations of a RandomInputs")
+        n_runs = check_int("n_runs", n_runs, minimum=1)
+        first_run = check_int("first", first, minimum=0)
+        if method == "gl3":
+            raise ParameterError("method", method, "'linear' or 'auto' for a RandomInputs "
+                                 "ensemble")
+        method = "linear"
+    else:
+        if n_runs is not None:
+            raise ParameterError("n_runs", n_runs, "None unless inputs is a RandomInputs")
+        if first != 0:
+            raise ParameterError("first", first, "0 unless inputs is a RandomInputs")
+        if isinstance(inputs, WheelInputs):
+            fn = inputs.for_inputs(road_names)
+            method = "gl3" if method == "auto" else method
+            u_all = np.asarray(fn(t), float).reshape(-1, c, t.size)
+            ug_all = (np.asarray(fn(ptim.gauss_times(t).ravel()), float)
+                      .reshape(u_all.shape[0], c, t.size - 1, 3) if method == "gl3" else None)
+            single = inputs.n_realisations == 1
+        elif callable(inputs):
+            raise ParameterTypeError("inputs", inputs, "WheelInputs, RandomInputs or an array "
+                                     "of road velocities")
+        else:
+            if method == "gl3":
+                raise ParameterError("method", "gl3", "'linear' for sampled inputs")
+            method = "linear"
+            u_all = check_finite_array("inputs", inputs)
+            single = u_all.ndim == 2
+            if u_all.ndim == 2:
+                u_all = u_all[None]
+            if u_all.ndim != 3 or u_all.shape[1:] != (c, t.size):
+                raise SimulationError("inputs", f"shape {u_all.shape}",
+                                      f"shape ({c}, {t.size}) or (n_runs, {c}, {t.size})")
+            ug_all = None
+        n_runs = u_all.shape[0]
+    if not isinstance(initial_state, str | type(None)) or \
+            initial_state not in ("equilibrium", None):
+        raise ParameterError("initial_state", initial_state, "'equilibrium' or None")
+    # -- outputs -------------------------------------------------------------------------
+    suffix = [("_" + w if w else "") for w in nc.corners]
+    extra = []
+    if kind == "force":
+        extra += [f"u{s}" for s in suffix]
+    if elements.damper is not None:
+        extra += [f"c{s}" for s in suffix] + [f"damper{s}" for s in suffix]
+    if elements.bump_stop is not None:
+        extra += [f"bump{s}" for s in suffix]
+    all_names = nc.output_labels + extra
+    names = all_names if outputs is None else list(outputs)
+    for nm in names:
+        if nm not in all_names:
+            raise ParameterError("outputs", nm, "outputs of this simulation: "
+                                 + ", ".join(all_names))
+    n = nc.A.shape[0]
+    check_memory("simulate_nonlinear", 8.0 * t.size * n_runs * (len(names)
+                                                              + (n if return_states else 0)),
+                 "ask for fewer runs, outputs or samples")
+    per_run = 8.0 * t.size * (2 * c + (3 * c if method == "gl3" else 0))
+    chunk = max(1, min(n_runs, int(600e6 // per_run))) if chunk is None else int(chunk)
+    Y = np.empty((len(names), n_runs, t.size))
+    X = np.empty((n, n_runs, t.size)) if return_states else None
+    ev = {"lift_off": np.zeros(n_runs, bool), "bump_stop": np.zeros(n_runs, bool),
+          "saturated": np.zeros(n_runs, bool), "airborne_fraction": np.zeros(n_runs),
+          "bump_fraction": np.zeros(n_runs), "saturation_fraction": np.zeros(n_runs),
+          "lift_off_time": np.full((n_runs, c), np.nan)}
+    kern = _Kernels(nc, dt, method)
+    for j0 in range(0, n_runs, chunk):
+        k = min(chunk, n_runs - j0)
+        sl = slice(j0, j0 + k)
+        if isinstance(inputs, RandomInputs):
+            u = inputs.realise(t[-1], n_realisations=k, first=first_run + j0).for_inputs(
+                road_names)(t)
+            u = np.asarray(u, float).reshape(k, c, t.size)
+            ug = None
+        else:
+            u, ug = u_all[sl], (None if ug_all is None else ug_all[sl])
+        if initial_state == "equilibrium":
+            x0 = _equilibrium(nc.A, nc.Br, u[:, :, 0])
+        else:
+            x0 = np.zeros((k, n))
+        _run(nc, kern, law, kind, t, dt, u, ug, x0, names, all_names, Y[:, sl],
+             None if X is None else X[:, sl], {key: v[sl] for key, v in ev.items()}, events)
+    if single:
+        Yo, Xo = Y[:, 0], (None if X is None else X[:, 0])
+    else:  # the ensemble handed over without a copy when there are no states
+        Yo, Xo = (Y[:, :0], None) if X is None else (Y, X)
+    r = control.TimeResponseData(
+        t, Yo, states=Xo, output_labels=names,
+        state_labels=nc.state_labels if Xo is not None else None, sysname=nc.model.name,
+        return_x=Xo is not None, multi_trace=not single, issiso=False,
+        title=f"nonlinear response of {nc.model.name}")
+    if not single and X is None:
+        r.y, r.ntraces = Y, n_runs
+    r.events = ev if not single else {k_: v[0] for k_, v in ev.items()}
+    r.elements = elements
+    return r
+
+
+class _Kernels:
+    def __init__(self, nc: NonlinearCar, dt: float, method: str):
+        A = nc.A
+        if method == "gl3":
+            self.T, K = ptim.gl3_kernels(A, nc.Br, dt)
+            self.K = [np.asarray(Ki) for Ki in K]
+        else:
+            self.T, G0r, G1r = ptim.linear_kernels(A, nc.Br, dt)
+            self.G0r, self.G1r = G0r, G1r
+        _, self.G0, self.G1 = ptim.linear_kernels(A, nc.Bf, dt)
+        self.Gs = self.G0 + self.G1
+        self.Rj = _ramp_series(A, nc.Bf, dt)
+        self.method = method
+
+
+class _LazySignals(Signals):
+    """Signals whose accelerations are computed only when a law reads them."""
+
+    def __init__(self, nc, t, x, sig, qd, f):
+        c = nc.nc
+        self.t, self.x, self.state_labels, self.corners = t, x, nc.state_labels, nc.corners
+        self.rel_vel, self.defl = sig[:, :c], sig[:, 2 * c:3 * c]
+        self.body_vel, self.wheel_vel = sig[:, 3 * c:4 * c], sig[:, 4 * c:5 * c]
+        self.tire_defl = x[:, c:2 * c]
+        self.tire_load = sig[:, c:2 * c] - nc.Ct * qd
+        self._nc, self._qd, self._f, self._acc = nc, qd, f, None
+
+    def __getattr__(self, name):
+        if name in ("body_acc", "wheel_acc"):
+            if self._acc is None:
+                nc = self._nc
+                self._acc = (self.x @ nc.Wa_x + self._qd @ nc.Wa_r + self._f @ nc.Wa_f)
+            c = self._nc.nc
+            return self._acc[:, :c] if name == "body_acc" else self._acc[:, c:]
+        raise AttributeError(name)
+
+
+def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, all_names, Y,
+         X, ev, events):
+    el = nc.elements
+    R, c, S1 = u.shape
+    S = S1 - 1
+    TT, G1T, GsT = kern.T.T, kern.G1.T, kern.Gs.T
+    CT, DfT = nc.C.T, nc.Df.T
+    DrT = nc.Dr.T if np.any(nc.Dr) else None
+    rows = [all_names.index(nm) for nm in names]
+    n_lin = len(nc.output_labels)
+    plain = rows == list(range(n_lin))
+    damper, bump, contact = el.damper, el.bump_stop, el.contact
+    act = el.actuator if (el.actuator is not None and el.actuator.active) else None
+    if law is not None and hasattr(law, "reset"):
+        law.reset(R, dt)
+    Wx = nc.Wx
+    tire_damped = bool(np.any(nc.Ct))
+    Ct, static = nc.Ct, nc.static
+    block = 512
+
+    def particular(k0, k1):
+        if kern.method == "gl3":
+            return sum(np.einsum("rms,nm->srn", ug[:, :, k0:k1, i], kern.K[i], optimize=True)
+                       for i in range(3))
+        return (np.einsum("rms,nm->srn", u[:, :, k0:k1], kern.G0r, optimize=True)
+                + np.einsum("rms,nm->srn", u[:, :, k0 + 1:k1 + 1], kern.G1r, optimize=True))
+
+    qd_all = np.ascontiguousarray(np.moveaxis(u, 2, 0))  # (S + 1, R, c)
+    x = np.array(x0, dtype=float)
+    if damper is not None:
+        alpha = damper.valve_factor(dt)
+        c_lo, c_hi, c_nom, ratio = nc.c_lo, nc.c_hi, nc.c_nom, damper.compression_ratio
+        cf = np.broadcast_to(np.clip(c_nom, c_lo, c_hi), (R, c)).copy()
+    else:
+        cf = None
+    aforce = np.zeros((R, c))
+    any_force = damper is not None or bump is not None or contact or kind is not None
+    f_zero = np.zeros((R, 2 * c))
+    n_air, n_bump, n_sat = np.zeros(R), np.zeros(R), np.zeros(R)
+
+    def forces(sig, qd, cf, af):
+        """Element forces f = [u, w] (R, 2c) from the signals sig = x·Wx."""
+        if not any_force:
+            return f_zero
+        f = np.empty((R, 2 * c))
+        fu = f[:, :c]
+        if damper is not None:
+            v = sig[:, :c]
+            ce = cf if ratio == 1.0 else np.where(v < 0, cf * ratio, cf)
+            np.multiply(c_nom - ce, v, out=fu)
+        else:
+            fu[...] = 0.0
+        if bump is not None:
+            fu += bump.force(sig[:, 2 * c:3 * c])
+        if kind == "force":
+            fu += af
+        if contact:
+            L = sig[:, c:2 * c] - Ct * qd if tire_damped else sig[:, c:2 * c]
+            np.maximum(L - static, 0.0, out=f[:, c:])
+        else:
+            f[:, c:] = 0.0
+        return f
+
+    def switches(sig, qd):
+        """Switching functions (R, k): contact (c), rebound stop (c), compression stop (c)."""
+        parts = []
+        if contact:
+            L = sig[:, c:2 * c] - Ct * qd if tire_damped else sig[:, c:2 * c]
+            parts.append(L - static)
+        if bump is not None:
+            d = sig[:, 2 * c:3 * c]
+            parts += [d - bump.rebound, -d - bump.compression]
+        return (parts[0] if len(parts) == 1 else np.hstack(parts)) if parts else None
+
+    sw_cols = np.array(([c + i for i in range(c)] if contact else [])
+                       + (list(range(c)) * 2 if bump is not None else []), dtype=int)
+    # each element force is gain·max(s, 0) of its switching function s
+    sw_gain = np.array(([1.0] * c if contact else [])
+                       + ([-bump.stiffness] * c + [bump.stiffness] * c if bump is not None
+                          else []))
+
+    def store(k, x, sig, qd, f, cf):
+        y = x @ CT
+        if any_force:
+            y += f @ DfT
+        if DrT is not None:
+            y += qd @ DrT
+        if plain:
+            Y[:, :, k] = y.T
+        else:
+            parts = [y]
+            if kind == "force":
+                parts.append(aforce)
+            if damper is not None:
+                v = sig[:, :c]
+                ce = cf if ratio == 1.0 else np.where(v < 0, cf * ratio, cf)
+                parts += [cf, -ce * v]
+            if bump is not None:
+                parts.append(bump.force(sig[:, 2 * c:3 * c]))
+            full = np.hstack(parts)
+            Y[:, :, k] = full[:, rows].T
+        if X is not None:
+            X[:, :, k] = x.T
+
+    first_cmd = True
+    sig = x @ Wx
+    s_now = switches(sig, qd_all[0]) if events else None
+    P = None
+    for k in range(S + 1):
+        if k % block == 0 and k < S:
+            P = particular(k, min(S, k + block))
+        qd = qd_all[k]
+        f_pre = forces(sig, qd, cf, aforce)
+        store(k, x, sig, qd, f_pre, cf)
+        if contact:
+            air = (f_pre[:, c:] > 0).any(axis=1)
+            ev["lift_off"] |= air
+            n_air += air
+        if bump is not None:
+            touch = (np.abs(sig[:, 2 * c:3 * c] - 0.5 * (bump.rebound - bump.compression))
+                     > 0.5 * (bump.rebound + bump.compression)).any(axis=1)
+            ev["bump_stop"] |= touch
+            n_bump += touch
+        if k == S:
+            break
+        # the law, sampled at t_k, its command held over the step
+        c_next = cf
+        if kind is not None:
+            cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre))
+            if not isinstance(cmd, np.ndarray) or cmd.shape != (R, c):
+                cmd = _command(cmd, R, c)
+            if kind == "damper":
+                tgt = np.clip(cmd, c_lo, c_hi)
+                sat = ((cmd < c_lo - 1e-9) | (cmd > c_hi + 1e-9)).any(axis=1)
+                if first_cmd or alpha == 0.0:
+                    cf = tgt
+                c_next = tgt if alpha == 0.0 else tgt + (cf - tgt) * alpha
+            else:
+                sat = None
+                new = cmd
+                if act is not None:
+                    sat = np.zeros(R, bool)
+                    if math.isfinite(act.rate_max):
+                        step = act.rate_max * dt
+                        dlt = new - aforce
+                        sat |= (np.abs(dlt) > step * (1 + 1e-12)).any(axis=1)
+                        new = aforce + np.clip(dlt, -step, step)
+                    if math.isfinite(act.force_max):
+                        sat |= (np.abs(new) > act.force_max * (1 + 1e-12)).any(axis=1)
+                        new = np.clip(new, -act.force_max, act.force_max)
+                aforce = new
+            first_cmd = False
+            if sat is not None:
+                ev["saturated"] |= sat
+                n_sat += sat
+        p = P[k % block]
+        qd1 = qd_all[k + 1]
+        f0 = forces(sig, qd, cf, aforce) if kind is not None else f_pre
+        if any_force:
+            xp = x @ TT
+            xp += p
+            xp += f0 @ GsT
+            f1 = forces(xp @ Wx, qd1, c_next, aforce)
+            xn = xp + (f1 - f0) @ G1T
+        else:
+            xn = x @ TT
+            xn += p
+        sig = xn @ Wx
+        if s_now is not None:
+            s_new = switches(sig, qd1)
+            flip = (s_now > 0) != (s_new > 0)
+            if flip.any():
+                xn = _events(kern, dt, flip, s_now, s_new, switches(xp @ Wx, qd1), sw_cols,
+                             sw_gain, xn, lambda z, q=qd1: switches(z @ Wx, q), ev, t[k], c,
+                             contact)
+                sig = xn @ Wx
+                s_new = switches(sig, qd1)
+            s_now = s_new
+        x = xn
+        cf = c_next
+    S1f = float(S + 1)
+    ev["airborne_fraction"][:] = n_air / S1f
+    ev["bump_fraction"][:] = n_bump / S1f
+    ev["saturation_fraction"][:] = n_sat / max(1.0, float(S))
+
+
+def _command(cmd, R, c):
+    cmd = np.asarray(cmd, dtype=float)
+    if cmd.shape in ((c,), (1, c), ()):
+        cmd = np.broadcast_to(cmd, (R, c))
+    if cmd.shape != (R, c):
+        raise SimulationError("law", f"a command of shape {np.shape(cmd)}",
+                              f"shape ({R}, {c}): one value per run and corner")
+    if not np.all(np.isfinite(cmd)):
+        raise SimulationError("law", "a non-finite command", "finite commands")
+    return cmd
+
+
+def _events(kern, dt, flip, s0, s1, sp, cols, gain, xn, switches, ev, tk, c, contact):
+    """Correct the runs whose bump-stop or contact state switched inside the step.
+
+    The element's force g·max(s, 0) was taken linear over the step between its values at the
+    start (s0) and at the predicted end (sp); it is replaced by its two pieces meeting at zero
+    at the located instant θ (linear interpolation of s between s0 and the corrected end s1).
+    The difference is a hat of height h at θ: Δx = h·(Δt/θ)·(G1 − R(Δt − θ))·e_col; then the
+    end value is refreshed once at the corrected state (Δx = R(Δt − θ)·Δb·e_col)."""
+    r_idx, j_idx = np.nonzero(flip)
+    a0, a1 = s0[r_idx, j_idx], s1[r_idx, j_idx]
+    theta = np.clip(dt * a0 / (a0 - a1), 1e-9 * dt, (1 - 1e-9) * dt)
+    col = cols[j_idx]
+    g = gain[j_idx]
+    kk = np.arange(col.size)
+    Rcol = _ramp(kern.Rj, dt - theta)[kk, :, col]  # (k, n)
+    G1col = kern.G1[:, col].T  # (k, n)
+    on0 = a0 > 0
+    a = np.where(on0, g * a0, 0.0)
+    b = np.where(on0, 0.0, g * np.maximum(sp[r_idx, j_idx], 0.0))
+    h = -(a + (b - a) * theta / dt)
+    out = xn.copy()
+    np.add.at(out, r_idx, (h * dt / theta)[:, None] * (G1col - Rcol))
+    s2 = switches(out)
+    b2 = np.where(on0, 0.0, g * np.maximum(s2[r_idx, j_idx], 0.0))
+    np.add.at(out, r_idx, (b2 - b)[:, None] * Rcol)
+    if contact:
+        lift = (~on0) & (col >= c)
+        if lift.any():
+            rr, cc = r_idx[lift], col[lift] - c
+            cur = ev["lift_off_time"][rr, cc]
+            ev["lift_off_time"][rr, cc] = np.where(np.isnan(cur), tk + theta[lift], cur)
+    return out

@@ -1,0 +1,479 @@
+"""Nonlinear elements, simulate_nonlinear, the semi-active laws and their statistics (#27),
+each against an independent reference: the linear simulators, closed-form solutions and
+scipy.integrate.solve_ivp on the same sampled-data loop."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.linalg
+import scipy.optimize
+
+import ridebands as rb
+from ridebands import semiactive
+from ridebands.errors import ParameterError, ParameterTypeError
+from ridebands.nonlinear_stats import nonlinear_statistics, probability_band, tune_law
+from ridebands.vehicles import vehicle_model
+
+# -- an independent reference: solve_ivp on the sampled-data loop --------------------------
+
+
+class _Sig:
+    pass
+
+
+def reference(car, t, U, law=None, damper=None, contact=True, bump=None, rtol=1e-9,
+              method="DOP853"):
+    """The car of vehicle_model (velocity form) with the elements written out physically —
+    damper force −c(t)·v with the valve ODE ċ = −2π·f_v·(c − command), the contact force
+    max(F_static − L, 0), the stop springs — integrated by solve_ivp over each sampling
+    interval (the law's command held), with terminal events at every contact and stop switch
+    (each armed only for a crossing away from its present side). Road velocities U (c, T)
+    linear between samples, as simulate_nonlinear takes an array."""
+    mech = car.mechanics()
+    sys = vehicle_model(car, actuators=True, road_input="velocity")
+    A, B = np.asarray(sys.A), np.asarray(sys.B)
+    c, ng = mech.E.shape
+    Br, Bu = B[:, :c], B[:, c:]
+    S = np.zeros((c, ng))
+    S[:, ng - c:] = np.eye(c)
+    Bw = np.zeros_like(Bu)
+    Bw[2 * c:] = np.diag(1 / np.diag(mech.M)) @ S.T
+    Eb = mech.E.copy()
+    Eb[:, ng - c:] = 0
+    cnom = np.diag(mech.Cs)
+    Fst = np.array(car.static_tire_loads)
+    n = A.shape[0]
+    dt = t[1] - t[0]
+    if damper is not None:
+        lo, hi = damper.c_min * cnom, damper.c_max * cnom
+        a = 2 * np.pi * damper.valve_hz
+
+    def rhs_x(tt, x, cv, k):
+        v = mech.E @ x[2 * c:]
+        fu = -(cv - cnom) * v if damper is not None else 0 * v
+        if bump is not None:
+            fu = fu + bump.force(x[:c])
+        fw = np.maximum(mech.Kt * x[c:2 * c] - Fst, 0.0) if contact else 0 * v
+        s = (tt - t[k]) / dt
+        return A @ x + Br @ (U[:, k] * (1 - s) + U[:, k + 1] * s) + Bu @ fu + Bw @ fw
+
+    evs = []
+    for i in range(c):
+        if contact:
+            evs.append(lambda tt, z, i=i: mech.Kt[i] * z[c + i] - Fst[i])
+        if bump is not None:
+            evs.append(lambda tt, z, i=i: z[i] - bump.rebound)
+            evs.append(lambda tt, z, i=i: -z[i] - bump.compression)
+
+    def armed(z, f, tt):
+        z1 = z + 1e-6 * f(tt, z)  # the side 1 µs ahead
+        out = []
+        for e in evs:
+            def h(tt, zz, e=e):
+                return e(tt, zz)
+            h.terminal, h.direction = True, (1.0 if e(0.0, z1) < 0 else -1.0)
+            out.append(h)
+        return out
+
+    x = rb.simulation._equilibrium(A, Br, U[:, :1].T)[0]
+    cv = np.clip(cnom, lo, hi) if damper is not None else cnom
+    xs = [x.copy()]
+    for k in range(t.size - 1):
+        tgt = cv
+        if law is not None:
+            gd = x[2 * c:]
+            xdot = rhs_x(t[k], x, cv, k)
+            sig = _Sig()
+            sig.body_vel, sig.rel_vel = (Eb @ gd)[None], (mech.E @ gd)[None]
+            sig.wheel_vel, sig.body_acc = (S @ gd)[None], (Eb @ xdot[2 * c:])[None]
+            tgt = np.clip(np.asarray(law(t[k], sig)).reshape(c), lo, hi)
+            if k == 0 or math.isinf(damper.valve_hz):
+                cv = tgt
+
+        def f(tt, z, k=k, tgt=tgt):
+            dc = -a * (z[n:] - tgt) if damper is not None and math.isfinite(a) else 0 * tgt
+            return np.concatenate([rhs_x(tt, z[:n], z[n:], k), dc])
+
+        z = np.concatenate([x, cv])
+        t0 = t[k]
+        while True:
+            sol = scipy.integrate.solve_ivp(f, (t0, t[k + 1]), z, method=method, rtol=rtol,
+                                            atol=1e-14, events=armed(z, f, t0) or None)
+            z = sol.y[:, -1]
+            if sol.status == 1 and sol.t[-1] < t[k + 1] - 1e-13:
+                t0 = sol.t[-1]
+                continue
+            break
+        x, cv = z[:n], z[n:]
+        xs.append(x.copy())
+    return np.array(xs)
+
+
+def bump_road(t, car, h=0.08, length=0.5, v=20.0, t0=0.05):
+    """Road velocities (2, T) of a cosine bump of height h (m) and length (m) at v m/s under
+    the front, then the rear wheel."""
+    T = length / v
+    out = []
+    for lag in (0.0, car.wheelbase / v):
+        s = (t - t0 - lag) / T
+        out.append(np.where((s > 0) & (s < 1), h * np.pi / T * np.sin(2 * np.pi * s), 0.0))
+    return np.array(out)
+
+
+class SoftSkyhook:
+    """A continuous skyhook (a sigmoid between c_min and c_max): the law is smooth in the
+    state, so two integrations that differ by rounding make the same commands."""
+
+    kind = "damper"
+
+    def __init__(self, car, eps=1e-3):
+        self.cn = rb.nonlinear.corner_damping(car)
+        self.eps = eps
+
+    def __call__(self, t, s):
+        return self.cn * (0.2 + 2.8 / (1 + np.exp(-s.body_vel * s.rel_vel / self.eps)))
+
+
+def _rel(x, ref):
+    return float(np.max(np.max(np.abs(x - ref), axis=0) / np.max(np.abs(ref), axis=0)))
+
+
+SEMI = rb.SemiActiveDamper(0.2, 3.0, valve_hz=15.0)
+
+
+# -- elements ------------------------------------------------------------------------------
+
+
+def test_elements_validate_and_are_off_by_default():
+    assert not rb.Nonlinearities().active
+    with pytest.raises(ParameterError, match="c_max"):
+        rb.SemiActiveDamper(1.0, 0.5)
+    with pytest.raises(ParameterError, match="valve_hz"):
+        rb.SemiActiveDamper(0.2, 3.0, valve_hz=0.0)
+    with pytest.raises(ParameterError, match="force_max"):
+        rb.ActuatorLimits(force_max=-1.0)
+    with pytest.raises(ParameterTypeError, match="damper"):
+        rb.Nonlinearities(damper="cdc")
+    with pytest.raises(ParameterError, match="actuator"):
+        rb.Nonlinearities(damper=SEMI, actuator=rb.ActuatorLimits(100.0))
+    bs = rb.BumpStop(1e5, 0.04, 0.06)
+    assert bs.force([-0.05, 0.0, 0.05, 0.07]).tolist() == pytest.approx([1000.0, 0, 0, -1000.0])
+    with pytest.raises(rb.ConfigError, match="semiactive.c_mx"):
+        rb.SemiActiveDamper.from_dict({"c_mx": 3.0})
+    assert math.isinf(rb.SemiActiveDamper.from_dict({"valve_hz": "ideal"}).valve_hz)
+
+
+# -- reduction to the linear simulators ----------------------------------------------------
+
+
+def test_inactive_equals_simulate_and_simulate_ensemble():
+    """Every element off: the same kernels and recurrence as simulate (GL3 road) and
+    simulate_ensemble (linear road), to 1e-10 of the response's size (rounding only)."""
+    car = rb.HalfCar()
+    t = np.arange(0, 3.0 + 1e-9, 1e-3)
+    w = rb.wheel_inputs(rb.RoadProfile.iso8608("D", 80.0, seed=4), rb.ConstantAcceleration(2.0),
+                        car)
+    lin = rb.simulate(rb.half_car_model(car, road_input="velocity"), t, w)
+    r = rb.simulate_nonlinear(car, t, w)
+    assert _rel(r.outputs.T, lin.outputs.T) < 1e-10
+    road = rb.RandomInputs("C", rb.ConstantSpeed(25.0), car, seed=7)
+    ens = rb.simulate_ensemble(rb.half_car_model(car, road_input="velocity"), t, road,
+                               n_runs=3, outputs=["z_c_ddot", "tire_r"])
+    r = rb.simulate_nonlinear(car, t, road, n_runs=3, outputs=["z_c_ddot", "tire_r"])
+    assert np.max(np.abs(r.y - ens.y)) < 1e-10 * np.max(np.abs(ens.y))
+    assert not r.events["lift_off"].any()
+
+
+def test_constant_damper_equals_the_linear_car_at_second_order():
+    """A semi-active damper held at 2.5× equals the linear quarter car with c_s = 2.5·c_s;
+    the error of the force linear over a step falls 4× per halving of the step."""
+    car = rb.QuarterCar()
+    stiff = car.replace(c_s=2.5 * car.c_s)
+    w = rb.wheel_inputs(rb.RoadProfile.iso8608("C", 60.0, seed=1), rb.ConstantSpeed(15.0), car)
+    law = lambda t, s: np.full_like(s.rel_vel, 2.5 * car.c_s)  # noqa: E731
+    errs = []
+    for dt in (2e-3, 1e-3, 5e-4):
+        t = np.arange(0, 2.0 + 1e-9, dt)
+        ref = rb.simulate(vehicle_model(stiff, road_input="velocity"), t, w)
+        r = rb.simulate_nonlinear(car, t, w, law=law, elements=rb.Nonlinearities(damper=SEMI))
+        errs.append(_rel(r.outputs[:3].T, ref.outputs.T))
+    assert errs[-1] < 1e-4
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 1.8), orders
+
+
+# -- events --------------------------------------------------------------------------------
+
+
+def test_lift_off_instant_and_free_flight_are_analytic():
+    """The road falls away at 4 m/s under a quarter car from rest: until lift-off the car is
+    linear (x(t) by the matrix exponential of the system with the constant road velocity as
+    a state); the lift-off instant is the root of k_t·e(t) = F_static; after it the wheel
+    flies (no tire force: another exponential)."""
+    car = rb.QuarterCar()
+    sys = vehicle_model(car, road_input="velocity")
+    A, B = np.asarray(sys.A), np.asarray(sys.B)
+    n = A.shape[0]
+    V = -4.0
+    F = car.static_tire_loads[0]
+
+    def lin(tt, A_, b_, x0):
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n], M[:n, n] = A_, b_
+        return (scipy.linalg.expm(M * tt) @ np.append(x0, 1.0))[:n]
+
+    x0 = np.zeros(n)
+    g = lambda s: car.k_t * lin(s, A, B[:, 0] * V, x0)[1] - F  # noqa: E731
+    grid = np.linspace(1e-6, 0.2, 401)
+    i = int(np.argmax([g(s) > 0 for s in grid]))  # the first sign change
+    t_lift = scipy.optimize.brentq(g, grid[i - 1], grid[i], xtol=1e-14)
+    x_lift = lin(t_lift, A, B[:, 0] * V, x0)
+    # in flight: the tire force k_t·e is cancelled, the static load F stays off
+    A_free = A.copy()
+    A_free[3, 1] = 0.0  # the wheel's acceleration no longer has −k_t·e/m_u
+    b_free = B[:, 0] * V
+    b_free[3] -= F / car.m_u  # and the static contact force is gone: −F_static relative to it
+    errs, lift = [], []
+    for dt in (1e-3, 5e-4):
+        t = np.arange(0, 0.2 + 1e-9, dt)
+        U = np.full((1, t.size), V)
+        r = rb.simulate_nonlinear(car, t, U, initial_state=None, return_states=True,
+                                  elements=rb.Nonlinearities(tire_contact=rb.TireContact()))
+        lift.append(abs(r.events["lift_off_time"][0] - t_lift))
+        k = int(np.ceil(t_lift / dt)) + 5
+        tt = t[k:k + int(0.02 / dt)]
+        exact = np.array([lin(s - t_lift, A_free, b_free, x_lift) for s in tt])
+        # the wheel is airborne over these samples (the exact tire deflection beyond F/k_t)
+        assert np.all(car.k_t * exact[:, 1] > F)
+        errs.append(_rel(r.states[:, k:k + tt.size].T, exact))
+    # located inside its step (linear interpolation of the tire load: O(dt²), 2e-6 s at 1 ms)
+    assert lift[0] < 1e-5 and lift[1] < lift[0] / 2
+    # the flight from the located instant: 3e-5 at 1 ms, second order in the step
+    assert errs[0] < 1e-4 and errs[1] < errs[0] / 3
+
+
+def test_semi_active_half_car_with_contact_loss_matches_solve_ivp():
+    """A cosine bump 8 cm high at 20 m/s lifts both wheels of the semi-active half car
+    (15 Hz valves); against solve_ivp (DOP853, rtol 1e-9, events) the states agree to
+    6e-4 at 1 kHz — the second-order error of the forces taken linear over a step."""
+    car = rb.HalfCar()
+    t = np.arange(0, 0.3 + 1e-9, 1e-3)
+    U = bump_road(t, car)
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl, return_states=True)
+    X = reference(car, t, U, SoftSkyhook(car), SEMI)
+    assert r.events["lift_off"] and np.all(np.isfinite(r.events["lift_off_time"]))
+    assert _rel(r.states.T, X) < 1e-3
+
+
+@pytest.mark.slow
+def test_semi_active_contact_loss_converges_at_second_order_to_1e5():
+    car = rb.HalfCar()
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    errs = []
+    for dt in (1e-3, 5e-4, 2.5e-4, 1.25e-4):
+        t = np.arange(0, 0.3 + 1e-9, dt)
+        U = bump_road(t, car)
+        r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl,
+                                  return_states=True)
+        errs.append(_rel(r.states.T, reference(car, t, U, SoftSkyhook(car), SEMI)))
+    assert errs[-1] < 1e-5, errs
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 1.8), orders
+
+
+def test_bump_stop_matches_solve_ivp_with_events_and_radau():
+    car = rb.QuarterCar()
+    bs = rb.BumpStop(3e5, 0.02, 0.03)
+    t = np.arange(0, 0.4 + 1e-9, 1e-3)
+    s = (t - 0.05) / 0.04
+    U = np.where((s > 0) & (s < 1), 0.08 * np.pi / 0.04 * np.sin(2 * np.pi * s), 0.0)[None]
+    nl = rb.Nonlinearities(bump_stop=bs)
+    r = rb.simulate_nonlinear(car, t, U, elements=nl, return_states=True,
+                              outputs=["defl", "bump"])
+    X = reference(car, t, U, contact=False, bump=bs, method="Radau")
+    assert r.events["bump_stop"] and r.events["bump_fraction"] > 0.01
+    assert _rel(r.states.T, X) < 5e-4  # the second-order error of the smooth part
+    # without event location the kinks cost accuracy (here 25 % more error)
+    r0 = rb.simulate_nonlinear(car, t, U, elements=nl, return_states=True, events=False)
+    assert _rel(r0.states.T, X) > 1.1 * _rel(r.states.T, X)
+
+
+# -- laws ----------------------------------------------------------------------------------
+
+
+def _rough(car, cls="E", v=20.0, T=2.0, seed=3):
+    w = rb.wheel_inputs(rb.RoadProfile.iso8608(cls, v * T + 10.0, seed=seed),
+                        rb.ConstantSpeed(v), car)
+    return w, np.arange(0, T + 1e-9, 1e-3)
+
+
+@pytest.mark.parametrize("name", ["skyhook", "groundhook", "add", "mixed-sh-add"])
+def test_semi_active_laws_are_dissipative_and_within_range(name):
+    car = rb.HalfCar()
+    w, t = _rough(car)
+    law = semiactive.make_law(name, car)
+    r = rb.simulate_nonlinear(car, t, w, law=law, elements=rb.Nonlinearities(damper=SEMI),
+                              return_states=True)
+    labels = r.output_labels
+    F = r.outputs[[labels.index("damper_f"), labels.index("damper_r")]]
+    C = r.outputs[[labels.index("c_f"), labels.index("c_r")]]
+    E = car.mechanics().E
+    v = E @ r.states[4:]  # ż_body − ż_wheel at both corners
+    assert np.all(F * v <= 1e-12)
+    lo, hi = SEMI.limits(car)
+    assert np.all(C >= lo[:, None] - 1e-9) and np.all(C <= hi[:, None] + 1e-9)
+    assert not r.events["saturated"]  # two-state laws ask for c_min or c_max only
+
+
+def test_two_state_skyhook_commands_its_rule():
+    car = rb.QuarterCar()
+    law = semiactive.Skyhook(car)
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel, s.rel_vel = np.array([[1.0], [1.0], [-1.0]]), np.array([[1.0], [-1.0], [-1.0]])
+    assert law(0.0, s).ravel().tolist() == pytest.approx([3 * car.c_s, 0.2 * car.c_s,
+                                                          3 * car.c_s])
+
+
+def test_clipped_realises_the_closest_dissipative_force():
+    """The damper gives the desired force where it is dissipative and reachable, c_min's
+    force where it is not (and counts that as saturation)."""
+    car = rb.QuarterCar()
+    K = np.zeros((1, 4))
+    K[0, 2] = -3000.0  # u = −3000·ż_s: pure sky damping
+    inner = semiactive.StateFeedback(K, vehicle_model(car, road_input="velocity"))
+    nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.0, 10.0))
+    w, t = _rough(car, "D", T=1.0)
+    r = rb.simulate_nonlinear(car, t, w, law=semiactive.Clipped(inner), elements=nl,
+                              return_states=True, outputs=["damper", "c"])
+    Fa = -3000.0 * r.states[2]
+    v = r.states[2] - r.states[3]
+    Fd = r.outputs[0]
+    ok = np.abs(v) > 1e-9  # the law asks for c_min where v is ~0
+    ratio = np.where(ok, -Fa / np.where(ok, v, 1.0), 0.0)
+    diss = (Fa * v < 0) & (ratio < 10 * car.c_s)
+    # the coefficient is the command of the step before (held), so compare at its instants:
+    # the force realised at t_k is c_k·v_k with c_k = clip(−F_a,k−1 / v_k−1)
+    c_cmd = np.clip(ratio[:-1], 0.0, 10 * car.c_s)
+    assert np.allclose(r.outputs[1][1:], c_cmd, rtol=1e-12, atol=1e-9)
+    assert np.allclose(Fd[1:][diss[:-1]], (-c_cmd * v[1:])[diss[:-1]], rtol=1e-12)
+    assert r.events["saturated"] and 0 < r.events["saturation_fraction"] < 1
+
+
+def test_actuator_limits_clip_force_and_rate():
+    car = rb.QuarterCar()
+    d = rb.synthesis.design_lqr(car)
+    law = semiactive.StateFeedback(d.K, d.states)
+    w, t = _rough(car, "E", T=1.0)
+    free = rb.simulate_nonlinear(car, t, w, law=law, outputs=["u"], initial_state=None)
+    peak = float(np.max(np.abs(free.outputs)))
+    lim = rb.ActuatorLimits(force_max=0.5 * peak, rate_max=2e5)
+    r = rb.simulate_nonlinear(car, t, w, law=law, outputs=["u"], initial_state=None,
+                              elements=rb.Nonlinearities(actuator=lim))
+    u = r.outputs[0]
+    assert np.max(np.abs(u)) <= 0.5 * peak * (1 + 1e-12)
+    assert np.max(np.abs(np.diff(u))) <= 2e5 * 1e-3 * (1 + 1e-9)
+    assert r.events["saturated"] and 0 < r.events["saturation_fraction"] < 1
+    # a force law without limits is the LQR loop with its force held over 1 ms steps (the
+    # output at t_k+1 is the force K·x_k held over the step before; the continuous loop from
+    # rest on the same road)
+    cl = rb.simulate(d.closed_loop, t, w, check_rate=False, initial_state=None)
+    u_cl = cl.outputs[d.closed_loop.output_labels.index("u")]
+    assert np.max(np.abs(free.outputs[0][1:] - u_cl[:-1])) < 0.03 * np.max(np.abs(u_cl))
+
+
+def test_output_feedback_controller_plugs_in():
+    """A static controller written as a StateSpace on measured deflection equals the same
+    gain as state feedback."""
+    import control
+
+    car = rb.QuarterCar()
+    Kss = control.ss([], [], [], [[-2000.0]], inputs=["defl_m"], outputs=["u_cmd"])
+    K = np.array([[-2000.0, 0, 0, 0]])
+    w, t = _rough(car, "D", T=0.5)
+    a = rb.simulate_nonlinear(car, t, w, law=semiactive.OutputFeedback(Kss))
+    b = rb.simulate_nonlinear(car, t, w, law=semiactive.StateFeedback(K, ["defl", "tire_defl",
+                                                                          "z_s_dot", "z_u_dot"]))
+    assert np.array_equal(a.outputs, b.outputs)
+
+
+def test_law_options_and_kinds_are_checked():
+    car = rb.HalfCar()
+    with pytest.raises(ParameterError, match="mode"):
+        semiactive.Skyhook(car, mode="on-off")
+    with pytest.raises(ParameterError, match="alpha"):
+        semiactive.make_law("skyhook", car, alpha=3.0)
+    with pytest.raises(ParameterError, match="design"):
+        semiactive.make_law("clipped-h2-of", car)
+    w, t = _rough(car, "C", T=0.1)
+    with pytest.raises(ParameterError, match="law"):
+        rb.simulate_nonlinear(car, t, w, elements=rb.Nonlinearities(damper=SEMI))
+    with pytest.raises(ParameterError, match="law"):
+        rb.simulate_nonlinear(car, t, w, law=semiactive.Skyhook(car))
+    with pytest.raises(ParameterError, match="outputs"):
+        rb.simulate_nonlinear(car, t, w, outputs=["c_f"])
+    with pytest.raises(rb.SimulationError, match="law"):
+        rb.simulate_nonlinear(car, t, w, law=lambda t, s: np.zeros(5))
+    assert semiactive.is_semiactive_method("clipped-lqr")
+
+
+# -- statistics ----------------------------------------------------------------------------
+
+
+def test_statistics_of_the_linear_car_equal_the_linear_monte_carlo():
+    car = rb.HalfCar()
+    t = np.arange(0, 2.0, 1e-3)
+    road = rb.RandomInputs("C", rb.ConstantSpeed(20.0), car, seed=5)
+    s = nonlinear_statistics(car, t, road, n_runs=6, chunk=4)
+    mc = rb.stochastic.monte_carlo(rb.half_car_model(car, road_input="velocity"), "C",
+                                   rb.ConstantSpeed(20.0), t, n_runs=6, seed=5,
+                                   outputs=["z_c_ddot"], confidence=0.95)
+    assert np.allclose(s.rms["z_c_ddot"], mc.rms["z_c_ddot"], rtol=1e-9, atol=1e-12)
+    assert np.allclose(s.upper["z_c_ddot"], mc.upper["z_c_ddot"], rtol=1e-9, atol=1e-12)
+    ens = rb.simulate_ensemble(rb.half_car_model(car, road_input="velocity"), t, road,
+                               n_runs=6, outputs=["z_c_ddot"])
+    aw = math.sqrt(np.mean(rb.comfort.weight(ens.y[0], 1000.0, "Wk") ** 2))
+    assert s.comfort["a_w"] == pytest.approx(aw, rel=1e-9)
+    assert s.summary()["lift_off_probability"] == 0.0
+
+
+def test_class_e_lift_off_probability_and_band():
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 1e-3)
+    road = rb.RandomInputs("F", rb.ConstantSpeed(25.0), car, seed=1)
+    s = nonlinear_statistics(car, t, road, n_runs=6,
+                             elements=rb.Nonlinearities(tire_contact=rb.TireContact()))
+    p = s.summary()
+    assert p["lift_off_probability"] > 0
+    lo, hi = p["lift_off_probability_band"]
+    assert lo <= p["lift_off_probability"] <= hi
+    # a wheel that left the road means a linear tire-load ratio above 1 on the same road
+    lin = nonlinear_statistics(car, t, road, n_runs=6)
+    assert lin.peaks["tire_load_ratio_peak"] > 1.0
+
+
+def test_probability_band_is_clopper_pearson():
+    import scipy.stats
+
+    lo, hi = probability_band(3, 20, 0.9)
+    assert scipy.stats.binom.sf(2, 20, lo) == pytest.approx(0.05, rel=1e-6)
+    assert scipy.stats.binom.cdf(3, 20, hi) == pytest.approx(0.05, rel=1e-6)
+
+
+def test_tuning_finds_the_best_sky_gain_on_fixed_roads():
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 2e-3)
+    road = rb.RandomInputs("C", rb.ConstantSpeed(20.0), car, seed=2)
+    nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0))
+
+    def make(c_sky):
+        return semiactive.Skyhook(car, mode="linear", c_sky=c_sky)
+
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, n_runs=2, elements=nl,
+                 maxiter=12)
+    for g in (0.3, 10.0):  # the bounds are no better than the optimum found
+        v = nonlinear_statistics(car, t, road, n_runs=2, law=make(g), elements=nl).comfort
+        assert r["value"] <= v["a_v"] + 1e-12
+    assert r["feasible"] and r["evaluations"] <= 13
