@@ -449,11 +449,9 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     R, c, S1 = u.shape
     S = S1 - 1
     TT, G1T, GsT = kern.T.T, kern.G1.T, kern.Gs.T
-    CT, DfT = nc.C.T, nc.Df.T
     DrT = nc.Dr.T if np.any(nc.Dr) else None
     rows = [all_names.index(nm) for nm in names]
     n_lin = len(nc.output_labels)
-    plain = rows == list(range(n_lin))
     damper, bump, contact = el.damper, el.bump_stop, el.contact
     act = el.actuator if (el.actuator is not None and el.actuator.active) else None
     if law is not None and hasattr(law, "reset"):
@@ -524,15 +522,22 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                        + ([-bump.stiffness] * c + [bump.stiffness] * c if bump is not None
                           else []))
 
+    # outputs: the selected rows of the car's, then the extras; written a block of steps at a
+    # time (contiguous per step, transposed into Y once per block)
+    lin_rows = [r_ for r_ in rows if r_ < n_lin]
+    order = [lin_rows.index(r_) if r_ < n_lin else len(lin_rows) + r_ - n_lin for r_ in rows]
+    Csel, Dfsel = nc.C[lin_rows].T, nc.Df[lin_rows].T
+    Drsel = nc.Dr[lin_rows].T if DrT is not None else None
+    only_lin = len(lin_rows) == len(rows)
+    ybuf = np.empty((block, R, len(rows)))
+
     def store(k, x, sig, qd, f, cf):
-        y = x @ CT
+        y = x @ Csel
         if any_force:
-            y += f @ DfT
-        if DrT is not None:
-            y += qd @ DrT
-        if plain:
-            Y[:, :, k] = y.T
-        else:
+            y += f @ Dfsel
+        if Drsel is not None:
+            y += qd @ Drsel
+        if not only_lin:
             parts = [y]
             if kind == "force":
                 parts.append(aforce)
@@ -543,7 +548,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             if bump is not None:
                 parts.append(bump.force(sig[:, 2 * c:3 * c]))
             full = np.hstack(parts)
-            Y[:, :, k] = full[:, rows].T
+            y = full[:, order]
+        j = k % block
+        ybuf[j] = y
+        if j == block - 1 or k == S:
+            Y[:, :, k - j:k + 1] = np.transpose(ybuf[:j + 1], (2, 1, 0))
         if X is not None:
             X[:, :, k] = x.T
 

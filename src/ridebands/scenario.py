@@ -25,6 +25,7 @@ from .checks import check_memory
 from .errors import ConfigError, ParameterError
 from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
+from .nonlinear import ActuatorLimits, BumpStop, Nonlinearities, SemiActiveDamper, TireContact
 from .road import ISO8608, ISORoad, RoadProfile
 from .simulation import check_sampling_rate
 from .synthesis import METHODS as DESIGN_METHODS
@@ -32,14 +33,160 @@ from .synthesis import Constraints, TimeDomainCheck
 from .synthesis.realistic import Actuator, Payload, Sensors
 from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
 
-__all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion"]
+__all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion",
+           "SemiActiveTable", "NonlinearTable", "SEMIACTIVE_METHODS", "is_method"]
+
+
+def is_method(name) -> bool:
+    """Whether ``name`` is a study method: one of :data:`CONTROLLER_METHODS`, of
+    :data:`SEMIACTIVE_METHODS`, or ``clipped-<design method>``.
+
+    Examples
+    --------
+    >>> is_method("clipped-h2-of"), is_method("clipped-preview"), is_method("skyhook")
+    (True, False, True)
+    """
+    return isinstance(name, str) and (
+        name in CONTROLLER_METHODS or name in SEMIACTIVE_METHODS
+        or (name.startswith("clipped-") and name[8:] in DESIGN_METHODS
+            and name[8:] not in ("scheduled",)))
+
+
+@dataclass(frozen=True)
+class SemiActiveTable:
+    """The ``[semiactive]`` table: the semi-active dampers of the study's semi-active methods
+    and the gains of their laws.
+
+    Parameters
+    ----------
+    damper : SemiActiveDamper
+        ``c_min``, ``c_max`` (× the passive damping), ``valve_hz`` (default 15 Hz, a CDC
+        valve), ``compression_ratio``.
+    c_sky : float
+        Sky gain of ``skyhook`` (the linear skyhook), × the passive damping (default 3).
+    alpha : float
+        Crossover of ``mixed-sh-add``, rad/s (default 2π·1.5).
+
+    Examples
+    --------
+    >>> SemiActiveTable.from_dict({"c_max": 4.0, "valve_hz": 20.0}).damper.c_max
+    4.0
+    """
+
+    damper: SemiActiveDamper = field(default_factory=lambda: SemiActiveDamper(valve_hz=15.0))
+    c_sky: float = 3.0
+    alpha: float = 2 * math.pi * 1.5
+
+    @classmethod
+    def from_dict(cls, data) -> SemiActiveTable:
+        """From the parsed table (unknown keys are errors)."""
+        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha")
+        _check_keys("semiactive", data, keys)
+        d = {k: data[k] for k in ("c_min", "c_max", "valve_hz", "compression_ratio")
+             if k in data}
+        damper = SemiActiveDamper.from_dict({"valve_hz": 15.0, **d})
+        kw = {k: _number(f"semiactive.{k}", data[k]) for k in ("c_sky", "alpha") if k in data}
+        return cls(damper, **kw)
+
+    def to_dict(self) -> dict:
+        """The table, JSON- and TOML-ready."""
+        return {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
+
+
+@dataclass(frozen=True)
+class NonlinearTable:
+    """The ``[nonlinear]`` table: the elements of the study's nonlinear check.
+
+    Parameters
+    ----------
+    tire_contact : bool
+        Unilateral tire contact (default True: the wheels may leave the road).
+    bump_stiffness : float
+        Bump-stop stiffness, N/m (0: no stops; default 0).
+    bump_compression, bump_rebound : float
+        Free strokes, m (default 0.08: the stroke limit of the default constraints).
+    force_max, rate_max : float or "none"
+        Limits of the active designs' actuators, N and N/s (default: the constraints' force
+        limit, no rate limit).
+    n_runs : int
+        Realisations of the check's Monte Carlo (default 20).
+    check : bool
+        Run the study's nonlinear check for every loop (default False: it runs only when the
+        study has a semi-active method; a Monte Carlo per loop costs seconds to minutes).
+
+    Examples
+    --------
+    >>> t = NonlinearTable.from_dict({"bump_stiffness": 2e5})
+    >>> t.elements().names()
+    ['bump stop', 'tire contact']
+    """
+
+    tire_contact: bool = True
+    bump_stiffness: float = 0.0
+    bump_compression: float = 0.08
+    bump_rebound: float = 0.08
+    force_max: float | None = None
+    rate_max: float = math.inf
+    n_runs: int = 20
+    check: bool = False
+
+    @classmethod
+    def from_dict(cls, data) -> NonlinearTable:
+        """From the parsed table (unknown keys are errors)."""
+        keys = [f.name for f in dataclasses.fields(cls)]
+        _check_keys("nonlinear", data, keys)
+        kw = {}
+        for k in ("tire_contact", "check"):
+            if k in data:
+                if not isinstance(data[k], bool):
+                    raise ConfigError(f"nonlinear.{k}", data[k], "true or false")
+                kw[k] = data[k]
+        for k in ("bump_stiffness",):
+            if k in data:
+                kw[k] = _number(f"nonlinear.{k}", data[k], allow_zero=True)
+        for k in ("bump_compression", "bump_rebound"):
+            if k in data:
+                kw[k] = _number(f"nonlinear.{k}", data[k])
+        for k in ("force_max", "rate_max"):
+            if k in data:
+                kw[k] = math.inf if data[k] == "none" else _number(f"nonlinear.{k}", data[k])
+        if "n_runs" in data:
+            n = data["n_runs"]
+            if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+                raise ConfigError("nonlinear.n_runs", n, "an integer >= 2")
+            kw["n_runs"] = n
+        return cls(**kw)
+
+    def elements(self, damper: SemiActiveDamper | None = None, *, force_max=None,
+                 active: bool = False) -> Nonlinearities:
+        """The elements of the check: a semi-active ``damper``, or (``active``) the
+        actuators' limits (``force_max`` the constraints' when the table gives none)."""
+        bump = (BumpStop(self.bump_stiffness, self.bump_compression, self.bump_rebound)
+                if self.bump_stiffness > 0 else None)
+        fmax = self.force_max if self.force_max is not None else force_max
+        act = ActuatorLimits(math.inf if fmax is None else fmax, self.rate_max) \
+            if active else None
+        return Nonlinearities(damper=damper, actuator=act, bump_stop=bump,
+                              tire_contact=TireContact() if self.tire_contact else None)
+
+    def to_dict(self) -> dict:
+        """The table, JSON- and TOML-ready (``from_dict`` reads it back)."""
+        d = dataclasses.asdict(self)
+        if d["force_max"] is None:
+            del d["force_max"]  # the constraints' force limit
+        for k in ("force_max", "rate_max"):
+            if k in d and math.isinf(d[k]):
+                d[k] = "none"
+        return d
 
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
+#: the semi-active study methods; ``clipped-<method>`` names any method of DESIGN_METHODS
+SEMIACTIVE_METHODS = ("skyhook", "groundhook", "add", "mixed-sh-add")
 #: the default study: passive, today's LQR, the ideal comfort design (the upper bound of
 #: feedback), and the realistic designs
 DEFAULT_METHODS = ("passive", "lqr", "h2", "h2-of", "robust")
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
-           "actuator", "sensors", "payload")
+           "actuator", "sensors", "payload", "semiactive", "nonlinear")
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
@@ -158,6 +305,10 @@ class Scenario:
         from the road seed.
     payload : Payload
         The payload range the ``robust`` design holds (``[payload]``: mass).
+    semiactive : SemiActiveTable
+        The semi-active dampers and gains (``[semiactive]``).
+    nonlinear : NonlinearTable
+        The elements of the nonlinear check (``[nonlinear]``).
 
     Examples
     --------
@@ -181,6 +332,8 @@ class Scenario:
     actuator: Actuator = field(default_factory=Actuator)
     sensors: Sensors = field(default_factory=Sensors)
     payload: Payload = field(default_factory=Payload)
+    semiactive: SemiActiveTable = field(default_factory=SemiActiveTable)
+    nonlinear: NonlinearTable = field(default_factory=NonlinearTable)
 
     def __post_init__(self):
         if not isinstance(self.vehicle, VehicleParameters):
@@ -210,7 +363,8 @@ class Scenario:
             raise ConfigError("motion", self.motion.to_dict(),
                               "a speed history that moves within the duration")
         object.__setattr__(self, "controllers", _controllers(self.controllers))
-        for name, cls in (("actuator", Actuator), ("sensors", Sensors), ("payload", Payload)):
+        for name, cls in (("actuator", Actuator), ("sensors", Sensors), ("payload", Payload),
+                          ("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
 
@@ -260,6 +414,9 @@ class Scenario:
         for name, cls_ in (("actuator", Actuator), ("sensors", Sensors), ("payload", Payload)):
             if name in data:
                 kw[name] = cls_.from_dict(data[name], source=name)
+        for name, cls_ in (("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
+            if name in data:
+                kw[name] = cls_.from_dict(data[name])
         return cls(**kw)
 
     @classmethod
@@ -301,6 +458,8 @@ class Scenario:
                          for k, v in self.actuator.to_dict().items()},
             "sensors": self.sensors.to_dict(),
             "payload": self.payload.to_dict(),
+            "semiactive": self.semiactive.to_dict(),
+            "nonlinear": self.nonlinear.to_dict(),
         }
 
     def label(self) -> str:
@@ -411,8 +570,9 @@ def _controllers(c) -> dict:
         raise ConfigError("controllers.methods", methods, "a non-empty list")
     seen = set()
     for m in methods:
-        if m not in CONTROLLER_METHODS:
-            raise ConfigError("controllers.methods", m, "one of " + ", ".join(CONTROLLER_METHODS))
+        if not is_method(m):
+            raise ConfigError("controllers.methods", m, "one of " + ", ".join(
+                CONTROLLER_METHODS + SEMIACTIVE_METHODS) + " or clipped-<design method>")
         if m in seen:
             raise ConfigError("controllers.methods", m, "each method once")
         seen.add(m)

@@ -22,7 +22,7 @@ from . import comfort, stochastic, timefreq
 from .checks import check_int
 from .errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from .parallel import map_calls, map_processes
-from .scenario import CONTROLLER_METHODS, Scenario
+from .scenario import CONTROLLER_METHODS, Scenario, is_method
 from .simulation import simulate
 from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
 from .synthesis.plants import performance_outputs, road_velocity_inputs
@@ -151,6 +151,9 @@ class StudyResult:
         The cost of realism, stage by stage (:func:`realism_costs`).
     from_cache : list of str
         What came from the design cache.
+    nonlinear : dict
+        Controller → the Monte Carlo of its loop with the scenario's nonlinear elements
+        (:func:`nonlinear_check`), None where a loop has no linear controller to run.
 
     Examples
     --------
@@ -175,6 +178,7 @@ class StudyResult:
     linear_model_valid: bool = True
     realism: list = field(default_factory=list)
     from_cache: list = field(default_factory=list)
+    nonlinear: dict = field(default_factory=dict)
 
     def recommended(self) -> str | None:
         """The active controller with the lowest comfort value a_v (exact when every candidate
@@ -197,6 +201,8 @@ class StudyResult:
             controllers[k] = {**self.status[k], **m}
         for k, s in self.status.items():
             controllers.setdefault(k, dict(s))
+        for k in controllers:
+            controllers[k]["nonlinear"] = self.nonlinear.get(k)
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
@@ -296,8 +302,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         raise ParameterError("scenario", sc, "a ridebands Scenario")
     methods = list(sc.controllers["methods"] if methods is None else methods)
     for m in methods:
-        if m not in CONTROLLER_METHODS:
-            raise ParameterError("methods", m, "one of " + ", ".join(CONTROLLER_METHODS))
+        if not is_method(m):
+            raise ParameterError("methods", m, "one of " + ", ".join(CONTROLLER_METHODS)
+                                 + ", a semi-active law or clipped-<design method>")
     if "passive" not in methods:
         methods.insert(0, "passive")
     mc_runs = check_int("mc_runs", mc_runs, minimum=2)
@@ -332,7 +339,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     base = {"scenario": sc.to_dict(), "band": list(band)}
     preview_bank = None
     for m in _bar(progress, methods, "study: designs"):
-        if m == "passive":
+        if m == "passive" or m not in CONTROLLER_METHODS:  # semi-active: nonlinear_check
             continue
         if m == "preview":
             t1 = time.perf_counter()
@@ -455,6 +462,12 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                                  + ", ".join(f"{k} {v:.3g} > {lim:g}"
                                              for k, (v, lim) in broken.items()),
                                  "broken": {k: list(v) for k, v in broken.items()}}
+    nonlinear = {}
+    if sc.nonlinear.check or any(m not in CONTROLLER_METHODS for m in methods):
+        t1 = time.perf_counter()
+        nonlinear = nonlinear_check(sc, designs, methods, t, w, check, metrics, responses,
+                                    status, progress=progress)
+        timings["nonlinear"] = time.perf_counter() - t1
     linear = metrics["passive"]["tire_load_ratio_peak"] <= 1.0
     if not linear:
         notes.append(f"The passive car lifts a wheel on this road (tire-load ratio "
@@ -482,7 +495,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                      + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
                        metrics, responses, rms, timings, notes, linear, realism,
-                       list(cache.hits))
+                       list(cache.hits), nonlinear)
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
@@ -733,3 +746,114 @@ def _scheduled_ensemble(design: ScheduledDesign, sc: Scenario, n_runs: int, perf
     exact["a_v"] = math.sqrt(total)
     return r, exact
 
+
+def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metrics: dict,
+                    responses: dict, status: dict, progress=None) -> dict:
+    """The nonlinear check (a stage of :func:`run_study` when the study has a semi-active method
+    or ``[nonlinear] check = true``; #27): every loop again with the
+    scenario's nonlinear elements (``[nonlinear]``: unilateral tire contact, bump stops, the
+    actuators' force and rate limits) and the semi-active methods (``[semiactive]``:
+    ``skyhook`` — the linear skyhook with gain ``c_sky`` —, ``groundhook``, ``add``,
+    ``mixed-sh-add``, ``clipped-<method>``) by :func:`ridebands.simulate_nonlinear`.
+
+    Each loop gets a Monte Carlo of ``[nonlinear] n_runs`` realisations of the scenario's road
+    (a_w, a_v, the probabilities of a wheel lift-off, a bump-stop contact and a saturated
+    command over the run, the time fraction in saturation), beside its linear prediction.
+    A semi-active method also gets its row of the study's table (``metrics``, ``responses``
+    and ``status`` are completed in place): the realisation's metrics, its ensemble a_w and a_v
+    as the "exact" values, and its status against the limits. A design's actuator model and
+    sensor noise are not part of the nonlinear loop (its controller drives the force
+    directly, from noise-free measurements).
+
+    Parameters
+    ----------
+    sc : Scenario
+    designs : dict
+        Method → Design (linear designs; a ``clipped-<method>`` without its design gets one).
+    methods : list of str
+    t : ndarray
+        The study's times, s.
+    inputs : WheelInputs
+        The shared road realisation.
+    check : TimeDomainCheck
+    metrics, responses, status : dict
+        The study's tables, completed with the semi-active rows.
+    progress : callable, optional
+
+    Returns
+    -------
+    dict
+        Controller → ``{"a_v", "a_w", "lift_off_probability", "bump_stop_probability",
+        "saturation_fraction", …, "a_v_linear"}`` or None.
+    """
+    from . import semiactive, synthesis
+    from .nonlinear_sim import simulate_nonlinear
+    from .nonlinear_stats import nonlinear_statistics
+
+    car, nlt, sat = sc.vehicle, sc.nonlinear, sc.semiactive
+    damper = sat.damper
+    road = sc.random_inputs()
+    axes = comfort.seat_axes(car)
+    z, out = axes[0][0], {}
+    t0 = time.perf_counter()
+
+    def design_of(m):  # the design of clipped-<m> (made here when the study has none)
+        if m in designs:
+            return designs[m]
+        return synthesis.design(m, car, sc.constraints, check=check, road=sc.road,
+                                actuator=sc.actuator, sensors=sc.sensors, payload=sc.payload,
+                                speed=sc.design_speed)
+
+    loops = {"passive": (None, nlt.elements())}
+    for m, d in designs.items():
+        try:
+            loops[m] = (semiactive.force_law(d), nlt.elements(force_max=sc.constraints.force,
+                                                              active=True))
+        except ParameterTypeError:
+            out[m] = None  # a scheduled or preview loop: no linear controller to run
+    semi = {"skyhook": lambda: semiactive.Skyhook(car, mode="linear", c_sky=sat.c_sky,
+                                                  c_min=damper.c_min, c_max=damper.c_max),
+            "groundhook": lambda: semiactive.Groundhook(car, c_min=damper.c_min,
+                                                        c_max=damper.c_max),
+            "add": lambda: semiactive.ADD(car, c_min=damper.c_min, c_max=damper.c_max),
+            "mixed-sh-add": lambda: semiactive.MixedSHADD(car, alpha=sat.alpha,
+                                                          c_min=damper.c_min,
+                                                          c_max=damper.c_max)}
+    for m in methods:
+        if m in CONTROLLER_METHODS:
+            continue
+        try:
+            law = semi[m]() if m in semi else semiactive.Clipped(
+                semiactive.force_law(design_of(m[len("clipped-"):])))
+        except (DesignError, ParameterError, ParameterTypeError) as e:
+            status[m] = {"status": "failed", "message": str(e)}
+            continue
+        loops[m] = (law, nlt.elements(damper))
+    for m, (law, el) in loops.items():
+        s = nonlinear_statistics(car, t, road, n_runs=nlt.n_runs, law=law,
+                                 elements=el).summary()
+        lin = metrics.get(m, {})
+        s["a_v_linear"] = lin.get("a_v_exact")
+        s["a_w_linear"] = lin.get("a_w_exact")
+        s["elements"] = el.names()
+        out[m] = s
+        if m in metrics:
+            continue
+        # a semi-active row: the shared realisation, and its ensemble values as "exact"
+        r = simulate_nonlinear(car, t, inputs, law=law, elements=el)
+        y = {k: r.outputs[i] for i, k in enumerate(r.output_labels)}
+        ex = {z: s["a_w"], "a_v": s["a_v"]}
+        rot = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
+        for o, _, _ in axes[1:]:
+            ex[o] = s.get(rot[o])
+        metrics[m] = controller_metrics(t, y, car, exact=ex)
+        responses[m] = y
+        broken = _broken_limits(metrics[m], car, sc.constraints)
+        status[m] = {"status": "ok", "message": ""} if not broken else {
+            "status": "breaks limits", "message": "on this scenario: " + ", ".join(
+                f"{k} {v:.3g} > {lim:g}" for k, (v, lim) in broken.items()),
+            "broken": {k: list(v) for k, v in broken.items()}}
+    _say(progress, f"study: nonlinear check of {len(loops)} loops, {nlt.n_runs} realisations "
+                   f"each ({', '.join(nlt.elements(damper).names())}) "
+                   f"[{time.perf_counter() - t0:.1f} s]")
+    return out
