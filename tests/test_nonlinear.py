@@ -477,3 +477,53 @@ def test_tuning_finds_the_best_sky_gain_on_fixed_roads():
         v = nonlinear_statistics(car, t, road, n_runs=2, law=make(g), elements=nl).comfort
         assert r["value"] <= v["a_v"] + 1e-12
     assert r["feasible"] and r["evaluations"] <= 13
+
+
+# -- scenario and study --------------------------------------------------------------------
+
+
+def test_scenario_tables_read_back_and_refuse_unknown_keys():
+    sc = rb.Scenario.from_dict({"semiactive": {"c_min": 0.3, "c_max": 4.0, "valve_hz": 12.0,
+                                               "c_sky": 2.5},
+                                "nonlinear": {"bump_stiffness": 2e5, "rate_max": 1e5,
+                                              "n_runs": 4, "check": True}})
+    assert sc.semiactive.damper == rb.SemiActiveDamper(0.3, 4.0, valve_hz=12.0)
+    assert sc.nonlinear.elements(sc.semiactive.damper).names() == [
+        "semi-active damper", "bump stop", "tire contact"]
+    el = sc.nonlinear.elements(force_max=2500.0, active=True)
+    assert el.actuator == rb.ActuatorLimits(2500.0, 1e5)
+    again = rb.Scenario.from_dict(sc.to_dict())
+    assert again.semiactive == sc.semiactive and again.nonlinear == sc.nonlinear
+    with pytest.raises(rb.ConfigError, match="semiactive.cmax"):
+        rb.Scenario.from_dict({"semiactive": {"cmax": 3.0}})
+    with pytest.raises(rb.ConfigError, match="nonlinear.tire_contact"):
+        rb.Scenario.from_dict({"nonlinear": {"tire_contact": "yes"}})
+    with pytest.raises(rb.ConfigError, match="controllers.methods"):
+        rb.Scenario.from_dict({"controllers": {"methods": ["passive", "clipped-preview"]}})
+    assert rb.Scenario.from_dict({"controllers": {"methods": ["passive", "mixed-sh-add",
+                                                              "clipped-h2-of"]}})
+
+
+def test_study_nonlinear_check_and_semi_active_rows():
+    """A short quarter-car study with a semi-active and a clipped method: every controller
+    has its nonlinear entry; a semi-active row's 'exact' a_v is its Monte Carlo value, and
+    the passive entry equals a Monte Carlo of the same roads run directly."""
+    sc = rb.Scenario.from_dict({"vehicle": {"kind": "quarter"}, "simulation": {"duration": 1.0},
+                                "controllers": {"methods": ["passive", "lqr", "skyhook",
+                                                            "clipped-lqr"],
+                                                "band": [1.0, 3.0]},
+                                "nonlinear": {"n_runs": 2}})
+    r = rb.run_study(sc)
+    d = r.to_dict()["controllers"]
+    keys = {"a_v", "a_w", "lift_off_probability", "bump_stop_probability",
+            "saturation_fraction"}
+    for m in ("passive", "lqr", "skyhook", "clipped-lqr"):
+        assert keys <= set(d[m]["nonlinear"]), m
+    assert d["skyhook"]["a_v_exact"] == d["skyhook"]["nonlinear"]["a_v"]
+    assert d["lqr"]["nonlinear"]["a_v_linear"] == d["lqr"]["a_v_exact"]
+    ref = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
+                               elements=sc.nonlinear.elements())
+    assert d["passive"]["nonlinear"]["a_v"] == pytest.approx(ref.comfort["a_v"], rel=1e-12)
+    # the check is off without a semi-active method unless asked for
+    sc2 = sc.replace(controllers={"methods": ["passive"], "band": [1.0, 3.0]})
+    assert rb.run_study(sc2).to_dict()["controllers"]["passive"]["nonlinear"] is None
