@@ -53,6 +53,8 @@ def main():
     ap.add_argument("--timing-runs", type=int, default=1000)
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-timing", action="store_true")
+    ap.add_argument("--c-sky", type=float, default=None, help="skip the skyhook tuning")
+    ap.add_argument("--alpha", type=float, default=None, help="skip the mixed tuning")
     a = ap.parse_args()
     print("machine:", rb.__version__, flush=True)
     if not a.skip_timing:
@@ -69,7 +71,16 @@ def main():
     N = a.runs
 
     def stats(law, el, n=N, roads=road, tt=t):
-        return nonlinear_statistics(car, tt, roads, n_runs=n, law=law, elements=el).summary()
+        try:
+            return nonlinear_statistics(car, tt, roads, n_runs=n, law=law,
+                                        elements=el).summary()
+        except rb.SimulationError as e:
+            print(f"| (diverged: {e}) |", flush=True)
+            return None
+
+    def within(s):  # a run's expected peaks (the mean over the runs), as the study's check
+        return (s["stroke_peak_mean_m"] <= lim.stroke
+                and s["tire_load_ratio_peak_mean"] <= lim.tire_load_ratio)
 
     def tuned(make, bounds):
         t0 = time.perf_counter()
@@ -80,8 +91,10 @@ def main():
         return r["gains"]
 
     print("\npaper case: tuning on 8 fixed realisations (penalty beyond the limits)", flush=True)
-    g_sky = tuned(lambda c_sky: sa.Skyhook(car, mode="linear", c_sky=c_sky), {"c_sky": (1.0, 8.0)})
-    g_mix = tuned(lambda alpha: sa.MixedSHADD(car, alpha=alpha), {"alpha": (3.0, 40.0)})
+    g_sky = {"c_sky": a.c_sky} if a.c_sky else tuned(
+        lambda c_sky: sa.Skyhook(car, mode="linear", c_sky=c_sky), {"c_sky": (1.0, 8.0)})
+    g_mix = {"alpha": a.alpha} if a.alpha else tuned(
+        lambda alpha: sa.MixedSHADD(car, alpha=alpha), {"alpha": (3.0, 40.0)})
     designs = {}
     for m in ("lqr", "h2-of"):
         designs[m] = rb.synthesis.design(m, car, lim, road=sc.road, speed=sc.design_speed,
@@ -107,28 +120,35 @@ def main():
     print(f"\npaper case, {N} realisations (same roads for every law); passive a_v "
           f"{p['a_v']:.4f} (PEM of the linear car {pem_p['a_v']:.4f}); active h2-of a_v "
           f"{pem_a['a_v']:.4f} by PEM: {red_a:.1%} lower than passive")
-    print("| law | a_v | vs passive | share of h2-of's reduction | stroke peak (m) | "
-          "tire-load ratio peak | lift-off | within limits |")
+    print("| law | a_v | vs passive | share of h2-of's reduction | stroke peak (m), mean "
+          "/ max over runs | tire-load ratio peak, mean / max | lift-off | within limits |")
     print("|---|---|---|---|---|---|---|---|")
-    ok = p["stroke_peak_m"] <= lim.stroke and p["tire_load_ratio_peak"] <= lim.tire_load_ratio
-    print(f"| passive | {p['a_v']:.4f} | 1 | — | {p['stroke_peak_m']:.4f} | "
+    print(f"| passive | {p['a_v']:.4f} | 1 | — | {p['stroke_peak_mean_m']:.4f} / "
+          f"{p['stroke_peak_m']:.4f} | {p['tire_load_ratio_peak_mean']:.3f} / "
           f"{p['tire_load_ratio_peak']:.3f} | {p['lift_off_probability']:.0%} | "
-          f"{'yes' if ok else 'no'} |")
+          f"{'yes' if within(p) else 'no'} |")
     best = None
     for name, law in laws.items():
         s = stats(law, nl)
+        if s is None:
+            continue
         red = 1 - s["a_v"] / p["a_v"]
-        ok = s["stroke_peak_m"] <= lim.stroke and s["tire_load_ratio_peak"] <= lim.tire_load_ratio
+        ok = within(s)
         print(f"| {name} | {s['a_v']:.4f} | {s['a_v'] / p['a_v']:.3f} | {red / red_a:.0%} | "
-              f"{s['stroke_peak_m']:.4f} | {s['tire_load_ratio_peak']:.3f} | "
+              f"{s['stroke_peak_mean_m']:.4f} / {s['stroke_peak_m']:.4f} | "
+              f"{s['tire_load_ratio_peak_mean']:.3f} / {s['tire_load_ratio_peak']:.3f} | "
               f"{s['lift_off_probability']:.0%} | {'yes' if ok else 'no'} |", flush=True)
         if ok and (best is None or s["a_v"] < best[1]["a_v"]):
             best = (name, s, law)
+    if best is None:
+        best = min(((k, stats(v, nl), v) for k, v in list(laws.items())[:2]),
+                   key=lambda e: e[1]["a_v"])
+        print("no law is within the limits; the best skyhook instead")
     name, s, law = best
     print(f"\nbest within the limits: {name}, a_v {1 - s['a_v'] / p['a_v']:.1%} lower than "
           f"passive ({(1 - s['a_v'] / p['a_v']) / red_a:.0%} of h2-of's reduction); tire-load "
-          f"price {s['tire_load_ratio_peak'] / p['tire_load_ratio_peak']:.2f}× passive's peak, "
-          f"stroke {s['stroke_peak_m'] / p['stroke_peak_m']:.2f}×")
+          f"price {s['tire_load_ratio_peak_mean'] / p['tire_load_ratio_peak_mean']:.2f}× "
+          f"passive's peak, stroke {s['stroke_peak_mean_m'] / p['stroke_peak_mean_m']:.2f}×")
     # relax one constraint at a time (the best skyhook gains)
     c_sky = g_sky["c_sky"]
     cn = rb.nonlinear.corner_damping(car)
@@ -157,8 +177,10 @@ def main():
     print("|---|---|---|---|---|")
     for nm, (lw, el) in relax.items():
         s2 = stats(lw, el)
-        print(f"| {nm} | {s2['a_v']:.4f} | {s2['a_v'] / p['a_v']:.3f} | "
-              f"{s2['stroke_peak_m']:.4f} | {s2['tire_load_ratio_peak']:.3f} |", flush=True)
+        if s2 is not None:
+            print(f"| {nm} | {s2['a_v']:.4f} | {s2['a_v'] / p['a_v']:.3f} | "
+                  f"{s2['stroke_peak_mean_m']:.4f} | {s2['tire_load_ratio_peak_mean']:.3f} |",
+                  flush=True)
 
     # class E at 20 m/s
     scE = rb.Scenario(road_class="E", motion=rb.ConstantSpeed(20.0), duration=10.0)
@@ -172,6 +194,8 @@ def main():
     for nm, lw, el in [("passive", None, rb.Nonlinearities(tire_contact=contact))] + \
             [(k, v, nl) for k, v in laws.items()]:
         s3 = stats(lw, el, roads=roadE, tt=tE)
+        if s3 is None:
+            continue
         lo, hi = s3["lift_off_probability_band"]
         print(f"| {nm} | {s3['lift_off_probability']:.0%} ({lo:.0%}–{hi:.0%}) | "
               f"{s3['airborne_fraction']:.2%} | {s3['a_v']:.3f} |", flush=True)

@@ -99,7 +99,7 @@ class SemiActiveDamper:
     >>> SemiActiveDamper(2.0, 1.0)
     Traceback (most recent call last):
     ...
-    ridebands.errors.ParameterError: c_max = 1.0 is not allowed: a number >= c_min = 2
+    ridebands.errors.ParameterError: c_max = 1 is not allowed: a number >= c_min = 2
     """
 
     c_min: float = 0.2
@@ -121,13 +121,24 @@ class SemiActiveDamper:
                            check_positive("compression_ratio", self.compression_ratio))
 
     def limits(self, car: VehicleParameters) -> tuple[np.ndarray, np.ndarray]:
-        """(c_min, c_max) of every corner of ``car``, N·s/m."""
+        """(c_min, c_max) of every corner of ``car``, N·s/m.
+
+        Parameters
+        ----------
+        car : QuarterCar, HalfCar or FullCar
+        """
         c = corner_damping(car)
         return self.c_min * c, self.c_max * c
 
     def valve_factor(self, dt: float) -> float:
         """exp(−2π·valve_hz·dt): the share of the coefficient's error left after a step of dt
-        s with the command held (0 without a lag)."""
+        s with the command held (0 without a lag).
+
+        Parameters
+        ----------
+        dt : float
+            Step, s.
+        """
         return 0.0 if math.isinf(self.valve_hz) else math.exp(-2 * math.pi * self.valve_hz * dt)
 
     @classmethod
@@ -214,14 +225,19 @@ class BumpStop:
         """The stop force u (N, positive pushing body and wheel apart) at deflections
         ``defl`` (m).
 
+        Parameters
+        ----------
+        defl : array_like
+            Suspension deflections, m.
+
         Examples
         --------
-        >>> BumpStop(1e5, 0.05).force([-0.06, 0.0, 0.07]).tolist()
+        >>> [round(f, 6) for f in BumpStop(1e5, 0.05).force([-0.06, 0.0, 0.07]).tolist()]
         [1000.0, 0.0, -2000.0]
         """
         d = np.asarray(defl, dtype=float)
-        return -self.stiffness * (np.maximum(d - self.rebound, 0.0)
-                                  + np.minimum(d + self.compression, 0.0))
+        return 0.0 - self.stiffness * (np.maximum(d - self.rebound, 0.0)
+                                       + np.minimum(d + self.compression, 0.0))
 
 
 @dataclass(frozen=True)

@@ -51,6 +51,14 @@ class Signals:
     """What a control law sees at a sampling instant (arrays (n_runs, n_corners) per corner,
     corners in the order of ``car.wheels.names``).
 
+    Parameters
+    ----------
+    car : NonlinearCar
+    t : float
+    x : ndarray (n_runs, n)
+    sig : dict
+        Name → array of the attributes below.
+
     Attributes
     ----------
     t : float
@@ -66,6 +74,17 @@ class Signals:
         Dynamic tire load, N (positive when the contact force falls).
     x : ndarray (n_runs, n)
         The car's velocity-form states, named ``state_labels``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.QuarterCar()
+    >>> seen = []
+    >>> law = lambda t, s: seen.append(s.measure("defl_m").shape) or np.zeros((1, 1))
+    >>> r = rb.simulate_nonlinear(car, np.linspace(0, 0.1, 101), np.zeros((1, 101)), law=law)
+    >>> seen[0]
+    (1,)
     """
 
     def __init__(self, car: NonlinearCar, t, x, sig):
@@ -169,7 +188,7 @@ class NonlinearCar:
             self.c_lo, self.c_hi = d.limits(car)
 
 
-def _law_kind(law, elements: Nonlinearities) -> str | None:
+def _law_kind(law, elements: Nonlinearities, car) -> str | None:
     if law is None:
         if elements.damper is not None:
             raise ParameterError("law", None, "a damper law (a ridebands.semiactive law or a "
@@ -182,6 +201,11 @@ def _law_kind(law, elements: Nonlinearities) -> str | None:
     if not callable(law):
         raise ParameterTypeError("law", law, "a callable (t, signals) -> (n_runs, corners)")
     kind = getattr(law, "kind", "damper" if elements.damper is not None else "force")
+    lcar = getattr(law, "car", None)
+    if lcar is not None and lcar != car:
+        other = "with other parameters" if lcar.kind == car.kind else f"a {lcar.kind} car"
+        raise ParameterError("law", type(law).__name__, f"a law made for this car (it was made "
+                             f"for {other})")
     check_choice("law.kind", kind, ("damper", "force"))
     if kind == "damper" and elements.damper is None:
         raise ParameterError("law", law, "a force law, or elements with a SemiActiveDamper "
@@ -295,7 +319,7 @@ def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
     elements = Nonlinearities() if elements is None else elements
     if not isinstance(elements, Nonlinearities):
         raise ParameterTypeError("elements", elements, "a ridebands Nonlinearities")
-    kind = _law_kind(law, elements)
+    kind = _law_kind(law, elements, car)
     check_choice("method", method, ("auto", "gl3", "linear"))
     events = check_bool("events", events)
     return_states = check_bool("return_states", return_states)
@@ -563,6 +587,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     for k in range(S + 1):
         if k % block == 0 and k < S:
             P = particular(k, min(S, k + block))
+            if not np.all(np.isfinite(x)):
+                raise SimulationError("law", f"a loop that diverged before t = {t[k]:g} s",
+                                      "a law that keeps the loop stable (a dynamic controller "
+                                      "that is unstable by itself diverges once its force is "
+                                      "clipped)")
         qd = qd_all[k]
         f_pre = forces(sig, qd, cf, aforce)
         store(k, x, sig, qd, f_pre, cf)
@@ -583,6 +612,9 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre))
             if not isinstance(cmd, np.ndarray) or cmd.shape != (R, c):
                 cmd = _command(cmd, R, c)
+            if k % 64 == 0 and not np.all(np.isfinite(cmd)):
+                raise SimulationError("law", f"a non-finite command at t = {t[k]:g} s",
+                                      "finite commands (a loop that keeps stable)")
             if kind == "damper":
                 tgt = np.clip(cmd, c_lo, c_hi)
                 sat = ((cmd < c_lo - 1e-9) | (cmd > c_hi + 1e-9)).any(axis=1)

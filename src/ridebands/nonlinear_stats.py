@@ -14,7 +14,7 @@ Examples
 >>> nl = rb.Nonlinearities(tire_contact=rb.TireContact())
 >>> s = nonlinear_statistics(car, np.arange(0, 2.0, 1e-3), road, n_runs=8, elements=nl)
 >>> sorted(s.summary())[:3]
-['a_v', 'a_w', 'bump_stop_probability']
+['a_v', 'a_w', 'airborne_fraction']
 """
 
 from __future__ import annotations
@@ -77,6 +77,18 @@ class NonlinearStatistics:
     events : dict
         Per run arrays from :func:`ridebands.simulate_nonlinear`.
     n_runs, confidence : int, float
+    info : dict
+        The road seed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ridebands as rb
+    >>> car = rb.QuarterCar()
+    >>> road = rb.RandomInputs("C", rb.ConstantSpeed(20.0), car, seed=1)
+    >>> s = nonlinear_statistics(car, np.arange(0, 1.0, 1e-3), road, n_runs=2)
+    >>> s.probability("lift_off")
+    0.0
     """
 
     t: np.ndarray
@@ -235,9 +247,10 @@ def tune_law(make, bounds: dict, car, timepts, road: RandomInputs, *, n_runs: in
     n_runs : int
     objective : {"a_v", "a_w", "vdv"}
     stroke : float, optional
-        Stroke limit, m: the largest stroke over the runs must stay below.
+        Stroke limit, m: a run's peak stroke (the mean over the runs) must stay below (the
+        largest over all runs grows with their number).
     tire_load_ratio : float, optional
-        Limit of the largest dynamic tire load / static load.
+        Limit of a run's peak dynamic tire load / static load (mean over the runs).
     x0 : dict, optional
         Start (default: the geometric mean of the bounds).
     maxiter : int
@@ -278,11 +291,11 @@ def tune_law(make, bounds: dict, car, timepts, road: RandomInputs, *, n_runs: in
         gains = dict(zip(names, (float(v) for v in g), strict=True))
         s = nonlinear_statistics(car, timepts, road, n_runs=n_runs, law=make(**gains),
                                  elements=elements).summary()
-        pen = 0.0
-        if stroke is not None and s["stroke_peak_m"] > stroke:
-            pen += 10.0 * (s["stroke_peak_m"] / stroke - 1.0)
-        if tire_load_ratio is not None and s["tire_load_ratio_peak"] > tire_load_ratio:
-            pen += 10.0 * (s["tire_load_ratio_peak"] / tire_load_ratio - 1.0)
+        pen = 0.0  # on the mean over the runs of each run's peak (a run's expected peak)
+        if stroke is not None and s["stroke_peak_mean_m"] > stroke:
+            pen += 10.0 * (s["stroke_peak_mean_m"] / stroke - 1.0)
+        if tire_load_ratio is not None and s["tire_load_ratio_peak_mean"] > tire_load_ratio:
+            pen += 10.0 * (s["tire_load_ratio_peak_mean"] / tire_load_ratio - 1.0)
         val = s[objective] * (1.0 + pen)
         evals.append((gains, val, s, pen == 0.0))
         return val

@@ -156,8 +156,9 @@ def _nonlinear_table(nonlinear: dict) -> str:
     rows = []
     for name, s in nonlinear.items():
         if s is None:
-            rows.append(f"<tr><th>{html.escape(name)}</th><td colspan=8>no linear controller "
-                        "to run (scheduled or preview)</td></tr>")
+            rows.append(f"<tr><th>{html.escape(name)}</th><td colspan=8>not run: no linear "
+                        "controller (scheduled, preview), or the loop diverged (its status)"
+                        "</td></tr>")
             continue
         lo, hi = s["lift_off_probability_band"]
         rows.append(

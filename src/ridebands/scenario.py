@@ -41,6 +41,10 @@ def is_method(name) -> bool:
     """Whether ``name`` is a study method: one of :data:`CONTROLLER_METHODS`, of
     :data:`SEMIACTIVE_METHODS`, or ``clipped-<design method>``.
 
+    Parameters
+    ----------
+    name : str
+
     Examples
     --------
     >>> is_method("clipped-h2-of"), is_method("clipped-preview"), is_method("skyhook")
@@ -159,8 +163,17 @@ class NonlinearTable:
 
     def elements(self, damper: SemiActiveDamper | None = None, *, force_max=None,
                  active: bool = False) -> Nonlinearities:
-        """The elements of the check: a semi-active ``damper``, or (``active``) the
-        actuators' limits (``force_max`` the constraints' when the table gives none)."""
+        """The elements of the check.
+
+        Parameters
+        ----------
+        damper : SemiActiveDamper, optional
+            The semi-active damper of a semi-active loop.
+        force_max : float, optional
+            The actuators' force limit when the table gives none (the constraints'), N.
+        active : bool
+            Whether the loop has force actuators (their limits are added).
+        """
         bump = (BumpStop(self.bump_stiffness, self.bump_compression, self.bump_rebound)
                 if self.bump_stiffness > 0 else None)
         fmax = self.force_max if self.force_max is not None else force_max

@@ -31,7 +31,7 @@ Examples
 >>> nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0))
 >>> w = rb.wheel_inputs(rb.RoadProfile.iso8608("D", 20.0), rb.ConstantSpeed(15.0), car)
 >>> t = np.arange(0, 1.0 + 1e-9, 1e-3)
->>> r = rb.simulate_nonlinear(car, t, w, law=Skyhook(), elements=nl,
+>>> r = rb.simulate_nonlinear(car, t, w, law=Skyhook(car), elements=nl,
 ...                           outputs=["damper", "c"])
 >>> bool(r.outputs[1].min() >= 0.2 * car.c_s - 1e-9)
 True
@@ -62,7 +62,8 @@ _V_EPS = 1e-9  # m/s: below this relative velocity a ratio law asks for c_min
 def _ratio(num, v):
     """num/v where abs(v) > _V_EPS, −1 (below any c_min) elsewhere."""
     ok = np.abs(v) > _V_EPS
-    return np.where(ok, num / np.where(ok, v, 1.0), -1.0)
+    with np.errstate(over="ignore", invalid="ignore"):  # a huge ratio is clipped to c_max
+        return np.where(ok, num / np.where(ok, v, 1.0), -1.0)
 
 
 class _DamperLaw:
@@ -237,7 +238,14 @@ class Clipped:
         self.inner = force_law
 
     def reset(self, n_runs, dt):
-        """Reset the inner law."""
+        """Reset the inner law.
+
+        Parameters
+        ----------
+        n_runs : int
+        dt : float
+            Step, s.
+        """
         if hasattr(self.inner, "reset"):
             self.inner.reset(n_runs, dt)
 
@@ -318,7 +326,14 @@ class OutputFeedback:
         self.xc = None
 
     def reset(self, n_runs, dt):
-        """Discretise for the step dt and zero the controller's states of n_runs runs."""
+        """Discretise for the step dt and zero the controller's states of n_runs runs.
+
+        Parameters
+        ----------
+        n_runs : int
+        dt : float
+            Step, s.
+        """
         n, m = self.A.shape[0], self.B.shape[1]
         M = np.zeros((n + m, n + m))
         M[:n, :n], M[:n, n:] = self.A * dt, self.B * dt
@@ -338,6 +353,10 @@ class OutputFeedback:
 
 def is_semiactive_method(name: str) -> bool:
     """Whether ``name`` is a semi-active study method (:data:`LAWS` or ``clipped-<m>``).
+
+    Parameters
+    ----------
+    name : str
 
     Examples
     --------
@@ -394,7 +413,7 @@ def make_law(name: str, car, *, c_min: float = 0.2, c_max: float = 3.0, design=N
     >>> make_law("skyhook", rb.HalfCar(), alpha=8.0)
     Traceback (most recent call last):
     ...
-    ridebands.errors.ParameterError: alpha = 8.0 is not allowed: an option of skyhook: \
+    ridebands.errors.ParameterError: alpha = 8 is not allowed: an option of skyhook: \
 mode, c_sky
     """
     table = {"skyhook": (Skyhook, ("mode", "c_sky")),

@@ -20,7 +20,13 @@ import numpy as np
 
 from . import comfort, stochastic, timefreq
 from .checks import check_int
-from .errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
+from .errors import (
+    DesignError,
+    LimitViolation,
+    ParameterError,
+    ParameterTypeError,
+    SimulationError,
+)
 from .parallel import map_calls, map_processes
 from .scenario import CONTROLLER_METHODS, Scenario, is_method
 from .simulation import simulate
@@ -830,8 +836,14 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
             continue
         loops[m] = (law, nlt.elements(damper))
     for m, (law, el) in loops.items():
-        s = nonlinear_statistics(car, t, road, n_runs=nlt.n_runs, law=law,
-                                 elements=el).summary()
+        try:
+            s = nonlinear_statistics(car, t, road, n_runs=nlt.n_runs, law=law,
+                                     elements=el).summary()
+        except SimulationError as e:  # e.g. a clipped unstable controller that diverges
+            out[m] = None
+            if m not in metrics:
+                status[m] = {"status": "failed", "message": f"the nonlinear loop: {e}"}
+            continue
         lin = metrics.get(m, {})
         s["a_v_linear"] = lin.get("a_v_exact")
         s["a_w_linear"] = lin.get("a_w_exact")
