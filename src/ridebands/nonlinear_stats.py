@@ -103,7 +103,12 @@ class NonlinearStatistics:
     info: dict = field(default_factory=dict)
 
     def probability(self, event: str) -> float:
-        """The share of runs with ``event`` (``lift_off``, ``bump_stop``, ``saturated``)."""
+        """The share of runs with ``event``.
+
+        Parameters
+        ----------
+        event : {"lift_off", "bump_stop", "saturated"}
+        """
         if event not in ("lift_off", "bump_stop", "saturated"):
             raise ParameterError("event", event, "'lift_off', 'bump_stop' or 'saturated'")
         return float(np.mean(self.events[event]))
