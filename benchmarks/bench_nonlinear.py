@@ -153,14 +153,14 @@ def main():
     c_sky = g_sky["c_sky"]
     cn = rb.nonlinear.corner_damping(car)
 
-    class IdealSky:
+    class IdealSky:  # the passive damper cancelled: the whole damper force is −c_sky·ż_s
         kind = "force"
 
         def __call__(self, t_, sg):
-            return -c_sky * cn * sg.body_vel
+            return -c_sky * cn * sg.body_vel + cn * sg.rel_vel
 
     relax = {
-        "dissipativity (an ideal force actuator u = −c_sky·ż_s)":
+        "dissipativity (an ideal force actuator: damper force −c_sky·ż_s)":
             (IdealSky(), rb.Nonlinearities(tire_contact=contact)),
         "c_max 3 → 10": (sa.Skyhook(car, mode="linear", c_sky=c_sky, c_max=10.0),
                          rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 10.0, valve_hz=15.0),

@@ -251,7 +251,8 @@ class Clipped:
 
     def __call__(self, t, s):
         F = np.asarray(self.inner(t, s), dtype=float)
-        return _ratio(-F * s.rel_vel, s.rel_vel ** 2)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging loop is stopped
+            return _ratio(-F * s.rel_vel, s.rel_vel ** 2)  # by simulate_nonlinear
 
 
 class StateFeedback:
@@ -346,8 +347,9 @@ class OutputFeedback:
             raise ParameterError("law", "OutputFeedback", "reset(n_runs, dt) first "
                                  "(simulate_nonlinear does it)")
         y = np.stack([s.measure(nm) for nm in self.inputs], axis=1)
-        u = self.xc @ self.C.T + y @ self.D.T
-        self.xc = self.xc @ self.Ad.T + y @ self.Bd.T
+        with np.errstate(over="ignore", invalid="ignore"):  # see Clipped
+            u = self.xc @ self.C.T + y @ self.D.T
+            self.xc = self.xc @ self.Ad.T + y @ self.Bd.T
         return u
 
 
