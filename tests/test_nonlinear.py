@@ -527,3 +527,19 @@ def test_study_nonlinear_check_and_semi_active_rows():
     # the check is off without a semi-active method unless asked for
     sc2 = sc.replace(controllers={"methods": ["passive"], "band": [1.0, 3.0]})
     assert rb.run_study(sc2).to_dict()["controllers"]["passive"]["nonlinear"] is None
+
+
+def test_a_diverging_loop_and_a_law_for_another_car_are_errors():
+    import control
+
+    car = rb.QuarterCar()
+    w, t = _rough(car, "C", T=1.2)
+    # an unstable controller (pole at +1000 1/s) on the deflection, clipped by the damper
+    K = control.ss([[1000.0]], [[1.0]], [[1000.0]], [[0.0]], inputs=["defl_m"],
+                   outputs=["u_cmd"])
+    law = semiactive.Clipped(semiactive.OutputFeedback(K))
+    with pytest.raises(rb.SimulationError, match="non-finite command|diverged"):
+        rb.simulate_nonlinear(car, t, w, law=law, elements=rb.Nonlinearities(damper=SEMI))
+    with pytest.raises(ParameterError, match="made for this car"):
+        rb.simulate_nonlinear(car, t, w, law=semiactive.Skyhook(rb.HalfCar()),
+                              elements=rb.Nonlinearities(damper=SEMI))
