@@ -53,6 +53,7 @@ def main():
     ap.add_argument("--timing-runs", type=int, default=1000)
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-timing", action="store_true")
+    ap.add_argument("--timing-only", action="store_true")
     ap.add_argument("--c-sky", type=float, default=None, help="skip the skyhook tuning")
     ap.add_argument("--alpha", type=float, default=None, help="skip the mixed tuning")
     a = ap.parse_args()
@@ -61,6 +62,8 @@ def main():
         timing(rb.HalfCar(), a.timing_runs, "paper case (half car, 14 s at 1 kHz)")
         if not a.skip_full:
             timing(rb.FullCar(), a.timing_runs, "full car (14 s at 1 kHz)", chunk=500)
+    if a.timing_only:
+        return
 
     sc = rb.Scenario()
     car, t, road = sc.vehicle, sc.time_grid(), sc.random_inputs()
