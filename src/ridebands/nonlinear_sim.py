@@ -608,6 +608,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             break
         # the law, sampled at t_k, its command held over the step
         c_next = cf
+        same_start = True  # the forces at the step's start are f_pre unless the law moved them
         if kind is not None:
             cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre))
             if not isinstance(cmd, np.ndarray) or cmd.shape != (R, c):
@@ -620,6 +621,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                 sat = ((cmd < c_lo - 1e-9) | (cmd > c_hi + 1e-9)).any(axis=1)
                 if first_cmd or alpha == 0.0:
                     cf = tgt
+                    same_start = False
                 c_next = tgt if alpha == 0.0 else tgt + (cf - tgt) * alpha
             else:
                 sat = None
@@ -635,13 +637,14 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                         sat |= (np.abs(new) > act.force_max * (1 + 1e-12)).any(axis=1)
                         new = np.clip(new, -act.force_max, act.force_max)
                 aforce = new
+                same_start = False
             first_cmd = False
             if sat is not None:
                 ev["saturated"] |= sat
                 n_sat += sat
         p = P[k % block]
         qd1 = qd_all[k + 1]
-        f0 = forces(sig, qd, cf, aforce) if kind is not None else f_pre
+        f0 = f_pre if same_start else forces(sig, qd, cf, aforce)
         if any_force:
             xp = x @ TT
             xp += p
