@@ -196,7 +196,9 @@ def design_passive_opt(car: VehicleParameters | None = None,
     design = Design("passive-opt", best, control.ss([], [], [], np.zeros(
         (len(control_inputs(car)), cl.nstates)), inputs=[f"x_{s}" for s in cl.state_labels],
         outputs=control_inputs(car), name="K_passive_opt"), cl, a_best, report_band,
-        {"status": "optimal" if res.success else f"stopped: {res.message}",
+        {"status": "converged" if res.success else
+         f"search budget used ({len(seen)} exact a_v evaluations; Nelder–Mead: "
+         f"{res.message.rstrip('.').lower()})",
          "time_s": math.nan, "evaluations": len(seen)}, {}, {})
     design.extra.update({
         "parameters": {n: float(getattr(best, n)) for n in names},
