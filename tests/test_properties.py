@@ -16,8 +16,11 @@ import ridebands as rb
 from ridebands import checks
 from ridebands.errors import RidebandsError
 
-_SETTINGS = dict(derandomize=True, deadline=5000, database=None,
+# 20 s an example: a hang is caught, a machine shared with other work is not (the first
+# example also pays for lazy imports); the imports are paid here, before any example
+_SETTINGS = dict(derandomize=True, deadline=20000, database=None,
                  suppress_health_check=[HealthCheck.too_slow])
+rb.Scenario.from_dict({})
 
 # values as a TOML file can hold them (no None), with the troublesome ones well represented
 NUMBERS = st.one_of(
