@@ -426,6 +426,8 @@ API_CASES = [
      "sensors.body_accel"),
     (lambda: rb.Scenario.from_dict({"motion": {"kind": "constant_speed", "v": "20"}}),
      ValueError, "motion.v"),
+    # found by the property tests (another hypothesis release draws other examples)
+    (lambda: rb.Scenario.from_dict({"motion": {"kind": []}}), ValueError, "motion.kind"),
     (lambda: rb.Scenario.from_dict({"simulation": {"fs": np.bool_(True)}}), ValueError,
      "simulation.fs"),
     (lambda: _rl.payload_stability(rb.QuarterCar(), np.zeros((1, 2))), TypeError, "K"),

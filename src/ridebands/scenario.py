@@ -240,7 +240,7 @@ def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
     kind = data.get("kind", "constant_acceleration")
     kinds = {"constant_acceleration": ("kind", "a", "v0"), "constant_speed": ("kind", "v"),
              "table": ("kind", "t", "v")}
-    if kind not in kinds:
+    if not isinstance(kind, str) or kind not in kinds:
         raise ConfigError(f"{table}.kind", kind, "one of " + ", ".join(kinds))
     _check_keys(table, data, kinds[kind])
     try:
