@@ -20,7 +20,7 @@ def test_expm_2n_equals_scipy(dt):
 
 
 def test_incremental_storage_is_what_keeps_the_digits():
-    """Squaring I + T_a instead of the increment loses ~5 digits (REFERENCE.md §3)."""
+    """Squaring I + T_a instead of the increment loses ~5 digits (docs/reference.md §3)."""
     dt = 1e-3
     E = scipy.linalg.expm(A * dt)
     At = A * dt / 2**20

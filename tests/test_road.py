@@ -128,7 +128,7 @@ def test_filter_psd_matches_iso_temporal_psd():
 def test_filter_variance_lyapunov_and_monte_carlo():
     var = road.road_filter_variance("C")
     assert var == pytest.approx(np.pi * 0.01 * 256e-6 / (2 * 0.01))
-    assert np.sqrt(var) == pytest.approx(0.020, abs=0.0006)  # ~20 mm (REFERENCE.md §2)
+    assert np.sqrt(var) == pytest.approx(0.020, abs=0.0006)  # ~20 mm (docs/reference.md §2)
     for v in (5.0, 30.0):
         sys = road.road_filter(v, "C")
         P = control.lyap(sys.A, sys.B @ sys.B.T)

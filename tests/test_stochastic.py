@@ -166,7 +166,7 @@ def test_covariance_constant_speed_and_paper_gain():
 
 
 def test_reference_quarter_car_cross_check():
-    """REFERENCE.md §4: quarter car m_s 320, m_u 45, k_s 22e3, c_s 1500, k_t 190e3; class B,
+    """docs/reference.md §4: quarter car m_s 320, m_u 45, k_s 22e3, c_s 1500, k_t 190e3; class B,
     n_c = 0.011; 10 → 30 m/s at 2 m/s² from the stationary state at 10 m/s: body-acceleration
     RMS 0.4978, 0.5842, 0.6981, 0.8517 m/s² at t = 0, 2, 5, 10 s (Lyapunov and PEM agreed in
     planning). Covariance and PEM here, to 0.2 %."""

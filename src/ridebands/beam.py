@@ -284,7 +284,7 @@ def newmark(M, C, K, bvec, f, t, beta: float = 0.25, gamma: float = 0.5, u0=None
     Starts from ``u0, v0`` (rest by default), ü0 from equilibrium at t = 0.
 
     ``f(t)`` is the scalar load history; the load vector is ``bvec·f(t)``. Constants as in
-    REFERENCE.md §3 (Bathe's notation).
+    docs/reference.md §3 (Bathe's notation).
 
     Parameters
     ----------
@@ -329,7 +329,7 @@ def newmark(M, C, K, bvec, f, t, beta: float = 0.25, gamma: float = 0.5, u0=None
 
 
 def wilson_theta(M, C, K, bvec, f, t, theta: float = 1.4, u0=None, v0=None) -> np.ndarray:
-    """Wilson-θ (θ = 1.4); displacements (n, T). Constants as in REFERENCE.md §3.
+    """Wilson-θ (θ = 1.4); displacements (n, T). Constants as in docs/reference.md §3.
 
     Starts from ``u0, v0`` (rest by default), ü0 from equilibrium at t = 0.
 

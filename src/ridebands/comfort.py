@@ -2,7 +2,7 @@
 
 Each weighting is the product of a band limit (high-pass f1, low-pass f2, both second-order
 Butterworth), an acceleration–velocity transition (f3, f4, Q4) and an upward step
-(f5, Q5, f6, Q6), with p = j2πf (REFERENCE.md §6):
+(f5, Q5, f6, Q6), with p = j2πf (docs/reference.md §6):
 
     H_h = 1/(1 + √2·ω1/p + (ω1/p)²)        H_l = 1/(1 + √2·p/ω2 + (p/ω2)²)
     H_t = (1 + p/ω3)/(1 + p/(Q4ω4) + (p/ω4)²)

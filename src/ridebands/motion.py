@@ -1,5 +1,5 @@
 """Speed histories v(t), s(t), a(t) and the exact lag between wheels (layer 2; paper §2.1.2,
-REFERENCE.md §2).
+docs/reference.md §2).
 
 The rear wheel passes a point of the road L metres after the front one: its input is
 ``q_r(t) = q(s(t) − L)``. The time lag τ(t) solves ``s(t) − s(t − τ) = L``; it is ``L/v``
@@ -133,7 +133,7 @@ class ConstantAcceleration(SpeedProfile):
     A negative ``a`` brakes to a stop at t = −v0/a, after which the vehicle stands.
     :meth:`time_at` inverts s(t) in closed form (in the form without cancellation,
     t = 2x/(v0 + sqrt(v0² + 2ax))), so the rear lag is the closed form
-    τ = (v − sqrt(v² − 2aL))/a of REFERENCE.md §2.
+    τ = (v − sqrt(v² − 2aL))/a of docs/reference.md §2.
 
     Parameters
     ----------

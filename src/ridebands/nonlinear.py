@@ -1,5 +1,5 @@
 """Nonlinear hardware around the linear car (layer 3): semi-active dampers, actuator force and
-rate limits, bump stops and tire contact, as frozen, validated dataclasses (REFERENCE.md §14).
+rate limits, bump stops and tire contact, as frozen, validated dataclasses (docs/reference.md §14).
 
 Each element is off unless given; :class:`Nonlinearities` groups them (all off by default,
 and then :func:`ridebands.simulate_nonlinear` equals :func:`ridebands.simulate`). Sign

@@ -2,7 +2,7 @@
 (:mod:`ridebands.nonlinear`) and a control law, by PTIM, for one road or a Monte Carlo
 ensemble in one batched loop over time.
 
-The scheme (REFERENCE.md §14): the car's velocity-form model (its passive dampers included) is
+The scheme (docs/reference.md §14): the car's velocity-form model (its passive dampers included) is
 exact over each step (the PTIM kernels of :mod:`ridebands.ptim`); the elements add forces —
 the damper's departure ``−(c − c_passive)·v`` from the passive damper, the bump-stop and
 actuator forces between body and wheel, and at each wheel the force that cancels the tire's

@@ -7,7 +7,7 @@
 * Linear-load form — u linearly interpolated between samples, integrated exactly. The
   kernels come from the 2^N exponential of the augmented matrix
   ``[[HΔt, BΔt, 0], [0, 0, I], [0, 0, 0]]``, which equals the H⁻¹ formula of PIM-L
-  (REFERENCE.md §3) without needing H invertible. This is exactly what
+  (docs/reference.md §3) without needing H invertible. This is exactly what
   ``control.forced_response`` computes, to rounding.
 * Batched — inputs shaped ``(n_runs, n_inputs, n_steps)``: the recurrence runs once for all
   realisations. For LTI systems it is diagonalised (T = VΛV⁻¹) and each mode is a
@@ -53,7 +53,7 @@ GL3_WEIGHTS = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])  #: and weights
 
 
 def expm_2n(H, dt: float, N: int | None = None) -> np.ndarray:
-    """e^{H·dt} by the 2^N algorithm with incremental storage (REFERENCE.md §3).
+    """e^{H·dt} by the 2^N algorithm with incremental storage (docs/reference.md §3).
 
     The number of squarings N is chosen from x = ‖H·dt‖₁: the 4th-order Taylor series of
     e^{Hτ} − I, τ = dt/2^N, leaves a relative error of about (x/2^N)⁴/120 per step, which the

@@ -1,7 +1,7 @@
 """ISO 8608 road roughness (layer 2): classes, PSD, one- and two-track spatial profiles, the
 left–right coherence, and the filtered-white-noise road of Eq. 2.
 
-Conventions (REFERENCE.md §2, §11):
+Conventions (docs/reference.md §2, §11):
 
 * ``G_d(n) = G_d(n0)·(n/n0)^(−w)``, one-sided displacement PSD in m³ (m² per cycle/m),
   n0 = 0.1 cycles/m, w = 2. Class values are the geometric means of ISO 8608 Table 1
@@ -823,7 +823,7 @@ def filtered_noise_road(motion, t, road_class: str = "C", *, seed: int = 0, n_ru
     Exact discretisation: in distance the filter is a stationary Ornstein–Uhlenbeck
     process, so over a step covering Δs = s(t_{k+1}) − s(t_k) metres
     ``q_{k+1} = e^{−2π·n_c·Δs}·q_k + σ_q·sqrt(1 − e^{−4π·n_c·Δs})·ξ_k``. At constant speed
-    this is the frozen-speed formula of REFERENCE.md §2; it stays exact when v varies inside
+    this is the frozen-speed formula of docs/reference.md §2; it stays exact when v varies inside
     a step. q(0) is drawn from the stationary law.
 
     Parameters

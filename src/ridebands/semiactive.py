@@ -1,5 +1,5 @@
 """Control laws for :func:`ridebands.simulate_nonlinear` (layer 4): the semi-active laws of
-REFERENCE.md §14 and adapters that make a linear design a law.
+docs/reference.md §14 and adapters that make a linear design a law.
 
 Damper laws (``kind = "damper"``: they return the coefficient requested of each corner's
 semi-active damper, N·s/m; the damper clips it to [c_min, c_max]):

@@ -1,5 +1,5 @@
 """Non-stationary statistics of the response (layer 5): pseudo-excitation (PEM), covariance
-propagation and Monte Carlo (REFERENCE.md §4; paper Fig. 9). One argument order throughout:
+propagation and Monte Carlo (docs/reference.md §4; paper Fig. 9). One argument order throughout:
 ``(sys, road, motion, timepts, *, options)``.
 
 * :func:`pem` — for each spatial frequency n and each column c of the tracks' coherence

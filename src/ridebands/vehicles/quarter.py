@@ -1,6 +1,6 @@
 """The 2-DOF quarter car of every suspension textbook as a ``control.StateSpace``.
 
-Equations (REFERENCE.md §11), body z_s, wheel z_u, road q, actuator force u between them
+Equations (docs/reference.md §11), body z_s, wheel z_u, road q, actuator force u between them
 (positive pushing them apart):
 
     m_s·z̈_s = −k_s·(z_s − z_u) − c_s·(ż_s − ż_u) + u
@@ -129,7 +129,7 @@ def quarter_car_model(car: QuarterCar | None = None, *, actuators: bool = False,
 
 def invariant_points(car: QuarterCar | None = None) -> tuple[float, float]:
     """The tire-hop and rattle-space invariant frequencies sqrt(k_t/m_u) and
-    sqrt(k_t/(m_s + m_u)) of a quarter car, Hz (REFERENCE.md §11).
+    sqrt(k_t/(m_s + m_u)) of a quarter car, Hz (docs/reference.md §11).
 
     Parameters
     ----------
