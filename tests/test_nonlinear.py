@@ -337,6 +337,21 @@ def test_two_state_skyhook_commands_its_rule():
                                                           3 * car.c_s])
 
 
+def test_two_state_laws_ignore_rounding_at_rest():
+    """At rest the relative velocity is zero up to rounding (±1e-17 m/s from the state
+    products): a two-state law must not switch on it, or the run depends on the order of a
+    sum. Below 1e-9 m/s every law asks for c_min; just above it, the rule applies again."""
+    car = rb.QuarterCar()
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel = s.body_acc = np.array([[0.5], [0.5], [0.5]])
+    s.wheel_vel = np.array([[-0.5], [-0.5], [-0.5]])
+    s.rel_vel = np.array([[2.8e-17], [-3e-12], [2e-9]])
+    for law in (semiactive.Skyhook(car), semiactive.Groundhook(car), semiactive.ADD(car),
+                semiactive.MixedSHADD(car)):
+        assert law(0.0, s).ravel().tolist() == pytest.approx([0.2 * car.c_s, 0.2 * car.c_s,
+                                                              3 * car.c_s]), type(law)
+
+
 def test_clipped_realises_the_closest_dissipative_force():
     """The damper gives the desired force where it is dissipative and reachable, c_min's
     force where it is not (and counts that as saturation)."""

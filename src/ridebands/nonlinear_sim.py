@@ -183,6 +183,8 @@ class NonlinearCar:
         self.Wx = np.hstack([Ev, Lx, D_, Eb_, Sw])
         Pa = np.hstack([Eb.T, S.T])  # (n_g, 2c)
         self.Wa_x, self.Wa_r, self.Wa_f = self.Agg.T @ Pa, self.Bgr.T @ Pa, self.Bgf.T @ Pa
+        self.Wa_xT, self.Wa_rT, self.Wa_fT = (np.ascontiguousarray(W.T) for W in
+                                              (self.Wa_x, self.Wa_r, self.Wa_f))
         d = elements.damper
         if d is not None:
             self.c_lo, self.c_hi = d.limits(car)
@@ -446,98 +448,129 @@ class _Kernels:
 
 
 class _LazySignals(Signals):
-    """Signals whose accelerations are computed only when a law reads them."""
+    """Signals whose accelerations are computed only when a law reads them.
 
-    def __init__(self, nc, t, x, sig, qd, f):
+    The loop keeps every array corner-major, (c, R), so that an operation on one signal runs
+    over contiguous memory; a law sees their transposes, (R, c), as documented."""
+
+    def __init__(self, nc, t, xT, sigT, qdT, fT):
         c = nc.nc
-        self.t, self.x, self.state_labels, self.corners = t, x, nc.state_labels, nc.corners
-        self.rel_vel, self.defl = sig[:, :c], sig[:, 2 * c:3 * c]
-        self.body_vel, self.wheel_vel = sig[:, 3 * c:4 * c], sig[:, 4 * c:5 * c]
-        self.tire_defl = x[:, c:2 * c]
-        self.tire_load = sig[:, c:2 * c] - nc.Ct * qd
-        self._nc, self._qd, self._f, self._acc = nc, qd, f, None
+        self.t, self.x, self.state_labels, self.corners = t, xT.T, nc.state_labels, nc.corners
+        self.rel_vel, self.defl = sigT[:c].T, sigT[2 * c:3 * c].T
+        self.body_vel, self.wheel_vel = sigT[3 * c:4 * c].T, sigT[4 * c:5 * c].T
+        self.tire_defl = xT[c:2 * c].T
+        self._nc, self._xT, self._sigT, self._qdT, self._fT, self._acc = (nc, xT, sigT, qdT,
+                                                                         fT, None)
 
     def __getattr__(self, name):
+        if name == "tire_load":
+            c = self._nc.nc
+            return (self._sigT[c:2 * c] - self._nc.Ct[:, None] * self._qdT).T
         if name in ("body_acc", "wheel_acc"):
             if self._acc is None:
                 nc = self._nc
-                self._acc = (self.x @ nc.Wa_x + self._qd @ nc.Wa_r + self._f @ nc.Wa_f)
+                self._acc = (nc.Wa_xT @ self._xT + nc.Wa_rT @ self._qdT
+                             + nc.Wa_fT @ self._fT).T
             c = self._nc.nc
             return self._acc[:, :c] if name == "body_acc" else self._acc[:, c:]
         raise AttributeError(name)
 
 
+def _any_corner(a):
+    """(a[0] | a[1] | …) of a boolean (c, R) array: a reduction over the short first axis
+    that stays on contiguous rows."""
+    out = a[0].copy()
+    for row in a[1:]:
+        out |= row
+    return out
+
+
 def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, all_names, Y,
          X, ev, events):
+    """The batched loop over time. Every array is corner- (or state-) major, (·, R)."""
     el = nc.elements
     R, c, S1 = u.shape
     S = S1 - 1
-    TT, G1T, GsT = kern.T.T, kern.G1.T, kern.Gs.T
-    DrT = nc.Dr.T if np.any(nc.Dr) else None
+    WxT = np.ascontiguousarray(nc.Wx.T)
+    n = kern.T.shape[0]
+    # the state and the signals sig = Wxᵀ·x advanced together: z = [x; sig]
+    TW, GsW, G1W = (np.vstack([M, WxT @ M]) for M in (kern.T, kern.Gs, kern.G1))
     rows = [all_names.index(nm) for nm in names]
     n_lin = len(nc.output_labels)
     damper, bump, contact = el.damper, el.bump_stop, el.contact
     act = el.actuator if (el.actuator is not None and el.actuator.active) else None
     if law is not None and hasattr(law, "reset"):
         law.reset(R, dt)
-    Wx = nc.Wx
     tire_damped = bool(np.any(nc.Ct))
-    Ct, static = nc.Ct, nc.static
-    block = 512
+    Ct, static = nc.Ct[:, None], np.asarray(nc.static, float)[:, None]
+    # steps advanced per block of road terms and outputs: about 2 MB of them (cache-sized)
+    block = int(np.clip(2e6 // (8.0 * R * (nc.A.shape[0] + 5 * c)), 8, 512))
+
+    if kern.method == "gl3":
+        KW = [np.vstack([Ki, WxT @ Ki]) for Ki in kern.K]
+    else:
+        G0rW, G1rW = np.vstack([kern.G0r, WxT @ kern.G0r]), np.vstack([kern.G1r,
+                                                                        WxT @ kern.G1r])
 
     def particular(k0, k1):
+        """The road's particular solutions of steps k0 … k1 − 1 and their signals,
+        (n + 5c, k1 − k0, R): one product for the block."""
         if kern.method == "gl3":
-            return sum(np.einsum("rms,nm->srn", ug[:, :, k0:k1, i], kern.K[i], optimize=True)
-                       for i in range(3))
-        return (np.einsum("rms,nm->srn", u[:, :, k0:k1], kern.G0r, optimize=True)
-                + np.einsum("rms,nm->srn", u[:, :, k0 + 1:k1 + 1], kern.G1r, optimize=True))
+            P = sum(KW[i] @ np.transpose(ug[:, :, k0:k1, i], (1, 2, 0)).reshape(c, -1)
+                    for i in range(3))
+        else:
+            P = G0rW @ qd_flat[:, k0 * R:k1 * R] + G1rW @ qd_flat[:, (k0 + 1) * R:(k1 + 1) * R]
+        return P.reshape(-1, k1 - k0, R)
 
-    qd_all = np.ascontiguousarray(np.moveaxis(u, 2, 0))  # (S + 1, R, c)
-    x = np.array(x0, dtype=float)
+    qd_cm = np.ascontiguousarray(np.transpose(u, (1, 2, 0)))  # (c, S + 1, R)
+    qd_flat = qd_cm.reshape(c, -1)
+    x = np.ascontiguousarray(np.asarray(x0, dtype=float).T)  # (n, R)
     if damper is not None:
         alpha = damper.valve_factor(dt)
-        c_lo, c_hi, c_nom, ratio = nc.c_lo, nc.c_hi, nc.c_nom, damper.compression_ratio
-        cf = np.broadcast_to(np.clip(c_nom, c_lo, c_hi), (R, c)).copy()
+        c_lo, c_hi = np.asarray(nc.c_lo)[:, None], np.asarray(nc.c_hi)[:, None]
+        c_nom, ratio = np.asarray(nc.c_nom)[:, None], damper.compression_ratio
+        cf = np.broadcast_to(np.clip(c_nom, c_lo, c_hi), (c, R)).copy()
     else:
         cf = None
-    aforce = np.zeros((R, c))
+    aforce = np.zeros((c, R))
     any_force = damper is not None or bump is not None or contact or kind is not None
-    f_zero = np.zeros((R, 2 * c))
+    f_zero = np.zeros((2 * c, R))
     n_air, n_bump, n_sat = np.zeros(R), np.zeros(R), np.zeros(R)
 
     def forces(sig, qd, cf, af):
-        """Element forces f = [u, w] (R, 2c) from the signals sig = x·Wx."""
+        """Element forces f = [u; w] (2c, R) from the signals sig = Wxᵀ·x."""
         if not any_force:
             return f_zero
-        f = np.empty((R, 2 * c))
-        fu = f[:, :c]
+        f = np.empty((2 * c, R))
+        fu = f[:c]
         if damper is not None:
-            v = sig[:, :c]
+            v = sig[:c]
             ce = cf if ratio == 1.0 else np.where(v < 0, cf * ratio, cf)
             np.multiply(c_nom - ce, v, out=fu)
         else:
             fu[...] = 0.0
         if bump is not None:
-            fu += bump.force(sig[:, 2 * c:3 * c])
+            fu += bump.force(sig[2 * c:3 * c])
         if kind == "force":
             fu += af
         if contact:
-            L = sig[:, c:2 * c] - Ct * qd if tire_damped else sig[:, c:2 * c]
-            np.maximum(L - static, 0.0, out=f[:, c:])
+            L = sig[c:2 * c] - Ct * qd if tire_damped else sig[c:2 * c]
+            np.subtract(L, static, out=f[c:])
+            np.maximum(f[c:], 0.0, out=f[c:])
         else:
-            f[:, c:] = 0.0
+            f[c:] = 0.0
         return f
 
     def switches(sig, qd):
-        """Switching functions (R, k): contact (c), rebound stop (c), compression stop (c)."""
+        """Switching functions (k, R): contact (c), rebound stop (c), compression stop (c)."""
         parts = []
         if contact:
-            L = sig[:, c:2 * c] - Ct * qd if tire_damped else sig[:, c:2 * c]
+            L = sig[c:2 * c] - Ct * qd if tire_damped else sig[c:2 * c]
             parts.append(L - static)
         if bump is not None:
-            d = sig[:, 2 * c:3 * c]
+            d = sig[2 * c:3 * c]
             parts += [d - bump.rebound, -d - bump.compression]
-        return (parts[0] if len(parts) == 1 else np.hstack(parts)) if parts else None
+        return (parts[0] if len(parts) == 1 else np.vstack(parts)) if parts else None
 
     sw_cols = np.array(([c + i for i in range(c)] if contact else [])
                        + (list(range(c)) * 2 if bump is not None else []), dtype=int)
@@ -546,43 +579,53 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                        + ([-bump.stiffness] * c + [bump.stiffness] * c if bump is not None
                           else []))
 
-    # outputs: the selected rows of the car's, then the extras; written a block of steps at a
-    # time (contiguous per step, transposed into Y once per block)
+    # outputs: the selected rows of the car's (from the states and forces kept over a block of
+    # steps, one product per block), then the extras (per step)
     lin_rows = [r_ for r_ in rows if r_ < n_lin]
     order = [lin_rows.index(r_) if r_ < n_lin else len(lin_rows) + r_ - n_lin for r_ in rows]
-    Csel, Dfsel = nc.C[lin_rows].T, nc.Df[lin_rows].T
-    Drsel = nc.Dr[lin_rows].T if DrT is not None else None
+    Csel, Dfsel = nc.C[lin_rows], nc.Df[lin_rows]
+    Drsel = nc.Dr[lin_rows] if np.any(nc.Dr) else None
+    xbuf, fbuf = np.empty((n, block, R)), np.empty((2 * c, block, R))
     only_lin = len(lin_rows) == len(rows)
-    ybuf = np.empty((block, R, len(rows)))
+    ebuf = None if only_lin else np.empty((block, len(all_names) - n_lin, R))
 
     def store(k, x, sig, qd, f, cf):
-        y = x @ Csel
+        j = k % block
+        xbuf[:, j] = x
         if any_force:
-            y += f @ Dfsel
-        if Drsel is not None:
-            y += qd @ Drsel
-        if not only_lin:
-            parts = [y]
+            fbuf[:, j] = f
+        if ebuf is not None:
+            parts = []
             if kind == "force":
                 parts.append(aforce)
             if damper is not None:
-                v = sig[:, :c]
+                v = sig[:c]
                 ce = cf if ratio == 1.0 else np.where(v < 0, cf * ratio, cf)
                 parts += [cf, -ce * v]
             if bump is not None:
-                parts.append(bump.force(sig[:, 2 * c:3 * c]))
-            full = np.hstack(parts)
-            y = full[:, order]
-        j = k % block
-        ybuf[j] = y
+                parts.append(bump.force(sig[2 * c:3 * c]))
+            ebuf[j] = np.vstack(parts)
         if j == block - 1 or k == S:
-            Y[:, :, k - j:k + 1] = np.transpose(ybuf[:j + 1], (2, 1, 0))
+            k0 = k - j
+            b = j + 1
+            y = Csel @ xbuf[:, :b].reshape(n, -1)  # (p, steps·R)
+            if any_force:
+                y += Dfsel @ fbuf[:, :b].reshape(2 * c, -1)
+            if Drsel is not None:
+                y += Drsel @ qd_flat[:, k0 * R:(k + 1) * R]
+            y = y.reshape(-1, b, R)
+            if ebuf is not None:
+                y = np.concatenate([y, np.transpose(ebuf[:b], (1, 0, 2))], axis=0)[order]
+            Y[:, :, k0:k + 1] = np.transpose(y, (0, 2, 1))
         if X is not None:
-            X[:, :, k] = x.T
+            X[:, :, k] = x
 
     first_cmd = True
-    sig = x @ Wx
-    s_now = switches(sig, qd_all[0]) if events else None
+    sig = WxT @ x
+    s_now = switches(sig, qd_cm[:, 0]) if events else None
+    pos_now = None if s_now is None else s_now > 0
+    if damper is not None:
+        c_lo_tol, c_hi_tol = c_lo - 1e-9, c_hi + 1e-9
     P = None
     for k in range(S + 1):
         if k % block == 0 and k < S:
@@ -592,16 +635,16 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                                       "a law that keeps the loop stable (a dynamic controller "
                                       "that is unstable by itself diverges once its force is "
                                       "clipped)")
-        qd = qd_all[k]
+        qd = qd_cm[:, k]
         f_pre = forces(sig, qd, cf, aforce)
         store(k, x, sig, qd, f_pre, cf)
-        if contact:
-            air = (f_pre[:, c:] > 0).any(axis=1)
+        if contact:  # the contact rows of the switching functions are the forces' signs
+            air = _any_corner(f_pre[c:] > 0 if pos_now is None else pos_now[:c])
             ev["lift_off"] |= air
             n_air += air
         if bump is not None:
-            touch = (np.abs(sig[:, 2 * c:3 * c] - 0.5 * (bump.rebound - bump.compression))
-                     > 0.5 * (bump.rebound + bump.compression)).any(axis=1)
+            touch = _any_corner(np.abs(sig[2 * c:3 * c] - 0.5 * (bump.rebound - bump.compression))
+                                > 0.5 * (bump.rebound + bump.compression))
             ev["bump_stop"] |= touch
             n_bump += touch
         if k == S:
@@ -613,12 +656,13 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre))
             if not isinstance(cmd, np.ndarray) or cmd.shape != (R, c):
                 cmd = _command(cmd, R, c)
+            cmd = cmd.T
             if k % 64 == 0 and not np.all(np.isfinite(cmd)):
                 raise SimulationError("law", f"a non-finite command at t = {t[k]:g} s",
                                       "finite commands (a loop that keeps stable)")
             if kind == "damper":
-                tgt = np.clip(cmd, c_lo, c_hi)
-                sat = ((cmd < c_lo - 1e-9) | (cmd > c_hi + 1e-9)).any(axis=1)
+                tgt = np.minimum(np.maximum(cmd, c_lo), c_hi)
+                sat = _any_corner((cmd < c_lo_tol) | (cmd > c_hi_tol))
                 if first_cmd or alpha == 0.0:
                     cf = tgt
                     same_start = False
@@ -631,40 +675,44 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                     if math.isfinite(act.rate_max):
                         step = act.rate_max * dt
                         dlt = new - aforce
-                        sat |= (np.abs(dlt) > step * (1 + 1e-12)).any(axis=1)
+                        sat |= _any_corner(np.abs(dlt) > step * (1 + 1e-12))
                         new = aforce + np.clip(dlt, -step, step)
                     if math.isfinite(act.force_max):
-                        sat |= (np.abs(new) > act.force_max * (1 + 1e-12)).any(axis=1)
+                        sat |= _any_corner(np.abs(new) > act.force_max * (1 + 1e-12))
                         new = np.clip(new, -act.force_max, act.force_max)
-                aforce = new
+                aforce = np.ascontiguousarray(new)
                 same_start = False
             first_cmd = False
             if sat is not None:
                 ev["saturated"] |= sat
                 n_sat += sat
-        p = P[k % block]
-        qd1 = qd_all[k + 1]
+        p = P[:, k % block]
+        qd1 = qd_cm[:, k + 1]
         f0 = f_pre if same_start else forces(sig, qd, cf, aforce)
+        # predictor with the forces of the step's start held, corrector with them linear
+        zp = TW @ x
+        zp += p
         if any_force:
-            xp = x @ TT
-            xp += p
-            xp += f0 @ GsT
-            f1 = forces(xp @ Wx, qd1, c_next, aforce)
-            xn = xp + (f1 - f0) @ G1T
+            zp += GsW @ f0
+            f1 = forces(zp[n:], qd1, c_next, aforce)
+            z = zp + G1W @ (f1 - f0)
         else:
-            xn = x @ TT
-            xn += p
-        sig = xn @ Wx
+            z = zp
+        xn, sig = z[:n], z[n:]
         if s_now is not None:
             s_new = switches(sig, qd1)
-            flip = (s_now > 0) != (s_new > 0)
+            pos_new = s_new > 0
+            flip = pos_now != pos_new
             if flip.any():
-                xn = _events(kern, dt, flip, s_now, s_new, switches(xp @ Wx, qd1), sw_cols,
-                             sw_gain, xn, lambda z, q=qd1: switches(z @ Wx, q), ev, t[k], c,
-                             contact)
-                sig = xn @ Wx
+                out = _events(kern, dt, flip.T, s_now.T, s_new.T, switches(zp[n:], qd1).T,
+                              sw_cols, sw_gain, xn.T,
+                              lambda z_, q=qd1: switches(WxT @ z_.T, q).T, ev, t[k], c,
+                              contact)
+                xn = np.ascontiguousarray(out.T)
+                sig = WxT @ xn
                 s_new = switches(sig, qd1)
-            s_now = s_new
+                pos_new = s_new > 0
+            s_now, pos_now = s_new, pos_new
         x = xn
         cf = c_next
     S1f = float(S + 1)

@@ -56,14 +56,15 @@ __all__ = ["Skyhook", "Groundhook", "ADD", "MixedSHADD", "Clipped", "StateFeedba
 #: the study names of the semi-active laws (``clipped-<method>`` besides)
 LAWS = ("skyhook", "groundhook", "add", "mixed-sh-add")
 
-_V_EPS = 1e-9  # m/s: below this relative velocity a ratio law asks for c_min
+_V_EPS = 1e-9  # m/s: below this relative velocity every law asks for c_min
 
 
 def _ratio(num, v):
     """num/v where abs(v) > _V_EPS, −1 (below any c_min) elsewhere."""
-    ok = np.abs(v) > _V_EPS
-    with np.errstate(over="ignore", invalid="ignore"):  # a huge ratio is clipped to c_max
-        return np.where(ok, num / np.where(ok, v, 1.0), -1.0)
+    num = np.asarray(num, dtype=float)
+    out = np.full(np.broadcast_shapes(num.shape, np.shape(v)), -1.0)
+    with np.errstate(over="ignore"):  # a huge ratio is clipped to c_max
+        return np.divide(num, v, out=out, where=np.abs(v) > _V_EPS)
 
 
 class _DamperLaw:
@@ -80,8 +81,10 @@ class _DamperLaw:
         self.c_nom = corner_damping(car)
         self.lo, self.hi = c_min * self.c_nom, c_max * self.c_nom
 
-    def _two_state(self, on):
-        return np.where(on, self.hi, self.lo)
+    def _two_state(self, on, v):
+        """c_max where ``on`` and the relative velocity is not zero (|v| > 1e-9 m/s: rounding
+        at rest does not switch the damper), c_min elsewhere."""
+        return np.where(on & (np.abs(v) > _V_EPS), self.hi, self.lo)
 
 
 class Skyhook(_DamperLaw):
@@ -121,7 +124,7 @@ class Skyhook(_DamperLaw):
 
     def __call__(self, t, s):
         if self.mode == "two-state":
-            return self._two_state(s.body_vel * s.rel_vel > 0)
+            return self._two_state(s.body_vel * s.rel_vel > 0, s.rel_vel)
         return self.c_sky * self.c_nom * _ratio(s.body_vel * s.rel_vel, s.rel_vel ** 2)
 
 
@@ -153,7 +156,7 @@ class Groundhook(_DamperLaw):
 
     def __call__(self, t, s):
         if self.mode == "two-state":
-            return self._two_state(-s.wheel_vel * s.rel_vel > 0)
+            return self._two_state(-s.wheel_vel * s.rel_vel > 0, s.rel_vel)
         return self.c_ground * self.c_nom * _ratio(-s.wheel_vel * s.rel_vel, s.rel_vel ** 2)
 
 
@@ -177,7 +180,7 @@ class ADD(_DamperLaw):
         super().__init__(HalfCar() if car is None else car, c_min, c_max)
 
     def __call__(self, t, s):
-        return self._two_state(s.body_acc * s.rel_vel > 0)
+        return self._two_state(s.body_acc * s.rel_vel > 0, s.rel_vel)
 
 
 class MixedSHADD(_DamperLaw):
@@ -207,7 +210,7 @@ class MixedSHADD(_DamperLaw):
     def __call__(self, t, s):
         low = s.body_acc ** 2 - self.alpha ** 2 * s.body_vel ** 2 <= 0
         on = np.where(low, s.body_vel * s.rel_vel > 0, s.body_acc * s.rel_vel > 0)
-        return self._two_state(on)
+        return self._two_state(on, s.rel_vel)
 
 
 class Clipped:
