@@ -1,9 +1,10 @@
 """Realistic designs (#15) and the engine's Riccati path (#13): the comfort H2 output
 feedback by Riccati equations with Lagrange multipliers against the engine's LMIs on the same
 plant, the exact payload certificate against an eigenvalue grid, and the cost-of-realism
-stages of the paper case, and the output-feedback H∞ design (``hinf-of``) in the classic
-family's γ² form with its re-scaling stopped when γ moves by 0.1 %, against the previous
-symmetric form stopped at 1e-5.
+stages of the paper case, and the engine's classic output-feedback H∞ on the ``hinf-of``
+plant in the γ² form with its re-scaling stopped when γ moves by 0.1 % (the defaults),
+against the previous symmetric form stopped at 1e-5 — the form and the tolerance passed
+explicitly to ``engine.hinf_problem``.
 
 Run: python benchmarks/bench_realistic.py [--lmi-half] [--ffhinf-of]
 (the half car's H2 LMI takes minutes, ffhinf-of about 2.5)
@@ -18,6 +19,7 @@ import ridebands as rb
 from ridebands import study
 from ridebands.synthesis import engine, h2syn
 from ridebands.synthesis import realistic as rl
+from ridebands.synthesis.plants import performance_outputs
 
 cars = [("quarter", rb.QuarterCar())] + ([("half", rb.HalfCar())] if "--lmi-half" in sys.argv
                                           else [])
@@ -66,21 +68,27 @@ for r in rows:
           f"{r.get('pitch_ratio', float('nan')):.3f} |")
 
 
-print("\n| design | γ² form, re-scaling settled at 0.1 % | previous: symmetric form, 1e-5 "
-      "| verified γ (now / previous) |")
+print("\n| design (the engine on its plant) | γ² form, re-scaling settled at 0.1 % | previous: "
+      "symmetric form, 1e-5 | verified γ (now / previous) |")
 print("|---|---|---|---|")
 cases = [("hinf-of, quarter car", rb.QuarterCar(), None), ("hinf-of, half car", rb.HalfCar(), None)]
 if "--ffhinf-of" in sys.argv:  # about 2.5 min
     cases.append(("ffhinf-of, half car, 6.55-9.25 Hz", rb.HalfCar(), (6.55, 9.25)))
 for name, car, band in cases:
+    # the plant and the call of rl.design_hinf_of (its time-domain check aside)
+    cc = rb.synthesis.Constraints()
+    P, nmeas, ncon, limits = rl.hinf_plant(car, cc, band_hz=band)
+    P, _ = rl._shift_d22(P, nmeas, ncon)
+    nobj = len(performance_outputs(car))
     out = {}
     for form, tol in (("gamma2", 1e-3), ("symmetric", 1e-5)):
-        engine._CLASSIC_HINF, engine._HINF_SETTLED = form, tol
         t0 = time.perf_counter()
-        d = rl.design_hinf_of(car, band_hz=band)
-        out[form] = (time.perf_counter() - t0, d.info.verified,
-                     sum(1 for s in d.info.solves if s.get("step") == "scaling"))
-    engine._CLASSIC_HINF, engine._HINF_SETTLED = "gamma2", 1e-3
+        problem = engine.hinf_problem(P, nmeas, ncon, hinf_form=form, settled=tol,
+                                      objective=list(P.output_labels[:nobj]),
+                                      constraints=limits, margin=cc.margin)
+        _, _, gamma, info = engine.solve_hinf(problem)
+        out[form] = (time.perf_counter() - t0, gamma,
+                     sum(1 for s in info.solves if s.get("step") == "scaling"))
     (t1, g1, n1), (t0_, g0, n0) = out["gamma2"], out["symmetric"]
     print(f"| {name} | {t1:.1f} s ({n1} solves) | {t0_:.1f} s ({n0} solves) | "
           f"{g1:.5g} / {g0:.5g} ({100 * (g1 / g0 - 1):+.2f} %) |")

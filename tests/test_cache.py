@@ -70,10 +70,11 @@ def test_a_change_of_the_source_or_of_a_library_misses(tmp_path, monkeypatch):
     for f in sorted(copy.rglob("*.py")):
         h.update(f.relative_to(copy).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     assert cache.code_fingerprint(copy) == h.hexdigest()
-    engine = copy / "synthesis" / "engine.py"
-    engine.write_text(engine.read_text().replace("_EPS = 1e-7", "_EPS = 1e-8"))
+    engine = copy / "synthesis" / "engine" / "lmis.py"
+    assert "EPS = 1e-7" in engine.read_text()
+    engine.write_text(engine.read_text().replace("EPS = 1e-7", "EPS = 1e-8"))
     assert cache.code_fingerprint(copy) != cache.code_fingerprint(pkg)
-    (copy / "synthesis" / "engine.py").rename(copy / "synthesis" / "engine2.py")
+    engine.rename(copy / "synthesis" / "engine" / "lmis2.py")
     assert cache.code_fingerprint(copy) != cache.code_fingerprint(pkg)
     before = DesignCache.key(method="lqr")
     monkeypatch.setattr(cache, "_own_fingerprint", lambda: cache.code_fingerprint(copy))

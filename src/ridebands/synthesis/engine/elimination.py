@@ -1,5 +1,5 @@
-"""H∞ output feedback by the elimination LMIs (layer 6): singular problems and the LMI route
-for size.
+"""The elimination-LMI algorithm of the engine (layer 6): H∞ output feedback of singular
+problems.
 
 **γ** (Gahinet & Apkarian, Int. J. Robust Nonlinear Control 4, 1994): with N_R a basis of
 ker [B2ᵀ, D12ᵀ] and N_S one of ker [C2, D21], γ is achievable by a full-order controller
@@ -16,7 +16,7 @@ the Riccati route refuses. Only R and S are variables (n(n + 1) of them, against
 **Controller** (:func:`regularised`): the plant with z_ε = [z; ε·x; ε·u] and
 w_ε = [w; ε·w_x; ε·v] (a disturbance ε·w_x on ẋ, a noise ε·v on y) has D12, D21 of full rank
 and no imaginary-axis zero, so the two-Riccati central controller of
-:mod:`ridebands.synthesis.hinf_riccati` exists for it; its norm under any controller is at
+:mod:`ridebands.synthesis.engine.hinf_riccati` exists for it; its norm under any controller is at
 least the original's (outputs and inputs are only added), so the controller's verified γ on
 the original plant lies between γ_inf and the regularised optimum. The engine tries
 ε = 1e-2, 1e-3, … in its scaled units (entries of order one) and keeps the first controller
@@ -34,20 +34,21 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ..errors import DesignError
+from ...errors import DesignError
+from ..lmi import solve
 from .hinf_riccati import riccati_hinf
-from .lmi import solve
+from .problem import Problem
 
-__all__: list[str] = []  # internal, called by the engine
+__all__: list[str] = []  # internal, called by the engine's dispatcher
 
-_EPS = 1e-7  # strictness of the LMIs (scaled units)
+EPS = 1e-7  # strictness of the LMIs (scaled units)
 
 
 def _outer(N, k):
     return scipy.linalg.block_diag(N, np.eye(k))
 
 
-def _lmis(A, B1, B2, C1, D11, D12, C2, D21, R, S, gam, margin=_EPS):
+def _lmis(A, B1, B2, C1, D11, D12, C2, D21, R, S, gam, margin=EPS):
     n = A.shape[0]
     nw, nz = B1.shape[1], C1.shape[0]
     NR = scipy.linalg.null_space(np.hstack([B2.T, D12.T]))
@@ -114,7 +115,7 @@ def regularised(A, B1, B2, C1, D11, D12, C2, D21, eps):
 
 
 def singular_route(m, conditioning, info, finish, g):
-    """Singular problems (synthesis.elimination): the elimination LMIs' infimum γ_inf, then
+    """Singular problems (module docstring): the elimination LMIs' infimum γ_inf, then
     the Riccati route on the plant regularised by ε (z += ε·x, ε·u; w += ε on ẋ and on y),
     ε from 1e-2 down in the scaled units (where the plant's entries are of order one),
     each controller verified on the original plant; the first within 1 % of γ_inf, else the
@@ -154,3 +155,10 @@ def singular_route(m, conditioning, info, finish, g):
         + (f"; the infimum is not attained (the certificate at it has condition number "
            f"{cond:.2g})" if cond > 1e8 else ""))
     return out
+
+
+def elimination_route(problem: Problem, conditioning, info, finish, g):
+    """:func:`singular_route` on ``problem``'s plant in its initial scaling."""
+    sp = problem.scaled(limits=())[0]
+    return singular_route((sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21),
+                          conditioning, info, finish, g)

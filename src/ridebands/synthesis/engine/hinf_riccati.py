@@ -1,4 +1,5 @@
-"""The Riccati route of H∞ output feedback (layer 6) and the loop shift of D22.
+"""The Riccati H∞ algorithm of the engine (layer 6): the route of a plain output-feedback
+problem, and the loop shift of D22.
 
 **Two-Riccati γ-iteration with general D-terms** (Glover & Doyle, Systems & Control Letters
 11, 1988; Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Thm 17.1). The plant
@@ -36,13 +37,15 @@ D22 = 0 (measurement y − D22·u) gives u = K0·(y − D22·u), i.e. K = K0·(I
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import scipy.linalg
 
-from ..errors import DesignError
+from ...errors import DesignError
+from .problem import Problem
 
-__all__: list[str] = []  # internal, called by the engine
+__all__: list[str] = []  # internal, called by the engine's dispatcher
 
 #: relative rank tolerance of D12 and D21 (singular values below this × the largest are zero)
 RANK_TOL = 1e-8
@@ -306,3 +309,22 @@ def riccati_hinf(A, B1, B2, C1, D11, D12, C2, D21, *, conditioning: float = 2e-3
     diag = {"riccati_tests": tests, "cond_I_minus_YX": condZ, "parrott_bound": g0,
             "bracket": (lo, hi)}
     return AK, BK, CK, DK, gk, lo, diag
+
+
+def riccati_hinf_route(problem: Problem, conditioning, info, bracket=None):
+    """:func:`riccati_hinf` on ``problem``'s plant in its initial scaling: the scaled
+    controller, certificate and diagnostics (``info`` gets the family, the lower bound and
+    the solve), or the reason the route does not apply."""
+    sp = problem.scaled(limits=())[0]
+    t = time.perf_counter()
+    got = riccati_hinf(sp.A, sp.B1, sp.B2, sp.C1, sp.D11, sp.D12, sp.C2, sp.D21,
+                       conditioning=conditioning, bracket=bracket)
+    if isinstance(got, str):
+        return got
+    AK, BK, CK, DK, gk, lo, diag = got
+    info.family = "riccati"
+    info.lower_bound = lo
+    info.solves.append({"step": "riccati", "solver": "scipy.linalg.solve_continuous_are",
+                        "status": "solved", "time_s": time.perf_counter() - t,
+                        "chosen": True, "evaluations": diag["riccati_tests"]})
+    return AK, BK, CK, DK, gk, diag
