@@ -81,7 +81,7 @@ def test_the_upward_check_can_fail():
     found = [t for t, _ in _imports(f, text)]
     assert "study" in found and LAYERS["study"] > LAYERS["road"]
     g = SRC / "synthesis" / "engine" / "classic.py"
-    found = [t for t, _ in _imports(g, g.read_text() + "\nfrom ..report import x  # noqa\n")]
+    found = [t for t, _ in _imports(g, g.read_text() + "\nfrom ...report import x  # noqa\n")]
     assert "report" in found
 
 
