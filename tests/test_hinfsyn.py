@@ -169,6 +169,33 @@ def test_riccati_route_on_fifty_states():
     assert gamma <= info.lower_bound * 1.01
 
 
+def test_the_engine_runs_lapack_on_one_thread_and_restores_the_limit(monkeypatch):
+    """The γ-iteration's Schur forms are small: the engine limits BLAS to one thread while it
+    runs (OpenBLAS's threads made the n = 50 design 10× slower on a loaded machine) and gives
+    the caller's limit back."""
+    from threadpoolctl import threadpool_info
+
+    from ridebands.synthesis import engine
+
+    def blas_threads():
+        return sorted(m["num_threads"] for m in threadpool_info() if m["user_api"] == "blas")
+
+    seen = []
+    route = engine.riccati_hinf_route
+
+    def spy(*args, **kwargs):
+        seen.append(blas_threads())
+        return route(*args, **kwargs)
+
+    monkeypatch.setattr(engine, "riccati_hinf_route", spy)
+    before = blas_threads()
+    assert before  # numpy's OpenBLAS is seen
+    _, _, gamma, info = hinfsyn(random_plant(0, 6, d11=0.0), 2, 2)
+    assert info.family == "riccati" and seen
+    assert all(t == [1] * len(before) for t in seen)
+    assert blas_threads() == before
+
+
 # -- singular problems ----------------------------------------------------------------------
 
 def test_singular_plant_against_its_infimum():

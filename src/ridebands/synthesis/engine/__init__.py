@@ -42,9 +42,12 @@ certificate is ``info.certificate``.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from typing import Literal
+
+from threadpoolctl import threadpool_limits
 
 from ...checks import check_band, check_int, check_real
 from ...errors import DesignError, ParameterError, ParameterTypeError
@@ -61,6 +64,23 @@ from .robust import robust_of
 __all__ = ["OutputLimit", "SynthesisInfo", "hinfsyn", "h2syn", "closed_loop_of", "lft"]
 
 
+def _one_blas_thread(fn):
+    """Run ``fn`` with BLAS/LAPACK on one thread. The engine's dense matrices are small (a
+    Hamiltonian of 2n, a closed loop of 2n, n up to ~50): OpenBLAS's threads only contend for
+    them, the more so on a machine shared with other work — the real Schur form of a 100×100
+    Hamiltonian, the γ-iteration's step, took 0.26 s with OpenBLAS's default threads and
+    0.07 s on one thread on the 2-core machine under load, an eigenvalue decomposition 0.62
+    and 0.03 s. The solver (Clarabel) is set to one thread anyway (:mod:`..lmi`)."""
+
+    @functools.wraps(fn)
+    def one_thread(*args, **kwargs):
+        with threadpool_limits(1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return one_thread
+
+
+@_one_blas_thread
 def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constraints=(),
             state_feedback: bool | None = None, margin: float = 0.0,
             family: Literal["auto", "classic", "dilated"] = "auto",
@@ -173,6 +193,7 @@ def hinf_problem(P, nmeas: int, ncon: int, *, hinf_form="gamma2", settled: float
                                  hinf_form=hinf_form, settled=settled, name=name))
 
 
+@_one_blas_thread
 def solve_hinf(problem: Problem, t0: float | None = None):
     """:func:`hinfsyn` on a :class:`~.problem.Problem`: the route, the algorithm, the
     verification; returns (K, CL, gamma, info)."""
@@ -258,6 +279,7 @@ def solve_hinf(problem: Problem, t0: float | None = None):
     return finish(AK, BK, CK, DK, cert, diag, g)
 
 
+@_one_blas_thread
 def h2syn(P, nmeas: int, ncon: int, *, objective=None, constraints=(),
           state_feedback: bool | None = None, margin: float = 0.0,
           time_scale: float | None = None, conditioning: float = 1e-3, riccati=True,
