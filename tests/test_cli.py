@@ -86,3 +86,37 @@ def test_simulate_other_vehicles(capsys, tmp_path, vehicle, inputs):
     assert code == 0 and json.loads(out)["vehicle"] == vehicle
     head = (tmp_path / "response.csv").read_text().splitlines()[0].split(",")
     assert head[2:2 + len(inputs)] == inputs
+
+
+def test_method_choices_are_the_synthesis_methods():
+    """cli.METHODS is written out (so --help does not load the synthesis layer): it must stay
+    the library's list."""
+    from ridebands import cli
+    from ridebands.synthesis import METHODS
+
+    assert cli.METHODS == METHODS
+
+
+def test_help_loads_nothing_heavy():
+    """`ridebands --help` parses before anything heavy loads (issue #26: ≤ 0.3 s): neither
+    python-control, matplotlib, cvxpy nor scipy.signal is imported by the help of the command
+    or of a subcommand, and `import ridebands` alone stays light while `rb.simulate` works."""
+    probe = ("import sys, runpy\n"
+             "sys.argv = ['ridebands', *sys.argv[1:]]\n"
+             "try:\n    runpy.run_module('ridebands', run_name='__main__')\n"
+             "except SystemExit:\n    pass\n"
+             "heavy = [m for m in ('control', 'matplotlib', 'cvxpy', 'scipy.signal', 'scipy')\n"
+             "         if m in sys.modules]\n"
+             "print(','.join(heavy), file=sys.stderr)\n")
+    for argv in (["--help"], ["study", "--help"], ["design", "--help"]):
+        r = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True,
+                           timeout=60)
+        assert "usage: ridebands" in r.stdout, r.stderr
+        assert r.stderr.strip().splitlines()[-1:] in ([], [""]), r.stderr
+    r = subprocess.run([sys.executable, "-c", "import sys, ridebands as rb\n"
+                        "assert 'control' not in sys.modules\n"
+                        "assert callable(rb.simulate) and 'control' in sys.modules\n"
+                        "from ridebands import HalfCar, simulation\n"
+                        "print(HalfCar().kind, simulation.__name__)"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.split() == ["half", "ridebands.simulation"], r.stderr

@@ -2,7 +2,8 @@
 
 Built on python-control: models are ``control.StateSpace`` objects with named signals,
 responses are ``control.TimeResponseData``, controllers are ``control.StateSpace`` systems.
-The heavier subpackages (``synthesis`` with cvxpy, the jobs) load on first use.
+Every submodule and name loads on first use (``rb.simulate``, ``rb.synthesis``), so
+``import ridebands`` and ``ridebands --help`` load nothing heavy.
 
 Examples
 --------
@@ -16,21 +17,6 @@ from __future__ import annotations
 
 import importlib
 
-from . import (
-    comfort,
-    errors,
-    excitation,
-    motion,
-    nonlinear,
-    nonlinear_sim,
-    ptim,
-    road,
-    semiactive,
-    simulation,
-    stochastic,
-    timefreq,
-    vehicles,
-)
 from .errors import (
     ConfigError,
     DesignError,
@@ -41,36 +27,34 @@ from .errors import (
     RidebandsError,
     SimulationError,
 )
-from .excitation import RandomInputs, WheelInputs, road_subsystem, road_system, wheel_inputs
-from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
-from .nonlinear import (
-    ActuatorLimits,
-    BumpStop,
-    Nonlinearities,
-    SemiActiveDamper,
-    TireContact,
-)
-from .nonlinear_sim import simulate_nonlinear
-from .road import FilteredNoiseRoad, ISORoad, RoadProfile, iso8608_psd, road_filter
-from .simulation import simulate, simulate_ensemble
-from .vehicles import (
-    FullCar,
-    HalfCar,
-    QuarterCar,
-    Wheels,
-    full_car_model,
-    half_car_model,
-    modes_hz,
-    quarter_car_model,
-    vehicle_model,
-)
+
+#: the submodules, loaded on first use (``rb.simulation``): nothing heavy (python-control,
+#: matplotlib, scipy.signal) loads with ``import ridebands``, so ``ridebands --help`` is quick
+_LAZY_MODULES = ("comfort", "errors", "excitation", "motion", "nonlinear", "nonlinear_sim",
+                 "ptim", "road", "semiactive", "simulation", "stochastic", "timefreq",
+                 "vehicles", "synthesis", "nonlinear_stats", "beam", "scenario", "study",
+                 "sweep", "paper", "report", "plotting", "cache", "files", "checks")
+#: the public names and the submodule each comes from, loaded on first use
+_LAZY_NAMES = {
+    **dict.fromkeys(("RandomInputs", "WheelInputs", "road_subsystem", "road_system",
+                     "wheel_inputs"), "excitation"),
+    **dict.fromkeys(("ConstantAcceleration", "ConstantSpeed", "SpeedProfile", "SpeedTable"),
+                    "motion"),
+    **dict.fromkeys(("ActuatorLimits", "BumpStop", "Nonlinearities", "SemiActiveDamper",
+                     "TireContact"), "nonlinear"),
+    "simulate_nonlinear": "nonlinear_sim",
+    **dict.fromkeys(("FilteredNoiseRoad", "ISORoad", "RoadProfile", "iso8608_psd",
+                     "road_filter"), "road"),
+    **dict.fromkeys(("simulate", "simulate_ensemble"), "simulation"),
+    **dict.fromkeys(("FullCar", "HalfCar", "QuarterCar", "Wheels", "full_car_model",
+                     "half_car_model", "modes_hz", "quarter_car_model", "vehicle_model"),
+                    "vehicles"),
+    "Scenario": "scenario",
+    "run_study": "study",
+}
 
 __version__ = "0.2.0"
 
-_LAZY_MODULES = ("synthesis", "nonlinear_stats", "beam", "scenario", "study", "sweep", "paper",
-                 "report",
-                 "plotting", "cache", "files", "checks")
-_LAZY_NAMES = {"Scenario": "scenario", "run_study": "study"}
 
 __all__ = [
     "ActuatorLimits",
@@ -141,7 +125,9 @@ def __getattr__(name: str):
     if name in _LAZY_MODULES:
         return importlib.import_module(f".{name}", __name__)
     if name in _LAZY_NAMES:
-        return getattr(importlib.import_module(f".{_LAZY_NAMES[name]}", __name__), name)
+        value = getattr(importlib.import_module(f".{_LAZY_NAMES[name]}", __name__), name)
+        globals()[name] = value  # once: the next look-up is an ordinary attribute
+        return value
     raise AttributeError(f"module 'ridebands' has no attribute {name!r}")
 
 

@@ -28,6 +28,12 @@ from .errors import ConfigError, RidebandsError
 
 __all__ = ["main", "build_parser"]
 
+#: the design methods the flags offer: ``ridebands.synthesis.METHODS``, written out so that
+#: parsing the arguments (and ``--help``) does not load the synthesis layer (cvxpy,
+#: python-control); tests/test_cli.py checks the two are the same
+METHODS = ("passive-opt", "lqr", "hinf", "ffhinf", "scheduled", "h2", "h2-of", "hinf-of",
+           "ffhinf-of", "robust")
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, status 2 (argparse's own convention)
@@ -481,7 +487,6 @@ def build_parser() -> argparse.ArgumentParser:
     True
     """
     from . import __version__
-    from .synthesis import METHODS
 
     parser = _Parser(prog="ridebands", description="Ride dynamics and active-suspension "
                      "control of vehicles whose speed changes (defaults: the paper's case).")
