@@ -400,6 +400,11 @@ def cmd_study(args) -> int:
     from .study import run_study
 
     sc = _scenario(args)
+    if args.methods is not None:  # as the config's [controllers] methods: the estimate sees them
+        try:
+            sc = sc.replace(controllers={**sc.controllers, "methods": list(args.methods)})
+        except RidebandsError as e:  # named as the command line's flag
+            raise type(e)("--methods", e.value, e.allowed) from None
     _budget(args, "study", sc)
     check_replaceable(args.out)
     done = []
@@ -410,8 +415,11 @@ def cmd_study(args) -> int:
 
     t0 = time.perf_counter()
     try:
-        result = run_study(sc, progress=progress, cache=DesignCache(enabled=not args.no_cache))
-        write_study(result, args.out, progress=progress)
+        result = run_study(sc, progress=progress,
+                           cache=DesignCache(enabled=not args.no_cache),
+                           realism=not args.no_realism)
+        write_study(result, args.out, progress=progress,
+                    command=" ".join(["ridebands", *(args.argv or [])]))
     except KeyboardInterrupt:
         _say("ridebands study: interrupted; completed stages: " + ("; ".join(done) or "none")
              + f". {args.out} is as it was: the results are swapped in only when complete.")
@@ -568,6 +576,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true",
                    help="redo every design (default: identical designs and their statistics "
                    "come from the cache in $RIDEBANDS_CACHE or ~/.cache/ridebands)")
+    p.add_argument("--methods", nargs="+", metavar="M",
+                   help="the controllers to compare (default: the config's [controllers] "
+                   "methods; passive is always included)")
+    p.add_argument("--no-realism", action="store_true",
+                   help="skip the cost of realism (the h2 → h2-of → robust stages)")
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("bode", help="frequency-response plots of chosen controllers")
@@ -742,6 +755,7 @@ def main(argv=None, *, supervise: bool | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # the report's provenance
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2

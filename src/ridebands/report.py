@@ -158,7 +158,7 @@ def _realism_table(rows) -> str:
     rot = [k for k in ("pitch", "roll") if any(f"{k}_ratio" in r for r in rows)]
     head = "".join(f"<th>{k} a_w / passive</th>" for k in rot)
     body = "".join(
-        "<tr><td style='text-align:left'>" + html.escape(r["stage"]) + "</td><td>"
+        "<tr><td class='txt'>" + html.escape(r["stage"]) + "</td><td>"
         + html.escape(r["method"]) + "</td><td>" + html.escape(r["status"]) + "</td>"
         + f"<td>{_fmt(r.get('a_v'))}</td><td>{_fmt(r.get('a_v_ratio'))}</td>"
         + "".join(f"<td>{_fmt(r.get(k + '_ratio'))}</td>" for k in rot)
@@ -167,6 +167,11 @@ def _realism_table(rows) -> str:
         for r in rows)
     notes = "".join(f"<p>{html.escape(r['stage'])}: {html.escape(r['note'])}.</p>"
                     for r in rows if r.get("note"))
+    notes += "".join(f"<p class='warn'>{html.escape(r['stage'])} ({html.escape(r['method'])}):"
+                     f" {html.escape(r['status'])} — {html.escape(r.get('message') or '')}; "
+                     "its cells show “–” where no verified design was left to measure.</p>"
+                     for r in rows if r["status"] != "ok")
+    notes += "".join(f"<p>{html.escape(c)}</p>" for c in _realism_comments(rows))
     return f"""<h2>The cost of realism</h2>
 <p>The comfort-weighted H2 design, one step at a time from the ideal (every state, an ideal
 force, no noise) to what an engineer can build; each verified on this scenario and judged by
@@ -175,6 +180,30 @@ row gives its worst payload vertex, each vertex against the passive car at that 
 <table><tr><th>stage</th><th>design</th><th>status</th><th>a_v (m/s²)</th>
 <th>a_v / passive</th>{head}<th>stroke peak (m)</th><th>tire-load ratio</th>
 <th>force peak (N)</th></tr>{body}</table>{notes}"""
+
+
+def _realism_comments(rows) -> list:
+    """What a reader asks of consecutive stages: a step that costs nothing, a step that
+    lowers a_v."""
+    out = []
+    for prev, r in zip(rows[:-1], rows[1:], strict=True):
+        a, b = prev.get("a_v"), r.get("a_v")
+        if a is None or b is None or r["method"] == "robust":
+            continue
+        if abs(b / a - 1) < 1e-3:
+            out.append(f"“{r['stage']}” gives the a_v of the stage before it to within 0.1 % "
+                       f"({b:.4f} against {a:.4f} m/s²): this step costs nothing measurable on "
+                       "this scenario (its force peak "
+                       f"{_fmt(prev.get('force_peak_n'))} → {_fmt(r.get('force_peak_n'))} N).")
+        elif b < a:
+            out.append(f"“{r['stage']}” has a lower a_v than the stage before it ({b:.4f} "
+                       f"against {a:.4f} m/s²): every stage is a new synthesis, not the "
+                       "previous controller with one defect more. The stages before it already "
+                       "measure with 1 % of the sensor noise (a noise-free measurement makes "
+                       "the H2 problem singular); this one adds the rest and its design, which "
+                       "knows the noise, settles on other gains (force peak "
+                       f"{_fmt(prev.get('force_peak_n'))} → {_fmt(r.get('force_peak_n'))} N).")
+    return out
 
 
 def _nonlinear_table(nonlinear: dict) -> str:
@@ -239,7 +268,328 @@ def _nonlinear_figure(nonlinear: dict):
     return fig
 
 
-def render_report(result: StudyResult, figures: dict) -> str:
+#: each method in one line: objective; measurements; actuator (the controller's order is
+#: read from the design)
+_METHODS = {
+    "passive": ("the scenario's springs and dampers", "none", "none"),
+    "passive-opt": ("the passive dampers (and springs) tuned for the lowest a_v within the "
+                    "limits on this scenario", "none", "none"),
+    "lqr": ("LQR: quadratic cost of body acceleration, strokes, tire loads and forces",
+            "every state, exactly", "ideal force"),
+    "hinf": ("H∞ of road velocity → body acceleration over all frequencies, with the hard "
+             "limits", "every state, exactly", "ideal force"),
+    "ffhinf": ("H∞ of road velocity → body acceleration on the design band only (finite "
+               "frequency), with the hard limits", "every state, exactly", "ideal force"),
+    "scheduled": ("a bank of finite-frequency H∞ gains, each for the band tracked at its "
+                  "speed, interpolated at the current speed", "every state and the speed",
+                  "ideal force"),
+    "h2": ("H2 of the ISO 2631-1 comfort value (Wk vertical; We × 0.40 m pitch and We × "
+           "0.63 m roll where the model has them), with H2 bounds on the limits",
+           "every state, exactly", "ideal force"),
+    "h2-of": ("the comfort H2 objective of h2", "{sensors}", "{actuator}"),
+    "hinf-of": ("H∞ of road velocity → body acceleration over all frequencies",
+                "{sensors}", "{actuator}"),
+    "ffhinf-of": ("H∞ of road velocity → body acceleration on the design band",
+                  "{sensors}", "{actuator}"),
+    "robust": ("the comfort H2 objective of h2-of, stable and verified at every payload of "
+               "{payload}", "{sensors}", "{actuator}"),
+    "preview": ("H2 (LQ) with the road read ahead (wheelbase preview)",
+                "every state and the road ahead", "ideal force"),
+}
+
+_MODEL_LEAVES_OUT = ("The model leaves out: it is linear (springs, dampers and tires "
+                     "linear, small angles); no longitudinal load transfer and no pitch from "
+                     "braking or accelerating (the speed only sets how fast the road passes); "
+                     "the tires never leave the road (contact assumed — see the tire-load "
+                     "ratio, which must stay below 1); no seat, no engine or body flexibility.")
+
+#: parameter → (name, unit) of the vehicle tables
+_PARAMS = {
+    "m_s": ("sprung mass (body)", "kg"), "m_u": ("unsprung mass (wheel)", "kg"),
+    "k_s": ("suspension spring", "N/m"), "c_s": ("suspension damper", "N·s/m"),
+    "k_t": ("tire stiffness", "N/m"), "c_t": ("tire damping", "N·s/m"),
+    "m_c": ("body mass", "kg"), "J_c": ("body pitch inertia", "kg·m²"),
+    "J_pitch": ("body pitch inertia", "kg·m²"), "J_roll": ("body roll inertia", "kg·m²"),
+    "m_tf": ("front wheel mass", "kg"), "m_tr": ("rear wheel mass", "kg"),
+    "k_tf": ("front tire stiffness", "N/m"), "k_tr": ("rear tire stiffness", "N/m"),
+    "k_f": ("front suspension spring", "N/m"), "k_r": ("rear suspension spring", "N/m"),
+    "c_f": ("front damper", "N·s/m"), "c_r": ("rear damper", "N·s/m"),
+    "a": ("centre of mass to front axle", "m"), "b": ("centre of mass to rear axle", "m"),
+    "track_f": ("front track", "m"), "track_r": ("rear track", "m"),
+    "k_arb_f": ("front anti-roll bar", "N·m/rad"), "k_arb_r": ("rear anti-roll bar", "N·m/rad"),
+}
+
+_MODEL_MEANING = {
+    "quarter": "one corner of the car: a quarter of the body's mass on one wheel",
+    "half": "the half car of one side (bicycle model): the masses, inertia, springs, dampers "
+            "and tires of one side of the car, one actuator per wheel",
+    "full": "the whole car: four corners, each with its own spring, damper, tire and actuator",
+}
+
+
+def _method_line(name: str, result: StudyResult) -> str:
+    sc = result.scenario
+    what = _METHODS.get(name.removeprefix("clipped-"))
+    if what is None:
+        return f"<li><b>{html.escape(name)}</b></li>"
+    try:
+        opts = sc.design_options(name) if name in result.designs else {}
+    except Exception:  # a semi-active law or a name the scenario gives no options
+        opts = {}
+    sens = opts.get("sensors")
+    act = opts.get("actuator")
+    pay = opts.get("payload")
+    sensors = ("body accelerometers above each wheel (noise "
+               f"{sens.body_accel:g} m/s²/√Hz) and deflection sensors (noise "
+               f"{sens.deflection:g} m/√Hz)" if sens is not None else "the scenario's sensors")
+    if sens is not None and (sens.wheel_accel or sens.pitch_rate or sens.roll_rate):
+        sensors += ", with wheel accelerometers or rate gyros"
+    actuator = (f"a force actuator with a first-order lag of {act.bandwidth:g} rad/s"
+                if act is not None else "the scenario's actuator")
+    payload = f"±{100 * pay.mass:g} % sprung mass" if pay is not None else "the payload range"
+    obj, meas, acts = (x.format(sensors=sensors, actuator=actuator, payload=payload)
+                       for x in what)
+    d = result.designs.get(name)
+    if d is not None and getattr(d, "controller", None) is not None and \
+            hasattr(d.controller, "nstates"):
+        n = d.controller.nstates
+        order = "a static gain" if n == 0 else f"{n} states"
+    elif name.startswith("passive"):
+        order = "no controller"
+    else:
+        order = "gains scheduled by speed" if name == "scheduled" else "–"
+    return (f"<li><b>{html.escape(name)}</b>: {html.escape(obj)}. Measures: "
+            f"{html.escape(meas)}; actuator: {html.escape(acts)}; controller: "
+            f"{html.escape(order)}.</li>")
+
+
+def _what_was_compared(result: StudyResult) -> str:
+    sc = result.scenario
+    c = sc.constraints
+    car = sc.vehicle
+    mass = getattr(car, "m_c", None) or getattr(car, "m_s", None)
+    names = [*result.metrics] + [k for k in result.status if k not in result.metrics]
+    return (f"<h2>What was compared</h2><p>Car: the {html.escape(car.kind)} model "
+            f"({html.escape(_MODEL_MEANING.get(car.kind, ''))}; body mass {mass:g} kg). "
+            f"Road and motion: {html.escape(sc.label())}. Limits every design must keep on "
+            f"this run: suspension stroke ≤ {c.stroke:g} m, dynamic tire load ≤ "
+            f"{c.tire_load_ratio:g} × the static load (the tire-load ratio), force ≤ "
+            f"{c.force:g} N per actuator. The methods:</p><ul>"
+            + "".join(_method_line(k, result) for k in names) + "</ul>"
+            f"<p>{html.escape(_MODEL_LEAVES_OUT)} Linear model valid on this run: "
+            f"<b>{'yes' if result.linear_model_valid else 'no'}</b> (passive tire-load ratio "
+            f"{result.metrics['passive']['tire_load_ratio_peak']:.2f}).</p>")
+
+
+def _vehicle_table(car) -> str:
+    rows = "".join(
+        f"<tr><td class='txt'>{html.escape(_PARAMS.get(k, (k, ''))[0])}</td>"
+        f"<td><code>{html.escape(k)}</code></td><td>{v:g}</td>"
+        f"<td class='txt'>{html.escape(_PARAMS.get(k, ('', ''))[1])}</td></tr>"
+        for k, v in car.to_dict().items())
+    return ("<table><tr><th>parameter</th><th>name</th><th>value</th><th>unit</th></tr>"
+            f"{rows}</table>")
+
+
+def raw_rms(result: StudyResult) -> dict:
+    """Controller → axis output → the RMS of the unweighted acceleration on the shared
+    realisation (the table shows it beside the ISO-weighted value).
+
+    Parameters
+    ----------
+    result : StudyResult
+    """
+    import numpy as np
+
+    from .comfort import seat_axes
+
+    axes = [a[0] for a in seat_axes(result.scenario.vehicle)]
+    return {k: {a: float(np.sqrt(np.mean(np.square(r[a])))) for a in axes if a in r}
+            for k, r in result.responses.items()}
+
+
+def _share_above(x, fs: float, f: float) -> float:
+    """Share of the power of ``x`` above ``f`` Hz (Welch)."""
+    import numpy as np
+    from scipy.signal import welch
+
+    fr, p = welch(np.asarray(x), fs=fs, nperseg=min(len(x), 4096))
+    total = np.trapezoid(p, fr)
+    return float(np.trapezoid(p[fr >= f], fr[fr >= f]) / total) if total > 0 else 0.0
+
+
+_AXIS = {"z_c_ddot": ("vertical", "Wk", "m/s²", 1.0), "z_s_ddot": ("vertical", "Wk", "m/s²", 1.0),
+         "phi_c_ddot": ("pitch", "We", "rad/s²", 0.40),
+         "theta_c_ddot": ("roll", "We", "rad/s²", 0.63)}
+_WEIGHTED_KEY = {"phi_c_ddot": "pitch_w", "theta_c_ddot": "roll_w"}
+
+
+def _weighted_vs_raw(result: StudyResult, winner) -> str:
+    """Both the ISO-weighted and the raw RMS of every axis, with why they can disagree."""
+    from .comfort import seat_axes
+
+    m = result.metrics
+    raw = raw_rms(result)
+    axes = [a[0] for a in seat_axes(result.scenario.vehicle)]
+    head = "".join(
+        f"<th>{_AXIS[a][0]} weighted<br><small>{'Wk' if _AXIS[a][1] == 'Wk' else 'We × '}"
+        f"{'' if _AXIS[a][1] == 'Wk' else f'{_AXIS[a][3]:.2f} m/rad'}, m/s²</small></th>"
+        f"<th>{_AXIS[a][0]} raw<br><small>{_AXIS[a][2]}</small></th>" for a in axes)
+    rows = ""
+    disagree = []
+    for k in m:
+        if k not in raw:
+            continue
+        cells = ""
+        for a in axes:
+            wk = "a_w" if _AXIS[a][1] == "Wk" else _WEIGHTED_KEY[a]
+            wv, rv = m[k].get(wk), raw[k].get(a)
+            pw, pr = m["passive"].get(wk), raw["passive"].get(a)
+            cells += (f"<td>{_fmt(wv)}{_rel(wv, pw, k)}</td>"
+                      f"<td>{_fmt(rv)}{_rel(rv, pr, k)}</td>")
+            if k != "passive" and wv and pw and rv and pr and (wv < pw) != (rv < pr):
+                fs = result.scenario.fs
+                disagree.append(
+                    f"{k} {_AXIS[a][0]}: weighted {100 * (wv / pw - 1):+.0f} %, raw "
+                    f"{100 * (rv / pr - 1):+.0f} %; its power above 2 Hz is "
+                    f"{100 * _share_above(result.responses[k][a], fs, 2.0):.0f} % of the "
+                    f"total against "
+                    f"{100 * _share_above(result.responses['passive'][a], fs, 2.0):.0f} % passive")
+        mark = " ★" if k == winner else ""
+        rows += f"<tr{_row_class(k, winner)}><th>{html.escape(k)}{mark}</th>{cells}</tr>"
+    if len(axes) == 1:
+        why = ("The ISO 2631-1 weighting Wk counts each frequency by how much a seated person "
+               "feels it (largest at 4–8 Hz, 0.48 at 1 Hz): the weighted and the raw RMS can "
+               "change differently when a controller moves vibration between frequencies; the "
+               "RMS(t) figure below shows the raw values.")
+    else:
+        why = ("The ISO 2631-1 weightings count each frequency by how much a seated person feels "
+               "it: Wk (vertical) is largest at 4–8 Hz; We (pitch, roll) is flat to 1 Hz and "
+               "falls as 1/f above it (0.51 at 2 Hz, 0.13 at 8 Hz), and the pitch acceleration "
+               "in rad/s² is turned into a seat acceleration in m/s² by the ISO factor "
+               "0.40 m/rad (roll 0.63 m/rad). A controller that removes the body's slow pitch "
+               "(about 1 Hz) while letting more through near the wheel-hop frequencies "
+               "(8–9 Hz) lowers the weighted value and can raise the raw RMS — the RMS(t) "
+               "figure below shows the raw values.")
+    if disagree:
+        why += " Here: " + "; ".join(disagree) + "."
+    return ("<h3>Weighted and raw RMS of every axis</h3>"
+            "<p>Over the whole run, on the shared road realisation; in brackets the change "
+            f"against passive.</p><table><tr><th>controller</th>{head}</tr>{rows}</table>"
+            f"<p>{html.escape(why)}</p>")
+
+
+def _rel(x, y, name) -> str:
+    """`` (+12 %)`` against passive, nothing on the passive row itself."""
+    if name == "passive" or x is None or not y:
+        return ""
+    return f" <small>({100 * (x / y - 1):+.0f} %)</small>"
+
+
+def _row_class(name, winner) -> str:
+    return " class='win'" if name == winner else ""
+
+
+def _broken_cells(result: StudyResult, name: str) -> set:
+    """The metric keys of ``name`` that break a limit (from its status)."""
+    broken = result.status.get(name, {}).get("broken") or {}
+    out = set()
+    for k in broken:
+        if "stroke" in k or "defl" in k:
+            out |= {key for key in result.metrics.get(name, {}) if key.startswith("stroke")}
+        elif "tire" in k:
+            out.add("tire_load_ratio_peak")
+        elif "force" in k or k.startswith("u"):
+            out.add("force_peak_n")
+    return out
+
+
+def _metric_table(result: StudyResult, keys, winner, title: str) -> str:
+    m = result.metrics
+    c = result.scenario.constraints
+    limit = {"tire_load_ratio_peak": c.tire_load_ratio, "force_peak_n": c.force}
+    head = "".join(f"<th>{html.escape(_label(k)[0])}<br><small>{html.escape(_label(k)[1])}"
+                   + (f"; limit {limit.get(k, c.stroke):g}" if k in limit or
+                      k.startswith("stroke") else "") + "</small></th>" for k in keys)
+    rows = ""
+    for name in m:
+        bad = _broken_cells(result, name)
+        cells = "".join(
+            f"<td{' class=bad' if k in bad else ''}>{_fmt(m[name].get(k))}</td>" for k in keys)
+        mark = " ★" if name == winner else ""
+        rows += (f"<tr{_row_class(name, winner)}><th>{html.escape(name)}{mark}</th>"
+                 f"<td>{html.escape(result.status[name]['status'])}</td>{cells}</tr>")
+    return (f"<h3>{html.escape(title)}</h3><table><tr><th>controller</th><th>limits</th>"
+            f"{head}</tr>{rows}</table>")
+
+
+def _broken_list(result: StudyResult) -> str:
+    items = [f"<li><b>{html.escape(k)}</b>: {html.escape(st['status'])} — "
+             f"{html.escape(st.get('message') or '')}</li>"
+             for k, st in result.status.items() if st["status"] != "ok"]
+    return ("<p>Designs that broke a limit or failed, with the reason:</p><ul>"
+            + "".join(items) + "</ul>") if items else ""
+
+
+def _band_changes(band) -> list:
+    """Where the tracked ridge jumps between modes: (time, from Hz, to Hz) for each jump of
+    more than a factor 2 between consecutive slices with power."""
+    import numpy as np
+
+    f = np.asarray(band.f_peak, dtype=float)
+    t = np.asarray(band.t, dtype=float)
+    ok = np.flatnonzero(np.isfinite(f) & (f > 0))
+    jumps = []
+    for i, j in zip(ok[:-1], ok[1:], strict=True):
+        if max(f[i], f[j]) / min(f[i], f[j]) > 2.0:
+            jumps.append((float(t[j]), float(f[i]), float(f[j])))
+    return jumps
+
+
+def _band_note(result: StudyResult) -> str:
+    s = result.dfd["summary"]
+    src = ("the passive car's evolutionary PSD (pseudo-excitation: the ensemble average over "
+           "roads of this class, not one realisation), Wk-weighted body acceleration")
+    fixed = result.scenario.controllers["band"] != "auto"
+    text = (f"<p>The band is tracked on {src}: {s['f_lo']:.2f}–{s['f_hi']:.2f} Hz, centre "
+            f"{s['f_center']:.2f} Hz (power-weighted medians over the run). The design band "
+            f"{result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz is "
+            + ("the scenario's fixed <code>[controllers] band</code>" if fixed else
+               "that tracked band") + ". The spectrogram figure tracks the band on one road "
+            "realisation instead, so its ridge wanders more than this one "
+            "(<code>ridebands dfd --source epsd</code> gives this band).</p>")
+    jumps = _band_changes(result.dfd["band"])
+    if jumps:
+        t, f0, f1 = jumps[0]
+        text += (f"<p class='warn'>Warning: the tracked band changes mode during the run "
+                 f"({len(jumps)} jump{'s' if len(jumps) > 1 else ''}; the first at t = "
+                 f"{t:.1f} s, from {f0:.2f} Hz to {f1:.2f} Hz — between the body modes near "
+                 "1 Hz and the wheel hop near 8–10 Hz). A single design band is a compromise "
+                 "here; the scheduled design follows the band with speed.</p>")
+    return text
+
+
+def _provenance(result: StudyResult, command: str | None) -> str:
+    import datetime
+
+    from . import __version__
+
+    total = result.timings.get("total", sum(v for v in result.timings.values()
+                                            if isinstance(v, int | float)))
+    when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    cmd = f"; command <code>{html.escape(command)}</code>" if command else ""
+    return (f"<p><small>Generated by ridebands {html.escape(__version__)} on {when}{cmd}; the "
+            f"study ran {total:.1f} s.</small></p>")
+
+
+_BOUND = {"lqr": "LQR cost (trace, weighted)", "h2": "H2 norm (comfort, weighted)",
+          "h2-of": "H2 norm (comfort, weighted)", "robust": "worst-vertex H2 norm",
+          "hinf": "γ, H∞ of z̈ (m/s²)/(m/s)", "ffhinf": "γ on the band, (m/s²)/(m/s)",
+          "hinf-of": "γ, H∞ of z̈ (m/s²)/(m/s)", "ffhinf-of": "γ on the band, (m/s²)/(m/s)",
+          "passive-opt": "a_v of the tuned car, m/s²", "scheduled": "largest γ of the bank"}
+
+
+def render_report(result: StudyResult, figures: dict, *, command: str | None = None) -> str:
     """The HTML page.
 
     Parameters
@@ -247,6 +597,8 @@ def render_report(result: StudyResult, figures: dict) -> str:
     result : StudyResult
     figures : dict
         Caption → PNG path.
+    command : str, optional
+        The command line that made the study, for the provenance footer.
 
     Examples
     --------
@@ -258,21 +610,18 @@ def render_report(result: StudyResult, figures: dict) -> str:
     True
     """
     sc = result.scenario
-    m = result.metrics
     keys = metric_keys(sc.vehicle)
-    rows = "".join(
-        "<tr><th>" + html.escape(name) + "</th><td>" + html.escape(result.status[name]["status"])
-        + "</td>" + "".join(f"<td>{_fmt(m[name].get(k))}</td>" for k in keys) + "</tr>"
-        for name in m)
-    head = "".join(f"<th>{html.escape(_label(k)[0])}<br><small>{html.escape(_label(k)[1])}"
-                   "</small></th>" for k in keys)
-    car = "".join(f"<tr><td>{k}</td><td>{v:g}</td></tr>" for k, v in sc.vehicle.to_dict().items())
+    winner = result.recommended()
+    comfort_keys = [k for k in keys if k.startswith(("a_v", "a_w", "pitch", "roll"))
+                    or k in ("vdv", "mtvv")]
+    limit_keys = [k for k in keys if k not in comfort_keys]
     designs = "".join(
-        f"<tr><td>{html.escape(k)}</td><td>{_fmt(d.bound)}</td>"
-        f"<td>{html.escape(str(d.solver.get('status')))}</td>"
+        f"<tr><th>{html.escape(k)}</th><td class='txt'>"
+        f"{html.escape(_BOUND.get(k, ''))}</td><td>{_fmt(d.bound)}</td>"
+        f"<td class='txt'>{html.escape(str(d.solver.get('status')))}</td>"
         f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified.get('max_real_eig'))}"
         f"</td><td>{html.escape(result.status[k]['status'])}</td>"
-        f"<td style='text-align:left'>{html.escape(_optimality_cell(result.optimality.get(k)))}"
+        f"<td class='txt'>{html.escape(_optimality_cell(result.optimality.get(k)))}"
         "</td></tr>"
         for k, d in result.designs.items())
     figs = "".join(f"<figure>{_img(p)}<figcaption>{html.escape(c)}</figcaption></figure>"
@@ -282,32 +631,41 @@ def render_report(result: StudyResult, figures: dict) -> str:
     cached = ("<p>From the design cache (the same scenario, band and ridebands version; "
               "<code>--no-cache</code> redoes them): "
               + html.escape(", ".join(result.from_cache)) + ".</p>") if result.from_cache else ""
-
-    c = sc.constraints
+    win = (f"<p>★ marks the recommended design: {html.escape(winner)} (the buildable design "
+           "with the lowest a_v within every limit). Cells in red break a limit.</p>"
+           if winner else "<p>No buildable design stays within every limit: none is "
+           "recommended. Cells in red break a limit.</p>")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ridebands study</title>
 <style>
-body {{ font-family: sans-serif; max-width: 1300px; margin: 2em auto; color: #222; }}
-table {{ border-collapse: collapse; font-size: 0.82em; margin: 1em 0; }}
-td, th {{ border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: right; }}
+body {{ font-family: sans-serif; max-width: 860px; margin: 1em auto; padding: 0 1em;
+        color: #222; line-height: 1.35; }}
+table {{ border-collapse: collapse; font-size: 0.78em; margin: 0.8em 0; max-width: 100%; }}
+td, th {{ border: 1px solid #bbb; padding: 0.2em 0.4em; text-align: right; }}
+td {{ white-space: nowrap; }} td.txt {{ white-space: normal; text-align: left; }}
+tr.win th, tr.win td {{ background: #e8f4e8; font-weight: bold; }}
+td.bad {{ color: #b00; font-weight: bold; }}
 figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 figcaption {{ color: #555; font-size: 0.9em; }}
 .warn {{ color: #a00; font-weight: bold; }}
 </style></head><body>
 <h1>ridebands study: passive against active suspension</h1>
-<h2>Scenario</h2>
-<p>{html.escape(sc.label())}. Limits: stroke {c.stroke:g} m, tire-load ratio
-{c.tire_load_ratio:g}, force {c.force:g} N.</p>
 {_LIFT_OFF if not result.linear_model_valid else ''}
-<h2>Model</h2><p>{html.escape(sc.vehicle.kind)} car:</p>
-<table>{car}</table>
+{_what_was_compared(result)}
+<h2>Model</h2><p>{html.escape(sc.vehicle.kind)} car — {html.escape(
+        _MODEL_MEANING.get(sc.vehicle.kind, ''))}:</p>
+{_vehicle_table(sc.vehicle)}
 <h2>Dynamic frequency domain and designs</h2>
-<p>Design band: {result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz. Every design is verified
-on this scenario (its road realisation, car, motion and delay); a scheduled bank has no single
-band, so its in-band and H∞ cells are empty.</p>
-<table><tr><th>design</th><th>bound</th><th>solver status</th><th>solve time (s)</th>
-<th>max Re λ (1/s)</th><th>on this scenario</th><th>against the limit of performance</th>
-</tr>{designs}</table>
+{_band_note(result)}
+<p>Every design is verified on this scenario (its road realisation, car, motion and delay).
+“bound” is each synthesis' own certified figure, in the units of its own objective (the
+column before it says which), so bounds of different methods are not comparable with one
+another; “max Re λ” is the real part of the slowest closed-loop pole (negative: stable; the
+closer to 0, the slower the slowest mode decays); “limits on this run” is the time-domain check
+of stroke, tire load and force on this scenario.</p>
+<table><tr><th>design</th><th>what its bound is</th><th>bound</th><th>solver status</th>
+<th>solve time (s)</th><th>max Re λ (1/s)</th><th>limits on this run</th>
+<th>against the limit of performance</th></tr>{designs}</table>
 <p>The limit of performance of a design's own objective and limits is bracketed by an upper
 bound a real controller reaches (the Youla parametrization, verified) and a lower bound no
 stabilising controller can beat (frequency-wise for H∞, the Riccati optimum or its Lagrangian
@@ -315,18 +673,26 @@ for H2); the design's gap is its value over the upper bound.</p>
 {cached}
 <h2>Comparison</h2>
 <p>Time-domain metrics from one road realisation shared by every controller; “exact” values
-from the pseudo-excitation method (scheduled: Monte Carlo).</p>
-<table><tr><th>controller</th><th>status</th>{head}</tr>{rows}</table>
+are the ensemble over roads of this class by the pseudo-excitation method (scheduled: Monte
+Carlo). a_v is the ISO 2631-1 total value √(a_w² + pitch² + roll²) of the weighted axes; a_w
+the Wk-weighted vertical acceleration; pitch and roll are We-weighted and multiplied by the
+seat factors 0.40 and 0.63 m/rad, which turn rad/s² into m/s² at the seat.</p>
+{win}
+{_metric_table(result, comfort_keys, winner, "Comfort (ISO 2631-1)")}
+{_metric_table(result, limit_keys, winner, "Limits and frequency-domain figures")}
+{_weighted_vs_raw(result, winner)}
+{_broken_list(result)}
 {realism}
 {_nonlinear_table(result.nonlinear)}
 <h2>Conclusions</h2><ul>{concl}</ul>
 <h2>Figures</h2>{figs}
-<p><small>Generated by ridebands.</small></p>
+{_provenance(result, command)}
 </body></html>
 """
 
 
-def write_study(result: StudyResult, out, progress=None) -> dict:
+def write_study(result: StudyResult, out, progress=None, *,
+                command: str | None = None) -> dict:
     """Write ``summary.json``, ``table.csv``, the PNGs and ``report.html`` into ``out``, all
     at once (a staging folder swapped in whole; :func:`ridebands.files.staging`).
 
@@ -335,6 +701,8 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
     result : StudyResult
     out : str or Path
     progress : callable, optional
+    command : str, optional
+        The command line that made the study, for the report's provenance footer.
 
     Returns
     -------
@@ -413,7 +781,7 @@ def write_study(result: StudyResult, out, progress=None) -> dict:
                     "saturation)"] = save_figure(fig, tmp / "nonlinear.png")
             plt.close(fig)
         names.update({p.stem: p.name for p in figures.values()})
-        write_text(tmp / "report.html", render_report(result, figures))
+        write_text(tmp / "report.html", render_report(result, figures, command=command))
         names["report"] = "report.html"
     out = Path(out)
     paths = {k: out / v for k, v in names.items()}

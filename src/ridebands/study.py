@@ -358,7 +358,7 @@ def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
 
 
 def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
-              mc_runs: int = 100, cache=None) -> StudyResult:
+              mc_runs: int = 100, cache=None, realism: bool = True) -> StudyResult:
     """Passive against active on one scenario.
 
     Stages: (1) the passive car's DFD from its evolutionary PSD (PEM) — the band the
@@ -383,6 +383,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         scenario, method, band and package version match, and stored in it otherwise
         (:mod:`ridebands.cache`); ``StudyResult.from_cache`` lists what came from it.
         Default: none (the command line uses one unless ``--no-cache``).
+    realism : bool
+        Compute the cost of realism (when the methods include ``h2-of`` or ``robust``);
+        False skips it (``ridebands study --no-realism``).
 
     Returns
     -------
@@ -408,6 +411,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     if "passive" not in methods:
         methods.insert(0, "passive")
     mc_runs = check_int("mc_runs", mc_runs, minimum=2)
+    if not isinstance(realism, bool):
+        raise ParameterTypeError("realism", realism, "True or False")
+    do_realism = realism
     from .cache import DesignCache
 
     cache = DesignCache(enabled=False) if cache is None else cache
@@ -598,7 +604,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if st["status"] != "ok":
             notes.append(f"{m}: {st['status']} — {st['message']}")
     realism = []
-    if any(m in methods for m in ("h2-of", "robust")):
+    if do_realism and any(m in methods for m in ("h2-of", "robust")):
         t1 = time.perf_counter()
         key = cache.key(kind="realism", **base)
         realism = cache.get(key, "cost of realism")
@@ -610,6 +616,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
                        f"[{timings['realism']:.1f} s]")
+    timings["total"] = time.perf_counter() - t0
     if cache.hits:
         notes.append("From the design cache (same scenario, band and ridebands version): "
                      + ", ".join(cache.hits) + ".")
