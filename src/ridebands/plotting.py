@@ -15,7 +15,69 @@ from .road import RoadProfile, iso8608_psd  # noqa: E402
 
 __all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_validation",
            "plot_rms", "plot_tf_surface", "plot_dfd", "plot_design_bode", "plot_metrics",
-           "plot_spectrogram_pair"]
+           "plot_spectrogram_pair", "design_color", "metric_label", "plot_poles"]
+
+#: one colour per design in every figure (passive always black, its tuned version grey)
+_DESIGN_COLORS = {
+    "passive": "k", "passive-opt": "0.55", "lqr": "C0", "hinf": "C1", "ffhinf": "C2",
+    "scheduled": "C4", "h2": "C3", "h2-of": "C5", "hinf-of": "C6", "ffhinf-of": "C8",
+    "robust": "C9", "preview": "C7", "skyhook": "tab:olive", "groundhook": "tab:cyan",
+    "add": "tab:pink", "mixed-sh-add": "tab:brown",
+}
+
+
+def design_color(name: str, index: int = 0):
+    """The colour of a design in every figure: fixed per method name (passive black),
+    ``clipped-<m>`` as ``<m>``; another label (an acceleration, a case) takes ``C<index>``.
+
+    Parameters
+    ----------
+    name : str
+    index : int
+        Position of a label that is not a design, for its default colour.
+
+    Examples
+    --------
+    >>> design_color("passive"), design_color("clipped-lqr") == design_color("lqr")
+    ('k', True)
+    """
+    return _DESIGN_COLORS.get(str(name).removeprefix("clipped-"), f"C{index % 10}")
+
+
+#: study metric → (label, unit) for axes and ticks
+_METRIC_LABELS = {
+    "a_v": ("a_v, ISO total", "m/s²"), "a_w": ("a_w, vertical (Wk)", "m/s²"),
+    "pitch_w": ("pitch (We × 0.40 m)", "m/s²"), "roll_w": ("roll (We × 0.63 m)", "m/s²"),
+    "vdv": ("VDV", "m/s^1.75"), "mtvv": ("MTVV", "m/s²"),
+    "stroke_peak_f_m": ("front stroke peak", "m"), "stroke_peak_r_m": ("rear stroke peak", "m"),
+    "stroke_peak_m": ("stroke peak", "m"), "tire_load_ratio_peak": ("tire-load ratio peak", "–"),
+    "force_peak_n": ("force peak", "N"), "band_peak": ("in-band peak", "(m/s²)/(m/s)"),
+}
+
+
+def metric_label(key: str) -> str:
+    """A human label of a study metric (``stroke_peak_fl_m`` → "stroke peak fl").
+
+    Parameters
+    ----------
+    key : str
+
+    Examples
+    --------
+    >>> metric_label("tire_load_ratio_peak")
+    'tire-load ratio peak'
+    """
+    if key in _METRIC_LABELS:
+        return _METRIC_LABELS[key][0]
+    if key.startswith("stroke_peak_"):
+        return f"{key[len('stroke_peak_'):-2]} stroke peak"
+    return key
+
+
+_INPUT_LABELS = {"q_dot": "road velocity", "q_f_dot": "front road velocity",
+                 "q_r_dot": "rear road velocity", "q_fl_dot": "front-left road velocity",
+                 "q_fr_dot": "front-right road velocity", "q_rl_dot": "rear-left road velocity",
+                 "q_rr_dot": "rear-right road velocity"}
 
 _LABELS = {
     "z_c_ddot": ("body acceleration $\\ddot z_c$", "m/s²"),
@@ -246,11 +308,13 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
         title, unit = _LABELS.get(name, (name, ""))
         for i, (label, r) in enumerate(results.items()):
             xs = r.t if x == "time" else r.speed * 3.6
-            ax.plot(xs, r.rms[name], color=f"C{i}", lw=1.4, label=str(label))
+            c = design_color(label, i)
+            ax.plot(xs, r.rms[name], color=c, lw=1.6 if label == "passive" else 1.3,
+                    label=str(label))
             if r.lower:
-                ax.fill_between(xs, r.lower[name], r.upper[name], color=f"C{i}", alpha=0.2, lw=0)
+                ax.fill_between(xs, r.lower[name], r.upper[name], color=c, alpha=0.2, lw=0)
         ax.set(xlabel="time t (s)" if x == "time" else "speed (km/h)",
-               ylabel=f"RMS ({unit})", title=f"RMS of {title}")
+               ylabel=f"RMS, unweighted ({unit})", title=f"RMS of {title}")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     return fig, axes
@@ -331,10 +395,12 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
 
 
 def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax: float = 30.0,
-                     fig=None, title: str | None = None, outputs=None, inputs=None):
-    """Bode magnitudes of the body accelerations per road velocity for the passive car and
-    each design, with the design band shaded: one panel per (output, input) for up to two
-    road inputs, σ̄ over the inputs otherwise (the full car).
+                     fig=None, title: str | None = None, outputs=None, inputs=None,
+                     phase: bool = True):
+    """Bode plots of the body accelerations per road velocity for the passive car and each
+    design, with the design band shaded: one panel per (output, input) for up to two road
+    inputs — the gain and, below it, the phase (python-control's ``bode_plot`` layout) —
+    the largest singular value over the inputs otherwise (the full car, gain only).
 
     Parameters
     ----------
@@ -352,6 +418,8 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
         Outputs (default: the passive car's accelerations).
     inputs : list of str, optional
         Road-velocity inputs (default: all of the passive car's).
+    phase : bool
+        Draw the phase under each gain (not for the singular value of several inputs).
 
     Examples
     --------
@@ -362,35 +430,52 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     >>> d = design("lqr", car, check=None)
     >>> fig, axes = plot_design_bode({"lqr": d.closed_loop}, rb.quarter_car_model(car,
     ...                              road_input="velocity"), band=(1.0, 3.0))
-    >>> len(axes)
-    1
+    >>> axes.shape   # the gain and the phase of the one road input
+    (2, 1)
     >>> plt.close(fig)
     """
+    import control
+
     outs = list(outputs) if outputs is not None else [
         o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
     ins = list(inputs) if inputs is not None else list(passive.input_labels)
     cols = len(ins) if len(ins) <= 2 else 1
+    phase = phase and (cols > 1 or len(ins) == 1)  # σ̄ over several inputs has no phase
+    rows = len(outs) * (2 if phase else 1)
+    heights = ([3, 1.6] * len(outs)) if phase else [1] * rows
     if fig is None:
-        fig, axes = plt.subplots(len(outs), cols, figsize=(5 * cols + 0.5, 3.3 * len(outs)),
-                                 sharex=True, squeeze=False, constrained_layout=True)
-    else:
-        axes = np.atleast_2d(fig.subplots(len(outs), cols, sharex=True, squeeze=False))
+        fig = plt.figure(figsize=(5 * cols + 0.5, (2.9 + 1.5 * phase) * len(outs)),
+                         constrained_layout=True)
+    axes = np.atleast_2d(fig.subplots(rows, cols, sharex=True, squeeze=False,
+                                      gridspec_kw={"height_ratios": heights}))
     f = np.geomspace(fmin, fmax, 600)
     systems = {"passive": passive, **designs}
     for i, out in enumerate(outs):
         for j in range(cols):
-            ax = axes[i, j]
+            ax = axes[i * (2 if phase else 1), j]
+            use = [ins[j]] if cols > 1 or len(ins) == 1 else ins
             for k, (label, sys) in enumerate(systems.items()):
-                use = [ins[j]] if cols > 1 or len(ins) == 1 else ins
                 H = sigma_max(sys, f, inputs=use, outputs=[out])
-                ax.loglog(f, H, color="k" if label == "passive" else f"C{k}",
-                          lw=1.6 if label == "passive" else 1.2, label=label)
+                c = design_color(label, k)
+                ax.loglog(f, H, color=c, lw=1.6 if label == "passive" else 1.2, label=label)
+                if phase:
+                    sub = sys[[sys.output_labels.index(out)], [sys.input_labels.index(use[0])]]
+                    resp = control.frequency_response(sub, 2 * np.pi * f)
+                    ph = np.degrees(np.unwrap(np.angle(np.asarray(resp.complex).ravel())))
+                    axes[i * 2 + 1, j].semilogx(f, ph, color=c, lw=1.0)
             if band is not None:
-                ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
+                for a in (axes[i * (2 if phase else 1):(i + 1) * (2 if phase else 1), j]):
+                    a.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
             unit = "(m/s²)/(m/s)" if out.startswith("z") else "(rad/s²)/(m/s)"
-            inp = ins[j] if (cols > 1 or len(ins) == 1) else "road velocities (σ̄)"
-            ax.set(title=f"|{out} / {inp}|", ylabel=unit)
+            name = _LABELS.get(out, (out, ""))[0]
+            inp = _INPUT_LABELS.get(ins[j], ins[j]) if (cols > 1 or len(ins) == 1) else \
+                "road velocities (largest singular value)"
+            ax.set(title=f"{name} per {inp}", ylabel=f"gain {unit}")
             ax.grid(True, which="both", alpha=0.3)
+            if phase:
+                pa = axes[i * 2 + 1, j]
+                pa.set(ylabel="phase (°)")
+                pa.grid(True, which="both", alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
@@ -399,8 +484,9 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     return fig, axes
 
 
-def plot_metrics(metrics: dict, keys=None, fig=None):
-    """Bar chart of each controller's metrics relative to the passive car (passive = 1).
+def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None):
+    """Bar chart of each controller's metrics relative to the passive car (passive = 1), with
+    the limits as red lines and a red ✕ over a bar that breaks one.
 
     Parameters
     ----------
@@ -409,34 +495,49 @@ def plot_metrics(metrics: dict, keys=None, fig=None):
     keys : list of str, optional
         Metrics shown (default: the comfort values, the peaks and the in-band peak).
     fig : matplotlib Figure, optional
+    limits : dict, optional
+        Metric → its limit in the metric's own unit (strokes, tire-load ratio, force).
 
     Examples
     --------
     >>> import matplotlib.pyplot as plt
     >>> m = {"passive": {"a_w": 0.5, "defl_max": 0.04}, "lqr": {"a_w": 0.3, "defl_max": 0.05}}
-    >>> fig, ax = plot_metrics(m, keys=["a_w", "defl_max"])
-    >>> len(ax.patches)   # one bar per metric and active controller, relative to passive
-    2
+    >>> fig, ax = plot_metrics(m, keys=["a_w", "defl_max"], limits={"defl_max": 0.045})
+    >>> len(ax.patches), [t.get_text() for t in ax.texts]   # lqr breaks the limit: ✕
+    (2, ['✕'])
     >>> plt.close(fig)
     """
     base = metrics["passive"]
+    limits = limits or {}
     keys = keys or [k for k in ("a_v", "a_w", "pitch_w", "roll_w", "vdv", "mtvv",
-                                "stroke_peak_f_m", "stroke_peak_r_m", "stroke_peak_m",
-                                "tire_load_ratio_peak", "band_peak") if base.get(k)]
-    fig, (ax,) = _figure(fig, 1, (10, 4.2))
+                                *sorted(k for k in base if k.startswith("stroke_peak")),
+                                "tire_load_ratio_peak", "force_peak_n", "band_peak")
+                    if base.get(k)]
+    fig, (ax,) = _figure(fig, 1, (10, 4.4))
     names = [n for n in metrics if n != "passive"]
     x = np.arange(len(keys))
     width = 0.8 / max(1, len(names))
     for i, n in enumerate(names):
         vals = [metrics[n][k] / base[k] if base.get(k) and metrics[n].get(k) is not None
                 else np.nan for k in keys]
-        ax.bar(x + (i - (len(names) - 1) / 2) * width, vals, width, label=n, color=f"C{i + 1}")
+        xs = x + (i - (len(names) - 1) / 2) * width
+        ax.bar(xs, vals, width, label=n, color=design_color(n, i + 1))
+        for xi, k, v in zip(xs, keys, vals, strict=True):
+            if k in limits and metrics[n].get(k) is not None and metrics[n][k] > limits[k]:
+                ax.text(xi, v, "✕", color="red", ha="center", va="bottom", fontsize=11,
+                        fontweight="bold")
     ax.axhline(1.0, color="k", lw=1.2, label="passive")
-    ax.set_xticks(x, keys, rotation=20)
-    ax.set(ylabel="relative to passive", title="Controllers against the passive car "
-           "(lower is better)")
+    first = True
+    for j, k in enumerate(keys):
+        if k in limits and base.get(k):
+            ax.hlines(limits[k] / base[k], j - 0.45, j + 0.45, colors="red", linestyles="--",
+                      lw=1.4, label="limit" if first else None)
+            first = False
+    ax.set_xticks(x, [metric_label(k) for k in keys], rotation=25, ha="right")
+    ax.set(ylabel="value / passive value", title="Controllers against the passive car "
+           "(lower is better; limits dashed red, ✕ breaks one)")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8, ncol=min(len(names) + 1, 6))
+    ax.legend(fontsize=8, ncol=min(len(names) + 2, 6))
     return fig, ax
 
 
@@ -479,12 +580,16 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
         Z = 10 * np.log10(np.maximum(tfr.power[sel], vmax * 1e-6))
         mesh = ax.pcolormesh(tfr.t, tfr.f[sel], Z, shading="auto", cmap="viridis",
                              vmin=10 * np.log10(vmax) - 60, vmax=10 * np.log10(vmax))
-        ax.plot(band.t, band.f_peak, "r-", lw=1.3)
-        ax.plot(band.t, band.f_lo, "w--", lw=0.9)
+        ax.plot(band.t, band.f_peak, "r-", lw=1.3, label="ridge (strongest frequency)")
+        ax.plot(band.t, band.f_lo, "w--", lw=0.9, label="band edges (DFD)")
         ax.plot(band.t, band.f_hi, "w--", lw=0.9)
-        ax.set(title=f"{label}: Wk-weighted body acceleration", xlabel="time (s)")
-    axes[0].set_ylabel("frequency (Hz)")
-    fig.colorbar(mesh, ax=axes, label="PSD (dB)")
+        ax.set(title=f"{label}: Wk-weighted body acceleration", xlabel="time t (s)")
+    axes[0].set_ylabel("frequency f (Hz)")
+    leg = axes[0].legend(fontsize=8, loc="upper right", framealpha=0.6)
+    leg.get_frame().set_facecolor("0.3")
+    for text in leg.get_texts():
+        text.set_color("w")
+    fig.colorbar(mesh, ax=axes, label="PSD, dB re 1 (m/s²)²/Hz")
     return fig, axes
 
 
@@ -540,3 +645,47 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     return fig, axes
+
+
+def plot_poles(poles: dict, fig=None):
+    """Pole map of the passive car and each closed loop: real part (1/s) against the damped
+    frequency Im λ / 2π (Hz), with lines of constant damping ratio.
+
+    Parameters
+    ----------
+    poles : dict
+        Label → complex poles (1/s); ``"passive"`` is drawn as black crosses.
+    fig : matplotlib Figure, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> fig, ax = plot_poles({"passive": np.array([-1 + 6j, -1 - 6j]), "lqr": np.array([-3.0])})
+    >>> ax.get_xlabel()
+    'real part Re λ (1/s)'
+    >>> plt.close(fig)
+    """
+    fig, (ax,) = _figure(fig, 1, (8, 4.6))
+    fmax = 0.0
+    for i, (label, p) in enumerate(poles.items()):
+        p = np.asarray(p, dtype=complex)
+        up = p[p.imag >= 0]
+        fmax = max(fmax, float(np.max(up.imag, initial=0.0)) / (2 * np.pi))
+        ax.scatter(up.real, up.imag / (2 * np.pi), marker="x" if label == "passive" else "o",
+                   s=50 if label == "passive" else 22, color=design_color(label, i),
+                   facecolors=None if label == "passive" else "none", label=label, zorder=3,
+                   linewidths=1.6 if label == "passive" else 1.1)
+    lim = ax.get_xlim()
+    for zeta in (0.1, 0.3, 0.7):
+        f = np.linspace(0, max(fmax, 1.0) * 1.05, 50)
+        ax.plot(-zeta / np.sqrt(1 - zeta**2) * 2 * np.pi * f, f, color="0.7", lw=0.8, ls=":")
+        ax.annotate(f"ζ = {zeta:g}", (-zeta / np.sqrt(1 - zeta**2) * 2 * np.pi * f[-1], f[-1]),
+                    fontsize=7, color="0.45", ha="center", va="bottom")
+    ax.set_xlim(lim[0], max(lim[1], 0.0) + 0.02 * abs(lim[0]))
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set(xlabel="real part Re λ (1/s)", ylabel="damped frequency Im λ / 2π (Hz)",
+           title="Closed-loop poles against the passive car (upper half plane)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=3)
+    return fig, ax

@@ -10,6 +10,7 @@ import base64
 import html
 import json
 import math
+import time
 from pathlib import Path
 
 from .study import StudyResult, metric_keys
@@ -115,12 +116,32 @@ def conclusions(result: StudyResult) -> list[str]:
         parts.append(f"tire-load ratio {m[k]['tire_load_ratio_peak']:.2f}")
         out.append(f"{k}: " + ", ".join(parts) + ".")
     worse = [k for k in active if k in m and m[k]["a_v"] > p["a_v"]]
+    exact_better = [k for k in worse if m[k].get("a_v_exact") is not None and
+                    p.get("a_v_exact") is not None and m[k]["a_v_exact"] < p["a_v_exact"]]
+    if exact_better:
+        out.append("Worse than passive on this road realisation but better on the exact "
+                   "(ensemble) a_v: " + ", ".join(
+                       f"{k} ({100 * (m[k]['a_v'] / p['a_v'] - 1):+.0f} % on the realisation, "
+                       f"{100 * (m[k]['a_v_exact'] / p['a_v_exact'] - 1):+.0f} % exact)"
+                       for k in exact_better) + ": one realisation is one sample of the road; "
+                   "passive-opt is tuned on the exact value.")
+    worse = [k for k in worse if k not in exact_better]
     if worse:
         out.append("Worse than passive on a_v: " + ", ".join(worse) + ". An entire-frequency "
                    "bound is set by the tire-hop frequencies, which no controller moves much, "
                    "so such a design can lose body-mode damping without gaining a bound.")
+    small = {k: mg["disk_margin"] for k, mg in getattr(result, "margins", {}).items()
+             if "disk_margin" in mg and mg["disk_margin"] < 0.3}
+    if small:
+        out.append("Small stability margins at the plant input (disk margin α < 0.3, every "
+                   "actuator at once): " + ", ".join(
+                       f"{k} α = {a:.2f} (±{result.margins[k]['disk_gain_margin_db']:.1f} dB, "
+                       f"±{result.margins[k]['disk_phase_margin_deg']:.0f}°)"
+                       for k, a in small.items())
+                   + " — an actuator gain or lag error of that size destabilises the loop.")
     s = result.dfd["summary"]
-    out.append(f"The passive car's dynamic frequency domain is {s['f_lo']:.2f}–{s['f_hi']:.2f} "
+    out.append(f"The passive car's dynamic frequency domain (tracked on its evolutionary PSD, "
+               f"the ensemble over roads) is {s['f_lo']:.2f}–{s['f_hi']:.2f} "
                f"Hz (centre {s['f_center']:.2f} Hz); the band designs aimed at "
                f"{result.band_hz[0]:.2f}–{result.band_hz[1]:.2f} Hz.")
     return out
@@ -333,7 +354,7 @@ def _method_line(name: str, result: StudyResult) -> str:
     if what is None:
         return f"<li><b>{html.escape(name)}</b></li>"
     try:
-        opts = sc.design_options(name) if name in result.designs else {}
+        opts = sc.design_options(name)
     except Exception:  # a semi-active law or a name the scenario gives no options
         opts = {}
     sens = opts.get("sensors")
@@ -368,9 +389,12 @@ def _what_was_compared(result: StudyResult) -> str:
     c = sc.constraints
     car = sc.vehicle
     mass = getattr(car, "m_c", None) or getattr(car, "m_s", None)
+    whole = {"half": f"body mass {mass:g} kg on this side, {2 * mass:g} kg for the whole car",
+             "quarter": f"body mass {mass:g} kg on this corner"}.get(car.kind,
+                                                                     f"body mass {mass:g} kg")
     names = [*result.metrics] + [k for k in result.status if k not in result.metrics]
     return (f"<h2>What was compared</h2><p>Car: the {html.escape(car.kind)} model "
-            f"({html.escape(_MODEL_MEANING.get(car.kind, ''))}; body mass {mass:g} kg). "
+            f"({html.escape(_MODEL_MEANING.get(car.kind, ''))}; {whole}). "
             f"Road and motion: {html.escape(sc.label())}. Limits every design must keep on "
             f"this run: suspension stroke ≤ {c.stroke:g} m, dynamic tire load ≤ "
             f"{c.tire_load_ratio:g} × the static load (the tire-load ratio), force ≤ "
@@ -447,7 +471,8 @@ def _weighted_vs_raw(result: StudyResult, winner) -> str:
             pw, pr = m["passive"].get(wk), raw["passive"].get(a)
             cells += (f"<td>{_fmt(wv)}{_rel(wv, pw, k)}</td>"
                       f"<td>{_fmt(rv)}{_rel(rv, pr, k)}</td>")
-            if k != "passive" and wv and pw and rv and pr and (wv < pw) != (rv < pr):
+            if k != "passive" and wv and pw and rv and pr and (wv < pw) != (rv < pr) and \
+                    min(abs(wv / pw - 1), abs(rv / pr - 1)) >= 0.02:
                 fs = result.scenario.fs
                 disagree.append(
                     f"{k} {_AXIS[a][0]}: weighted {100 * (wv / pw - 1):+.0f} %, raw "
@@ -560,13 +585,66 @@ def _band_note(result: StudyResult) -> str:
             "(<code>ridebands dfd --source epsd</code> gives this band).</p>")
     jumps = _band_changes(result.dfd["band"])
     if jumps:
+        import numpy as np
+
+        from .vehicles import modes_hz
+
+        modes = np.asarray(modes_hz(result.scenario.model()), dtype=float)
+
+        def near(f):
+            return f"{modes[np.argmin(np.abs(modes - f))]:.2f} Hz"
+
         t, f0, f1 = jumps[0]
         text += (f"<p class='warn'>Warning: the tracked band changes mode during the run "
                  f"({len(jumps)} jump{'s' if len(jumps) > 1 else ''}; the first at t = "
-                 f"{t:.1f} s, from {f0:.2f} Hz to {f1:.2f} Hz — between the body modes near "
-                 "1 Hz and the wheel hop near 8–10 Hz). A single design band is a compromise "
-                 "here; the scheduled design follows the band with speed.</p>")
+                 f"{t:.1f} s, from {f0:.2f} Hz, nearest the car's mode at {near(f0)}, to "
+                 f"{f1:.2f} Hz, nearest its mode at {near(f1)}; the car's modes: "
+                 + ", ".join(f"{m:.2f}" for m in sorted(modes)) + " Hz). A single design band "
+                 "is a compromise here; the scheduled design follows the band with "
+                 "speed.</p>")
     return text
+
+
+def _margins_table(result: StudyResult) -> str:
+    """The loops' margins at the plant input: disk margins (all inputs at once, then one
+    actuator loop at a time with the others closed) and classical margins."""
+    rows = ""
+    reasons = []
+    for k, mg in result.margins.items():
+        if "reason" in mg:
+            reasons.append(f"{k}: {mg['reason']}")
+            continue
+        loops = mg["loops"]
+        first = True
+        for u, lp in loops.items():
+            head = (f"<th rowspan={len(loops)}>{html.escape(k)}</th>"
+                    f"<td rowspan={len(loops)}>{mg['disk_margin']:.3f}</td>"
+                    f"<td rowspan={len(loops)}>±{mg['disk_gain_margin_db']:.2f}</td>"
+                    f"<td rowspan={len(loops)}>±{mg['disk_phase_margin_deg']:.1f}</td>"
+                    if first else "")
+            first = False
+            gm = "none" if lp["gain_margin_db"] is None else f"{lp['gain_margin_db']:+.2f}"
+            pm = "none" if lp["phase_margin_deg"] is None else f"{lp['phase_margin_deg']:.1f}"
+            rows += (f"<tr>{head}<td>{html.escape(u)}</td><td>{lp['disk_margin']:.3f}</td>"
+                     f"<td>±{lp['disk_gain_margin_db']:.2f}</td>"
+                     f"<td>±{lp['disk_phase_margin_deg']:.1f}</td><td>{gm}</td><td>{pm}</td>"
+                     "</tr>")
+    if not rows and not reasons:
+        return ""
+    note = ("<p>Not analysed: " + html.escape("; ".join(reasons)) + ".</p>") if reasons else ""
+    return f"""<h2>Loop margins at the plant input</h2>
+<p>The loop is broken at the actuator command (the plant input), L = −K·P. The disk margin α
+(balanced, <code>control.disk_margins</code>) is the largest simultaneous gain and phase change
+the loop tolerates, given as the gain change in dB and the phase change in degrees: first with
+every actuator perturbed at once, then one actuator loop at a time with the others closed,
+beside that loop's classical gain margin (dB; negative: a gain <em>reduction</em>
+destabilises; none: no phase crossover) and phase margin (<code>control.stability_margins</code>).
+The classical margins are never below the disk ones (up to the resolution of the frequency
+grid, 300 points from 0.05 to 200 Hz); a disk margin under about 0.3 (±2.6 dB,
+±17°) is small for an active suspension.</p>
+<table><tr><th>design</th><th>disk α, all</th><th>gain, dB</th><th>phase, °</th>
+<th>actuator</th><th>disk α</th><th>gain, dB</th><th>phase, °</th><th>classical gain margin, dB</th>
+<th>phase margin, °</th></tr>{rows}</table>{note}"""
 
 
 def _provenance(result: StudyResult, command: str | None) -> str:
@@ -683,6 +761,7 @@ seat factors 0.40 and 0.63 m/rad, which turn rad/s² into m/s² at the seat.</p>
 {_weighted_vs_raw(result, winner)}
 {_broken_list(result)}
 {realism}
+{_margins_table(result)}
 {_nonlinear_table(result.nonlinear)}
 <h2>Conclusions</h2><ul>{concl}</ul>
 <h2>Figures</h2>{figs}
@@ -739,16 +818,23 @@ def write_study(result: StudyResult, out, progress=None, *,
         figures = {}
         passive = sc.model(road_input="velocity")
         loops = {k: d.closed_loop for k, d in result.designs.items()}
+        t_fig = time.perf_counter()
+        sched = [k for k, d in result.designs.items() if d.method == "scheduled"]
         fig, _ = plotting.plot_design_bode(
             loops, passive, band=result.band_hz,
-            title="Frequency responses (scheduled: gain at the mean speed); design band shaded")
-        figures["Bode magnitudes of every controller, design band shaded"] = \
+            title="Body accelerations per road velocity" + (
+                f" ({', '.join(sched)}: the gain at the mean speed)" if sched else ""))
+        figures["Bode plots (gain and phase) of the body accelerations per road velocity, "
+                "every controller, design band shaded: look for the gain inside the band "
+                "against passive (black), and what happens at the wheel hop (8–10 Hz)"] = \
             save_figure(fig, tmp / "bode.png")
         plt.close(fig)
         fig, _ = plotting.plot_rms(result.rms, outputs=list(result.rms["passive"].rms), x="time")
         noisy = sorted(k for k, d in result.designs.items()
                        if getattr(d.closed_loop, "noise_inputs", None))
-        caption = "RMS(t) of the body accelerations (PEM; scheduled: Monte Carlo, 99 % band)"
+        caption = ("RMS(t) of the raw (unweighted) body accelerations, the ensemble over roads "
+                   "(PEM; scheduled: Monte Carlo, 99 % band) — not the ISO-weighted values of "
+                   "the comfort table: see “Weighted and raw RMS” for why they can differ")
         if noisy:
             caption += (f"; {', '.join(noisy)} start above zero: the sensor noise reaches the "
                         "body through the controller from t = 0, the road's share builds up")
@@ -764,23 +850,41 @@ def write_study(result: StudyResult, out, progress=None, *,
         fig, _ = plotting.plot_spectrogram_pair(tf["passive"].weighted("Wk"), bands["passive"],
                                                 tf[best].weighted("Wk"), bands[best],
                                                 labels=("passive", best))
-        figures[f"Spectrograms of the realisation, passive and {which} ({best}), "
-                "with the tracked DFD"] = save_figure(fig, tmp / "spectrograms.png")
+        figures[f"Spectrograms of one road realisation, passive and {which} ({best}), "
+                "with the band tracked on it (red: the strongest frequency at each time; "
+                "white dashed: the band edges)"] = save_figure(fig, tmp / "spectrograms.png")
         plt.close(fig)
-        fig, _ = plotting.plot_metrics(result.metrics)
-        figures["Metrics relative to the passive car"] = save_figure(fig, tmp / "metrics.png")
+        c = sc.constraints
+        limits = {k: c.stroke for k in keys if k.startswith("stroke_peak")}
+        limits.update(tire_load_ratio_peak=c.tire_load_ratio, force_peak_n=c.force)
+        fig, _ = plotting.plot_metrics(result.metrics, limits=limits)
+        figures["Every metric relative to the passive car (1 = passive, lower is better); the "
+                "dashed red lines are the limits in the same scale, a red ✕ marks a bar that "
+                "breaks one"] = save_figure(fig, tmp / "metrics.png")
         plt.close(fig)
         fig, _ = plotting.plot_dfd(result.dfd["tfr"].weighted("Wk"), result.dfd["band"],
                                    title="Passive car: evolutionary PSD (Wk) and its DFD")
         figures["Dynamic frequency domain of the passive car (evolutionary PSD)"] = \
             save_figure(fig, tmp / "dfd.png")
         plt.close(fig)
+        poles = {"passive": None, **{k: mg["poles"] for k, mg in result.margins.items()
+                                     if "poles" in mg}}
+        if len(poles) > 1:
+            poles["passive"] = next(mg["passive_poles"] for mg in result.margins.values()
+                                    if "passive_poles" in mg)
+            fig, _ = plotting.plot_poles(poles)
+            figures["Closed-loop poles of every analysed design against the passive car "
+                    "(crosses): further left is faster decay, the dotted lines are constant "
+                    "damping ratios"] = save_figure(fig, tmp / "poles.png")
+            plt.close(fig)
         if any(result.nonlinear.values()):
             fig = _nonlinear_figure(result.nonlinear)
             figures["Event probabilities of the nonlinear loops (wheel lift-off, bump stop, "
                     "saturation)"] = save_figure(fig, tmp / "nonlinear.png")
             plt.close(fig)
         names.update({p.stem: p.name for p in figures.values()})
+        if progress:
+            progress(f"study: {len(figures)} figures [{time.perf_counter() - t_fig:.1f} s]")
         write_text(tmp / "report.html", render_report(result, figures, command=command))
         names["report"] = "report.html"
     out = Path(out)

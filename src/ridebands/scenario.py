@@ -220,6 +220,11 @@ def _check_keys(table: str, data, allowed) -> None:
                               "a known key of [" + table + "]: " + ", ".join(allowed))
 
 
+#: the half-car parameters that ``[vehicle] per = "axle"`` halves into the one-side model
+#: (masses, inertia, springs, dampers, tires; the lengths a, b stay)
+_PER_AXLE = ("m_c", "J_c", "m_tf", "m_tr", "k_tf", "k_tr", "k_f", "k_r", "c_f", "c_r")
+
+
 def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
     """A speed profile from a ``[motion]`` table.
 
@@ -405,10 +410,18 @@ class Scenario:
                 raise ConfigError("vehicle", v, "a TOML table")
             v = dict(v)
             kind = v.pop("kind", "half")
+            per = v.pop("per", None)
             try:
                 cls_ = vehicle_class(kind)
             except ParameterError:
                 raise ConfigError("vehicle.kind", kind, "'quarter', 'half' or 'full'") from None
+            if per is not None and (kind != "half" or per not in ("side", "axle")):
+                raise ConfigError("vehicle.per", per, "'side' or 'axle', and only for the half "
+                                  "car (kind = 'half')" if kind == "half" else
+                                  "nothing: per is a half-car choice (kind = 'half')")
+            if per == "axle":  # both sides of each axle given: the model is one side
+                v = {k: (x / 2 if k in _PER_AXLE and isinstance(x, int | float)
+                         and not isinstance(x, bool) else x) for k, x in v.items()}
             kw["vehicle"] = cls_.from_dict(v)
         road = data.get("road", {})
         _check_keys("road", road, ("class", "seed", "coherence"))

@@ -37,7 +37,7 @@ from .synthesis.verify import deflate_kinematic, time_domain_peaks
 from .vehicles import vehicle_model
 
 __all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band",
-           "loop_noise", "realism_costs"]
+           "loop_noise", "realism_costs", "loop_margins_of"]
 
 
 def metric_keys(vehicle) -> list[str]:
@@ -164,6 +164,10 @@ class StudyResult:
     nonlinear : dict
         Controller → the Monte Carlo of its loop with the scenario's nonlinear elements
         (:func:`nonlinear_check`), None where a loop has no linear controller to run.
+    margins : dict
+        Design → the margins of its loop at the plant input and its poles
+        (:func:`ridebands.synthesis.export.loop_margins`), or ``{"reason"}`` where there is no
+        single LTI feedback loop.
 
     Examples
     --------
@@ -190,6 +194,7 @@ class StudyResult:
     from_cache: list = field(default_factory=list)
     optimality: dict = field(default_factory=dict)
     nonlinear: dict = field(default_factory=dict)
+    margins: dict = field(default_factory=dict)
 
     def _within_limits(self, *, buildable: bool) -> dict:
         return {k: v for k, v in self.metrics.items()
@@ -273,6 +278,10 @@ class StudyResult:
             if k in self.optimality:
                 c["optimality"] = dict(self.optimality[k])
             c["nonlinear"] = self.nonlinear.get(k)
+            if k in self.margins:  # the poles as [re, im] pairs
+                c["margins"] = {n: ([[float(z.real), float(z.imag)] for z in v]
+                                    if n.endswith("poles") else v)
+                                for n, v in self.margins[k].items()}
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
@@ -509,6 +518,14 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         _say(progress, f"study: distance to the limit of performance "
                        f"[{timings['optimality']:.1f} s]")
 
+    # the loops' margins at the plant input and their poles (frequency domain, #26)
+    t1 = time.perf_counter()
+    margins = loop_margins_of(designs)
+    if margins:
+        timings["margins"] = time.perf_counter() - t1
+        _say(progress, f"study: disk and classical margins of {len(margins)} loops "
+                       f"[{timings['margins']:.1f} s]")
+
     # one road realisation for every loop
     t1 = time.perf_counter()
     w = check.inputs
@@ -622,7 +639,38 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                      + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
                        metrics, responses, rms, timings, notes, linear, realism,
-                       list(cache.hits), optimality, nonlinear)
+                       list(cache.hits), optimality, nonlinear, margins)
+
+
+def loop_margins_of(designs: dict) -> dict:
+    """Design → :func:`ridebands.synthesis.export.loop_margins` of its loop, or ``{"reason":
+    ...}`` where it has none (a scheduled bank, a passive car's zero controller).
+
+    Parameters
+    ----------
+    designs : dict
+        Method → Design.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = rb.synthesis.design_lqr(rb.QuarterCar(), check=None)
+    >>> m = loop_margins_of({"lqr": d})["lqr"]
+    >>> 0 < m["disk_margin"] < 2
+    True
+    """
+    from .synthesis.export import loop_margins
+
+    out = {}
+    for m, d in designs.items():
+        if isinstance(d, ScheduledDesign):
+            out[m] = {"reason": "a speed-scheduled bank: no single LTI loop"}
+            continue
+        try:
+            out[m] = loop_margins(d)
+        except DesignError as e:
+            out[m] = {"reason": str(e)}
+    return out
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,

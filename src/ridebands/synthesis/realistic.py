@@ -817,6 +817,8 @@ def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int 
                          f"{attempts - 1} times; relax {limits} or choose another design",
                          last.broken, last.peaks)
     err.design = getattr(last, "design", None)
+    if err.design is not None:  # the weights it was made with (its limit of performance)
+        err.design.extra.setdefault("weights", wts.to_dict())
     raise err
 
 
