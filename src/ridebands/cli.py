@@ -300,6 +300,9 @@ def _cmd_preview(args, sc) -> int:
     from .files import prepare_out, write_text
     from .synthesis.preview import check_preview_size
 
+    if args.export is not None or args.export_fs is not None:
+        raise ConfigError("--export", args.export, "not with --method preview (a bank of "
+                          "controllers by speed)")
     if args.band is not None:
         raise ConfigError("--band", " ".join(args.band), "no band with --method preview (an "
                           "LQ design: it has no design band)")
@@ -366,6 +369,13 @@ def cmd_design(args) -> int:
     if args.lookahead_noise:
         raise ConfigError("--lookahead-noise", args.lookahead_noise,
                           "only with --method preview")
+    if args.export_fs is not None and args.export is None:
+        raise ConfigError("--export-fs", args.export_fs, "only with --export FILE")
+    if args.export is not None and not args.export.lower().endswith((".mat", ".json")):
+        raise ConfigError("--export", args.export, "a file name ending in .mat or .json")
+    if args.export is not None and args.method == "scheduled":
+        raise ConfigError("--export", args.export, "a method with one LTI controller (not "
+                          "scheduled: a bank of gains)")
     t0 = time.perf_counter()
     d = design_for(sc, args.method, band=band, progress=_say)
     v = d.verified
@@ -388,6 +398,13 @@ def cmd_design(args) -> int:
         write_text(out / f"design_{args.method}.json", json.dumps(d.to_dict(), indent=2,
                                                                  default=_json_default))
         _say(f"design: wrote bode_{args.method}.png and design_{args.method}.json to {out}")
+    if args.export is not None:
+        e = d.export(args.export, fs=args.export_fs)
+        disc = (f"; discrete at {args.export_fs:g} Hz, closed-loop largest |pole| "
+                f"{e['discrete']['closed_loop_max_abs_pole']:.6f} < 1" if "discrete" in e
+                else "")
+        _say(f"design: wrote the controller ({len(e['states'])} states, inputs "
+             f"{', '.join(e['inputs'])}) to {args.export}{disc}")
     if args.json:
         _print_json(d.to_dict())
     return 0
@@ -563,7 +580,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--band", nargs="+", metavar="F",
                    help="design/report band F1 F2 in Hz, or 'auto' (the tracked DFD band; "
                    "default: the config's band, else auto)")
-    p.add_argument("--out", metavar="DIR", help="write the Bode-magnitude PNG and the design JSON")
+    p.add_argument("--export", metavar="K.mat|K.json",
+                   help="write the controller (A, B, C, D, signal names, units, sample time) "
+                   "for MATLAB (.mat) or as JSON")
+    p.add_argument("--export-fs", type=_positive, metavar="HZ",
+                   help="with --export: also a discrete controller at this rate, its closed "
+                   "loop verified")
+    p.add_argument("--out", metavar="DIR", help="write the Bode PNG and the design JSON")
     p.add_argument("--json", action="store_true", help="print the design as JSON on stdout")
     p.set_defaults(func=cmd_design)
 

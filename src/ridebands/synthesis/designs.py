@@ -145,6 +145,23 @@ class Design:
         d.update({k: _json(v) for k, v in self.extra.items()})
         return d
 
+    def export(self, path, *, fs: float | None = None, method: str = "tustin") -> dict:
+        """Write the controller (A, B, C, D, signal names, units, sample time) to a ``.mat``
+        or ``.json`` file, with a discrete version at ``fs`` Hz whose closed loop is verified
+        (:func:`ridebands.synthesis.export.export_controller`).
+
+        Parameters
+        ----------
+        path : str or Path
+        fs : float, optional
+            Sampling rate of the discrete controller, Hz.
+        method : str
+            ``control.sample_system`` method of the controller.
+        """
+        from .export import export_controller
+
+        return export_controller(self, path, fs=fs, method=method)
+
 
 def _json(v):
     if isinstance(v, np.generic):
