@@ -430,6 +430,8 @@ def cmd_study(args) -> int:
         done.append(msg.split(":", 1)[-1].strip().split(" [")[0])
         _say(msg)
 
+    progress.tqdm = True  # the stages' progress as bars on stderr (study._bar)
+
     t0 = time.perf_counter()
     try:
         result = run_study(sc, progress=progress,

@@ -335,13 +335,42 @@ def _loop_statistics(args):
     return cv.pop("rms"), cv
 
 
-def _bar(progress, items, desc: str):
-    """``items`` with a progress bar of the stage and its ETA on stderr (when progress is
-    shown)."""
-    from tqdm import tqdm
+def _bar(progress, items, desc: str, total: int | None = None):
+    """``items`` (or ``total`` steps: ``.update()``) with progress: a tqdm bar on stderr when
+    ``progress`` asks for one (its ``tqdm`` attribute: the command line), otherwise a line
+    ``"<desc>: n/total"`` to the callback at each step (a Python caller's callback replaces
+    the bar); nothing without ``progress``. The total is known before the bar starts."""
+    total = len(items) if total is None and items is not None else total
+    if progress and getattr(progress, "tqdm", False):
+        from tqdm import tqdm
 
-    return tqdm(items, desc=desc, leave=False, disable=not progress,
-                bar_format="{desc}: {n}/{total} [{elapsed}<{remaining}]")
+        return tqdm(items, desc=desc, total=total, leave=False,
+                    bar_format="{desc}: {n}/{total} [{elapsed}<{remaining}]")
+    return _Steps(progress, items, desc, total)
+
+
+class _Steps:
+    """The bar of :func:`_bar` for a callback: one line a step."""
+
+    def __init__(self, progress, items, desc, total):
+        self.progress, self.items, self.desc, self.total, self.n = \
+            progress, items, desc, total, 0
+
+    def __iter__(self):
+        for x in self.items:
+            yield x
+            self.update()
+
+    def update(self, k: int = 1):
+        self.n += k
+        if self.progress:
+            self.progress(f"{self.desc}: {self.n}/{self.total}")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
 
 
 def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
@@ -563,8 +592,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     # finish are small (the PEM's cost grows with the states)
     todo.sort(key=lambda item: -item[2][0].nstates)
     # the loops' statistics are independent: on worker processes (ridebands.parallel)
-    with _bar(progress, None, "study: exact statistics (PEM)") as bar:
-        bar.total = len(todo)
+    with _bar(progress, None, "study: exact statistics (PEM)", total=len(todo)) as bar:
 
         def done(i, result):
             m, key, _ = todo[i]
@@ -826,8 +854,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         plan.append(("vertices", st, d, at, len(calls)))
     # the longest calls first (the workers take them in order)
     order = sorted(range(len(calls)), key=cost.__getitem__)
-    with _bar(progress, None, "study: cost of realism") as bar:
-        bar.total = len(calls)
+    with _bar(progress, None, "study: cost of realism", total=len(calls)) as bar:
         got = map_calls([calls[i] for i in order], done=lambda i, r: bar.update())
     out = [None] * len(calls)
     for j, i in enumerate(order):
