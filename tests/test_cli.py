@@ -120,3 +120,45 @@ def test_help_loads_nothing_heavy():
                         "print(HalfCar().kind, simulation.__name__)"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.split() == ["half", "ridebands.simulation"], r.stderr
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["study", "--methods", "lqr", "nonsense"], "--methods"),
+    (["design", "--method", "lqr", "--export-fs", "100"], "--export-fs"),
+    (["design", "--method", "lqr", "--export", "K.txt"], "--export"),
+    (["design", "--method", "preview", "--export", "K.mat"], "--export"),
+])
+def test_new_flags_refuse_bad_input(capsys, tmp_path, argv, needle):
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path / "o"))
+    assert code == 2 and needle in err and "Traceback" not in err
+
+
+def test_design_export_writes_the_controller(capsys, tmp_path):
+    """`design --export K.json --export-fs`: the file holds the design's controller, the one
+    `--json` prints (its size and signal names), and a stable sampled loop."""
+    path = tmp_path / "K.json"
+    code, out, err = run(capsys, "design", "--vehicle", "quarter", "--method", "lqr",
+                         "--duration", "2", "--export", str(path), "--export-fs", "500",
+                         "--json")
+    assert code == 0, err
+    k = json.loads(path.read_text())
+    d = json.loads(out)
+    assert k["inputs"] == d["controller"]["inputs"] == d["states"]
+    assert k["D"][0] == pytest.approx(d["K"][0], rel=1e-12) and k["dt"] == 0.0
+    assert k["discrete"]["dt"] == pytest.approx(1 / 500) and \
+        k["discrete"]["closed_loop_max_abs_pole"] < 1
+    assert "wrote the controller" in err
+
+
+def test_study_methods_and_no_realism(capsys, tmp_path):
+    """`--methods` replaces the config's methods (passive kept), `--no-realism` skips the
+    cost of realism, the footer names the command."""
+    out = tmp_path / "s"
+    code, _, err = run(capsys, "study", "--vehicle", "quarter", "--duration", "2",
+                       "--methods", "lqr", "h2-of", "--no-realism", "--no-cache",
+                       "--out", str(out), "--json")
+    assert code == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert list(s["controllers"]) == ["passive", "lqr", "h2-of"] and s["realism"] == []
+    page = (out / "report.html").read_text()
+    assert "The cost of realism" not in page and "--methods lqr h2-of --no-realism" in page

@@ -516,17 +516,23 @@ def _row_class(name, winner) -> str:
 
 
 def _broken_cells(result: StudyResult, name: str) -> set:
-    """The metric keys of ``name`` that break a limit (from its status)."""
-    broken = result.status.get(name, {}).get("broken") or {}
-    out = set()
-    for k in broken:
-        if "stroke" in k or "defl" in k:
-            out |= {key for key in result.metrics.get(name, {}) if key.startswith("stroke")}
-        elif "tire" in k:
-            out.add("tire_load_ratio_peak")
-        elif "force" in k or k.startswith("u"):
-            out.add("force_peak_n")
-    return out
+    """The metric keys of ``name`` whose value on this run is over its limit."""
+    c = result.scenario.constraints
+    m = result.metrics.get(name, {})
+    limit = {k: c.stroke for k in m if k.startswith("stroke_peak")}
+    limit.update(tire_load_ratio_peak=c.tire_load_ratio, force_peak_n=c.force)
+    return {k for k, lim in limit.items() if m.get(k) is not None and m[k] > lim}
+
+
+def _max_real_eig(d):
+    """The slowest closed-loop pole's real part (the verification's, else from the loop)."""
+    v = d.verified.get("max_real_eig")
+    if v is None and getattr(getattr(d, "closed_loop", None), "A", None) is not None:
+        import numpy as np
+
+        A = np.asarray(d.closed_loop.A, dtype=float)
+        v = float(np.max(np.linalg.eigvals(A).real)) if A.size else None
+    return v
 
 
 def _metric_table(result: StudyResult, keys, winner, title: str) -> str:
@@ -697,7 +703,7 @@ def render_report(result: StudyResult, figures: dict, *, command: str | None = N
         f"<tr><th>{html.escape(k)}</th><td class='txt'>"
         f"{html.escape(_BOUND.get(k, ''))}</td><td>{_fmt(d.bound)}</td>"
         f"<td class='txt'>{html.escape(str(d.solver.get('status')))}</td>"
-        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified.get('max_real_eig'))}"
+        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(_max_real_eig(d))}"
         f"</td><td>{html.escape(result.status[k]['status'])}</td>"
         f"<td class='txt'>{html.escape(_optimality_cell(result.optimality.get(k)))}"
         "</td></tr>"
