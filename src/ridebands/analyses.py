@@ -631,8 +631,8 @@ def bode_figure(scenario: Scenario, controllers, *, band=None):
     >>> import matplotlib.pyplot as plt
     >>> from ridebands.scenario import Scenario
     >>> fig = bode_figure(Scenario(duration=4.0), ["lqr"], band=(4.0, 7.0))
-    >>> len(fig.axes)
-    4
+    >>> len(fig.axes)   # gain and phase of 2 accelerations per 2 road inputs
+    8
     >>> plt.close(fig)
     """
     from . import plotting
@@ -642,5 +642,5 @@ def bode_figure(scenario: Scenario, controllers, *, band=None):
     loops = {c: design(c, sc.vehicle, sc.constraints, band_hz=b, check=sc.check(),
                        road=sc.road).closed_loop for c in controllers}
     fig, _ = plotting.plot_design_bode(loops, sc.model(road_input="velocity"), band=b,
-                                       title="Frequency responses; band shaded")
+                                       title="Body accelerations per road velocity; band shaded")
     return fig
