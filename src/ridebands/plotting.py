@@ -360,7 +360,8 @@ def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None)
     return fig, ax
 
 
-def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
+def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None,
+             unit: str = "(m/s²)²/Hz"):
     """Paper Fig. 10 as a heat map with the tracked band (top) and the peak-frequency trend
     with the speed (bottom).
 
@@ -375,6 +376,8 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
     fig : matplotlib Figure, optional
         Draw into this figure (a new one by default).
     title : str, optional
+    unit : str
+        Unit of the PSD, the reference of its dB on the colourbar.
 
     Examples
     --------
@@ -388,6 +391,9 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None):
     """
     fig, (ax1, ax2) = _figure(fig, 2, (8, 7))
     tfr.plot(ax=ax1, band=band, fmax=fmax)
+    for ax in fig.axes:  # the colourbar's dB with its reference
+        if ax.get_ylabel() == "PSD (dB)":
+            ax.set_ylabel(f"PSD, dB re 1 {unit}")
     ax1.set_title(title or "Time–frequency spectrum and dynamic frequency domain")
     band.plot(ax=ax2)
     ax2.set_xlim(ax1.get_xlim())
@@ -527,6 +533,10 @@ def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None)
                 ax.text(xi, v, "✕", color="red", ha="center", va="bottom", fontsize=11,
                         fontweight="bold")
     ax.axhline(1.0, color="k", lw=1.2, label="passive")
+    tops = [metrics[n][k] / base[k] for n in names for k in keys
+            if base.get(k) and metrics[n].get(k) is not None]
+    tops += [limits[k] / base[k] for k in keys if k in limits and base.get(k)]
+    ax.set_ylim(0, 1.3 * max([1.0, *tops]))  # every bar and limit line, room for the legend
     first = True
     for j, k in enumerate(keys):
         if k in limits and base.get(k):
@@ -675,13 +685,13 @@ def plot_poles(poles: dict, fig=None):
                    s=50 if label == "passive" else 22, color=design_color(label, i),
                    facecolors=None if label == "passive" else "none", label=label, zorder=3,
                    linewidths=1.6 if label == "passive" else 1.1)
-    lim = ax.get_xlim()
+    lim = (min(ax.get_xlim()[0], -1.0), 0.5)
     for zeta in (0.1, 0.3, 0.7):
         f = np.linspace(0, max(fmax, 1.0) * 1.05, 50)
         ax.plot(-zeta / np.sqrt(1 - zeta**2) * 2 * np.pi * f, f, color="0.7", lw=0.8, ls=":")
         ax.annotate(f"ζ = {zeta:g}", (-zeta / np.sqrt(1 - zeta**2) * 2 * np.pi * f[-1], f[-1]),
                     fontsize=7, color="0.45", ha="center", va="bottom")
-    ax.set_xlim(lim[0], max(lim[1], 0.0) + 0.02 * abs(lim[0]))
+    ax.set_xlim(*lim)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_xscale("symlog", linthresh=1.0)
     ax.set(xlabel="real part Re λ (1/s)", ylabel="damped frequency Im λ / 2π (Hz)",

@@ -371,14 +371,15 @@ def _method_line(name: str, result: StudyResult) -> str:
     obj, meas, acts = (x.format(sensors=sensors, actuator=actuator, payload=payload)
                        for x in what)
     d = result.designs.get(name)
-    if d is not None and getattr(d, "controller", None) is not None and \
-            hasattr(d.controller, "nstates"):
+    if name.startswith("passive"):  # passive-opt's "controller" is its dampers' change
+        order = "none (a passive suspension)"
+    elif name == "scheduled":
+        order = "gains scheduled by speed"
+    elif d is not None and hasattr(getattr(d, "controller", None), "nstates"):
         n = d.controller.nstates
         order = "a static gain" if n == 0 else f"{n} states"
-    elif name.startswith("passive"):
-        order = "no controller"
     else:
-        order = "gains scheduled by speed" if name == "scheduled" else "–"
+        order = "– (no design was made)"
     return (f"<li><b>{html.escape(name)}</b>: {html.escape(obj)}. Measures: "
             f"{html.escape(meas)}; actuator: {html.escape(acts)}; controller: "
             f"{html.escape(order)}.</li>")
@@ -870,7 +871,9 @@ def write_study(result: StudyResult, out, progress=None, *,
         plt.close(fig)
         fig, _ = plotting.plot_dfd(result.dfd["tfr"].weighted("Wk"), result.dfd["band"],
                                    title="Passive car: evolutionary PSD (Wk) and its DFD")
-        figures["Dynamic frequency domain of the passive car (evolutionary PSD)"] = \
+        figures["Dynamic frequency domain of the passive car, tracked on its evolutionary PSD "
+                "(the ensemble over roads): the band the designs aim at, and where it jumps "
+                "between the car's modes as the speed changes"] = \
             save_figure(fig, tmp / "dfd.png")
         plt.close(fig)
         poles = {"passive": None, **{k: mg["poles"] for k, mg in result.margins.items()

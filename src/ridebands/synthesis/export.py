@@ -157,12 +157,15 @@ def loop_margins(design, fmin: float = 0.05, fmax: float = 200.0, n: int = 300) 
         # loop i alone, the other actuators' loops closed: −K·P from u_i to u_i
         others = [j for j in range(K.noutputs) if j != i]
         Li = _single_loop(P, K, i, others)
-        ldm, ldgm, ldpm = control.disk_margins(Li, w)
         # classical margins from the frequency response (a polynomial form of a 20-state
         # loop is ill-conditioned); the phase margin as the crossover phase's distance from
         # −180° (the wrapped value may be off by a turn)
         frd = control.FrequencyResponseData(control.frequency_response(Li, w))
-        gm, pm, _, _, wpc, _ = control.stability_margins(frd)
+        gm, pm, _, wpc, wgc, _ = control.stability_margins(frd)
+        # the disk margin on the grid with both crossovers in it: at a crossover the disk
+        # margin is at most the classical one, so the two agree exactly there
+        extra = [x for x in (wpc, wgc) if x is not None and math.isfinite(x) and x > 0]
+        ldm, ldgm, ldpm = control.disk_margins(Li, np.unique(np.concatenate([w, extra])))
         if pm is not None and math.isfinite(pm):
             pm = abs(((pm + 180.0) % 360.0) - 180.0)
         loops[u] = {"disk_margin": float(ldm), "disk_gain_margin_db": float(ldgm),
