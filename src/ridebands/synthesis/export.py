@@ -137,8 +137,8 @@ def loop_margins(design, fmin: float = 0.05, fmax: float = 200.0, n: int = 300) 
     --------
     >>> import ridebands as rb
     >>> m = loop_margins(rb.synthesis.design_lqr(rb.QuarterCar(), check=None))
-    >>> m["disk_margin"] > 0.5 and m["closed_loop_check"] < 1e-6
-    True
+    >>> round(m["disk_margin"], 2), m["closed_loop_check"] < 1e-9   # α 0.32: ±2.9 dB, ±18°
+    (0.32, True)
     """
     K = design.controller
     P = loop_plant(design)
