@@ -20,9 +20,9 @@ __all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_va
 #: one colour per design in every figure (passive always black, its tuned version grey)
 _DESIGN_COLORS = {
     "passive": "k", "passive-opt": "0.55", "lqr": "C0", "hinf": "C1", "ffhinf": "C2",
-    "scheduled": "C4", "h2": "C3", "h2-of": "C5", "hinf-of": "C6", "ffhinf-of": "C8",
-    "robust": "C9", "preview": "C7", "skyhook": "tab:olive", "groundhook": "tab:cyan",
-    "add": "tab:pink", "mixed-sh-add": "tab:brown",
+    "h2": "C3", "h2-of": "C4", "scheduled": "C5", "hinf-of": "C6", "ffhinf-of": "C8",
+    "robust": "C9", "preview": "navy", "skyhook": "gold", "groundhook": "teal",
+    "add": "salmon", "mixed-sh-add": "sienna",
 }
 
 

@@ -590,6 +590,19 @@ def _band_note(result: StudyResult) -> str:
                "that tracked band") + ". The spectrogram figure tracks the band on one road "
             "realisation instead, so its ridge wanders more than this one "
             "(<code>ridebands dfd --source epsd</code> gives this band).</p>")
+    real = _realisation_band(result)
+    if real is not None:
+        text += (f"<p>On this run's road realisation (the spectrogram figure) the passive car's "
+                 f"band is {real['f_lo']:.2f}–{real['f_hi']:.2f} Hz, centre "
+                 f"{real['f_center']:.2f} Hz.</p>")
+        ratio = real["f_center"] / s["f_center"]
+        if not 0.5 <= ratio <= 2.0:
+            text += ("<p class='warn'>Warning: the realisation and the ensemble put the band "
+                     "in different modes (centres "
+                     f"{real['f_center']:.2f} and {s['f_center']:.2f} Hz): the spectrogram of "
+                     "one road over a finite window and the evolutionary PSD weigh the narrow "
+                     "body resonance and the broad wheel-hop peak differently. The designs use "
+                     "the ensemble's band; the comparison tables hold for either.</p>")
     jumps = _band_changes(result.dfd["band"])
     if jumps:
         import numpy as np
@@ -652,6 +665,21 @@ grid, 300 points from 0.05 to 200 Hz); a disk margin under about 0.3 (±2.6 dB,
 <table><tr><th>design</th><th>disk α, all</th><th>gain, dB</th><th>phase, °</th>
 <th>actuator</th><th>disk α</th><th>gain, dB</th><th>phase, °</th><th>classical gain margin, dB</th>
 <th>phase margin, °</th></tr>{rows}</table>{note}"""
+
+
+def _realisation_band(result: StudyResult):
+    """The passive car's band tracked on the shared realisation (the spectrogram figure's),
+    summarised; None when there is no realisation."""
+    from . import timefreq
+    from .comfort import seat_axes
+
+    z = seat_axes(result.scenario.vehicle)[0][0]
+    y = result.responses.get("passive", {}).get(z)
+    if y is None:
+        return None
+    sc = result.scenario
+    tf = timefreq.spectrogram(y, sc.fs, speed=sc.motion.v)
+    return timefreq.track_band(tf).summary()
 
 
 def _provenance(result: StudyResult, command: str | None) -> str:
