@@ -602,8 +602,8 @@ def _band_note(result: StudyResult) -> str:
                      f"{real['f_center']:.2f} and {s['f_center']:.2f} Hz): the spectrogram of "
                      "one road over a finite window and the evolutionary PSD weigh the narrow "
                      "body resonance and the broad wheel-hop peak differently. The designs use "
-                     "the ensemble's band; of the comparison, only the in-band peak depends on "
-                     "it.</p>")
+                     "the ensemble's band; of the comparison, only the band designs (ffhinf, "
+                     "ffhinf-of) and the in-band peak depend on it.</p>")
     jumps = _band_changes(result.dfd["band"])
     if jumps:
         import numpy as np
