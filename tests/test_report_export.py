@@ -79,6 +79,9 @@ def test_band_changes_are_found():
     assert report._band_changes(band([1.0, 1.1, 1.2, 8.0, 8.1, 8.2])) == [(3.0, 1.2, 8.0)]
     assert report._band_changes(band([6.0, 6.5, 7.0, 8.0, 9.0, 9.5])) == []
     assert report._band_changes(band([np.nan, 1.0, np.nan, 1.1, 5.0, 5.0])) == [(4.0, 1.1, 5.0)]
+    # with the car's modes: a factor 2 within one mode's reach is not a change of mode
+    modes = [1.2, 8.3]
+    assert report._band_changes(band([0.5, 1.2, 1.2, 8.0, 8.0, 8.0]), modes) == [(3.0, 1.2, 8.0)]
 
 
 def test_a_broken_limit_is_on_the_page_with_its_reason():

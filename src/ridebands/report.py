@@ -563,17 +563,22 @@ def _broken_list(result: StudyResult) -> str:
             + "".join(items) + "</ul>") if items else ""
 
 
-def _band_changes(band) -> list:
+def _band_changes(band, modes=None) -> list:
     """Where the tracked ridge jumps between modes: (time, from Hz, to Hz) for each jump of
-    more than a factor 2 between consecutive slices with power."""
+    more than a factor 2 between consecutive slices with power — with ``modes`` (the car's
+    natural frequencies, Hz), only a jump whose two ends are nearest different modes."""
     import numpy as np
+
+    def mode(x):
+        return None if modes is None else int(np.argmin(np.abs(np.asarray(modes) - x)))
 
     f = np.asarray(band.f_peak, dtype=float)
     t = np.asarray(band.t, dtype=float)
     ok = np.flatnonzero(np.isfinite(f) & (f > 0))
     jumps = []
     for i, j in zip(ok[:-1], ok[1:], strict=True):
-        if max(f[i], f[j]) / min(f[i], f[j]) > 2.0:
+        if max(f[i], f[j]) / min(f[i], f[j]) > 2.0 and \
+                (modes is None or mode(f[i]) != mode(f[j])):
             jumps.append((float(t[j]), float(f[i]), float(f[j])))
     return jumps
 
@@ -604,13 +609,13 @@ def _band_note(result: StudyResult) -> str:
                      "body resonance and the broad wheel-hop peak differently. The designs use "
                      "the ensemble's band; of the comparison, only the band designs (ffhinf, "
                      "ffhinf-of) and the in-band peak depend on it.</p>")
-    jumps = _band_changes(result.dfd["band"])
+    import numpy as np
+
+    from .vehicles import modes_hz
+
+    modes = np.asarray(modes_hz(result.scenario.model()), dtype=float)
+    jumps = _band_changes(result.dfd["band"], modes)
     if jumps:
-        import numpy as np
-
-        from .vehicles import modes_hz
-
-        modes = np.asarray(modes_hz(result.scenario.model()), dtype=float)
 
         def near(f):
             return f"{modes[np.argmin(np.abs(modes - f))]:.2f} Hz"
