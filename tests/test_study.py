@@ -133,7 +133,7 @@ def test_report_opens_in_headless_chromium(small_study, tmp_path):
                          text=True, timeout=120).stdout
     title = dom.split("<title>")[1].split("</title>")[0]
     sizes = json.loads(title.replace("&quot;", '"'))
-    assert len(sizes) == 5
+    assert len(sizes) == 6  # bode, rms, spectrograms, metrics, dfd, poles
     assert all(ok and w > 300 and h > 200 for ok, w, h in sizes), sizes
     shot = tmp_path / "report_screenshot.png"
     subprocess.run([chromium, *flags, "--window-size=1300,2600", f"--screenshot={shot}",
@@ -170,7 +170,8 @@ def test_study_interrupt_leaves_the_folder_as_it_was(monkeypatch, capsys, tmp_pa
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(study, "run_study", lambda sc, progress=None, cache=None: progress(
+    monkeypatch.setattr(study, "run_study", lambda sc, progress=None, cache=None,
+                        realism=True: progress(
         "study: DFD of the passive car [0.1 s]") or object())
     monkeypatch.setattr(report, "write_study", boom)
     code = main(["study", "--out", str(out)])
