@@ -28,6 +28,12 @@ from .errors import ConfigError, RidebandsError
 
 __all__ = ["main", "build_parser"]
 
+#: the design methods the flags offer: ``ridebands.synthesis.METHODS``, written out so that
+#: parsing the arguments (and ``--help``) does not load the synthesis layer (cvxpy,
+#: python-control); tests/test_cli.py checks the two are the same
+METHODS = ("passive-opt", "lqr", "hinf", "ffhinf", "scheduled", "h2", "h2-of", "hinf-of",
+           "ffhinf-of", "robust")
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, status 2 (argparse's own convention)
@@ -294,6 +300,9 @@ def _cmd_preview(args, sc) -> int:
     from .files import prepare_out, write_text
     from .synthesis.preview import check_preview_size
 
+    if args.export is not None or args.export_fs is not None:
+        raise ConfigError("--export", args.export, "not with --method preview (a bank of "
+                          "controllers by speed)")
     if args.band is not None:
         raise ConfigError("--band", " ".join(args.band), "no band with --method preview (an "
                           "LQ design: it has no design band)")
@@ -360,6 +369,13 @@ def cmd_design(args) -> int:
     if args.lookahead_noise:
         raise ConfigError("--lookahead-noise", args.lookahead_noise,
                           "only with --method preview")
+    if args.export_fs is not None and args.export is None:
+        raise ConfigError("--export-fs", args.export_fs, "only with --export FILE")
+    if args.export is not None and not args.export.lower().endswith((".mat", ".json")):
+        raise ConfigError("--export", args.export, "a file name ending in .mat or .json")
+    if args.export is not None and args.method == "scheduled":
+        raise ConfigError("--export", args.export, "a method with one LTI controller (not "
+                          "scheduled: a bank of gains)")
     t0 = time.perf_counter()
     d = design_for(sc, args.method, band=band, progress=_say)
     v = d.verified
@@ -382,6 +398,13 @@ def cmd_design(args) -> int:
         write_text(out / f"design_{args.method}.json", json.dumps(d.to_dict(), indent=2,
                                                                  default=_json_default))
         _say(f"design: wrote bode_{args.method}.png and design_{args.method}.json to {out}")
+    if args.export is not None:
+        e = d.export(args.export, fs=args.export_fs)
+        disc = (f"; discrete at {args.export_fs:g} Hz, closed-loop largest |pole| "
+                f"{e['discrete']['closed_loop_max_abs_pole']:.6f} < 1" if "discrete" in e
+                else "")
+        _say(f"design: wrote the controller ({len(e['states'])} states, inputs "
+             f"{', '.join(e['inputs'])}) to {args.export}{disc}")
     if args.json:
         _print_json(d.to_dict())
     return 0
@@ -394,6 +417,11 @@ def cmd_study(args) -> int:
     from .study import run_study
 
     sc = _scenario(args)
+    if args.methods is not None:  # as the config's [controllers] methods: the estimate sees them
+        try:
+            sc = sc.replace(controllers={**sc.controllers, "methods": list(args.methods)})
+        except RidebandsError as e:  # named as the command line's flag
+            raise type(e)("--methods", e.value, e.allowed) from None
     _budget(args, "study", sc)
     check_replaceable(args.out)
     done = []
@@ -402,10 +430,15 @@ def cmd_study(args) -> int:
         done.append(msg.split(":", 1)[-1].strip().split(" [")[0])
         _say(msg)
 
+    progress.tqdm = True  # the stages' progress as bars on stderr (study._bar)
+
     t0 = time.perf_counter()
     try:
-        result = run_study(sc, progress=progress, cache=DesignCache(enabled=not args.no_cache))
-        write_study(result, args.out, progress=progress)
+        result = run_study(sc, progress=progress,
+                           cache=DesignCache(enabled=not args.no_cache),
+                           realism=not args.no_realism)
+        write_study(result, args.out, progress=progress,
+                    command=" ".join(["ridebands", *(args.argv or [])]))
     except KeyboardInterrupt:
         _say("ridebands study: interrupted; completed stages: " + ("; ".join(done) or "none")
              + f". {args.out} is as it was: the results are swapped in only when complete.")
@@ -481,7 +514,6 @@ def build_parser() -> argparse.ArgumentParser:
     True
     """
     from . import __version__
-    from .synthesis import METHODS
 
     parser = _Parser(prog="ridebands", description="Ride dynamics and active-suspension "
                      "control of vehicles whose speed changes (defaults: the paper's case).")
@@ -550,7 +582,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--band", nargs="+", metavar="F",
                    help="design/report band F1 F2 in Hz, or 'auto' (the tracked DFD band; "
                    "default: the config's band, else auto)")
-    p.add_argument("--out", metavar="DIR", help="write the Bode-magnitude PNG and the design JSON")
+    p.add_argument("--export", metavar="K.mat|K.json",
+                   help="write the controller (A, B, C, D, signal names, units, sample time) "
+                   "for MATLAB (.mat) or as JSON")
+    p.add_argument("--export-fs", type=_positive, metavar="HZ",
+                   help="with --export: also a discrete controller at this rate, its closed "
+                   "loop verified")
+    p.add_argument("--out", metavar="DIR", help="write the Bode PNG and the design JSON")
     p.add_argument("--json", action="store_true", help="print the design as JSON on stdout")
     p.set_defaults(func=cmd_design)
 
@@ -563,6 +601,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true",
                    help="redo every design (default: identical designs and their statistics "
                    "come from the cache in $RIDEBANDS_CACHE or ~/.cache/ridebands)")
+    p.add_argument("--methods", nargs="+", metavar="M",
+                   help="the controllers to compare (default: the config's [controllers] "
+                   "methods; passive is always included)")
+    p.add_argument("--no-realism", action="store_true",
+                   help="skip the cost of realism (the h2 → h2-of → robust stages)")
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("bode", help="frequency-response plots of chosen controllers")
@@ -737,6 +780,7 @@ def main(argv=None, *, supervise: bool | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # the report's provenance
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2

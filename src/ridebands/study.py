@@ -37,7 +37,7 @@ from .synthesis.verify import deflate_kinematic, time_domain_peaks
 from .vehicles import vehicle_model
 
 __all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band",
-           "loop_noise", "realism_costs"]
+           "loop_noise", "realism_costs", "loop_margins_of"]
 
 
 def metric_keys(vehicle) -> list[str]:
@@ -164,6 +164,10 @@ class StudyResult:
     nonlinear : dict
         Controller → the Monte Carlo of its loop with the scenario's nonlinear elements
         (:func:`nonlinear_check`), None where a loop has no linear controller to run.
+    margins : dict
+        Design → the margins of its loop at the plant input and its poles
+        (:func:`ridebands.synthesis.export.loop_margins`), or ``{"reason"}`` where there is no
+        single LTI feedback loop.
 
     Examples
     --------
@@ -190,6 +194,7 @@ class StudyResult:
     from_cache: list = field(default_factory=list)
     optimality: dict = field(default_factory=dict)
     nonlinear: dict = field(default_factory=dict)
+    margins: dict = field(default_factory=dict)
 
     def _within_limits(self, *, buildable: bool) -> dict:
         return {k: v for k, v in self.metrics.items()
@@ -273,6 +278,10 @@ class StudyResult:
             if k in self.optimality:
                 c["optimality"] = dict(self.optimality[k])
             c["nonlinear"] = self.nonlinear.get(k)
+            if k in self.margins:  # the poles as [re, im] pairs
+                c["margins"] = {n: ([[float(z.real), float(z.imag)] for z in v]
+                                    if n.endswith("poles") else v)
+                                for n, v in self.margins[k].items()}
         return {"scenario": self.scenario.to_dict(), "label": self.scenario.label(),
                 "band_hz": list(self.band_hz), "dfd": dict(self.dfd["summary"]),
                 "controllers": controllers, "recommended": self.recommended(),
@@ -326,13 +335,42 @@ def _loop_statistics(args):
     return cv.pop("rms"), cv
 
 
-def _bar(progress, items, desc: str):
-    """``items`` with a progress bar of the stage and its ETA on stderr (when progress is
-    shown)."""
-    from tqdm import tqdm
+def _bar(progress, items, desc: str, total: int | None = None):
+    """``items`` (or ``total`` steps: ``.update()``) with progress: a tqdm bar on stderr when
+    ``progress`` asks for one (its ``tqdm`` attribute: the command line), otherwise a line
+    ``"<desc>: n/total"`` to the callback at each step (a Python caller's callback replaces
+    the bar); nothing without ``progress``. The total is known before the bar starts."""
+    total = len(items) if total is None and items is not None else total
+    if progress and getattr(progress, "tqdm", False):
+        from tqdm import tqdm
 
-    return tqdm(items, desc=desc, leave=False, disable=not progress,
-                bar_format="{desc}: {n}/{total} [{elapsed}<{remaining}]")
+        return tqdm(items, desc=desc, total=total, leave=False,
+                    bar_format="{desc}: {n}/{total} [{elapsed}<{remaining}]")
+    return _Steps(progress, items, desc, total)
+
+
+class _Steps:
+    """The bar of :func:`_bar` for a callback: one line a step."""
+
+    def __init__(self, progress, items, desc, total):
+        self.progress, self.items, self.desc, self.total, self.n = \
+            progress, items, desc, total, 0
+
+    def __iter__(self):
+        for x in self.items:
+            yield x
+            self.update()
+
+    def update(self, k: int = 1):
+        self.n += k
+        if self.progress:
+            self.progress(f"{self.desc}: {self.n}/{self.total}")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
 
 
 def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
@@ -358,7 +396,7 @@ def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
 
 
 def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
-              mc_runs: int = 100, cache=None) -> StudyResult:
+              mc_runs: int = 100, cache=None, realism: bool = True) -> StudyResult:
     """Passive against active on one scenario.
 
     Stages: (1) the passive car's DFD from its evolutionary PSD (PEM) — the band the
@@ -383,6 +421,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         scenario, method, band and package version match, and stored in it otherwise
         (:mod:`ridebands.cache`); ``StudyResult.from_cache`` lists what came from it.
         Default: none (the command line uses one unless ``--no-cache``).
+    realism : bool
+        Compute the cost of realism (when the methods include ``h2-of`` or ``robust``);
+        False skips it (``ridebands study --no-realism``).
 
     Returns
     -------
@@ -408,6 +449,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     if "passive" not in methods:
         methods.insert(0, "passive")
     mc_runs = check_int("mc_runs", mc_runs, minimum=2)
+    if not isinstance(realism, bool):
+        raise ParameterTypeError("realism", realism, "True or False")
+    do_realism = realism
     from .cache import DesignCache
 
     cache = DesignCache(enabled=False) if cache is None else cache
@@ -503,6 +547,14 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         _say(progress, f"study: distance to the limit of performance "
                        f"[{timings['optimality']:.1f} s]")
 
+    # the loops' margins at the plant input and their poles (frequency domain, #26)
+    t1 = time.perf_counter()
+    margins = loop_margins_of(designs)
+    if margins:
+        timings["margins"] = time.perf_counter() - t1
+        _say(progress, f"study: disk and classical margins of {len(margins)} loops "
+                       f"[{timings['margins']:.1f} s]")
+
     # one road realisation for every loop
     t1 = time.perf_counter()
     w = check.inputs
@@ -540,8 +592,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     # finish are small (the PEM's cost grows with the states)
     todo.sort(key=lambda item: -item[2][0].nstates)
     # the loops' statistics are independent: on worker processes (ridebands.parallel)
-    with _bar(progress, None, "study: exact statistics (PEM)") as bar:
-        bar.total = len(todo)
+    with _bar(progress, None, "study: exact statistics (PEM)", total=len(todo)) as bar:
 
         def done(i, result):
             m, key, _ = todo[i]
@@ -598,7 +649,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if st["status"] != "ok":
             notes.append(f"{m}: {st['status']} — {st['message']}")
     realism = []
-    if any(m in methods for m in ("h2-of", "robust")):
+    if do_realism and any(m in methods for m in ("h2-of", "robust")):
         t1 = time.perf_counter()
         key = cache.key(kind="realism", **base)
         realism = cache.get(key, "cost of realism")
@@ -610,12 +661,44 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
                        f"[{timings['realism']:.1f} s]")
+    timings["total"] = time.perf_counter() - t0
     if cache.hits:
         notes.append("From the design cache (same scenario, band and ridebands version): "
                      + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
                        metrics, responses, rms, timings, notes, linear, realism,
-                       list(cache.hits), optimality, nonlinear)
+                       list(cache.hits), optimality, nonlinear, margins)
+
+
+def loop_margins_of(designs: dict) -> dict:
+    """Design → :func:`ridebands.synthesis.export.loop_margins` of its loop, or ``{"reason":
+    ...}`` where it has none (a scheduled bank, a passive car's zero controller).
+
+    Parameters
+    ----------
+    designs : dict
+        Method → Design.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = rb.synthesis.design_lqr(rb.QuarterCar(), check=None)
+    >>> m = loop_margins_of({"lqr": d})["lqr"]
+    >>> 0 < m["disk_margin"] < 2
+    True
+    """
+    from .synthesis.export import loop_margins
+
+    out = {}
+    for m, d in designs.items():
+        if isinstance(d, ScheduledDesign):
+            out[m] = {"reason": "a speed-scheduled bank: no single LTI loop"}
+            continue
+        try:
+            out[m] = loop_margins(d)
+        except DesignError as e:
+            out[m] = {"reason": str(e)}
+    return out
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
@@ -771,8 +854,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         plan.append(("vertices", st, d, at, len(calls)))
     # the longest calls first (the workers take them in order)
     order = sorted(range(len(calls)), key=cost.__getitem__)
-    with _bar(progress, None, "study: cost of realism") as bar:
-        bar.total = len(calls)
+    with _bar(progress, None, "study: cost of realism", total=len(calls)) as bar:
         got = map_calls([calls[i] for i in order], done=lambda i, r: bar.update())
     out = [None] * len(calls)
     for j, i in enumerate(order):
