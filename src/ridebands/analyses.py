@@ -33,7 +33,7 @@ from .errors import ParameterError
 from .motion import ConstantAcceleration
 from .scenario import Scenario
 from .simulation import simulate
-from .synthesis import Design, design
+from .synthesis import METHODS, REGISTRY, Design, design
 from .synthesis.plants import performance_outputs
 from .vehicles import modes_hz
 
@@ -473,19 +473,23 @@ def tracked_band(scenario: Scenario) -> tuple[float, float]:
     >>> tracked_band(Scenario())
     (6.55, 9.25)
     """
-    sc = _check_scenario(scenario)
-    model = sc.model(road_input="velocity")
-    band, _ = timefreq.dfd_band(model, sc.road, sc.motion, sc.duration,
-                                output=performance_outputs(sc.vehicle)[0], delay=sc.delay)
-    s = band.summary()
-    return round(s["f_lo"], 2), round(s["f_hi"], 2)
+    from .scenario import _tracked_band
+
+    return _tracked_band(_check_scenario(scenario))
 
 
-def _band(scenario, band):
-    if band is None or band == "auto":
-        cfg = scenario.controllers["band"]
-        return tuple(cfg) if cfg != "auto" and band is None else tracked_band(scenario)
-    return tuple(band)
+def _context(scenario, band, check=None):
+    """The scenario's design context with the band of ``band`` (None: the scenario's;
+    "auto": the tracked DFD band)."""
+    return scenario.design_context(band_hz=band, check=check)
+
+
+def _design(context, method, progress=None):
+    """``synthesis.design`` on a context, with the progress callback where the method takes
+    one."""
+    opts = {"progress": progress} if progress is not None and \
+        "progress" in REGISTRY[method].options else {}
+    return design(method, context, **opts)
 
 
 def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> Design:
@@ -513,10 +517,9 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     True
     """
     sc = _check_scenario(scenario)
+    check_choice("method", method, METHODS)
     check = sc.check()  # a bad time grid fails here, before the band's PEM and the design
-    b = _band(sc, band)
-    return design(method, sc.vehicle, sc.constraints, band_hz=b, check=check,
-                  progress=progress, **sc.design_options(method))
+    return _design(_context(sc, band, check), method, progress)
 
 
 def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8,
@@ -638,9 +641,10 @@ def bode_figure(scenario: Scenario, controllers, *, band=None):
     from . import plotting
 
     sc = _check_scenario(scenario)
-    b = _band(sc, band)
-    loops = {c: design(c, sc.vehicle, sc.constraints, band_hz=b, check=sc.check(),
-                       road=sc.road).closed_loop for c in controllers}
-    fig, _ = plotting.plot_design_bode(loops, sc.model(road_input="velocity"), band=b,
+    for c in controllers:
+        check_choice("controllers", c, METHODS)
+    ctx = _context(sc, band)
+    loops = {c: _design(ctx, c).closed_loop for c in controllers}
+    fig, _ = plotting.plot_design_bode(loops, sc.model(road_input="velocity"), band=ctx.band_hz,
                                        title="Frequency responses; band shaded")
     return fig

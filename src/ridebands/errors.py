@@ -207,21 +207,27 @@ class LimitViolation(DesignError):
         Limit name → (value reached, limit), e.g. ``{"stroke": (0.157, 0.08)}``.
     peaks : dict
         Every peak measured (stroke, tire-load ratio, force).
+    design : object, optional
+        The design that breaks the limits (a ``ridebands.synthesis.Design``, its figures in
+        ``design.verification``), for a caller that reports it; kept through pickling (a
+        worker process's error reaches the parent with it).
 
     Examples
     --------
     >>> e = LimitViolation("stroke 0.157 m > 0.08 m", {"stroke": (0.157, 0.08)})
-    >>> e.broken["stroke"], isinstance(e, DesignError)
-    ((0.157, 0.08), True)
+    >>> e.broken["stroke"], isinstance(e, DesignError), e.design
+    ((0.157, 0.08), True, None)
     """
 
-    def __init__(self, message: str, broken: dict | None = None, peaks: dict | None = None):
+    def __init__(self, message: str, broken: dict | None = None, peaks: dict | None = None,
+                 *, design=None):
         self.broken = dict(broken or {})
         self.peaks = dict(peaks or {})
+        self.design = design
         super().__init__(message)
 
     def __reduce__(self):
-        return (type(self), (str(self), self.broken, self.peaks))
+        return (type(self), (str(self), self.broken, self.peaks), {"design": self.design})
 
 
 class WorkerError(RidebandsError, RuntimeError):

@@ -270,7 +270,7 @@ def render_report(result: StudyResult, figures: dict) -> str:
     designs = "".join(
         f"<tr><td>{html.escape(k)}</td><td>{_fmt(d.bound)}</td>"
         f"<td>{html.escape(str(d.solver.get('status')))}</td>"
-        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verified.get('max_real_eig'))}"
+        f"<td>{_fmt(d.solver.get('time_s'))}</td><td>{_fmt(d.verification.max_real_eig)}"
         f"</td><td>{html.escape(result.status[k]['status'])}</td>"
         f"<td style='text-align:left'>{html.escape(_optimality_cell(result.optimality.get(k)))}"
         "</td></tr>"

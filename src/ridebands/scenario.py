@@ -573,10 +573,50 @@ class Scenario:
         return SensorNoise(self.sensors.channels(self.vehicle), self.duration, self.fs,
                            seed=self.seed, n_realisations=n_realisations)
 
+    def design_context(self, *, band_hz=None, check: TimeDomainCheck | None = None):
+        """The scenario as the case of every design (:class:`ridebands.synthesis.DesignContext`):
+        its vehicle, limits, band, time-domain check, road, actuator, sensors, payload, design
+        speed, motion and delay, and the run's speed range — built once, the one place every
+        caller (the study, the sweep, ``design_for``, ``bode_figure``) takes them from.
+
+        Parameters
+        ----------
+        band_hz : (float, float), optional
+            The design band, Hz (default: the scenario's ``[controllers] band``; "auto" the
+            tracked DFD band of its passive car).
+        check : TimeDomainCheck, optional
+            The time-domain check (default: :meth:`check` on the scenario's realisation).
+
+        Returns
+        -------
+        DesignContext
+
+        Examples
+        --------
+        >>> ctx = Scenario(duration=4.0).design_context(band_hz=(4.0, 7.0))
+        >>> ctx.speed, ctx.speed_range, ctx.check.label.startswith("class C")
+        (8.0, (1.0, 8.0), True)
+        """
+        if band_hz is None:
+            band_hz = self.controllers["band"]
+        if isinstance(band_hz, str) and band_hz == "auto":
+            band_hz = _tracked_band(self)
+        return self._design_context(tuple(band_hz), self.check() if check is None else check)
+
+    def _design_context(self, band_hz, check):
+        from .synthesis import DesignContext
+
+        v = np.asarray(self.motion.v(self.time_grid()), dtype=float)
+        return DesignContext(self.vehicle, self.constraints, band_hz, check=check,
+                             road=self.road, actuator=self.actuator, sensors=self.sensors,
+                             payload=self.payload, speed=self.design_speed, motion=self.motion,
+                             delay=self.delay,
+                             speed_range=(max(float(v.min()), 1.0), max(float(v.max()), 1.0)))
+
     def design_options(self, method: str) -> dict:
-        """The scenario's options of :func:`ridebands.synthesis.design` for ``method``: its
-        road, actuator, sensors, payload and design speed, and for ``passive-opt`` its motion
-        and delay — the one place every caller (the study, ``design_for``) takes them from.
+        """The options of :func:`ridebands.synthesis.design` that ``method`` reads from
+        :meth:`design_context` (the time-domain check and the band apart): kept for callers of
+        ``design(method, car, constraints, check=…, **options)``.
 
         Parameters
         ----------
@@ -584,14 +624,16 @@ class Scenario:
 
         Examples
         --------
-        >>> sorted(Scenario().design_options("passive-opt"))[:3]
-        ['actuator', 'delay', 'motion']
+        >>> sorted(Scenario().design_options("passive-opt"))
+        ['delay', 'motion', 'road']
         """
-        out = {"road": self.road, "actuator": self.actuator, "sensors": self.sensors,
-               "payload": self.payload, "speed": self.design_speed}
-        if method == "passive-opt":
-            out.update(motion=self.motion, delay=self.delay)
-        return out
+        from .synthesis.context import DEFAULT_BAND
+        from .synthesis.methods import REGISTRY
+
+        ctx = self._design_context(DEFAULT_BAND, None)
+        entry = REGISTRY[method]
+        return {k: (src(ctx) if callable(src) else getattr(ctx, src))
+                for k, src in entry.context.items() if k != "check"}
 
     @property
     def design_speed(self) -> float:
@@ -599,6 +641,18 @@ class Scenario:
         (the limits bind there, and the road dominates the sensor noise least there)."""
         t = np.linspace(0.0, self.duration, 201)
         return float(max(np.max(self.motion.v(t)), 1.0))
+
+
+def _tracked_band(sc: Scenario) -> tuple[float, float]:
+    """The DFD summary band (Hz, rounded to 0.01) of the scenario's passive car: what
+    ``band = "auto"`` means everywhere."""
+    from .synthesis.plants import performance_outputs
+    from .timefreq import dfd_band
+
+    band, _ = dfd_band(sc.model(road_input="velocity"), sc.road, sc.motion, sc.duration,
+                       output=performance_outputs(sc.vehicle)[0], delay=sc.delay)
+    s = band.summary()
+    return round(s["f_lo"], 2), round(s["f_hi"], 2)
 
 
 def _controllers(c) -> dict:

@@ -433,6 +433,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     t = sc.time_grid()
     profile = sc.road_profile()
     check = sc.check(profile)
+    # the one design context of the study: every design (and the realism stages, the
+    # nonlinear check's clipped designs) reads the scenario's blocks from it
+    ctx = sc.design_context(band_hz=band, check=check)
     designs, status = {}, {"passive": {"status": "ok", "message": ""}}
     from . import synthesis
 
@@ -444,7 +447,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if m == "preview":
             t1 = time.perf_counter()
             try:
-                preview_bank = _preview_bank(sc)
+                preview_bank = synthesis.design("preview", ctx)
                 status[m] = {"status": "ok", "message": ""}
                 msg = f"bank of {len(preview_bank)} speeds designed"
             except (DesignError, ParameterError) as e:
@@ -464,14 +467,13 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
             _say(progress, f"study: {m} from the cache ({status[m]['status']})")
             continue
         try:
-            designs[m] = synthesis.design(m, car, sc.constraints, band_hz=band, check=check,
-                                          **sc.design_options(m))
+            designs[m] = synthesis.design(m, ctx)
             status[m] = {"status": "ok", "message": ""}
             msg = "designed and verified"
         except LimitViolation as e:
             status[m] = {"status": "breaks limits", "message": str(e),
                          "broken": {k: list(v) for k, v in e.broken.items()}}
-            if getattr(e, "design", None) is not None:
+            if e.design is not None:
                 designs[m] = e.design
             msg = f"breaks its limits on this scenario ({e})"
         except DesignError as e:
@@ -570,10 +572,10 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         band_peak_value=band_peak(pdefl, band, inputs=w_in, outputs=[perf[0]])[0],
         hinf_value=hinf_norm(pdefl, inputs=w_in, outputs=[perf[0]]), exact=exact["passive"])}
     for m, d in designs.items():
-        v = d.verified
+        v = d.verification
         metrics[m] = controller_metrics(t, responses[m], car,
-                                        band_peak_value=v.get("band_peak"),
-                                        hinf_value=v.get("hinf"), exact=exact.get(m))
+                                        band_peak_value=v.band_peak,
+                                        hinf_value=v.hinf, exact=exact.get(m))
     if preview_bank is not None:
         metrics["preview"] = controller_metrics(t, responses["preview"], car)
         broken = _broken_limits(metrics["preview"], car, sc.constraints)
@@ -586,7 +588,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     if sc.nonlinear.check or any(m not in CONTROLLER_METHODS for m in methods):
         t1 = time.perf_counter()
         nonlinear = nonlinear_check(sc, designs, methods, t, w, check, metrics, responses,
-                                    status, progress=progress)
+                                    status, progress=progress, context=ctx)
         timings["nonlinear"] = time.perf_counter() - t1
     linear = metrics["passive"]["tire_load_ratio_peak"] <= 1.0
     if not linear:
@@ -603,7 +605,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         key = cache.key(kind="realism", **base)
         realism = cache.get(key, "cost of realism")
         if realism is None:
-            realism = realism_costs(sc, band=band, check=check, t_rms=t_rms,
+            realism = realism_costs(sc, band=band, check=check, t_rms=t_rms, context=ctx,
                                     designs=designs, passive_exact=exact["passive"],
                                     exact=exact, progress=progress)
             cache.put(key, realism)
@@ -619,7 +621,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
-                  passive_exact=None, exact=None, progress=None) -> list[dict]:
+                  passive_exact=None, exact=None, progress=None, context=None) -> list[dict]:
     """The cost of realism: the comfort H2 design from the ideal to the one an engineer can
     build, one step at a time, each verified on the scenario (time-domain limits) and judged
     by its exact comfort values (PEM, plus the noise's share).
@@ -648,6 +650,9 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         the same times: reused for the stages those designs fill.
     progress : callable, optional
         When given, a progress bar of the stages (with an ETA) is shown on stderr.
+    context : DesignContext, optional
+        The scenario's design context (default: ``scenario.design_context`` with ``band``
+        and ``check``); each stage changes its actuator and sensors only.
 
     Returns
     -------
@@ -665,34 +670,32 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     """
     import math as _m
 
+    from .synthesis import design
     from .synthesis import realistic as rl
 
     sc = scenario
-    car, c = sc.vehicle, sc.constraints
+    car = sc.vehicle
     axes = comfort.seat_axes(car)
     check = sc.check() if check is None else check
+    ctx = (sc.design_context(band_hz=band, check=check) if context is None
+           else context.replace(band_hz=band, check=check))
     if t_rms is None:
         t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
     designs = designs or {}
     exact = exact or {}
-    kw = {"report_band": band, "check": check, "speed": sc.design_speed, "road": sc.road}
-    quiet = sc.sensors.scaled(0.01)
+    quiet = ctx.sensors.scaled(0.01)
     ideal_act = rl.Actuator(_m.inf)
     stages = [
         ("ideal (all states, ideal actuator, no noise)", "h2",
-         lambda: designs.get("h2") or rl.design_h2(car, c, **kw), None),
+         lambda: designs.get("h2") or design("h2", ctx), None),
         ("measured outputs (1 % noise)", "h2-of",
-         lambda: rl.design_h2_of(car, c, actuator=ideal_act, sensors=quiet, **kw), quiet),
-        (f"+ actuator lag ({sc.actuator.bandwidth:g} rad/s)", "h2-of",
-         lambda: rl.design_h2_of(car, c, actuator=sc.actuator, sensors=quiet, **kw), quiet),
+         lambda: design("h2-of", ctx, actuator=ideal_act, sensors=quiet), quiet),
+        (f"+ actuator lag ({ctx.actuator.bandwidth:g} rad/s)", "h2-of",
+         lambda: design("h2-of", ctx, sensors=quiet), quiet),
         ("+ sensor noise", "h2-of",
-         lambda: designs.get("h2-of") or rl.design_h2_of(car, c, actuator=sc.actuator,
-                                                         sensors=sc.sensors, **kw),
-         sc.sensors),
-        (f"+ robust over ±{100 * sc.payload.mass:g} % payload (worst vertex)", "robust",
-         lambda: designs.get("robust") or rl.design_robust(
-             car, c, payload=sc.payload, actuator=sc.actuator, sensors=sc.sensors, **kw),
-         sc.sensors),
+         lambda: designs.get("h2-of") or design("h2-of", ctx), ctx.sensors),
+        (f"+ robust over ±{100 * ctx.payload.mass:g} % payload (worst vertex)", "robust",
+         lambda: designs.get("robust") or design("robust", ctx), ctx.sensors),
     ]
     if passive_exact is None:
         passive_exact = stochastic.comfort_value(sc.model(road_input="velocity"), axes, sc.road,
@@ -730,7 +733,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     def finish(row, d, r):
         row.update(r)
         for k in ("stroke_peak_m", "tire_load_ratio_peak", "force_peak_n"):
-            row[k] = d.verified.get(k)
+            row[k] = getattr(d.verification, k)
         return row
 
     def evaluate(stage, method, make, sensors):
@@ -739,7 +742,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         try:
             d = make()
         except LimitViolation as e:
-            d = getattr(e, "design", None)
+            d = e.design
             row.update(status="breaks limits", message=str(e))
         except DesignError as e:
             return {**row, "status": "failed", "message": str(e)}
@@ -828,18 +831,6 @@ def loop_noise(sys, scenario: Scenario) -> dict:
     return {f"n_{s}": a for s, a in ch.items() if f"n_{s}" in sys.input_labels}
 
 
-def _preview_bank(sc: Scenario):
-    """The speed-scheduled preview bank over the case's speeds (8 speeds; wheelbase preview,
-    so not a quarter car)."""
-    from .synthesis.preview import design_preview_bank
-
-    t = sc.time_grid()
-    v = np.asarray(sc.motion.v(t), dtype=float)
-    lo, hi = max(float(v.min()), 1.0), max(float(v.max()), 1.0)
-    speeds = list(np.linspace(lo, hi, 8)) if hi > lo * (1 + 1e-9) else [hi]
-    return design_preview_bank(sc.vehicle, sc.constraints, speeds=speeds, road=sc.road)
-
-
 def _broken_limits(metrics: dict, car, c) -> dict:
     """Limit name → (value, limit) of the time-domain peaks that exceed the constraints."""
     strokes = [v for k, v in metrics.items() if k.startswith("stroke_peak")]
@@ -888,7 +879,7 @@ def _scheduled_ensemble(design: ScheduledDesign, sc: Scenario, n_runs: int, perf
 
 
 def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metrics: dict,
-                    responses: dict, status: dict, progress=None) -> dict:
+                    responses: dict, status: dict, progress=None, context=None) -> dict:
     """The nonlinear check (a stage of :func:`run_study` when the study has a semi-active method
     or ``[nonlinear] check = true``; #27): every loop again with the
     scenario's nonlinear elements (``[nonlinear]``: unilateral tire contact, bump stops, the
@@ -919,6 +910,9 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
     metrics, responses, status : dict
         The study's tables, completed with the semi-active rows.
     progress : callable, optional
+    context : DesignContext, optional
+        The study's design context (a ``clipped-<method>`` without its design is designed on
+        it; default: ``sc.design_context(check=check)``).
 
     Returns
     -------
@@ -940,9 +934,8 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
     def design_of(m):  # the design of clipped-<m> (made here when the study has none)
         if m in designs:
             return designs[m]
-        return synthesis.design(m, car, sc.constraints, check=check, road=sc.road,
-                                actuator=sc.actuator, sensors=sc.sensors, payload=sc.payload,
-                                speed=sc.design_speed)
+        ctx = sc.design_context(check=check) if context is None else context
+        return synthesis.design(m, ctx)
 
     loops = {"passive": (None, nlt.elements())}
     for m, d in designs.items():

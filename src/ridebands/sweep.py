@@ -169,7 +169,6 @@ def run_case(base: dict, params: dict) -> dict:
 
 def _metrics(base: dict, params: dict) -> dict:
     from . import stochastic
-    from .analyses import tracked_band
     from .comfort import seat_axes
     from .errors import LimitViolation
     from .simulation import simulate
@@ -186,10 +185,11 @@ def _metrics(base: dict, params: dict) -> dict:
             _set(d, k, v)
     sc = Scenario.from_dict(d)
     car = sc.vehicle
-    cfg = sc.controllers["band"]
-    band = tuple(cfg) if cfg != "auto" else tracked_band(sc)
     passive = sc.model(road_input="velocity")
-    check = sc.check()
+    # the case's design context: its band ("auto": the tracked DFD band of this case's
+    # passive car), check, road, actuator, sensors, payload and design speed
+    ctx = sc.design_context()
+    band, check = ctx.band_hz, ctx.check
     extra = {}
     perf = performance_outputs(car)
     if controller == "passive":
@@ -200,15 +200,14 @@ def _metrics(base: dict, params: dict) -> dict:
         dsg = None
     else:
         try:
-            dsg = design(controller, car, sc.constraints, band_hz=band, check=check,
-                         road=sc.road)
+            dsg = design(controller, ctx)
         except LimitViolation as e:
-            if getattr(e, "design", None) is None:
+            if e.design is None:
                 raise
             dsg = e.design
             extra = {"status": "breaks limits", "error": str(e)[:500]}
-        sys_, peak, hinf = dsg.closed_loop, dsg.verified.get("band_peak"), \
-            dsg.verified.get("hinf")
+        sys_, peak, hinf = dsg.closed_loop, dsg.verification.band_peak, \
+            dsg.verification.hinf
     t = sc.time_grid()
     if isinstance(dsg, ScheduledDesign):
         y = scheduled_response(dsg, check.inputs, t)

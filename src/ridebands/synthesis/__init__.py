@@ -13,11 +13,13 @@ The engine (plant-agnostic, python-control's conventions):
 Its first client, the vehicle family: :func:`suspension_plant` and :class:`Constraints`, the
 designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
 :func:`design_scheduled`, and the tuned passive baseline :func:`design_passive_opt`, each
-a verified :class:`Design`; :func:`design` dispatches by name;
+a verified :class:`Design`; :func:`design` dispatches by name through the method registry
+(:data:`REGISTRY`, :mod:`~ridebands.synthesis.methods`) on a :class:`DesignContext`;
 :func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
 
-Designs an engineer could build (:mod:`~ridebands.synthesis.realistic`): the blocks
-:class:`Actuator`, :class:`Sensors`, :class:`Payload`, :class:`ComfortWeights`; the plants
+Designs an engineer could build (:mod:`~ridebands.synthesis.realistic`): the hardware
+:class:`Actuator`, :class:`Sensors`, :class:`Payload` (from :mod:`ridebands.vehicles.hardware`),
+:class:`ComfortWeights`; the plants
 :func:`physical_plant`, :func:`comfort_plant`, :func:`hinf_plant`; the designs
 :func:`design_h2` (ideal, comfort-weighted), :func:`design_h2_of`, :func:`design_hinf_of`,
 :func:`design_robust`; :func:`output_feedback_loop`, :func:`payload_stability` (exact, by
@@ -29,6 +31,7 @@ look-ahead preview by the discrete Riccati equation on a distance-sampled delay 
 """
 
 from . import norms, preview, realistic, riccati
+from .context import DesignContext
 from .designs import (
     DEFAULT_LQR_WEIGHTS,
     Design,
@@ -39,7 +42,7 @@ from .designs import (
 )
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .limits import PerformanceLimit, optimality, performance_limit
-from .methods import IDEAL_METHODS, METHODS, design
+from .methods import IDEAL_METHODS, METHODS, REGISTRY, Method, design, method_options
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .passive import design_passive_opt
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
@@ -69,12 +72,15 @@ __all__ = [
     "Constraints",
     "DEFAULT_LQR_WEIGHTS",
     "Design",
+    "DesignContext",
     "IDEAL_METHODS",
     "METHODS",
+    "Method",
     "OutputLimit",
     "Payload",
     "PerformanceLimit",
     "PreviewDesign",
+    "REGISTRY",
     "ScheduledDesign",
     "Sensors",
     "SynthesisInfo",
@@ -100,6 +106,7 @@ __all__ = [
     "hinf_plant",
     "hinfsyn",
     "lft",
+    "method_options",
     "limit_outputs",
     "norms",
     "optimality",

@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import control
 import numpy as np
@@ -38,7 +39,7 @@ from .plants import (
     road_velocity_inputs,
     suspension_plant,
 )
-from .verify import TimeDomainCheck, verify_design
+from .verify import TimeDomainCheck, Verification, verify_design
 
 __all__ = ["Design", "design_lqr", "design_hinf", "design_ffhinf", "state_feedback_loop",
            "DEFAULT_LQR_WEIGHTS", "with_tightening"]
@@ -68,8 +69,9 @@ class Design:
         Band the design aims at (FF-H∞) or is reported on.
     info : SynthesisInfo or dict
         The engine's account of the synthesis (solver statuses, times, scaling).
-    verified : dict
-        Figures of :func:`ridebands.synthesis.verify_design`.
+    verification : Verification
+        Figures of :func:`ridebands.synthesis.verify_design` (``verified``: the same as a
+        read-only mapping, for one release).
     extra : dict
         Method-specific data (the bank of a scheduled design, the weights …).
 
@@ -77,8 +79,8 @@ class Design:
     --------
     >>> import ridebands as rb
     >>> d = rb.synthesis.design_lqr(rb.QuarterCar())
-    >>> d.K.shape, d.closed_loop.input_labels
-    ((1, 4), ['q_dot'])
+    >>> d.K.shape, d.closed_loop.input_labels, d.verification.max_real_eig < 0
+    ((1, 4), ['q_dot'], True)
     """
 
     method: str
@@ -88,8 +90,19 @@ class Design:
     bound: float
     band_hz: tuple | None
     info: SynthesisInfo | dict
-    verified: dict = field(default_factory=dict)
+    verification: Verification = field(default_factory=Verification)
     extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.verification, Verification):
+            raise ParameterTypeError("verification", self.verification,
+                                     "a ridebands.synthesis.verify.Verification")
+
+    @property
+    def verified(self):
+        """:attr:`verification` as a read-only mapping (``Verification.to_dict()``): the
+        string-keyed view of earlier versions, kept for one release."""
+        return MappingProxyType(self.verification.to_dict())
 
     @property
     def K(self) -> np.ndarray | None:
@@ -136,7 +149,7 @@ class Design:
              "controller": {"states": self.controller.nstates,
                             "inputs": list(self.controller.input_labels),
                             "outputs": list(self.controller.output_labels)},
-             "verified": {k: _json(v) for k, v in self.verified.items()},
+             "verified": {k: _json(v) for k, v in self.verification.to_dict().items()},
              "solve_time_s": float(info.get("time_s", 0.0)),
              "solver": {"name": "CLARABEL", "status": info.get("status")},
              "synthesis": _json(info)}
@@ -333,10 +346,8 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
             break
     limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
                        for k, (v, lim) in last.broken.items())
-    err = LimitViolation(f"{last} — {why}; relax {limits} or choose another design",
-                         last.broken, last.peaks)
-    err.design = getattr(last, "design", None)
-    raise err
+    raise LimitViolation(f"{last} — {why}; relax {limits} or choose another design",
+                         last.broken, last.peaks, design=last.design)
 
 
 def _finish(method, car, c, K, info, band, check, bound, extra=None):
@@ -346,16 +357,14 @@ def _finish(method, car, c, K, info, band, check, bound, extra=None):
 
 def finish_design(method, car, c, K, cl, bound, band, info, check, extra=None) -> Design:
     """The :class:`Design` of a closed loop, verified on ``check``; a broken limit raises the
-    :class:`LimitViolation` with the design attached (its peaks in ``verified``)."""
-    design = Design(method, car, K, cl, bound, band, info, {}, dict(extra or {}))
+    :class:`LimitViolation` with the design (its peaks in ``verification``)."""
     try:
-        design.verified = verify_design(cl, car, c, band_hz=band, check=check)
+        verification = verify_design(cl, car, c, band_hz=band, check=check)
     except LimitViolation as e:
-        design.verified = {"time_domain": check.label if check else None, **e.peaks,
-                           "broken": {k: list(v) for k, v in e.broken.items()}}
-        e.design = design
-        raise
-    return design
+        broken = Verification.of_violation(e, check)
+        design = Design(method, car, K, cl, bound, band, info, broken, dict(extra or {}))
+        raise LimitViolation(str(e), e.broken, e.peaks, design=design) from None
+    return Design(method, car, K, cl, bound, band, info, verification, dict(extra or {}))
 
 
 def lqr_weights(weights: dict | None) -> dict:
@@ -474,10 +483,10 @@ def _best_of_families(method, car, c, check, families, key="hinf"):
             errors[fam] = e
     if not results:
         raise next(iter(errors.values()))
-    best = min(results, key=lambda f: results[f].verified[key])
+    best = min(results, key=lambda f: getattr(results[f].verification, key))
     d = results[best]
     d.extra["families"] = {
-        **{f: {"gamma_verified": float(r.verified[key]), "bound": float(r.bound)}
+        **{f: {"gamma_verified": float(getattr(r.verification, key)), "bound": float(r.bound)}
            for f, r in results.items()},
         **{f: {"error": str(e)} for f, e in errors.items()}}
     return d
@@ -515,7 +524,7 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
     --------
     >>> import ridebands as rb
     >>> d = design_hinf(rb.QuarterCar())
-    >>> bool(d.verified["hinf"] <= d.bound * 1.002)
+    >>> bool(d.verification.hinf <= d.bound * 1.002)
     True
     """
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
@@ -561,7 +570,7 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     --------
     >>> import ridebands as rb
     >>> d = design_ffhinf(rb.QuarterCar(), band_hz=(1.0, 3.0))
-    >>> bool(d.verified["band_peak"] < d.verified["passive_band_peak"])
+    >>> bool(d.verification.band_peak < d.verification.passive_band_peak)
     True
     """
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
@@ -579,12 +588,13 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     except (DesignError, ParameterError, np.linalg.LinAlgError) as e:
         dilated.extra["family"] = "dilated"
         dilated.extra["families"] = {"dilated": {"gamma_verified":
-                                                 float(dilated.verified["band_peak"])},
+                                                 float(dilated.verification.band_peak)},
                                      "youla": {"error": str(e)}}
         return dilated
-    best = youla if youla.verified["band_peak"] < dilated.verified["band_peak"] else dilated
+    best = youla if youla.verification.band_peak < dilated.verification.band_peak \
+        else dilated
     best.extra["family"] = "youla" if best is youla else "dilated"
-    best.extra["families"] = {f: {"gamma_verified": float(d.verified["band_peak"]),
+    best.extra["families"] = {f: {"gamma_verified": float(d.verification.band_peak),
                                   "controller_order": d.controller.nstates}
                               for f, d in (("dilated", dilated), ("youla", youla))}
     return best

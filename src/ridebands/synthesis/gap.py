@@ -97,7 +97,7 @@ def design_optimality(design: Design, constraints: Constraints | None = None, *,
         P = _suspension_plant(car, c)
         args = (P, 0, nu, "hinf", performance_outputs(car)[:1], c.limits(limit_outputs(car)),
                 design.band_hz if m == "ffhinf" else None,
-                design.verified["band_peak" if m == "ffhinf" else "hinf"])
+                design.verification.band_peak if m == "ffhinf" else design.verification.hinf)
     else:
         from . import realistic as rl
 

@@ -1,104 +1,280 @@
-"""One entry point for every design method (layer 6), used by the command line, the study
-and the sweeps: ``design(method, car, constraints, ...)``."""
+"""The design methods by name (layer 6): a registry in the spirit of cvxpy's solver table, and
+the one dispatcher :func:`design` the command line, the study, the sweeps and the analyses
+use.
+
+Each :class:`Method` entry declares its name, the typed per-method function behind it (the
+``design_*`` functions stay the per-method API), the options it takes — explicit keyword
+names, what ``design(method, context, **options)`` accepts —, which of them it reads from the
+:class:`~ridebands.synthesis.context.DesignContext` when they are not given, where the band
+goes, what it returns and whether it is ideal (a bound: every state measured without noise,
+ideal actuators) or buildable. An option a method does not take is an error naming the
+method and the options it takes (python-control's rule: a keyword a function ignores is a
+bug), never a no-op.
+
+Examples
+--------
+>>> REGISTRY["h2-of"].options[:3], REGISTRY["h2-of"].buildable
+(('actuator', 'sensors', 'weights'), True)
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
 from ..checks import check_choice
-from ..errors import ParameterError
+from ..errors import ParameterTypeError
+from ..vehicles import VehicleParameters
+from .context import DesignContext
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
 from .passive import design_passive_opt
 from .plants import Constraints
-from .realistic import (
-    REALISTIC_METHODS,
-    design_h2,
-    design_h2_of,
-    design_hinf_of,
-    design_robust,
-)
-from .scheduled import design_scheduled
-from .verify import TimeDomainCheck
+from .preview import design_preview_bank
+from .realistic import design_h2, design_h2_of, design_hinf_of, design_robust
+from .scheduled import ScheduledDesign, design_scheduled
 
-__all__ = ["METHODS", "IDEAL_METHODS", "design"]
+__all__ = ["Method", "REGISTRY", "METHODS", "IDEAL_METHODS", "design", "register_method",
+           "method_options"]
 
+
+@dataclass(frozen=True)
+class Method:
+    """One design method of the registry.
+
+    Parameters
+    ----------
+    name : str
+    function : callable
+        The typed per-method function, ``function(vehicle, constraints, **keywords)``.
+    options : tuple of str
+        The keywords :func:`design` takes for this method (each a keyword of ``function``).
+    context : mapping
+        Keyword of ``function`` → the :class:`DesignContext` field it is read from when not
+        given (or a callable of the context).
+    band : str or None
+        The keyword of ``function`` the context's band goes to (None: the method takes no
+        band).
+    returns : type
+        What ``function`` returns (``Design``, ``ScheduledDesign`` or ``list``: the preview
+        bank).
+    buildable : bool
+        Built as designed (measured outputs, the scenario's actuator) rather than an ideal
+        bound.
+    fixed : mapping
+        Keywords always passed with these values (how one function serves two methods).
+    not_taken : tuple of str
+        Keywords of ``function`` this method does not take (they do nothing for it).
+    summary : str
+
+    Examples
+    --------
+    >>> m = REGISTRY["lqr"]
+    >>> m.options, m.band, m.ideal
+    (('weights', 'check'), 'report_band', True)
+    """
+
+    name: str
+    function: Callable
+    options: tuple
+    context: Mapping = field(default_factory=dict)
+    band: str | None = None
+    returns: type = Design
+    buildable: bool = False
+    fixed: Mapping = field(default_factory=dict)
+    not_taken: tuple = ()
+    summary: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "options", tuple(self.options))
+        object.__setattr__(self, "context", MappingProxyType(dict(self.context)))
+        object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
+        missing = set(self.context) - set(self.options)
+        if missing:
+            raise ValueError(f"{self.name}: context keywords {sorted(missing)} are not options")
+
+    @property
+    def ideal(self) -> bool:
+        """An ideal design (a bound), not a buildable one."""
+        return not self.buildable
+
+    def keywords(self, context: DesignContext, band_hz, options: dict) -> dict:
+        """The keywords of :attr:`function` for a context, a band and the caller's options
+        (an option this method does not take raises :class:`ParameterTypeError`).
+
+        Parameters
+        ----------
+        context : DesignContext
+        band_hz : (float, float) or None
+            The band (None: the context's).
+        options : dict
+        """
+        for k, v in options.items():
+            if k not in self.options:
+                raise ParameterTypeError(k, v, f"not an option of design method {self.name!r}"
+                                         f" (its options: {', '.join(self.options)})")
+        kw = {}
+        for k, src in self.context.items():
+            if k not in options:
+                kw[k] = src(context) if callable(src) else getattr(context, src)
+        if self.band is not None:
+            kw[self.band] = context.band_hz if band_hz is None else band_hz
+        elif band_hz is not None:
+            raise ParameterTypeError("band_hz", band_hz, f"not an option of design method "
+                                     f"{self.name!r}: it takes no band")
+        kw.update(self.fixed)
+        kw.update(options)
+        return kw
+
+
+def _preview_speeds(context: DesignContext):
+    return context.preview_speeds(8)
+
+
+_DESIGN = ("check",)
+_COMFORT = {"weights": "comfort_weights", "check": "check", "speed": "speed", "road": "road"}
+_REAL = {"actuator": "actuator", "sensors": "sensors", **_COMFORT}
+
+#: the registry: method name → :class:`Method`, in the order a study lists them
+REGISTRY: dict[str, Method] = {}
+
+
+def register_method(method: Method) -> Method:
+    """Add a method to :data:`REGISTRY` (a name already registered is an error).
+
+    Parameters
+    ----------
+    method : Method
+
+    Examples
+    --------
+    >>> REGISTRY["lqr"] is not None
+    True
+    """
+    if not isinstance(method, Method):
+        raise ParameterTypeError("method", method, "a ridebands.synthesis.methods.Method")
+    if method.name in REGISTRY:
+        raise ValueError(f"design method {method.name!r} is already registered")
+    REGISTRY[method.name] = method
+    return method
+
+
+for _m in (
+    Method("passive-opt", design_passive_opt,
+           ("road", "motion", "check", "delay", "springs", "bounds", "timepts",
+            "max_evaluations"),
+           {"road": "road", "motion": "motion", "check": "check", "delay": "delay"},
+           band="report_band", buildable=True,
+           summary="the passive car's dampers tuned to the lowest exact a_v within the limits"),
+    Method("lqr", design_lqr, ("weights", "check"),
+           {"weights": "lqr_weights", "check": "check"}, band="report_band",
+           summary="LQR/H2 state feedback of the weighted outputs"),
+    Method("hinf", design_hinf, ("check", "search"), {"check": "check"}, band="report_band",
+           summary="entire-band H∞ state feedback with the limits"),
+    Method("ffhinf", design_ffhinf, ("check", "search", "family"), {"check": "check"},
+           band="band_hz", summary="finite-frequency H∞ state feedback on the band"),
+    Method("scheduled", design_scheduled, ("road", "speeds", "check", "search", "progress"),
+           {"road": "road", "check": "check"}, returns=ScheduledDesign,
+           summary="FF-H∞ gains scheduled by speed, each on the band tracked there"),
+    Method("h2", design_h2, ("weights", "check", "speed", "road"), _COMFORT,
+           band="report_band", summary="comfort H2 state feedback, ideal actuator, no noise"),
+    Method("h2-of", design_h2_of, ("actuator", "sensors", "weights", "check", "speed", "road"),
+           _REAL, band="report_band", buildable=True,
+           summary="comfort H2 output feedback from the sensors, with the actuator"),
+    Method("hinf-of", design_hinf_of,
+           ("actuator", "sensors", "weights", "check", "speed", "road"), _REAL,
+           band="report_band", buildable=True, fixed={"band_hz": None},
+           summary="output-feedback H∞ on the body accelerations"),
+    Method("ffhinf-of", design_hinf_of,
+           ("actuator", "sensors", "weights", "check", "speed", "road"), _REAL,
+           band="band_hz", buildable=True, not_taken=("report_band",),
+           summary="output-feedback H∞ weighted on the band"),
+    Method("robust", design_robust,
+           ("payload", "actuator", "sensors", "weights", "check", "speed", "road", "progress"),
+           {"payload": "payload", **_REAL}, band="report_band", buildable=True,
+           summary="comfort H2 output feedback robust over the payload"),
+    Method("preview", design_preview_bank,
+           ("speeds", "lookahead", "dx", "weights", "road", "lookahead_noise"),
+           {"speeds": _preview_speeds, "weights": "lqr_weights", "road": "road"},
+           returns=list,
+           summary="wheelbase (and look-ahead) preview LQ, a bank over the run's speeds"),
+):
+    register_method(_m)
+
+#: the methods of :func:`design` that return a :class:`Design`, in the order a study lists
+#: them (``preview`` returns a bank: it is in :data:`REGISTRY`, not here)
+METHODS = tuple(m for m, e in REGISTRY.items() if issubclass(e.returns, Design))
 #: the ideal state-feedback designs (every state measured, ideal actuators, no noise)
-IDEAL_METHODS = ("lqr", "hinf", "ffhinf", "scheduled", "h2")
-#: the design methods, in the order a study lists them
-METHODS = ("passive-opt", "lqr", "hinf", "ffhinf", "scheduled") + REALISTIC_METHODS
+IDEAL_METHODS = tuple(m for m in METHODS if REGISTRY[m].ideal)
 
 
-def design(method: str, car, constraints: Constraints | None = None, *, band_hz=None,
-           check: TimeDomainCheck | None = None, road="C", progress=None, actuator=None,
-           sensors=None, payload=None, weights=None, speed: float = 20.0, motion=None,
-           delay: str = "exact") -> Design:
-    """Design ``method`` for a vehicle and its limits.
+def method_options(method: str) -> tuple:
+    """The options :func:`design` takes for ``method``.
 
     Parameters
     ----------
     method : str
-        One of :data:`METHODS`: the ideal state feedback ``lqr``, ``hinf``, ``ffhinf``,
-        ``scheduled`` and ``h2`` (comfort-weighted), the realistic ``h2-of``, ``hinf-of``,
-        ``ffhinf-of`` and ``robust`` (:mod:`ridebands.synthesis.realistic`). LQR, the
-        entire-band designs and the H2 designs report their in-band peak on ``band_hz``;
-        FF-H∞ aims at it; the scheduled bank tracks its own band per speed on ``road``.
-    car : QuarterCar, HalfCar or FullCar
+
+    Examples
+    --------
+    >>> method_options("hinf")
+    ('check', 'search')
+    """
+    return REGISTRY[check_choice("method", method, tuple(REGISTRY))].options
+
+
+def design(method: str, context: DesignContext | VehicleParameters | None = None,
+           constraints: Constraints | None = None, *, band_hz=None, **options):
+    """Design ``method`` for a context (the one dispatcher of every caller).
+
+    Parameters
+    ----------
+    method : str
+        One of :data:`REGISTRY`: ``passive-opt``; the ideal ``lqr``, ``hinf``, ``ffhinf``,
+        ``scheduled``, ``h2``; the buildable ``h2-of``, ``hinf-of``, ``ffhinf-of``,
+        ``robust``; and ``preview`` (a bank of preview designs).
+    context : DesignContext, or QuarterCar, HalfCar or FullCar
+        The case (``Scenario.design_context()``). A vehicle (or None: Table 1's half car)
+        builds the default context of that vehicle and ``constraints`` — the call of
+        earlier versions, ``design(method, car, constraints, check=…, road=…)``.
     constraints : Constraints, optional
+        Only with a vehicle as ``context`` (a context carries its own).
     band_hz : (float, float), optional
-        The design (FF-H∞) or report band, Hz (default 4–7 Hz).
-    check : TimeDomainCheck, optional
-        The case every limit is checked on in the time domain.
-    road : str or ISORoad
-        For the scheduled bank's bands and the realistic designs' road density.
-    progress : callable, optional
-    actuator, sensors, payload, weights : optional
-        Realistic designs: :class:`~ridebands.synthesis.realistic.Actuator`,
-        :class:`~ridebands.synthesis.realistic.Sensors`,
-        :class:`~ridebands.synthesis.realistic.Payload`,
-        :class:`~ridebands.synthesis.realistic.ComfortWeights`.
-    speed : float
-        Design speed of the H2 designs (and the noise scaling of the H∞ ones), m/s.
-    motion : SpeedProfile, optional
-        ``passive-opt`` only (required there): the speed history of its exact a_v.
-    delay : {"exact", "pade"}
-        ``passive-opt`` only: the rear-wheel delay of its exact a_v.
+        The band the method aims at or reports on, Hz (default: the context's; an error
+        for a method without a band).
+    **options
+        The method's options (:attr:`Method.options`, :func:`method_options`): a context
+        field it reads (``check``, ``road``, ``actuator`` …), given here, replaces the
+        context's; an option the method does not take raises
+        :class:`~ridebands.errors.ParameterTypeError`.
 
     Returns
     -------
-    Design
+    Design, ScheduledDesign, or list of PreviewDesign (``preview``)
 
     Examples
     --------
     >>> import ridebands as rb
     >>> design("lqr", rb.QuarterCar()).method
     'lqr'
-    >>> design("h2-of", rb.QuarterCar()).controller.input_labels
+    >>> design("h2-of", DesignContext(rb.QuarterCar())).controller.input_labels
     ['acc_m', 'defl_m']
+    >>> design("lqr", rb.QuarterCar(), road="H")
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ParameterTypeError: road: a str is not allowed: not an option of design \
+method 'lqr' (its options: weights, check)
     """
-    check_choice("method", method, METHODS)
-    band = (4.0, 7.0) if band_hz is None else band_hz
-    if method == "passive-opt":
-        return design_passive_opt(car, constraints, road=road, motion=motion, check=check,
-                                  delay=delay, report_band=band)
-    if motion is not None or delay != "exact":
-        raise ParameterError("motion" if motion is not None else "delay",
-                             motion if motion is not None else delay,
-                             f"not an option of {method!r} (only of 'passive-opt')")
-    if method == "lqr":
-        return design_lqr(car, constraints, report_band=band, check=check)
-    if method == "hinf":
-        return design_hinf(car, constraints, report_band=band, check=check)
-    if method == "ffhinf":
-        return design_ffhinf(car, constraints, band_hz=band, check=check)
-    if method == "scheduled":
-        return design_scheduled(car, constraints, road=road, check=check, progress=progress)
-    common = {"report_band": band, "check": check, "speed": speed, "road": road,
-              "weights": weights}
-    if method == "h2":
-        return design_h2(car, constraints, **common)
-    real = {"actuator": actuator, "sensors": sensors, **common}
-    if method == "h2-of":
-        return design_h2_of(car, constraints, **real)
-    if method == "hinf-of":
-        return design_hinf_of(car, constraints, **real)
-    if method == "ffhinf-of":
-        return design_hinf_of(car, constraints, band_hz=band, **real)
-    return design_robust(car, constraints, payload=payload, progress=progress, **real)
+    entry = REGISTRY[check_choice("method", method, tuple(REGISTRY))]
+    if isinstance(context, DesignContext):
+        if constraints is not None:
+            raise ParameterTypeError("constraints", constraints, "None with a DesignContext "
+                                     "(the context carries its constraints)")
+        ctx = context
+    elif context is None or isinstance(context, VehicleParameters):
+        ctx = DesignContext(context, constraints)
+    else:
+        raise ParameterTypeError("context", context, "a ridebands.synthesis.DesignContext or "
+                                 "a QuarterCar, HalfCar or FullCar")
+    kw = entry.keywords(ctx, band_hz, options)
+    return entry.function(ctx.vehicle, ctx.constraints, **kw)

@@ -29,7 +29,7 @@ from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeE
 from ..vehicles import FullCar, HalfCar, QuarterCar, VehicleParameters, vehicle_model
 from .designs import Design, _constraints, _vehicle
 from .plants import Constraints, control_inputs
-from .verify import TimeDomainCheck, time_domain_peaks, verify_design
+from .verify import TimeDomainCheck, Verification, time_domain_peaks, verify_design
 
 __all__ = ["design_passive_opt", "passive_parameters"]
 
@@ -193,24 +193,25 @@ def design_passive_opt(car: VehicleParameters | None = None,
     cl = _loop(best, "passive-opt")
     t_final = np.linspace(0.0, duration, 36) if timepts is None else np.asarray(timepts)
     a_best = a_v(best, t_final)
-    design = Design("passive-opt", best, control.ss([], [], [], np.zeros(
-        (len(control_inputs(car)), cl.nstates)), inputs=[f"x_{s}" for s in cl.state_labels],
-        outputs=control_inputs(car), name="K_passive_opt"), cl, a_best, report_band,
-        {"status": "converged" if res.success else
-         f"search budget used ({len(seen)} exact a_v evaluations; Nelder–Mead: "
-         f"{res.message.rstrip('.').lower()})",
-         "time_s": math.nan, "evaluations": len(seen)}, {}, {})
-    design.extra.update({
+    K = control.ss([], [], [], np.zeros((len(control_inputs(car)), cl.nstates)),
+                   inputs=[f"x_{s}" for s in cl.state_labels], outputs=control_inputs(car),
+                   name="K_passive_opt")
+    info = {"status": "converged" if res.success else
+            f"search budget used ({len(seen)} exact a_v evaluations; Nelder–Mead: "
+            f"{res.message.rstrip('.').lower()})",
+            "time_s": math.nan, "evaluations": len(seen)}
+    extra = {
         "parameters": {n: float(getattr(best, n)) for n in names},
         "factors": {n: float(math.exp(v)) for n, v in zip(names, x, strict=True)},
         "a_v": a_best, "a_v_start": a_v(car, t_final),
-        "evaluations": len(seen), "springs_tuned": springs})
+        "evaluations": len(seen), "springs_tuned": springs}
     try:
-        design.verified = verify_design(cl, best, c, band_hz=report_band, check=check)
+        verification = verify_design(cl, best, c, band_hz=report_band, check=check)
     except LimitViolation as e:
-        e.design = design
-        raise
-    return design
+        broken = Verification.of_violation(e, check)
+        raise LimitViolation(str(e), e.broken, e.peaks, design=Design(
+            "passive-opt", best, K, cl, a_best, report_band, info, broken, extra)) from None
+    return Design("passive-opt", best, K, cl, a_best, report_band, info, verification, extra)
 
 
 def _response(v, check) -> dict:

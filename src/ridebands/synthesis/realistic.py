@@ -97,11 +97,9 @@ def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int 
     limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
                        for k, (v, lim) in last.broken.items())
     how = "doubling" if factor == 2.0 else f"multiplying by {factor:g}"
-    err = LimitViolation(f"{last} — after {how} the weights of the broken limits "
+    raise LimitViolation(f"{last} — after {how} the weights of the broken limits "
                          f"{attempts - 1} times; relax {limits} or choose another design",
-                         last.broken, last.peaks)
-    err.design = getattr(last, "design", None)
-    raise err
+                         last.broken, last.peaks, design=last.design)
 
 
 def _noisy_check(check: TimeDomainCheck | None, channels: dict):
@@ -160,7 +158,7 @@ def design_h2(car: VehicleParameters | None = None, constraints: Constraints | N
     --------
     >>> import ridebands as rb
     >>> d = design_h2(rb.QuarterCar())
-    >>> d.controller.nstates, d.verified["max_real_eig"] < 0   # Wk's states
+    >>> d.controller.nstates, d.verification.max_real_eig < 0   # Wk's states
     (6, True)
     """
     car, c, check = _vehicle(car), _constraints(constraints), _check(check)
@@ -517,7 +515,7 @@ def _vertex_rows(car, K, verts, actuator, sensors, c, band, check):
             err = LimitViolation(f"payload vertex (sprung mass × {_mass_ratio(v, car):.2f}): "
                                  f"{e}", e.broken, e.peaks)
             return rows, err
-        rows.append({"mass_ratio": _mass_ratio(v, car), **fig})
+        rows.append({"mass_ratio": _mass_ratio(v, car), **fig.to_dict()})
     return rows, None
 
 

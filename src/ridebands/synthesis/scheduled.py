@@ -25,7 +25,7 @@ from ..timefreq import band_at_speed
 from ..vehicles import VehicleParameters, vehicle_model
 from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
 from .plants import Constraints, control_inputs, road_velocity_inputs
-from .verify import TimeDomainCheck, check_limits
+from .verify import TimeDomainCheck, Verification, check_limits
 
 __all__ = ["ScheduledDesign", "design_scheduled", "scheduled_response", "DEFAULT_SPEEDS"]
 
@@ -40,7 +40,7 @@ class ScheduledDesign(Design):
 
     Attributes
     ----------
-    method, vehicle, controller, closed_loop, bound, band_hz, info, verified : \
+    method, vehicle, controller, closed_loop, bound, band_hz, info, verification : \
             as :class:`ridebands.synthesis.Design`
     extra : dict
         ``speeds`` (m/s) and ``gains`` (len speeds, nu, nx) of the bank, the reference speed
@@ -133,8 +133,8 @@ def design_scheduled(car: VehicleParameters | None = None,
             v = ", ".join(f"{x:g}" for x, b in zip(speeds, bands, strict=True)
                           if b == distinct[i])
             progress(f"scheduled: v = {v} m/s, band {distinct[i][0]:.2f}-{distinct[i][1]:.2f}"
-                     f" Hz, in-band peak {d.verified['band_peak']:.3f} "
-                     f"(passive {d.verified['passive_band_peak']:.3f})")
+                     f" Hz, in-band peak {d.verification.band_peak:.3f} "
+                     f"(passive {d.verification.passive_band_peak:.3f})")
 
     # the bands' designs are independent: on worker processes (ridebands.parallel)
     results = map_processes(_band_design, [(car, c, b, search) for b in distinct], done=done)
@@ -153,9 +153,9 @@ def design_scheduled(car: VehicleParameters | None = None,
     extra = {"speeds": speeds.tolist(), "bands": bands, "gains": np.array(gains),
              "reference_speed": ref_v}
     tmp = ScheduledDesign("scheduled", car, designs[0].controller, designs[0].closed_loop,
-                          0.0, None, {}, extra=extra)
+                          0.0, None, {}, extra=extra)  # the bank, for its gains
     K_ref = tmp.gain(ref_v)
-    verified = _verify_scheduled(car, c, tmp, v_range, check)
+    verification = _verify_scheduled(car, c, tmp, v_range, check)
     import control
 
     Kss = control.ss([], [], [], K_ref, inputs=designs[0].controller.input_labels,
@@ -164,7 +164,7 @@ def design_scheduled(car: VehicleParameters | None = None,
     info = {"name": "CLARABEL", "status": _worst(statuses), "statuses": statuses,
             "time_s": elapsed, "designs": len(cache)}
     return ScheduledDesign("scheduled", car, Kss, cl, max(d.bound for d in designs), None,
-                           info, verified, extra)
+                           info, verification, extra)
 
 
 def _band_design(args):
@@ -231,7 +231,7 @@ def scheduled_response(design: ScheduledDesign, inputs, timepts):
     return {k: (Y[0, i] if R == 1 else Y[:, i]) for i, k in enumerate(names)}
 
 
-def _verify_scheduled(car, c, design, v_range, check) -> dict:
+def _verify_scheduled(car, c, design, v_range, check) -> Verification:
     """Frozen stability on a speed grid and the LTV run of the caller's case (PTIM)."""
     base = vehicle_model(car, actuators=True, road_input="velocity")
     nw = len(road_velocity_inputs(car))
@@ -251,4 +251,4 @@ def _verify_scheduled(car, c, design, v_range, check) -> dict:
         y = scheduled_response(design, check.inputs, check.timepts)
         out.update(check_limits(car, c, y, f"the scheduled LTV run on {check.label}"))
         out["time_domain"] = check.label
-    return out
+    return Verification(**out)

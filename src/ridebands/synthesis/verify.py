@@ -10,7 +10,9 @@ and the limit, so a caller can re-design (tighten) or report the design as faili
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from types import MappingProxyType
 
 import control
 import numpy as np
@@ -21,8 +23,124 @@ from ..vehicles import VehicleParameters, vehicle_model
 from .norms import band_peak, hinf_norm, peak_gains
 from .plants import Constraints, performance_outputs, road_velocity_inputs, tire_spring_load
 
-__all__ = ["TimeDomainCheck", "check_limits", "verify_design", "time_domain_peaks",
-           "deflate_kinematic"]
+__all__ = ["TimeDomainCheck", "Verification", "check_limits", "verify_design",
+           "time_domain_peaks", "deflate_kinematic"]
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The figures of a design's closed loop, verified independently of its certificate
+    (:func:`verify_design`); a field is None where it was not computed (no band, no
+    time-domain check, a loop that broke a limit before its norms, a scheduled bank).
+
+    Attributes
+    ----------
+    max_real_eig : float or None
+        Max Re λ of the closed loop (the full car's kinematic mode set aside), 1/s.
+    band_peak, band_peak_hz : float or None
+        Peak gain of road velocity → first performance output on the band, and where, Hz
+        (NaN without a band).
+    passive_band_peak : float or None
+        The passive car's on the same band.
+    hinf : float or None
+        H∞ norm of road velocity → first performance output.
+    gramian_bound_ratio : mapping or None
+        Limited signal → energy-to-peak bound / limit.
+    stroke_peak_m, tire_load_ratio_peak, force_peak_n : float or None
+        The limit peaks of the time-domain check.
+    time_domain : str or None
+        The case the limits were checked on (None: not checked in the time domain).
+    broken : mapping or None
+        Limit → (value reached, limit) of a design that breaks its limits there.
+
+    Examples
+    --------
+    >>> v = Verification(max_real_eig=-1.0, hinf=2.0, time_domain="the road",
+    ...                  stroke_peak_m=0.1, broken={"stroke": (0.1, 0.08)})
+    >>> v.within_limits, v.to_dict()["broken"]
+    (False, {'stroke': [0.1, 0.08]})
+    """
+
+    max_real_eig: float | None = None
+    band_peak: float | None = None
+    band_peak_hz: float | None = None
+    passive_band_peak: float | None = None
+    hinf: float | None = None
+    gramian_bound_ratio: Mapping | None = None
+    time_domain: str | None = None
+    stroke_peak_m: float | None = None
+    tire_load_ratio_peak: float | None = None
+    force_peak_n: float | None = None
+    broken: Mapping | None = None
+
+    def __post_init__(self):
+        for name in ("gramian_bound_ratio", "broken"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, MappingProxyType(dict(v)))
+
+    @property
+    def within_limits(self) -> bool | None:
+        """Whether the time-domain check held every limit (None: no check)."""
+        if self.time_domain is None and not self.broken:
+            return None
+        return not self.broken
+
+    def to_dict(self) -> dict:
+        """The figures computed (``time_domain`` always), JSON-ready; the mapping of
+        ``Design.verified``."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None and f.name != "time_domain":
+                continue
+            if f.name == "broken":
+                v = {k: list(x) for k, x in v.items()}
+            elif isinstance(v, Mapping):
+                v = dict(v)
+            out[f.name] = v
+        return out
+
+    @classmethod
+    def of_violation(cls, error: LimitViolation, check=None) -> Verification:
+        """The figures of a design that broke a limit in the time-domain check: its peaks,
+        the broken limits and the case.
+
+        Parameters
+        ----------
+        error : LimitViolation
+        check : TimeDomainCheck, optional
+
+        Examples
+        --------
+        >>> e = LimitViolation("stroke", {"stroke": (0.1, 0.08)}, {"stroke_peak_m": 0.1})
+        >>> Verification.of_violation(e).within_limits
+        False
+        """
+        return cls(time_domain=check.label if check is not None else None, **error.peaks,
+                   broken=error.broken)
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Verification:
+        """From :meth:`to_dict` (an unknown key is an error).
+
+        Parameters
+        ----------
+        d : mapping
+
+        Examples
+        --------
+        >>> Verification.from_dict({"hinf": 2.0, "time_domain": None}).hinf
+        2.0
+        """
+        names = {f.name for f in fields(cls)}
+        for k in d:
+            if k not in names:
+                raise ParameterTypeError(k, d[k], "a Verification field: " + ", ".join(names))
+        kw = dict(d)
+        if kw.get("broken") is not None:
+            kw["broken"] = {k: tuple(v) for k, v in kw["broken"].items()}
+        return cls(**kw)
 
 
 @dataclass(frozen=True)
@@ -173,7 +291,7 @@ def deflate_kinematic(sys: control.StateSpace, eps: float = 0.5) -> control.Stat
 
 def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
                   constraints: Constraints, *, band_hz=None, check: TimeDomainCheck | None = None,
-                  simulate_fn=None) -> dict:
+                  simulate_fn=None) -> Verification:
     """Figures of a vehicle design's closed loop, independent of its certificate.
 
     Parameters
@@ -186,14 +304,14 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
         Band of the in-band peak (of road velocity → first performance output).
     check : TimeDomainCheck, optional
         The case the limits are checked on in the time domain; without it the limits are
-        only bounded by the Gramian (``verified["time_domain"]`` is None).
+        only bounded by the Gramian (``time_domain`` is None).
     simulate_fn : callable, optional
         ``simulate_fn(check) -> dict`` of signals, for loops that are not LTI (a scheduled
         bank).
 
     Returns
     -------
-    dict
+    Verification
         ``max_real_eig``, ``band_peak``, ``band_peak_hz``, ``passive_band_peak``, ``hinf``,
         ``gramian_bound_ratio`` (per limited signal) and, with a check, the peaks and
         ``time_domain`` (its label).
@@ -206,7 +324,7 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
     >>> car = rb.QuarterCar()
     >>> d = design("lqr", car, check=None)
     >>> v = verify_design(d.closed_loop, car, Constraints(), band_hz=(1.0, 3.0))
-    >>> v["max_real_eig"] < 0, v["band_peak"] <= v["hinf"]
+    >>> v.max_real_eig < 0, v.band_peak <= v.hinf
     (True, True)
     """
     from ..simulation import simulate
@@ -249,4 +367,4 @@ def verify_design(cl: control.StateSpace, vehicle: VehicleParameters,
         out.update(check_limits(vehicle, constraints, y,
                                 f"time-domain check on {check.label}"))
         out["time_domain"] = check.label
-    return out
+    return Verification(**out)
