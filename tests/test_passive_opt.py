@@ -6,7 +6,7 @@ import pytest
 
 import ridebands as rb
 from ridebands import comfort, stochastic
-from ridebands.errors import ParameterError
+from ridebands.errors import ParameterError, ParameterTypeError
 from ridebands.scenario import Scenario
 from ridebands.synthesis import design, design_passive_opt
 
@@ -78,7 +78,7 @@ def test_passive_opt_options_are_checked():
         design_passive_opt(car)
     with pytest.raises(ParameterError, match="bounds"):
         design_passive_opt(car, motion=rb.ConstantSpeed(10.0), bounds=(1.5, 3.0))
-    with pytest.raises(ParameterError, match="passive-opt"):
+    with pytest.raises(ParameterTypeError, match="motion.*'lqr'"):
         design("lqr", car, motion=rb.ConstantSpeed(10.0))
     with pytest.raises(ParameterError, match="c_s"):
         design_passive_opt(car.replace(c_s=0.0), motion=rb.ConstantSpeed(10.0))

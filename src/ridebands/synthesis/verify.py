@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from types import MappingProxyType
 
 import control
 import numpy as np
@@ -76,8 +75,8 @@ class Verification:
     def __post_init__(self):
         for name in ("gramian_bound_ratio", "broken"):
             v = getattr(self, name)
-            if v is not None:
-                object.__setattr__(self, name, MappingProxyType(dict(v)))
+            if v is not None:  # a copy (a plain dict: a Design is pickled to workers)
+                object.__setattr__(self, name, dict(v))
 
     @property
     def within_limits(self) -> bool | None:
