@@ -17,10 +17,10 @@ car = rb.HalfCar(a=1.2, b=1.5, m_c=620.0)           # a shorter, heavier car tha
 motion = rb.ConstantSpeed(18.0)
 t = np.array([0.0, 20.0])                            # stationary after 20 s
 act, sens = synthesis.Actuator(60.0), synthesis.Sensors(body_accel=0.02)
-ideal = synthesis.design_h2(car, speed=18.0, road="D")
-real = synthesis.design_h2_of(car, actuator=act, sensors=sens, speed=18.0, road="D")
-robust = synthesis.design_robust(car, actuator=act, sensors=sens, speed=18.0, road="D",
-                                 payload=synthesis.Payload(0.2))
+# the case every design reads (each takes the fields it uses: h2 the road and speed only)
+ctx = synthesis.DesignContext(car, road="D", speed=18.0, actuator=act, sensors=sens,
+                              payload=synthesis.Payload(0.2))
+ideal, real, robust = (synthesis.design(m, ctx) for m in ("h2", "h2-of", "robust"))
 axes = rb.comfort.seat_axes(car)
 passive = stochastic.comfort_value(rb.vehicle_model(car, road_input="velocity"), axes, "D",
                                    motion, t)
