@@ -9,8 +9,8 @@ import pytest
 
 import ridebands as rb
 from ridebands.cli import main
-from ridebands.synthesis import REGISTRY
 from ridebands.sweep import run_case
+from ridebands.synthesis import REGISTRY
 
 #: a non-default case: its own quarter car, actuator, sensors, payload and speed history
 BASE = {

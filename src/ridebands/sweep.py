@@ -173,13 +173,16 @@ def _metrics(base: dict, params: dict) -> dict:
     from .errors import LimitViolation
     from .simulation import simulate
     from .study import controller_metrics
-    from .synthesis import ScheduledDesign, design, scheduled_response
+    from .synthesis import METHODS, ScheduledDesign, design, scheduled_response
     from .synthesis.norms import band_peak, hinf_norm
     from .synthesis.plants import performance_outputs, road_velocity_inputs
     from .synthesis.verify import deflate_kinematic
 
     d = copy.deepcopy(base)
     controller = params.get("controller", "passive")
+    if controller != "passive" and controller not in METHODS:  # preview: a bank, no loop
+        raise ParameterError("controller", controller, "passive or a design method with one "
+                             "closed loop: " + ", ".join(METHODS))
     for k, v in params.items():
         if k != "controller":
             _set(d, k, v)
