@@ -170,3 +170,22 @@ def test_a_broken_limit_carries_its_design_through_pickling():
     assert back.design.verification == v
     # a LimitViolation made without a design pickles with None
     assert pickle.loads(pickle.dumps(LimitViolation("x", {"force": (3.0, 2.0)}))).design is None
+
+
+def test_a_registered_method_is_dispatched_and_a_duplicate_refused(monkeypatch):
+    from ridebands.synthesis import methods
+
+    monkeypatch.setattr(methods, "REGISTRY", dict(REGISTRY))
+
+    def design_zero(car, constraints, *, report_band=(4.0, 7.0), check=None):
+        return ("zero", car.kind, report_band, check)
+
+    methods.register_method(Method("zero", design_zero, ("check",), {"check": "check"},
+                                   band="report_band"))
+    assert design("zero", rb.QuarterCar(), band_hz=(1.0, 2.0)) == \
+        ("zero", "quarter", (1.0, 2.0), None)
+    assert not mismatch(methods.REGISTRY["zero"])
+    with pytest.raises(rb.ParameterError, match="zero"):
+        methods.register_method(Method("zero", design_zero, ()))
+    with pytest.raises(rb.ParameterError, match="context"):
+        Method("bad", design_zero, (), {"check": "check"})

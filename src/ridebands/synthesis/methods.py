@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from ..checks import check_choice
-from ..errors import ParameterTypeError
+from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import VehicleParameters
 from .context import DesignContext
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
@@ -91,7 +91,8 @@ class Method:
         object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
         missing = set(self.context) - set(self.options)
         if missing:
-            raise ValueError(f"{self.name}: context keywords {sorted(missing)} are not options")
+            raise ParameterError("context", sorted(missing), f"options of {self.name!r} (a "
+                                 "keyword read from the context can be given too)")
 
     @property
     def ideal(self) -> bool:
@@ -154,7 +155,7 @@ def register_method(method: Method) -> Method:
     if not isinstance(method, Method):
         raise ParameterTypeError("method", method, "a ridebands.synthesis.methods.Method")
     if method.name in REGISTRY:
-        raise ValueError(f"design method {method.name!r} is already registered")
+        raise ParameterError("method", method.name, "a name not registered yet")
     REGISTRY[method.name] = method
     return method
 
