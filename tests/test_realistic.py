@@ -396,3 +396,20 @@ def test_cost_of_realism_judges_each_stage_by_its_exact_comfort_values():
     assert inside[-1]["a_v_ratio"] == pytest.approx(given[-1]["a_v_ratio"], rel=1e-9)
     for a, b in zip(given[:-1], inside[:-1], strict=True):
         assert a["a_v_ratio"] == pytest.approx(b["a_v_ratio"], rel=1e-12)
+
+
+@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.HalfCar()], ids=["quarter", "half"])
+def test_sensor_noise_at_its_floor_designs_and_below_is_refused(car):
+    """#25: accelerometers of 1e-7 m/s²/√Hz made the h2-of LMI fail after 30–50 s with a
+    message blaming the limits. At the floors the design solves and is verified; below them
+    the sensor is refused at once, naming the field."""
+    from ridebands.vehicles.hardware import NOISE_FLOOR
+
+    s = rl.Sensors(body_accel=NOISE_FLOOR["body_accel"], deflection=NOISE_FLOOR["deflection"])
+    d = rl.design_h2_of(car, sensors=s)
+    assert d.verification.max_real_eig < 0
+    ref = rl.design_h2_of(car, sensors=rl.Sensors(body_accel=1e-4, deflection=1e-5))
+    assert d.bound <= ref.bound * (1 + 1e-3)  # less noise cannot cost comfort
+    for field in NOISE_FLOOR:
+        with pytest.raises(ParameterError, match=f"sensors.{field}"):
+            rl.Sensors(**{field: NOISE_FLOOR[field] / 10})

@@ -31,7 +31,7 @@ from ..checks import check_positive
 from ..errors import ConfigError, ParameterError, ParameterTypeError
 from ._base import VehicleParameters
 
-__all__ = ["Actuator", "Sensors", "Payload", "physical_plant", "MAX_BANDWIDTH"]
+__all__ = ["Actuator", "Sensors", "Payload", "physical_plant", "MAX_BANDWIDTH", "NOISE_FLOOR"]
 
 
 #: the fastest finite actuator lag, rad/s (16 kHz: beyond, use an ideal actuator)
@@ -97,6 +97,11 @@ class Actuator:
                                             else v})
 
 
+#: the least noise density of a fitted sensor (see :class:`Sensors`)
+NOISE_FLOOR = {"body_accel": 1e-6, "wheel_accel": 1e-6, "deflection": 1e-6,
+               "pitch_rate": 1e-6, "roll_rate": 1e-6}
+
+
 @dataclass(frozen=True)
 class Sensors:
     """The measured outputs and their noise (one-sided amplitude spectral densities; 0: the
@@ -115,6 +120,15 @@ class Sensors:
     pitch_rate, roll_rate : float
         Body rate gyros, rad/s/√Hz (default 0: not fitted).
 
+    Notes
+    -----
+    A fitted sensor's density may not be below :data:`NOISE_FLOOR` (1e-6 in its unit:
+    m/s²/√Hz, m/√Hz, rad/s/√Hz; 10⁴ below the automotive accelerometers of the defaults):
+    under it the output-feedback H2 problem is numerically singular. Measured on the default
+    quarter car: accelerometers of 1e-7 made the LMI fail after 30–50 s, and accelerometers
+    at 1e-6 with deflection at 1e-7 ran for minutes; with both at 1e-6 the quarter and half
+    cars' ``h2-of`` designs solve in 0.5 s.
+
     Examples
     --------
     >>> from ridebands.vehicles import HalfCar
@@ -130,8 +144,12 @@ class Sensors:
 
     def __post_init__(self):
         for f in ("body_accel", "deflection", "wheel_accel", "pitch_rate", "roll_rate"):
-            object.__setattr__(self, f, check_positive(f"sensors.{f}", getattr(self, f),
-                                                       allow_zero=True))
+            v = check_positive(f"sensors.{f}", getattr(self, f), allow_zero=True)
+            if 0 < v < NOISE_FLOOR[f]:
+                raise ParameterError(f"sensors.{f}", v, f"0 (not fitted) or at least "
+                                     f"{NOISE_FLOOR[f]:g}: below it the output-feedback design "
+                                     "is numerically singular (a sensor without noise)")
+            object.__setattr__(self, f, v)
         if self.body_accel == 0 and self.deflection == 0 and self.wheel_accel == 0:
             raise ParameterError("sensors", self.to_dict(), "at least one fitted sensor per "
                                  "corner (body or wheel accelerometers, or deflection)")
