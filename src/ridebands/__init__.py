@@ -53,7 +53,7 @@ _LAZY_NAMES = {
     "run_study": "study",
 }
 
-__version__ = "0.2.0"
+__version__ = "0.3.0.dev0"
 
 
 __all__ = [

@@ -525,6 +525,13 @@ def _broken_cells(result: StudyResult, name: str) -> set:
     return {k for k, lim in limit.items() if m.get(k) is not None and m[k] > lim}
 
 
+def _has_scheduled(result: StudyResult) -> bool:
+    """Whether the study has a speed-scheduled controller (its exact values are Monte Carlo)."""
+    from .synthesis import ScheduledDesign
+
+    return any(isinstance(d, ScheduledDesign) for d in result.designs.values())
+
+
 def _max_real_eig(d):
     """The slowest closed-loop pole's real part (the verification's, else from the loop)."""
     v = d.verified.get("max_real_eig")
@@ -730,6 +737,7 @@ def render_report(result: StudyResult, figures: dict, *, command: str | None = N
     """
     sc = result.scenario
     keys = metric_keys(sc.vehicle)
+    mc_note = " (the scheduled design's: Monte Carlo)" if _has_scheduled(result) else ""
     winner = result.recommended()
     comfort_keys = [k for k in keys if k.startswith(("a_v", "a_w", "pitch", "roll"))
                     or k in ("vdv", "mtvv")]
@@ -792,8 +800,8 @@ for H2); the design's gap is its value over the upper bound.</p>
 {cached}
 <h2>Comparison</h2>
 <p>Time-domain metrics from one road realisation shared by every controller; “exact” values
-are the ensemble over roads of this class by the pseudo-excitation method (scheduled: Monte
-Carlo). a_v is the ISO 2631-1 total value √(a_w² + pitch² + roll²) of the weighted axes; a_w
+are the ensemble over roads of this class by the pseudo-excitation method{mc_note}.
+a_v is the ISO 2631-1 total value √(a_w² + pitch² + roll²) of the weighted axes; a_w
 the Wk-weighted vertical acceleration; pitch and roll are We-weighted and multiplied by the
 seat factors 0.40 and 0.63 m/rad, which turn rad/s² into m/s² at the seat.</p>
 {win}
@@ -874,7 +882,9 @@ def write_study(result: StudyResult, out, progress=None, *,
         noisy = sorted(k for k, d in result.designs.items()
                        if getattr(d.closed_loop, "noise_inputs", None))
         caption = ("RMS(t) of the raw (unweighted) body accelerations, the ensemble over roads "
-                   "(PEM; scheduled: Monte Carlo, 99 % band) — not the ISO-weighted values of "
+                   + ("(PEM; scheduled: Monte Carlo, 99 % band)" if _has_scheduled(result)
+                      else "(PEM)")
+                   + " — not the ISO-weighted values of "
                    "the comfort table: see “Weighted and raw RMS” for why they can differ")
         if noisy:
             caption += (f"; {', '.join(noisy)} start above zero: the sensor noise reaches the "
