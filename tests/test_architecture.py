@@ -98,3 +98,27 @@ def test_rb_gives_what_the_readme_uses():
     for hidden in ("Scaled", "scale_plant", "solve"):
         assert hidden not in rb.__all__ and hidden not in rb.synthesis.__all__
     assert "weighted_rms" in rb.stochastic.__all__ and "weighted_system" in rb.stochastic.__all__
+
+
+def test_architecture_page_lists_every_module():
+    """docs/architecture.md's table has a row naming every module (by its path, or by its file
+    name in a row of its folder; the vehicle models by their room ``vehicles/``)."""
+    import re
+
+    page = (SRC.parent.parent / "docs" / "architecture.md").read_text()
+    rows = [r for r in page.splitlines() if r.startswith("| `")]
+    names = [set(re.findall(r"`([^`]+)`", r.split("|")[1])) for r in rows]
+    missing = []
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC).as_posix()
+        if path.name == "__init__.py" and rel != "synthesis/engine/__init__.py":
+            continue
+        folder = rel.rsplit("/", 1)[0] + "/" if "/" in rel else ""
+        ok = any(rel in cell or (path.name in cell and any(c.startswith(folder) for c in cell))
+                 for cell in names)
+        if not ok and folder == "vehicles/" and path.name in ("quarter.py", "half.py",
+                                                              "full.py", "_base.py"):
+            ok = any("vehicles/" in cell for cell in names)
+        if not ok:
+            missing.append(rel)
+    assert not missing, missing

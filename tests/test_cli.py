@@ -127,10 +127,14 @@ def test_help_loads_nothing_heavy():
     (["design", "--method", "lqr", "--export-fs", "100"], "--export-fs"),
     (["design", "--method", "lqr", "--export", "K.txt"], "--export"),
     (["design", "--method", "preview", "--export", "K.mat"], "--export"),
+    (["design", "--method", "passive-opt", "--export", "K.json"], "--export"),
+    (["design", "--method", "lqr", "--lookahead", "2"], "--lookahead"),
 ])
 def test_new_flags_refuse_bad_input(capsys, tmp_path, argv, needle):
+    """A bad flag is refused before any work: no output folder is made."""
     code, _, err = run(capsys, *argv, "--out", str(tmp_path / "o"))
     assert code == 2 and needle in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
 
 
 def test_design_export_writes_the_controller(capsys, tmp_path):

@@ -156,7 +156,7 @@ def test_h2_limit_by_lagrange_multipliers_against_the_lmis(sf):
 
 
 def test_slycot_hinfsyn_is_judged_by_what_its_controller_achieves():
-    """control.hinfsyn prints a γ its controller does not reach (REFERENCE.md §9); the
+    """control.hinfsyn prints a γ its controller does not reach (docs/reference.md §9); the
     engine's verified γ is at most the norm slycot's controller achieves."""
     pytest.importorskip("slycot")
     P, nmeas, ncon = examples.quarter_car_lag_plant()

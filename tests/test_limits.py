@@ -19,8 +19,8 @@ from ridebands.synthesis import (
     performance_limit,
     suspension_plant,
 )
-from ridebands.synthesis.limits import _quadrature, laguerre_basis
 from ridebands.synthesis.norms import h2_norm, hinf_norm, peak_gains
+from ridebands.synthesis.ritz import _quadrature, laguerre_basis
 
 
 def _of_plant():

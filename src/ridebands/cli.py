@@ -361,9 +361,6 @@ def cmd_design(args) -> int:
     if args.method == "preview":
         return _cmd_preview(args, sc)
     band = _band_arg(args.band)
-    _budget(args, "design", sc, method=args.method,
-            band=band if band is not None else sc.controllers["band"])
-    out = prepare_out(args.out) if args.out is not None else None
     if args.lookahead:
         raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
     if args.lookahead_noise:
@@ -373,9 +370,13 @@ def cmd_design(args) -> int:
         raise ConfigError("--export-fs", args.export_fs, "only with --export FILE")
     if args.export is not None and not args.export.lower().endswith((".mat", ".json")):
         raise ConfigError("--export", args.export, "a file name ending in .mat or .json")
-    if args.export is not None and args.method == "scheduled":
+    if args.export is not None and args.method in ("scheduled", "passive-opt"):
         raise ConfigError("--export", args.export, "a method with one LTI controller (not "
-                          "scheduled: a bank of gains)")
+                          "scheduled, a bank of gains, nor passive-opt, tuned dampers with "
+                          "no controller)")
+    _budget(args, "design", sc, method=args.method,
+            band=band if band is not None else sc.controllers["band"])
+    out = prepare_out(args.out) if args.out is not None else None
     t0 = time.perf_counter()
     d = design_for(sc, args.method, band=band, progress=_say)
     v = d.verified

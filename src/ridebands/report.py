@@ -13,6 +13,7 @@ import math
 import time
 from pathlib import Path
 
+from .errors import ParameterError
 from .study import StudyResult, metric_keys
 
 __all__ = ["render_report", "conclusions", "write_study"]
@@ -353,9 +354,9 @@ def _method_line(name: str, result: StudyResult) -> str:
     what = _METHODS.get(name.removeprefix("clipped-"))
     if what is None:
         return f"<li><b>{html.escape(name)}</b></li>"
-    try:
-        opts = sc.design_options(name)
-    except Exception:  # a semi-active law or a name the scenario gives no options
+    try:  # a clipped-<m> law is made from <m>'s design and hardware
+        opts = sc.design_options(name.removeprefix("clipped-"))
+    except (KeyError, ParameterError):  # a name the scenario gives no options
         opts = {}
     sens = opts.get("sensors")
     act = opts.get("actuator")
@@ -613,9 +614,11 @@ def _band_note(result: StudyResult) -> str:
                      "in different modes (centres "
                      f"{real['f_center']:.2f} and {s['f_center']:.2f} Hz): the spectrogram of "
                      "one road over a finite window and the evolutionary PSD weigh the narrow "
-                     "body resonance and the broad wheel-hop peak differently. The designs use "
-                     "the ensemble's band; of the comparison, only the band designs (ffhinf, "
-                     "ffhinf-of) and the in-band peak depend on it.</p>")
+                     "body resonance and the broad wheel-hop peak differently. "
+                     + ("The designs use the scenario's fixed band" if fixed else
+                        "The designs use the ensemble's band")
+                     + "; of the comparison, only the band designs (ffhinf, ffhinf-of) and "
+                     "the in-band peak depend on it.</p>")
     import numpy as np
 
     from .vehicles import modes_hz

@@ -1,4 +1,4 @@
-"""The scenario (layer 7): one TOML format for every command's ``--config`` (DESIGN.md,
+"""The scenario (layer 7): one TOML format for every command's ``--config`` (docs/cli.md,
 "Scenario file"), and the pieces built from it — vehicle model, road, wheel inputs, the
 time-domain check every design is verified on.
 
@@ -30,8 +30,8 @@ from .road import ISO8608, ISORoad, RoadProfile
 from .simulation import check_sampling_rate
 from .synthesis import METHODS as DESIGN_METHODS
 from .synthesis import Constraints, TimeDomainCheck
-from .synthesis.realistic import Actuator, Payload, Sensors
 from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
+from .vehicles.hardware import Actuator, Payload, Sensors
 
 __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion",
            "SemiActiveTable", "NonlinearTable", "SEMIACTIVE_METHODS", "is_method"]

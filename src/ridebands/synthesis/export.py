@@ -80,7 +80,7 @@ def loop_plant(design) -> control.StateSpace:
     car = design.vehicle
     ins = list(K.input_labels)
     if all(s.endswith("_m") for s in ins):  # output feedback: the physical plant
-        from .realistic import Actuator, Sensors, physical_plant
+        from ..vehicles.hardware import Actuator, Sensors, physical_plant
 
         ex = design.extra
         act = Actuator(**ex["actuator"]) if isinstance(ex.get("actuator"), dict) else \
@@ -241,6 +241,10 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
     kind = path.suffix.lower()
     if kind not in (".mat", ".json"):
         raise ParameterError("path", str(path), "a file name ending in .mat or .json")
+    if design.method == "passive-opt":
+        raise ParameterError("design", design.method, "a design with a controller "
+                             "(passive-opt is tuned dampers with no controller: its tuned car "
+                             "is design.vehicle)")
     K = design.controller
     P = loop_plant(design)
     check = _pole_distance(np.linalg.eigvals(_closed(P, K).A),

@@ -35,9 +35,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from .designs import Design, _weighted_plant
-from .limits import _lower_h2, _split, optimality, performance_limit
+from .limit_bounds import _lower_h2
+from .limits import optimality, performance_limit
 from .plants import Constraints, control_inputs, limit_outputs, performance_outputs
 from .plants import suspension_plant as _suspension_plant
+from .ritz import _split
 
 __all__ = ["design_optimality", "BOUNDED_METHODS"]
 

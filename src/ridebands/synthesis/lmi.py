@@ -1,7 +1,7 @@
 """cvxpy helpers of the synthesis (layer 6): symmetric blocks by construction, and one way to
 solve an LMI problem with Clarabel that never lets a solver warning reach the user.
 
-Solve policy (:func:`solve`): Clarabel only (REFERENCE.md §7: cvxpy otherwise picks SCS,
+Solve policy (:func:`solve`): Clarabel only (docs/reference.md §7: cvxpy otherwise picks SCS,
 which reported "optimal" with wrong values on these problems). ``optimal`` is accepted;
 ``optimal_inaccurate`` is re-solved once with twice the iterations and the KKT refinement on
 (:data:`RESOLVE_OPTIONS`) and the status of the re-solve kept; a failure or any other status of

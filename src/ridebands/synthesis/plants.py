@@ -30,6 +30,7 @@ import numpy as np
 from ..checks import check_positive
 from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import FullCar, VehicleParameters, vehicle_model
+from ..vehicles.hardware import _suffixes
 from .engine import OutputLimit
 
 __all__ = ["Constraints", "suspension_plant", "tire_spring_load", "limit_outputs",
@@ -131,10 +132,6 @@ class Constraints:
 
 Constraints.DEFAULTS = {f: getattr(Constraints, f) for f in
                         ("stroke", "tire_load_ratio", "force", "energy", "margin")}
-
-
-def _suffixes(vehicle) -> list[str]:
-    return [("_" + w if w else "") for w in vehicle.wheels.names]
 
 
 def tire_spring_load(sys: control.StateSpace, vehicle: VehicleParameters

@@ -348,8 +348,8 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     (192, True)
     """
     from ..vehicles import HalfCar
+    from .comfort_plants import road_velocity_density
     from .designs import _constraints, _vehicle
-    from .realistic import road_velocity_density
 
     t0 = time.perf_counter()
     car = HalfCar() if car is None else _vehicle(car)

@@ -272,8 +272,8 @@ def _from_table(cls, d, source, convert=None):
 
 
 def _suffixes(vehicle) -> list[str]:
+    """The corner suffixes of a vehicle's signal names ('' for a quarter car, '_f', …)."""
     return [("_" + w if w else "") for w in vehicle.wheels.names]
-
 
 
 def _sensor_rows(G: control.StateSpace, vehicle, channels: dict):

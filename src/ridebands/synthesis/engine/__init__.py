@@ -83,7 +83,7 @@ def _one_blas_thread(fn):
 @_one_blas_thread
 def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constraints=(),
             state_feedback: bool | None = None, margin: float = 0.0,
-            family: Literal["auto", "classic", "dilated"] = "auto",
+            family: Literal["auto", "riccati", "elimination", "classic", "dilated"] = "auto",
             time_scale: float | None = None, normalize: bool = True, search: dict | None = None,
             conditioning: float = 2e-3, name: str = "K"):
     """H∞ (entire-frequency or finite-frequency) synthesis by LMIs, verified.
@@ -108,10 +108,12 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         noise-free).
     margin : float
         Required stability margin: closed-loop Re λ <= −margin, 1/s.
-    family : {"auto", "riccati", "classic", "dilated"}
+    family : {"auto", "riccati", "elimination", "classic", "dilated"}
         Route: "riccati" is the two-Riccati γ-iteration (one plant, output feedback, the
         entire band, no limit, no margin; D12, D21 of full rank and no imaginary-axis zeros:
-        :mod:`.hinf_riccati`); "classic" and "dilated" the LMI families
+        :mod:`.hinf_riccati`); "elimination" the Gahinet–Apkarian LMIs without controller
+        variables, for singular problems (the same plain problems: :mod:`.elimination`);
+        "classic" and "dilated" the LMI families
         (:mod:`.lmis`). "auto" takes the Riccati route where it applies and falls back
         to the LMIs (the reason in ``info.diagnostics``), classic for the entire band and
         dilated for a finite band. ``info.family`` is the route taken.
