@@ -105,7 +105,7 @@ def test_architecture_page_lists_every_module():
     name in a row of its folder; the vehicle models by their room ``vehicles/``)."""
     import re
 
-    page = (SRC.parent.parent / "docs" / "architecture.md").read_text()
+    page = (pathlib.Path(__file__).parent.parent / "docs" / "architecture.md").read_text()
     rows = [r for r in page.splitlines() if r.startswith("| `")]
     names = [set(re.findall(r"`([^`]+)`", r.split("|")[1])) for r in rows]
     missing = []
