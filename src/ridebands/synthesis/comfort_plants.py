@@ -134,6 +134,18 @@ def _design_speed(speed):
     return check_positive("speed", speed)
 
 
+def _setup(vehicle, constraints, actuator, sensors, weights, road, speed):
+    """What both plants start from: the vehicle, its limits, the weights, the physical plant
+    (the tire-load limit on its spring part k_t·(z_u − q), plants.tire_spring_load), its road
+    inputs, the sensor channels and the road-velocity density at the design speed."""
+    vehicle, c = _vehicle(vehicle), _constraints(constraints)
+    wts = ComfortWeights() if weights is None else weights
+    G = tire_spring_load(physical_plant(vehicle, actuator, sensors), vehicle)
+    w = road_velocity_inputs(vehicle)
+    ch = (Sensors() if sensors is None else sensors).channels(vehicle)
+    return vehicle, c, wts, G, w, ch, road_velocity_density(road, _design_speed(speed))
+
+
 def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = None, *,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
                   weights: ComfortWeights | None = None, speed: float = 20.0, road="C",
@@ -167,13 +179,8 @@ def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = 
     >>> P.nstates, nmeas, ncon, len(limits)
     (20, 4, 2, 6)
     """
-    vehicle, c = _vehicle(vehicle), _constraints(constraints)
-    wts = ComfortWeights() if weights is None else weights
-    # the tire-load limit on its spring part k_t·(z_u − q) (plants.tire_spring_load)
-    G = tire_spring_load(physical_plant(vehicle, actuator, sensors), vehicle)
-    w = road_velocity_inputs(vehicle)
-    ch = (Sensors() if sensors is None else sensors).channels(vehicle)
-    S = road_velocity_density(road, _design_speed(speed))
+    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, weights,
+                                          road, speed)
     scales = {x: math.sqrt(S / 2) for x in w}
     scales.update({f"n_{s}": a / math.sqrt(2) for s, a in ch.items()})
     Gs = _scaled_inputs(G, scales)
@@ -274,13 +281,8 @@ def hinf_plant(vehicle: VehicleParameters, constraints: Constraints | None = Non
     >>> P.nstates, nmeas, len(limits)
     (10, 4, 8)
     """
-    vehicle, c = _vehicle(vehicle), _constraints(constraints)
-    wts = ComfortWeights() if weights is None else weights
-    # the tire-load limit on its spring part k_t·(z_u − q) (plants.tire_spring_load)
-    G = tire_spring_load(physical_plant(vehicle, actuator, sensors), vehicle)
-    w = road_velocity_inputs(vehicle)
-    ch = (Sensors() if sensors is None else sensors).channels(vehicle)
-    S = road_velocity_density(road, _design_speed(speed))
+    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, weights,
+                                          road, speed)
     Gs = _scaled_inputs(G, {f"n_{s}": a / math.sqrt(S) for s, a in ch.items()})
     cmd = [x for x in G.input_labels if x not in w and not x.startswith("n_")]
     sfx = _suffixes(vehicle)
