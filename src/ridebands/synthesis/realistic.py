@@ -400,7 +400,7 @@ def design_robust(car: VehicleParameters | None = None,
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
-    1/m, the two vertices and the nominal car with loop transfer recovery, those certified
+    1/m and the two vertices, each also with loop transfer recovery, those certified
     stable over the whole interval by the guardian map, the best on its worst-vertex H2
     objective; every vertex passes the time-domain check.
 
@@ -449,8 +449,14 @@ def design_robust(car: VehicleParameters | None = None,
         cands = [("nominal car", car, 0.0),
                  (f"sprung mass × {s_mid:.3f} (centre in 1/m)", mid, 0.0),
                  ("light vertex", verts[0], 0.0), ("heavy vertex", verts[1], 0.0)]
-        cands += [(f"nominal car, LTR input noise {f * c.force:g} N/√Hz", car, f * c.force)
-                  for f in _LTR]
+        # loop transfer recovery on the nominal car, and its two lightest levels on each
+        # vertex (the heavy vertex's is the paper case's best: worst-vertex a_v 0.677× its
+        # passive car against 0.697× for the nominal car's; benchmarks/README.md)
+        cands += [(f"{name}, LTR input noise {f * c.force:g} N/√Hz", vc, f * c.force)
+                  for name, vc, levels in (("nominal car", car, _LTR),
+                                           ("light vertex", verts[0], _LTR[:2]),
+                                           ("heavy vertex", verts[1], _LTR[:2]))
+                  for f in levels]
         # the candidates are independent: on worker processes (ridebands.parallel); then
         # certified in the order of their worst-vertex objective until one is (the same
         # choice as certifying all and keeping the best certified, without the guardian maps
