@@ -52,6 +52,35 @@ def main():
         e = estimate(cmd, sc, **opts)
         t = _timed(lambda sc=sc, fn=fn: fn(sc))
         print(f"{label:52s} {e.seconds:8.2f}s {t:8.2f}s {t / e.seconds:6.2f}")
+    import tempfile
+    from pathlib import Path
+
+    from ridebands import beam
+    from ridebands.cli import _sweep_cases
+    from ridebands.paper import write_paper
+    from ridebands.sweep import run_sweep
+
+    for label, opts in (("validate, defaults", {}),
+                        ("validate, 60 elements, every mode", {"n_elements": 60,
+                                                               "n_modes": None}),
+                        ("validate, 4 s, steps down to 5e-5 s",
+                         {"duration": 4.0, "dts": (1e-3, 5e-4, 1e-4, 5e-5)})):
+        e = estimate("validate", None, **opts)
+        t = _timed(lambda opts=opts: beam.validate(**opts))
+        print(f"{label:52s} {e.seconds:8.2f}s {t:8.2f}s {t / e.seconds:6.2f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        e = estimate("paper", None)
+        t = _timed(lambda: write_paper(Path(tmp) / "paper"))
+        print(f"{'paper':52s} {e.seconds:8.2f}s {t:8.2f}s {t / e.seconds:6.2f}")
+        f = Path(tmp) / "sweep.toml"
+        f.write_text('[vehicle]\nkind = "quarter"\n[simulation]\nduration = 4.0\n'
+                     '[controllers]\nband = [4.0, 7.0]\n[grid]\n"road.class" = ["B", "C"]\n'
+                     'controller = ["passive", "lqr", "h2-of"]\n')
+        cases, n = _sweep_cases(f)
+        e = estimate("sweep", None, cases=cases, n_cases=n, workers=2)
+        t = _timed(lambda: run_sweep(f, Path(tmp) / "out", workers=2))
+        print(f"{'sweep, quarter car, 6 cases, 2 workers':52s} {e.seconds:8.2f}s {t:8.2f}s "
+              f"{t / e.seconds:6.2f}")
     for ell in (2.0, 6.0):
         from ridebands.synthesis.preview import preview_size
 

@@ -556,3 +556,34 @@ def test_the_estimate_is_printed_before_long_work_and_max_time_refuses_it(capsys
     assert main(["simulate", "--fs", "2e6", "--max-time", "30"]) == 2
     err = capsys.readouterr().err
     assert "28000001 samples" in err or "would need about" in err, err
+
+
+def test_validate_paper_and_sweep_are_estimated_and_refused_by_max_time(tmp_path, capsys):
+    """#25: the beam validation, the paper's figures and a sweep know their cost before they
+    start; --max-time refuses them before any output folder is made."""
+    from ridebands.budget import estimate
+    from ridebands.cli import _sweep_cases
+
+    small = estimate("validate", None)
+    big = estimate("validate", None, n_elements=60, n_modes=None)
+    assert big.seconds > 5 * small.seconds and big.states > small.states
+    assert estimate("paper", None).seconds > small.seconds
+    out = tmp_path / "v"
+    assert main(["validate", "--elements", "60", "--modes", "all", "--max-time", "1",
+                 "--out", str(out)]) == 2
+    assert "validate would need about" in capsys.readouterr().err and not out.exists()
+    assert main(["paper", "--max-time", "0.5", "--out", str(tmp_path / "p")]) == 2
+    assert "--max-time" in capsys.readouterr().err and not (tmp_path / "p").exists()
+    f = tmp_path / "sweep.toml"
+    f.write_text("[simulation]\nduration = 2.0\n[grid]\n'road.class' = ['A', 'B', 'C', 'D']\n"
+                 "'vehicle.c_f' = [500.0, 700.0, 900.0]\ncontroller = ['passive', 'hinf']\n")
+    cases, n = _sweep_cases(f)
+    assert n == len(cases) == 24
+    sample, _ = _sweep_cases(f, most=6)  # a sample stands for the whole grid
+    one = estimate("sweep", None, cases=cases, workers=1).seconds
+    assert estimate("sweep", None, cases=cases, workers=2).seconds == pytest.approx(one / 2)
+    est = estimate("sweep", None, cases=sample, n_cases=n, workers=1).seconds
+    assert 0.5 * one < est < 2.0 * one
+    assert main(["sweep", str(f), "--max-time", "5", "--out", str(tmp_path / "s")]) == 2
+    assert "sweep would need about" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()

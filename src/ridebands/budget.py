@@ -21,7 +21,14 @@ The terms:
   time-domain check (a simulation of the loop);
 - a preview bank: :func:`ridebands.synthesis.preview.preview_size` per speed;
 - a study: its designs, one simulation per loop, the PEM statistics per loop and the cost
-  of realism's stages (about one design of each realistic method per stage).
+  of realism's stages (about one design of each realistic method per stage);
+- the beam validation: ``BEAM_S_PER_DOF_STEP``·d^1.5 per time step, d the degrees of freedom
+  (the FE model's 2 per element plus the modal coordinates; the exponent measured between
+  45 and 240), summed over the loads and steps;
+- the paper's figures: the beam validation, one simulation, Fig. 9's PEM over three
+  accelerations and Fig. 10's two DFD analyses;
+- a sweep: each case's design (its vehicle and method), simulation and statistics, shared
+  among the workers.
 
 Examples
 --------
@@ -48,6 +55,9 @@ SIM_BYTES_PER_SAMPLE = 200.0
 ROAD_S_PER_M = 1.0e-4
 ROAD_BYTES_PER_M = 4000.0
 PEM_S_PER_SAMPLE = 1.1e-4
+#: the beam validation (ridebands.beam.validate): seconds per time step and (degree of
+#: freedom)^1.5 (``python benchmarks/bench_estimate.py``)
+BEAM_S_PER_DOF_STEP = 3.0e-7
 
 #: seconds of one design (band given, the time-domain check excluded) by vehicle and method,
 #: measured one process at a time (RIDEBANDS_WORKERS=1; two workers make the bank-based ones
@@ -167,11 +177,17 @@ def estimate(command: str, sc, **options) -> Estimate:
 
     Parameters
     ----------
-    command : {"simulate", "rms", "dfd", "design", "study", "bode", "preview"}
-    sc : Scenario
+    command : {"simulate", "rms", "dfd", "design", "study", "bode", "validate", "paper", \
+"sweep"}
+    sc : Scenario or None
+        The scenario (None for ``validate``; ``paper`` uses the paper's case).
     **options
         ``method``, ``band`` (design), ``accels``, ``runs``, ``rms_method`` (rms),
-        ``lookahead``, ``n_speeds``, ``dx`` (preview), ``methods`` (bode).
+        ``lookahead``, ``n_speeds``, ``dx`` (preview), ``methods`` (bode); ``load_hz``,
+        ``dts``, ``duration``, ``n_elements``, ``n_modes`` (validate, as
+        :func:`ridebands.beam.validate`); ``cases`` (sweep: a list of (Scenario, method)
+        pairs, method "passive" for none), ``n_cases`` (the sweep's number of cases, when
+        ``cases`` is a sample of them) and ``workers``.
 
     Returns
     -------
@@ -231,9 +247,49 @@ def estimate(command: str, sc, **options) -> Estimate:
         if realistic:
             e.add("cost of realism", 5 * sum(DESIGN_S[sc.vehicle.kind][m] for m in realistic)
                   + 5 * e.parts["statistics (PEM)"] / (len(methods) + 1))
+    elif command == "validate":
+        _beam(e, **options)
+    elif command == "paper":
+        from .scenario import Scenario
+
+        sc = Scenario()
+        _beam(e)
+        _simulation(e, sc, label="Figs. 6-8 simulation")
+        _pem(e, sc, 6, "Fig. 9 (PEM, three accelerations)")
+        _simulation(e, sc, label="Fig. 10 realisation")
+        _pem(e, sc, 2, "Fig. 10 (PEM)")
+    elif command == "sweep":
+        cases = list(options.get("cases", ()))
+        n_cases = int(options.get("n_cases", len(cases)))
+        workers = max(1, int(options.get("workers") or 1))
+        total = Estimate("cases")
+        for case, method in cases:
+            if method != "passive":
+                total.add("design", DESIGN_S[case.vehicle.kind].get(method, 0.0))
+            if case.controllers["band"] == "auto":
+                _pem(total, case, 1, "auto band")
+            _simulation(total, case, label="simulation", extra_states=case.model().nstates
+                        if method != "passive" else 0)
+            _pem(total, case, 1, "statistics")
+        e.samples, e.states, e.bytes, e.runs = total.samples, total.states, total.bytes, \
+            max(1, n_cases)
+        scale = n_cases / max(1, len(cases)) / min(workers, max(1, n_cases))
+        for name, seconds in total.parts.items():
+            e.add(f"{name} ({n_cases} cases, {workers} worker{'s' * (workers > 1)})",
+                  seconds * scale)
     else:
         raise ValueError(f"no estimate for {command!r}")
     return e
+
+
+def _beam(e: Estimate, *, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2.0,
+          n_elements: int = 20, n_modes: int | None = 5) -> None:
+    dof = 2 * n_elements + (2 * n_elements if n_modes is None else n_modes)
+    steps = sum(duration / float(dt) for dt in dts) * len(list(load_hz))
+    e.add("beam validation", steps * dof ** 1.5 * BEAM_S_PER_DOF_STEP)
+    e.samples = max(e.samples, int(max(duration / float(dt) for dt in dts)) + 1)
+    e.states = max(e.states, 2 * dof)
+    e.bytes = max(e.bytes, 8.0 * e.samples * 4 * dof)
 
 
 def check_estimate(e: Estimate, max_time: float | None = None, *,

@@ -70,6 +70,10 @@ def _add_scenario_flags(p: argparse.ArgumentParser, motion: bool = True) -> None
                    help="vehicle model with its default parameters (paper: half)")
     p.add_argument("--delay", choices=("exact", "pade"),
                    help="rear-wheel model: exact spatial delay (default) or the paper's Padé")
+    _add_max_time(p)
+
+
+def _add_max_time(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-time", type=_positive, metavar="S",
                    help="refuse the work if its up-front estimate exceeds S seconds "
                    "(default: no limit; the estimate is printed when above "
@@ -204,7 +208,6 @@ def cmd_validate(args) -> int:
     from .errors import ParameterError
     from .files import prepare_out, save_figure, write_text
 
-    out = prepare_out(args.out) if args.out is not None else None
     if args.modes == "all":
         n_modes = None
     else:
@@ -212,6 +215,9 @@ def cmd_validate(args) -> int:
             n_modes = int(args.modes)
         except ValueError:
             raise ParameterError("--modes", args.modes, "a number of modes or 'all'") from None
+    _budget(args, "validate", None, load_hz=args.load_hz, dts=args.dt, duration=args.duration,
+            n_elements=args.elements, n_modes=n_modes)
+    out = prepare_out(args.out) if args.out is not None else None
     v = beam.validate(load_hz=args.load_hz, dts=args.dt, duration=args.duration,
                       n_elements=args.elements, n_modes=n_modes, damping=args.damping,
                       load_x=args.load_x, response_x=args.response_x, progress=_say)
@@ -470,6 +476,7 @@ def cmd_bode(args) -> int:
 def cmd_paper(args) -> int:
     from .paper import write_paper
 
+    _budget(args, "paper", None)
     write_paper(args.out, progress=_say)
     return 0
 
@@ -478,6 +485,9 @@ def cmd_sweep(args) -> int:
     from .files import prepare_out, save_figure
     from .sweep import load_sweep, plot_heatmap, read_results, run_sweep
 
+    cases, n_cases = _sweep_cases(args.file)
+    _budget(args, "sweep", None, cases=cases, n_cases=n_cases,
+            workers=args.workers or os.cpu_count())
     out = prepare_out(args.out)
     t0 = time.perf_counter()
     counts = run_sweep(args.file, out, scheduler=args.scheduler, workers=args.workers,
@@ -502,6 +512,34 @@ def cmd_sweep(args) -> int:
     if args.json:
         _print_json({**counts, "wall_time_s": wall})
     return 0
+
+
+def _sweep_cases(path, most: int = 200) -> tuple[list, int]:
+    """(Scenario, method) of a sweep file's cases for the estimate, and the number of cases:
+    every case of a grid of at most ``most``, else ``most`` of them spread over it; a case
+    whose scenario is invalid is left out (the sweep reports it as a failed row)."""
+    import copy
+
+    from .errors import RidebandsError
+    from .scenario import Scenario
+    from .sweep import _set, expand, load_sweep
+
+    base, grid = load_sweep(path)
+    n = math.prod(len(v) for v in grid.values())
+    keep = set(range(n)) if n <= most else {round(i * (n - 1) / (most - 1)) for i in range(most)}
+    cases = []
+    for i, params in enumerate(expand(base, grid)):
+        if i not in keep:
+            continue
+        d = copy.deepcopy(base)
+        for k, v in params.items():
+            if k != "controller":
+                _set(d, k, v)
+        try:
+            cases.append((Scenario.from_dict(d), params.get("controller", "passive")))
+        except RidebandsError:
+            continue
+    return cases, n
 
 
 # -- the parser -----------------------------------------------------------------------------
@@ -543,6 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--response-x", type=_finite, default=0.7,
                    help="response point, m (default 0.7)")
     p.add_argument("--out", metavar="DIR", help="write errors.csv and PNGs of Figs. 4-5")
+    _add_max_time(p)
     p.add_argument("--json", action="store_true", help="print the JSON result on stdout")
     p.set_defaults(func=cmd_validate)
 
@@ -619,6 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("paper", help="every computable table and figure of the paper, with "
                        "paper.md comparing them with the paper's statements")
     p.add_argument("--out", metavar="DIR", default="ridebands-paper", help="output folder")
+    _add_max_time(p)
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("sweep", help="parameter sweep of a scenario: a [grid] of cases on local "
@@ -629,6 +669,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="local workers (default: one per core)")
     p.add_argument("--out", metavar="DIR", default="ridebands-sweep", help="output folder")
     p.add_argument("--resume", action="store_true", help="skip cases already in results.csv")
+    _add_max_time(p)
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_sweep)
     return parser
