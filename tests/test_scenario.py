@@ -82,3 +82,33 @@ def test_check_runs_on_the_scenario():
     assert "class E" in c.label and "seed 3" in c.label
     assert c.inputs.wheels.wheelbase == pytest.approx(2.0)
     assert c.timepts.size == 14001
+
+
+@pytest.mark.parametrize("table", ["vehicle", "road", "motion", "simulation", "constraints",
+                                   "actuator", "sensors", "payload", "semiactive"])
+def test_every_table_refuses_an_unknown_key_by_one_rule(table):
+    """#23: one config reader — every table's unknown key is the same ConfigError, naming the
+    key's TOML path and the keys the table takes."""
+    from ridebands.errors import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        Scenario.from_dict({table: {"no_such_key": 1.0}})
+    msg = str(e.value)
+    assert msg.startswith(f"{table}.no_such_key = 1") and f"a known key of [{table}]: " in msg
+
+
+@pytest.mark.parametrize("text, path", [("[actuator]\ndelay = 5.0\n", "actuator.delay"),
+                                        ("[vehicle]\nm_c = -3.0\n", "vehicle.m_c"),
+                                        ("[constraints]\nstroke = 0.0\n", "constraints.stroke"),
+                                        ("[semiactive]\nc_min = -1.0\n", "semiactive.c_min"),
+                                        ("[payload]\nmass = 2.0\n", "payload.mass")])
+def test_a_models_parameter_error_is_named_by_its_toml_path(tmp_path, text, path):
+    """The models validate their arguments (ParameterError, knowing nothing of files); the
+    config reader names the key by its path in the file."""
+    from ridebands.errors import ConfigError
+
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        Scenario.from_toml(f)
+    assert str(e.value).startswith(path + " = "), e.value

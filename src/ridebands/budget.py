@@ -40,6 +40,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from .checks import check_memory, check_positive
@@ -284,10 +285,17 @@ def estimate(command: str, sc, **options) -> Estimate:
 
 def _beam(e: Estimate, *, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2.0,
           n_elements: int = 20, n_modes: int | None = 5) -> None:
-    dof = 2 * n_elements + (2 * n_elements if n_modes is None else n_modes)
-    steps = sum(duration / float(dt) for dt in dts) * len(list(load_hz))
+    # the inputs are checked by the validation itself, after the estimate: here a value it
+    # will refuse costs nothing
+    ok = lambda x: isinstance(x, int | float) and math.isfinite(x) and x > 0  # noqa: E731
+    dts = [float(dt) for dt in dts if ok(dt) and dt <= duration] if ok(duration) else []
+    if not dts or not isinstance(n_elements, int) or n_elements < 1:
+        return
+    modes = 2 * n_elements if n_modes is None else max(0, int(n_modes))
+    dof = 2 * n_elements + modes
+    steps = sum(duration / dt for dt in dts) * len(list(load_hz))
     e.add("beam validation", steps * dof ** 1.5 * BEAM_S_PER_DOF_STEP)
-    e.samples = max(e.samples, int(max(duration / float(dt) for dt in dts)) + 1)
+    e.samples = max(e.samples, int(max(duration / dt for dt in dts)) + 1)
     e.states = max(e.states, 2 * dof)
     e.bytes = max(e.bytes, 8.0 * e.samples * 4 * dof)
 

@@ -205,6 +205,59 @@ def pop_aliases(kwargs: dict, aliases: dict, given: dict, defaults: dict,
     return out
 
 
+#: every retired parameter name of the public API → its name now (docs/architecture.md's
+#: glossary); :func:`renamed` accepts the old names for one release
+RETIRED_NAMES = {"car": "vehicle", "n_realisations": "n_runs", "runs": "n_runs",
+                 "mc_runs": "n_runs", "report_band": "report_band_hz",
+                 "weights": "lqr_weights or comfort_weights"}
+
+
+def renamed(**old_to_new):
+    """Keep a function's retired keyword names working for one release (python-control's
+    alias tables): a call with an old name passes it on under its new name with a
+    :class:`DeprecationWarning`; the old and the new name together are a
+    :class:`ridebands.errors.ParameterTypeError`.
+
+    Parameters
+    ----------
+    **old_to_new
+        Old name = new name.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> @renamed(car="vehicle")
+    ... def mass(vehicle):
+    ...     return vehicle
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     mass(car=3)
+    3
+    """
+    import functools
+    import warnings
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def call(*args, **kwargs):
+            for old, new in old_to_new.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise ParameterTypeError(old, kwargs[old],
+                                                 f"only one of '{new}' and its old name "
+                                                 f"'{old}'")
+                    warnings.warn(f"{fn.__qualname__}: '{old}' is now called '{new}' (the "
+                                  "old name goes in the next release)", DeprecationWarning,
+                                  stacklevel=2)
+                    kwargs[new] = kwargs.pop(old)
+            return fn(*args, **kwargs)
+
+        call.renamed_parameters = dict(old_to_new)
+        return call
+
+    return wrap
+
+
 def _is_default(value, default) -> bool:
     if value is default:
         return True

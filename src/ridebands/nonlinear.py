@@ -37,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import check_bool, check_positive, check_real
-from .errors import ConfigError, ParameterError, ParameterTypeError
+from .config import from_table
+from .errors import ParameterError, ParameterTypeError
 from .vehicles import VehicleParameters
 
 __all__ = ["SemiActiveDamper", "ActuatorLimits", "BumpStop", "TireContact", "Nonlinearities",
@@ -60,19 +61,6 @@ def corner_damping(car: VehicleParameters) -> np.ndarray:
     if not isinstance(car, VehicleParameters):
         raise ParameterTypeError("car", car, "a ridebands QuarterCar, HalfCar or FullCar")
     return np.diag(car.mechanics().Cs).astype(float).copy()
-
-
-def _from_dict(cls, data, source: str):
-    if not isinstance(data, dict):
-        raise ConfigError(source, data, "a TOML table")
-    names = [f.name for f in dataclasses.fields(cls)]
-    for k in data:
-        if k not in names:
-            raise ConfigError(f"{source}.{k}", data[k], f"a {source} key: " + ", ".join(names))
-    try:
-        return cls(**data)
-    except ParameterError as e:
-        raise ConfigError(f"{source}.{e.field}", e.value, e.allowed) from None
 
 
 @dataclass(frozen=True)
@@ -147,7 +135,7 @@ class SemiActiveDamper:
         no lag)."""
         if isinstance(data, dict) and data.get("valve_hz") == "ideal":
             data = {**data, "valve_hz": math.inf}
-        return _from_dict(cls, data, source)
+        return from_table(cls, data, source)
 
     def to_dict(self) -> dict:
         """JSON-ready (an infinite bandwidth is ``"ideal"``)."""

@@ -94,17 +94,9 @@ class Constraints:
         source : str
             Name of the table, for messages.
         """
-        from ..errors import ConfigError
+        from ..config import from_table
 
-        if not isinstance(d, dict):
-            raise ConfigError(source, d, "a table of limits")
-        for k in d:
-            if k not in cls.DEFAULTS:
-                raise ConfigError(f"{source}.{k}", d[k], "one of " + ", ".join(cls.DEFAULTS))
-        try:
-            return cls(**d)
-        except ParameterError as e:
-            raise ConfigError(f"{source}.{e.field}", e.value, e.allowed) from None
+        return from_table(cls, d, source)
 
     def limits(self, names) -> list[OutputLimit]:
         """Peak limits (bound 1, energy E) on the normalised outputs ``names``.

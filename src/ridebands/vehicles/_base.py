@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -29,6 +28,7 @@ import control
 import numpy as np
 
 from ..checks import check_choice, check_positive
+from ..config import from_table, read_toml
 from ..errors import ConfigError, ParameterError, ParameterTypeError
 
 __all__ = ["G", "Wheels", "VehicleParameters", "wheels_of", "RoadInput", "read_toml"]
@@ -163,26 +163,6 @@ def _same(a: Wheels, b: Wheels) -> bool:
                 and np.allclose(a.y, b.y, rtol=0, atol=1e-12))
 
 
-def read_toml(path: str | Path) -> dict:
-    """Parse a TOML file; errors name the file and what went wrong."""
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError("config", str(path), "an existing TOML file") from None
-    except IsADirectoryError:
-        raise ConfigError("config", str(path), "a TOML file (this path is a folder)") from None
-    except PermissionError:
-        raise ConfigError("config", str(path), "a readable file") from None
-    except UnicodeDecodeError:
-        raise ConfigError("config", str(path), "a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError("config", str(path), f"valid TOML ({e})") from None
-    except OSError as e:
-        raise ConfigError("config", str(path), f"a readable file ({e.strerror})") from None
-
-
 class VehicleParameters:
     """Base of the vehicle parameter dataclasses: validation, ``replace``, dict and TOML.
 
@@ -219,20 +199,10 @@ class VehicleParameters:
 
     @classmethod
     def from_dict(cls, data: dict, *, source: str = "vehicle"):
-        """Build from a dict, rejecting unknown keys with a :class:`ConfigError`."""
-        if not isinstance(data, dict):
-            raise ConfigError(source, data, "a table of parameters")
-        allowed = cls.field_names()
-        for key in data:
-            if key not in allowed:
-                raise ConfigError(f"{source}.{key}", data[key], f"a {cls.__name__} field: "
-                                  + ", ".join(allowed))
-        try:
-            return cls(**data)
-        except ConfigError:
-            raise
-        except ParameterError as e:
-            raise ConfigError(f"{source}.{e.field}", e.value, e.allowed) from None
+        """Build from a dict such as a scenario's ``[vehicle]`` table
+        (:func:`ridebands.config.from_table`: unknown keys refused, errors named by their TOML
+        path)."""
+        return from_table(cls, data, source, allowed=cls.field_names())
 
     @classmethod
     def from_toml(cls, path: str | Path):

@@ -28,7 +28,8 @@ import control
 import numpy as np
 
 from ..checks import check_positive
-from ..errors import ConfigError, ParameterError, ParameterTypeError
+from ..config import from_table
+from ..errors import ParameterError, ParameterTypeError
 from ._base import VehicleParameters
 
 __all__ = ["Actuator", "Sensors", "Payload", "physical_plant", "MAX_BANDWIDTH", "NOISE_FLOOR"]
@@ -93,8 +94,8 @@ class Actuator:
         d : dict
         source : str
         """
-        return _from_table(cls, d, source, {"bandwidth": lambda v: math.inf if v == "ideal"
-                                            else v})
+        return from_table(cls, d, source, convert={"bandwidth": lambda v: math.inf if v == "ideal"
+                                                   else v})
 
 
 #: the least noise density of a fitted sensor (see :class:`Sensors`)
@@ -198,7 +199,7 @@ class Sensors:
         d : dict
         source : str
         """
-        return _from_table(cls, d, source)
+        return from_table(cls, d, source)
 
 
 @dataclass(frozen=True)
@@ -249,25 +250,7 @@ class Payload:
         d : dict
         source : str
         """
-        return _from_table(cls, d, source)
-
-
-
-def _from_table(cls, d, source, convert=None):
-    if not isinstance(d, dict):
-        raise ConfigError(source, d, "a table")
-    names = [f.name for f in dataclasses.fields(cls)]
-    for k in d:
-        if k not in names:
-            raise ConfigError(f"{source}.{k}", d[k], "one of " + ", ".join(names))
-    kw = {k: (convert or {}).get(k, lambda v: v)(v) for k, v in d.items()}
-    try:
-        return cls(**kw)
-    except (ParameterError, ParameterTypeError, TypeError, ValueError) as e:
-        field = str(getattr(e, "field", "") or "")  # "actuator.delay", or the block itself
-        path = f"{source}.{field.split('.', 1)[1]}" if "." in field else source
-        raise ConfigError(path, getattr(e, "value", d),
-                          getattr(e, "allowed", str(e))) from None
+        return from_table(cls, d, source)
 
 
 
