@@ -25,7 +25,7 @@ def main(n_runs: int = 1000):
     t = sc.time_grid()
     n_ref = 20
     t0 = time.perf_counter()
-    prof = sc.road_profile(n_realisations=n_ref)
+    prof = sc.road_profile(n_runs=n_ref)
     u = sc.wheel_inputs(prof).sample(t)
     ys = [control.forced_response(sys[["z_c_ddot", "phi_c_ddot"], :], t, u[j],
                                   X0=rb.simulate.__globals__["_equilibrium"](

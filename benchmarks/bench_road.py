@@ -22,7 +22,7 @@ def scaling():
         for T in (14.0, 28.0, 56.0):
             t = np.arange(0.0, T, 1e-3)
             ri = rb.RandomInputs("C", motion, car, seed=1)
-            el, _ = best_of(lambda ri=ri, t=t: ri.realise(t[-1], n_realisations=10)
+            el, _ = best_of(lambda ri=ri, t=t: ri.realise(t[-1], n_runs=10)
                             .for_inputs(labels)(t), repeat=3)
             rows.append((T, float(motion.s(t[-1])), el))
         slope = np.polyfit(np.log([r[1] for r in rows]), np.log([r[2] for r in rows]), 1)[0]

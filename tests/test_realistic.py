@@ -135,7 +135,7 @@ def test_noise_variance_against_lyapunov_and_monte_carlo():
     # Monte Carlo at t = 0.3 s (transient): 400 runs, χ² band of the sample variance
     fs, runs = 2000.0, 400
     tt = np.arange(0.0, 0.3 + 0.5 / fs, 1 / fs)
-    noise = SensorNoise({"n": a}, float(tt[-1]), fs, seed=11, n_realisations=runs)
+    noise = SensorNoise({"n": a}, float(tt[-1]), fs, seed=11, n_runs=runs)
     X = noise.signal("n", tt)
     sysd = control.c2d(sys, 1 / fs, "zoh")
     y = np.array([control.forced_response(sysd, tt, X[r]).outputs[0, -1] for r in range(runs)])
@@ -173,7 +173,7 @@ def test_h2_design_is_optimal_against_lqr_on_its_objective(car):
     lqr = rb.synthesis.design_lqr(car, c)
     P, _, ncon, _ = rl.comfort_plant(car, c, actuator=rl.Actuator(math.inf), speed=v,
                                      road="C", state_feedback=True,
-                                     weights=rl.ComfortWeights(**h2.extra["weights"]))
+                                     comfort_weights=rl.ComfortWeights(**h2.extra["weights"]))
     n = P.nstates
     Kx = np.hstack([np.asarray(lqr.controller.D), np.zeros((ncon, n - 4))])
     A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
@@ -196,7 +196,7 @@ def test_h2_of_reports_the_norm_it_achieves():
     car = rb.HalfCar(a=0.9, b=1.1)
     d = rl.design_h2_of(car, speed=15.0, road="C", actuator=rl.Actuator(40.0))
     P, nmeas, ncon, _ = rl.comfort_plant(car, speed=15.0, road="C", actuator=rl.Actuator(40.0),
-                                         weights=rl.ComfortWeights(**d.extra["weights"]))
+                                         comfort_weights=rl.ComfortWeights(**d.extra["weights"]))
     cl = lft(P, d.controller, nmeas, ncon)
     z = [i for i, o in enumerate(cl.output_labels) if not o.startswith("lim_")]
     norm = h2_norm(control.ss(cl.A, cl.B, np.asarray(cl.C)[z], np.asarray(cl.D)[z]))
@@ -353,7 +353,7 @@ def test_the_comfort_plant_memo_gives_the_plant_and_nothing_changes_it():
     car = QC2.replace(c_t=0.0)
     # an ideal actuator: the force reaches the accelerometer directly (D22 ≠ 0)
     c, act, sen, wts = Constraints(), rl.Actuator(math.inf), rl.Sensors(), rl.ComfortWeights()
-    ref = rl.comfort_plant(car, c, actuator=act, sensors=sen, weights=wts, speed=17.0,
+    ref = rl.comfort_plant(car, c, actuator=act, sensors=sen, comfort_weights=wts, speed=17.0,
                            road="D")[0]
     P = rl._plant_of(car, c, act, sen, wts, 17.0, "D")[0]
     for m in ("A", "B", "C", "D"):
@@ -378,7 +378,7 @@ def test_cost_of_realism_judges_each_stage_by_its_exact_comfort_values():
     band = (1.0, 3.0)
     t = np.linspace(0.0, 3.0, 151)
     robust = rl.design_robust(sc.vehicle, sc.constraints, payload=sc.payload,
-                              actuator=sc.actuator, sensors=sc.sensors, report_band=band,
+                              actuator=sc.actuator, sensors=sc.sensors, report_band_hz=band,
                               check=sc.check(), speed=sc.design_speed, road=sc.road)
     given = realism_costs(sc, band=band, t_rms=t, designs={"robust": robust})
     inside = realism_costs(sc, band=band, t_rms=t)

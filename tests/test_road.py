@@ -67,7 +67,7 @@ def test_spline_error_converges_at_fourth_order():
 
 def test_seed_reproducible_and_batch_consistent():
     a = RoadProfile.iso8608("C", 100.0, seed=7)
-    b = RoadProfile.iso8608("C", 100.0, seed=7, n_realisations=3)
+    b = RoadProfile.iso8608("C", 100.0, seed=7, n_runs=3)
     x = np.linspace(0, 100, 50)
     np.testing.assert_array_equal(a.height(x), b.height(x)[0])
     assert not np.allclose(b.height(x)[1], b.height(x)[2])

@@ -77,7 +77,7 @@ def test_equilibrium_start_has_no_transient(paper):
 
 def test_batch_is_multi_trace_and_equals_single(paper):
     sc, _, t = paper
-    prof = sc.road_profile(n_realisations=3)
+    prof = sc.road_profile(n_runs=3)
     w = rb.wheel_inputs(prof, sc.motion, sc.vehicle)
     sys = rb.half_car_model(sc.vehicle)
     r = rb.simulate(sys, t[:3001], w)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import stochastic, timefreq
-from .checks import check_choice, check_int, check_positive
+from .checks import check_choice, check_int, check_positive, renamed
 from .errors import ParameterError
 from .motion import ConstantAcceleration
 from .scenario import Scenario
@@ -267,8 +267,9 @@ def _speed_times(motion, speeds, t_end):
     return out
 
 
+@renamed(runs="n_runs")
 def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem",
-              runs: int = 200, delay: str | None = None) -> RMSCases:
+              n_runs: int = 200, delay: str | None = None) -> RMSCases:
     """Paper Fig. 9: RMS(t) of the body accelerations for constant accelerations from the
     scenario's initial speed, and the Padé rear's error against the exact delay at given
     speeds, each computed at the exact time that speed is reached.
@@ -280,7 +281,7 @@ def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem"
     accels : sequence of float
         Accelerations, m/s².
     method : {"pem", "covariance", "montecarlo"}
-    runs : int
+    n_runs : int
         Monte Carlo runs.
     delay : {"exact", "pade"}, optional
         Rear-wheel model (default the scenario's; covariance needs "pade").
@@ -302,7 +303,7 @@ def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem"
     if method == "covariance" and delay != "pade":
         raise ParameterError("delay", delay, "'pade' with the covariance method (an exact "
                              "delay is infinite-dimensional; use pem for it)")
-    runs = check_int("runs", runs, minimum=2)
+    n_runs = check_int("n_runs", n_runs, minimum=2)
     v0 = float(sc.motion.v(0.0))
     accels = [check_positive("accel", a) for a in accels]
     model = sc.model()
@@ -318,7 +319,7 @@ def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem"
             r = stochastic.covariance(model, sc.road_class, motion, case.time_grid(),
                                       outputs=outputs)
         elif method == "montecarlo":
-            r = stochastic.monte_carlo(model, sc.road, motion, case.time_grid(), n_runs=runs,
+            r = stochastic.monte_carlo(model, sc.road, motion, case.time_grid(), n_runs=n_runs,
                                        seed=sc.seed, delay=delay, outputs=outputs)
         # the Padé table: two PEM runs, at the exact times of the speeds
         exact = stochastic.pem(model, sc.road, motion, t, outputs=outputs, delay="exact",

@@ -88,7 +88,7 @@ class Estimate:
         Expected wall time, s.
     bytes : float
         Expected peak memory of its largest allocation, bytes.
-    samples, states, runs : int
+    samples, states, n_runs : int
         Its size.
     parts : dict
         Term → seconds.
@@ -105,7 +105,7 @@ class Estimate:
     bytes: float = 0.0
     samples: int = 0
     states: int = 0
-    runs: int = 1
+    n_runs: int = 1
     parts: dict = field(default_factory=dict)
 
     def add(self, name: str, seconds: float) -> None:
@@ -124,7 +124,7 @@ class Estimate:
         big = sorted(self.parts.items(), key=lambda kv: -kv[1])[:3]
         detail = ", ".join(f"{k} {_t(v)}" for k, v in big if v >= 0.05 * self.seconds)
         return (f"{self.what}: {self.samples} samples, {self.states} states"
-                + (f", {self.runs} runs" if self.runs > 1 else "")
+                + (f", {self.n_runs} runs" if self.n_runs > 1 else "")
                 + f"; expected about {_t(self.seconds)}" + (f" ({detail})" if detail else "")
                 + f", {_bytes(self.bytes)} of memory")
 
@@ -215,7 +215,7 @@ def estimate(command: str, sc, **options) -> Estimate:
         if options.get("rms_method", "pem") == "montecarlo":
             runs = int(options.get("runs", 200))
             _simulation(e, sc, runs=runs * len(accels), label="Monte Carlo runs")
-            e.runs = runs
+            e.n_runs = runs
         else:
             _pem(e, sc, 2 * len(accels), "PEM")  # exact and Padé rear
     elif command == "design":
@@ -272,7 +272,7 @@ def estimate(command: str, sc, **options) -> Estimate:
             _simulation(total, case, label="simulation", extra_states=case.model().nstates
                         if method != "passive" else 0)
             _pem(total, case, 1, "statistics")
-        e.samples, e.states, e.bytes, e.runs = total.samples, total.states, total.bytes, \
+        e.samples, e.states, e.bytes, e.n_runs = total.samples, total.states, total.bytes, \
             max(1, n_cases)
         scale = n_cases / max(1, len(cases)) / min(workers, max(1, n_cases))
         for name, seconds in total.parts.items():

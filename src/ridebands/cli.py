@@ -262,7 +262,7 @@ def cmd_rms(args) -> int:
     out = prepare_out(args.out) if args.out is not None else None
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
     t0 = time.perf_counter()
-    r = rms_cases(sc, args.accels, method=args.method, runs=args.runs, delay=delay)
+    r = rms_cases(sc, args.accels, method=args.method, n_runs=args.runs, delay=delay)
     _say(f"rms: {len(args.accels)} accelerations by {args.method} ({delay} rear) in "
          f"{time.perf_counter() - t0:.2f} s")
     if out is not None:

@@ -39,6 +39,13 @@ def read_toml(path: str | Path) -> dict:
     Parameters
     ----------
     path : str or Path
+
+    Examples
+    --------
+    >>> read_toml("no-such-file.toml")
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ConfigError: config = 'no-such-file.toml' is not allowed: an existing TOML file
     """
     p = Path(path)
     try:
@@ -67,6 +74,14 @@ def check_keys(table: str, data, allowed: Iterable[str]) -> None:
         The table's TOML path, for the message.
     data : object
     allowed : iterable of str
+
+    Examples
+    --------
+    >>> check_keys("road", {"class": "C"}, ("class", "seed"))
+    >>> check_keys("road", {"clas": "C"}, ("class", "seed"))
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ConfigError: road.clas = 'C' is not allowed: a known key of [road]: class, seed
     """
     allowed = list(allowed)
     if not isinstance(data, Mapping):
@@ -80,7 +95,22 @@ def check_keys(table: str, data, allowed: Iterable[str]) -> None:
 @contextmanager
 def config_errors(table: str):
     """Turn a model's :class:`ParameterError` (and a wrong type) raised inside the block into
-    a :class:`ConfigError` naming its key under ``table``; a ConfigError passes unchanged."""
+    a :class:`ConfigError` naming its key under ``table``; a ConfigError passes unchanged.
+
+    Parameters
+    ----------
+    table : str
+        The table's TOML path.
+
+    Examples
+    --------
+    >>> from ridebands.errors import ParameterError
+    >>> with config_errors("payload"):
+    ...     raise ParameterError("mass", 2.0, "a fraction below 0.9")
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ConfigError: payload.mass = 2 is not allowed: a fraction below 0.9
+    """
     try:
         yield
     except ConfigError:
@@ -110,6 +140,13 @@ def from_table(cls, data, table: str, *, convert: Mapping[str, Callable] | None 
         Key → function applied to its value first (``bandwidth = "ideal"`` → inf).
     allowed : iterable of str, optional
         The keys, when ``cls`` is not a dataclass.
+
+    Examples
+    --------
+    >>> from ridebands.vehicles.hardware import Actuator
+    >>> from_table(Actuator, {"bandwidth": "ideal"}, "actuator",
+    ...            convert={"bandwidth": lambda v: float("inf") if v == "ideal" else v})
+    Actuator(bandwidth=inf, delay=0.0)
     """
     names = list(allowed) if allowed is not None else [f.name for f in dataclasses.fields(cls)]
     check_keys(table, data, names)

@@ -34,7 +34,7 @@ import math
 import control
 import numpy as np
 
-from .checks import check_choice, check_int, check_memory, check_positive, check_seed
+from .checks import check_choice, check_int, check_memory, check_positive, check_seed, renamed
 from .errors import ParameterError, ParameterTypeError
 from .motion import SpeedProfile
 from .road import FilteredNoiseRoad, ISORoad, RoadProfile, as_road, filter_gain
@@ -133,9 +133,12 @@ class WheelInputs:
             self._sources = [(profile, float(d)) for d in lags]
 
     @property
-    def n_realisations(self) -> int:
+    def n_runs(self) -> int:
         """Number of realisations of the profile."""
-        return self.profile.n_realisations
+        return self.profile.n_runs
+
+    n_realisations = property(lambda self: self.n_runs,
+                              doc="Old name of :attr:`n_runs` (goes in the next release).")
 
     @property
     def wheelbase(self) -> float:
@@ -202,9 +205,9 @@ class WheelInputs:
         out.__dict__.update(self.__dict__)
         if noise is not None and not isinstance(noise, SensorNoise):
             raise ParameterTypeError("noise", noise, "a ridebands.excitation.SensorNoise")
-        if noise is not None and noise.n_realisations not in (1, self.n_realisations):
-            raise ParameterError("noise.n_realisations", noise.n_realisations,
-                                 f"1 or {self.n_realisations} (the road's)")
+        if noise is not None and noise.n_runs not in (1, self.n_runs):
+            raise ParameterError("noise.n_runs", noise.n_runs,
+                                 f"1 or {self.n_runs} (the road's)")
         out.noise = noise
         return out
 
@@ -237,7 +240,7 @@ class WheelInputs:
 
         def inputs(t):
             t = np.asarray(t, dtype=float)
-            shape = (self.n_realisations,) if self.n_realisations > 1 else ()
+            shape = (self.n_runs,) if self.n_runs > 1 else ()
             rows = [np.broadcast_to(wanted[n][0](wanted[n][1], t), shape + t.shape)
                     if n in wanted else np.zeros(shape + t.shape) for n in names]
             return np.stack(rows, axis=-2)
@@ -282,7 +285,7 @@ class SensorNoise:
         Sampling rate of the noise, Hz.
     seed : int
         Seed (independent of the road's: the study derives it from the scenario's).
-    n_realisations : int
+    n_runs : int
     t0 : float
         First time, s.
 
@@ -295,8 +298,9 @@ class SensorNoise:
     True
     """
 
+    @renamed(n_realisations="n_runs")
     def __init__(self, asd: dict, t_end: float, fs: float, *, seed: int = 0,
-                 n_realisations: int = 1, t0: float = 0.0):
+                 n_runs: int = 1, t0: float = 0.0):
         if not isinstance(asd, dict) or not asd:
             raise ParameterTypeError("asd", asd, "a dict of sensor name → noise density")
         self.asd = {str(k): check_positive(f"asd.{k}", v) for k, v in asd.items()}
@@ -304,14 +308,14 @@ class SensorNoise:
         self.t0 = float(t0)
         t_end = check_positive("t_end", t_end)
         self.seed = check_seed("seed", seed)
-        self.n_realisations = check_int("n_realisations", n_realisations, minimum=1)
+        self.n_runs = check_int("n_runs", n_runs, minimum=1)
         n = int(math.ceil((t_end - self.t0) * self.fs)) + 2
-        check_memory("SensorNoise", 8.0 * n * len(self.asd) * self.n_realisations,
+        check_memory("SensorNoise", 8.0 * n * len(self.asd) * self.n_runs,
                       "a shorter duration or fewer realisations")
         rng = np.random.default_rng([self.seed, 0x5E75])
         self._samples = {}
         for name in sorted(self.asd):
-            z = rng.standard_normal((self.n_realisations, n))
+            z = rng.standard_normal((self.n_runs, n))
             z[:, 0] = 0.0  # the noise starts from zero at t0 (a start at equilibrium is the
             # road's; a constant noise sample there would be taken for a sensor offset)
             self._samples[name] = z * self.asd[name] * math.sqrt(self.fs / 2.0)
@@ -335,11 +339,14 @@ class SensorNoise:
                                  f"times within {self._t[0]:g} … {self._t[-1]:g} s")
         z = self._samples[name]
         rows = [np.interp(t.ravel(), self._t, zk).reshape(t.shape) for zk in z]
-        return rows[0] if self.n_realisations == 1 else np.stack(rows)
+        return rows[0] if self.n_runs == 1 else np.stack(rows)
+
+    n_realisations = property(lambda self: self.n_runs,
+                              doc="Old name of ``n_runs`` (goes in the next release).")
 
     def __repr__(self):
         return (f"SensorNoise({self.asd}, fs={self.fs:g}, seed={self.seed}, "
-                f"n_realisations={self.n_realisations})")
+                f"n_runs={self.n_runs})")
 
 
 def wheel_inputs(profile: RoadProfile, motion: SpeedProfile, wheels,
@@ -383,7 +390,7 @@ class RandomInputs:
     --------
     >>> import ridebands as rb
     >>> r = RandomInputs("C", rb.ConstantSpeed(20.0), rb.HalfCar(), seed=3)
-    >>> r.realise(2.0, n_realisations=4).n_realisations
+    >>> r.realise(2.0, n_runs=4).n_runs
     4
     """
 
@@ -401,7 +408,8 @@ class RandomInputs:
         self.delay = check_choice("delay", delay, ("exact", "pade"))
         self.seed = check_seed("seed", seed)
 
-    def profile(self, t_end: float, *, n_realisations: int = 1, first: int = 0,
+    @renamed(n_realisations="n_runs")
+    def profile(self, t_end: float, *, n_runs: int = 1, first: int = 0,
                 ahead: float = 0.0) -> RoadProfile:
         """Profiles long enough for every wheel up to ``t_end``.
 
@@ -409,7 +417,7 @@ class RandomInputs:
         ----------
         t_end : float
             Last time, s.
-        n_realisations : int
+        n_runs : int
         first : int
             Index of the first realisation.
         ahead : float
@@ -420,19 +428,20 @@ class RandomInputs:
         ahead = check_positive("ahead", ahead, allow_zero=True)
         x_end = float(self.motion.s(check_positive("t_end", t_end))) + max(1.0, ahead + 0.5)
         return self.road.profile(x_end, seed=self.seed, x_start=-(self.wheels.wheelbase + _MARGIN),
-                                 tracks=self.wheels.tracks, n_realisations=n_realisations,
+                                 tracks=self.wheels.tracks, n_runs=n_runs,
                                  first=first)
 
-    def realise(self, t_end: float, *, n_realisations: int = 1, first: int = 0) -> WheelInputs:
+    @renamed(n_realisations="n_runs")
+    def realise(self, t_end: float, *, n_runs: int = 1, first: int = 0) -> WheelInputs:
         """Wheel inputs of realisations first … first + K − 1 up to ``t_end`` (s).
 
         Parameters
         ----------
         t_end : float
-        n_realisations : int
+        n_runs : int
         first : int
         """
-        prof = self.profile(t_end, n_realisations=check_int("n_realisations", n_realisations,
+        prof = self.profile(t_end, n_runs=check_int("n_runs", n_runs,
                                                              minimum=1), first=first)
         return WheelInputs(prof, self.motion, self.wheels, self.delay)
 

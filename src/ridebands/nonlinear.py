@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import check_bool, check_positive, check_real
+from .checks import check_bool, check_positive, check_real, renamed
 from .config import from_table
 from .errors import ParameterError, ParameterTypeError
 from .vehicles import VehicleParameters
@@ -45,12 +45,13 @@ __all__ = ["SemiActiveDamper", "ActuatorLimits", "BumpStop", "TireContact", "Non
            "corner_damping"]
 
 
-def corner_damping(car: VehicleParameters) -> np.ndarray:
+@renamed(car="vehicle")
+def corner_damping(vehicle: VehicleParameters) -> np.ndarray:
     """The passive damping of every corner, N·s/m (the diagonal of the car's C_s).
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
 
     Examples
     --------
@@ -58,9 +59,9 @@ def corner_damping(car: VehicleParameters) -> np.ndarray:
     >>> corner_damping(rb.HalfCar()).tolist()
     [1050.0, 1110.0]
     """
-    if not isinstance(car, VehicleParameters):
-        raise ParameterTypeError("car", car, "a ridebands QuarterCar, HalfCar or FullCar")
-    return np.diag(car.mechanics().Cs).astype(float).copy()
+    if not isinstance(vehicle, VehicleParameters):
+        raise ParameterTypeError("vehicle", vehicle, "a ridebands QuarterCar, HalfCar or FullCar")
+    return np.diag(vehicle.mechanics().Cs).astype(float).copy()
 
 
 @dataclass(frozen=True)
@@ -108,14 +109,15 @@ class SemiActiveDamper:
         object.__setattr__(self, "compression_ratio",
                            check_positive("compression_ratio", self.compression_ratio))
 
-    def limits(self, car: VehicleParameters) -> tuple[np.ndarray, np.ndarray]:
-        """(c_min, c_max) of every corner of ``car``, N·s/m.
+    @renamed(car="vehicle")
+    def limits(self, vehicle: VehicleParameters) -> tuple[np.ndarray, np.ndarray]:
+        """(c_min, c_max) of every corner of ``vehicle``, N·s/m.
 
         Parameters
         ----------
-        car : QuarterCar, HalfCar or FullCar
+        vehicle : QuarterCar, HalfCar or FullCar
         """
-        c = corner_damping(car)
+        c = corner_damping(vehicle)
         return self.c_min * c, self.c_max * c
 
     def valve_factor(self, dt: float) -> float:

@@ -36,7 +36,7 @@ import control
 import numpy as np
 
 from . import ptim
-from .checks import check_bool, check_choice, check_finite_array, check_int, check_memory
+from .checks import check_bool, check_choice, check_finite_array, check_int, check_memory, renamed
 from .errors import ParameterError, ParameterTypeError, SimulationError
 from .excitation import RandomInputs, WheelInputs
 from .nonlinear import Nonlinearities, corner_damping
@@ -53,7 +53,7 @@ class Signals:
 
     Parameters
     ----------
-    car : NonlinearCar
+    vehicle : NonlinearCar
     t : float
     x : ndarray (n_runs, n)
     sig : dict
@@ -87,11 +87,12 @@ class Signals:
     (1,)
     """
 
-    def __init__(self, car: NonlinearCar, t, x, sig):
+    @renamed(car="vehicle")
+    def __init__(self, vehicle: NonlinearCar, t, x, sig):
         self.t = t
         self.x = x
-        self.state_labels = car.state_labels
-        self.corners = car.corners
+        self.state_labels = vehicle.state_labels
+        self.corners = vehicle.corners
         for k, v in sig.items():
             setattr(self, k, v)
 
@@ -125,7 +126,7 @@ class NonlinearCar:
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     elements : Nonlinearities
 
     Examples
@@ -136,13 +137,14 @@ class NonlinearCar:
     (['f', 'r'], ['q_f_dot', 'q_r_dot', 'u_f', 'u_r'])
     """
 
-    def __init__(self, car: VehicleParameters, elements: Nonlinearities):
-        mech = car.mechanics()
-        self.car, self.elements = car, elements
+    @renamed(car="vehicle")
+    def __init__(self, vehicle: VehicleParameters, elements: Nonlinearities):
+        mech = vehicle.mechanics()
+        self.vehicle, self.elements = vehicle, elements
         self.model = assemble(mech, True, "velocity")
         c, n = mech.E.shape
         self.nc, self.ng = c, n
-        self.corners = list(car.wheels.names)
+        self.corners = list(vehicle.wheels.names)
         self.state_labels = list(self.model.state_labels)
         A = np.asarray(self.model.A, float)
         B = np.asarray(self.model.B, float)
@@ -167,8 +169,8 @@ class NonlinearCar:
         Eb[:, n - c:] = 0.0
         self.E, self.Eb, self.S = mech.E, Eb, S
         self.Kt, self.Ct = mech.Kt.astype(float), mech.Ct.astype(float)
-        self.static = np.asarray(car.static_tire_loads, float)
-        self.c_nom = corner_damping(car)
+        self.static = np.asarray(vehicle.static_tire_loads, float)
+        self.c_nom = corner_damping(vehicle)
         self.Agg = A[2 * c:]  # ġ̇ = Agg·x + Bgr·q̇ + Bgf·f
         self.Bgr, self.Bgf = self.Br[2 * c:], self.Bf[2 * c:]
         # signals linear in the state: [v, L_x (tire load less its road term), d, body
@@ -187,7 +189,7 @@ class NonlinearCar:
                                               (self.Wa_x, self.Wa_r, self.Wa_f))
         d = elements.damper
         if d is not None:
-            self.c_lo, self.c_hi = d.limits(car)
+            self.c_lo, self.c_hi = d.limits(vehicle)
 
 
 def _law_kind(law, elements: Nonlinearities, car) -> str | None:
@@ -203,7 +205,7 @@ def _law_kind(law, elements: Nonlinearities, car) -> str | None:
     if not callable(law):
         raise ParameterTypeError("law", law, "a callable (t, signals) -> (n_runs, corners)")
     kind = getattr(law, "kind", "damper" if elements.damper is not None else "force")
-    lcar = getattr(law, "car", None)
+    lcar = getattr(law, "vehicle", None)
     if lcar is not None and lcar != car:
         other = "with other parameters" if lcar.kind == car.kind else f"a {lcar.kind} car"
         raise ParameterError("law", type(law).__name__, f"a law made for this car (it was made "
@@ -241,7 +243,8 @@ def _ramp(Rj, tau):
     return np.einsum("kj,jnm->knm", powers, Rj)
 
 
-def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
+@renamed(car="vehicle")
+def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
                        elements: Nonlinearities | None = None, n_runs: int | None = None,
                        outputs=None, initial_state="equilibrium", method: str = "auto",
                        events: bool = True, return_states: bool = False,
@@ -250,7 +253,7 @@ def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
         The car; its linear part is the velocity-form model with its passive dampers
         (``vehicle_model(car, road_input="velocity")``).
     timepts : array_like
@@ -316,21 +319,21 @@ def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
     """
     from .vehicles import vehicle_model
 
-    if not isinstance(car, VehicleParameters):
-        raise ParameterTypeError("car", car, "a ridebands QuarterCar, HalfCar or FullCar")
+    if not isinstance(vehicle, VehicleParameters):
+        raise ParameterTypeError("vehicle", vehicle, "a ridebands QuarterCar, HalfCar or FullCar")
     elements = Nonlinearities() if elements is None else elements
     if not isinstance(elements, Nonlinearities):
         raise ParameterTypeError("elements", elements, "a ridebands Nonlinearities")
-    kind = _law_kind(law, elements, car)
+    kind = _law_kind(law, elements, vehicle)
     check_choice("method", method, ("auto", "gl3", "linear"))
     events = check_bool("events", events)
     return_states = check_bool("return_states", return_states)
     t, dt = _check_times(timepts)
-    nc = NonlinearCar(car, elements)
-    check_sampling_rate(vehicle_model(car, road_input="velocity"), 1.0 / dt)
+    nc = NonlinearCar(vehicle, elements)
+    check_sampling_rate(vehicle_model(vehicle, road_input="velocity"), 1.0 / dt)
     c = nc.nc
     # -- the road ------------------------------------------------------------------------
-    road_names = car.wheels.inputs("velocity")
+    road_names = vehicle.wheels.inputs("velocity")
     single = False
     if isinstance(inputs, RandomInputs):
         if n_runs is None:
@@ -352,7 +355,7 @@ def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
             u_all = np.asarray(fn(t), float).reshape(-1, c, t.size)
             ug_all = (np.asarray(fn(ptim.gauss_times(t).ravel()), float)
                       .reshape(u_all.shape[0], c, t.size - 1, 3) if method == "gl3" else None)
-            single = inputs.n_realisations == 1
+            single = inputs.n_runs == 1
         elif callable(inputs):
             raise ParameterTypeError("inputs", inputs, "WheelInputs, RandomInputs or an array "
                                      "of road velocities")
@@ -404,7 +407,7 @@ def simulate_nonlinear(car: VehicleParameters, timepts, inputs, *, law=None,
         k = min(chunk, n_runs - j0)
         sl = slice(j0, j0 + k)
         if isinstance(inputs, RandomInputs):
-            u = inputs.realise(t[-1], n_realisations=k, first=first_run + j0).for_inputs(
+            u = inputs.realise(t[-1], n_runs=k, first=first_run + j0).for_inputs(
                 road_names)(t)
             u = np.asarray(u, float).reshape(k, c, t.size)
             ug = None

@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 
 from . import comfort
-from .checks import check_int, check_real
+from .checks import check_int, check_real, renamed
 from .errors import ParameterError, ParameterTypeError
 from .excitation import RandomInputs
 from .nonlinear_sim import simulate_nonlinear
@@ -134,14 +134,15 @@ class NonlinearStatistics:
         return out
 
 
-def nonlinear_statistics(car, timepts, road: RandomInputs, *, n_runs: int, law=None,
+@renamed(car="vehicle")
+def nonlinear_statistics(vehicle, timepts, road: RandomInputs, *, n_runs: int, law=None,
                          elements=None, confidence: float = 0.95, outputs=None,
                          chunk: int = 100) -> NonlinearStatistics:
     """Monte Carlo statistics of a car with nonlinear elements and a law.
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     timepts : array_like
         Evenly spaced times from 0, s.
     road : RandomInputs
@@ -180,8 +181,8 @@ def nonlinear_statistics(car, timepts, road: RandomInputs, *, n_runs: int, law=N
     confidence = check_real("confidence", confidence)
     if not 0 < confidence < 1:
         raise ParameterError("confidence", confidence, "a probability in (0, 1)")
-    axes = comfort.seat_axes(car)
-    suffix = [("_" + w if w else "") for w in car.wheels.names]
+    axes = comfort.seat_axes(vehicle)
+    suffix = [("_" + w if w else "") for w in vehicle.wheels.names]
     base = [o for o, _, _ in axes] + [f"defl{s}" for s in suffix] + [f"tire{s}" for s in suffix]
     names = base + [o for o in (outputs or []) if o not in base]
     t = np.asarray(timepts, dtype=float)
@@ -191,11 +192,11 @@ def nonlinear_statistics(car, timepts, road: RandomInputs, *, n_runs: int, law=N
     w4 = 0.0
     stroke, ratio = [], []
     events: dict = {}
-    static = np.asarray(car.static_tire_loads, float)
+    static = np.asarray(vehicle.static_tire_loads, float)
     # the law's state (a dynamic controller) is reset by every simulation
     for first in range(0, n_runs, chunk):
         k = min(chunk, n_runs - first)
-        r = simulate_nonlinear(car, t, road, law=law, elements=elements, n_runs=k,
+        r = simulate_nonlinear(vehicle, t, road, law=law, elements=elements, n_runs=k,
                                first=first, outputs=names)
         Y = r.y  # (p, k, T)
         part = np.einsum("prt,prt->pt", Y, Y)
@@ -233,7 +234,8 @@ def nonlinear_statistics(car, timepts, road: RandomInputs, *, n_runs: int, law=N
                                info={"seed": road.seed})
 
 
-def tune_law(make, bounds: dict, car, timepts, road: RandomInputs, *, n_runs: int = 8,
+@renamed(car="vehicle")
+def tune_law(make, bounds: dict, vehicle, timepts, road: RandomInputs, *, n_runs: int = 8,
              elements=None, objective: str = "a_v", stroke: float | None = None,
              tire_load_ratio: float | None = None, x0: dict | None = None,
              maxiter: int = 40) -> dict:
@@ -247,7 +249,7 @@ def tune_law(make, bounds: dict, car, timepts, road: RandomInputs, *, n_runs: in
         ``make(**gains) -> law``.
     bounds : dict
         Gain name → (low, high), both > 0.
-    car, timepts, road, elements
+    vehicle, timepts, road, elements
         As :func:`nonlinear_statistics`; the same ``n_runs`` realisations for every trial.
     n_runs : int
     objective : {"a_v", "a_w", "vdv"}
@@ -294,7 +296,7 @@ def tune_law(make, bounds: dict, car, timepts, road: RandomInputs, *, n_runs: in
 
     def run(g):
         gains = dict(zip(names, (float(v) for v in g), strict=True))
-        s = nonlinear_statistics(car, timepts, road, n_runs=n_runs, law=make(**gains),
+        s = nonlinear_statistics(vehicle, timepts, road, n_runs=n_runs, law=make(**gains),
                                  elements=elements).summary()
         pen = 0.0  # on the mean over the runs of each run's peak (a run's expected peak)
         if stroke is not None and s["stroke_peak_mean_m"] > stroke:

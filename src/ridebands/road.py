@@ -44,7 +44,7 @@ import scipy.fft
 import scipy.sparse
 import scipy.special
 
-from .checks import check_choice, check_int, check_positive, check_real, check_seed
+from .checks import check_choice, check_int, check_positive, check_real, check_seed, renamed
 from .errors import ParameterError, ParameterTypeError
 
 __all__ = [
@@ -192,7 +192,7 @@ class ISORoad:
     >>> r = ISORoad("D", coherence="identical")
     >>> r.G0, float(r.coherence_at(1.0, 1.5))
     (0.001024, 1.0)
-    >>> r.profile(100.0, seed=1).n_realisations
+    >>> r.profile(100.0, seed=1).n_runs
     1
     """
 
@@ -253,8 +253,9 @@ class ISORoad:
             return isotropic_coherence(n, separation, self.waviness)
         return np.full_like(n, float(self.coherence))
 
+    @renamed(n_realisations="n_runs")
     def profile(self, x_end: float, *, seed: int = 0, x_start: float = -5.0,
-                tracks=(0.0,), n_realisations: int = 1, first: int = 0,
+                tracks=(0.0,), n_runs: int = 1, first: int = 0,
                 oversample: int = 32) -> RoadProfile:
         """Random profile(s) of this road by harmonic superposition with uniform phases.
 
@@ -270,7 +271,7 @@ class ISORoad:
             First position needed, m (the rear wheel of a car starting at 0 sits at −L).
         tracks : sequence of float
             Lateral positions of the tracks, m (one by default).
-        n_realisations : int
+        n_runs : int
             Number of independent profiles held (batched evaluation).
         first : int
             Index of the first realisation held (first … first + K − 1), so that a large
@@ -283,7 +284,7 @@ class ISORoad:
         if not x_end > x_start:
             raise ParameterError("x_end", x_end, f"a position > x_start = {x_start:g} m")
         seed = check_seed("seed", seed)
-        K = check_int("n_realisations", n_realisations, minimum=1)
+        K = check_int("n_runs", n_runs, minimum=1)
         first = check_int("first", first, minimum=0)
         oversample = check_int("oversample", oversample, minimum=4)
         y = np.atleast_1d(np.asarray(tracks, dtype=float))
@@ -517,7 +518,7 @@ class RoadProfile:
     >>> p = RoadProfile.iso8608("C", 100.0, seed=2)
     >>> p.height([0.0, 10.0]).shape
     (2,)
-    >>> q = ISORoad("C").profile(100.0, tracks=(0.75, -0.75), n_realisations=3)
+    >>> q = ISORoad("C").profile(100.0, tracks=(0.75, -0.75), n_runs=3)
     >>> q.height([0.0, 10.0], track=1).shape
     (3, 2)
     """
@@ -550,9 +551,10 @@ class RoadProfile:
         self._coef: dict[int, np.ndarray] = {}
 
     @classmethod
+    @renamed(n_realisations="n_runs")
     def iso8608(cls, road_class: str = "C", x_end: float = 200.0, *, seed: int = 0,
                 x_start: float = -5.0, n_min: float = 0.011, n_max: float = 11.0,
-                n_realisations: int = 1, level: str = "mean", oversample: int = 32,
+                n_runs: int = 1, level: str = "mean", oversample: int = 32,
                 first: int = 0) -> RoadProfile:
         """One-track ISO 8608 profile(s): ``ISORoad(road_class, level, band=(n_min, n_max))
         .profile(...)``; see :meth:`ISORoad.profile` for the parameters.
@@ -565,19 +567,22 @@ class RoadProfile:
         x_start : float
         n_min, n_max : float
             Spatial band, cycles/m.
-        n_realisations : int
+        n_runs : int
         level : {"mean", "lower", "upper"}
         oversample : int
         first : int
         """
         return ISORoad(road_class, level=level, band=(n_min, n_max)).profile(
-            x_end, seed=seed, x_start=x_start, n_realisations=n_realisations, first=first,
+            x_end, seed=seed, x_start=x_start, n_runs=n_runs, first=first,
             oversample=oversample)
 
     @property
-    def n_realisations(self) -> int:
+    def n_runs(self) -> int:
         """Number of realisations K."""
         return self.coeffs.shape[0]
+
+    n_realisations = property(lambda self: self.n_runs,
+                              doc="Old name of :attr:`n_runs` (goes in the next release).")
 
     @property
     def n_tracks(self) -> int:
@@ -635,8 +640,8 @@ class RoadProfile:
         cols[cols >= self.n_grid] -= self.n_grid
         basis = scipy.sparse.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, w.size + 1, 4)),
                                         shape=(u.size, self.n_grid))
-        out = (basis @ c.T).T.reshape((self.n_realisations,) + x.shape)
-        return out[0] if self.n_realisations == 1 else out
+        out = (basis @ c.T).T.reshape((self.n_runs,) + x.shape)
+        return out[0] if self.n_runs == 1 else out
 
     def height(self, x, track: int = 0) -> np.ndarray:
         """Road height q(x), m, at positions ``x`` (m) of one track, vectorised.
@@ -678,13 +683,13 @@ class RoadProfile:
         """
         x = self._check_x(x)
         c = self.coeffs[:, self._track(track)] * (2j * np.pi * self.n) ** derivative
-        out = np.empty((self.n_realisations, x.size))
+        out = np.empty((self.n_runs, x.size))
         xr = x.ravel() - self.x_start
         for j in range(0, x.size, 4096):
             e = np.exp(2j * np.pi * np.outer(self.n, xr[j:j + 4096]))
             out[:, j:j + 4096] = (c @ e).real
-        out = out.reshape((self.n_realisations,) + x.shape)
-        return out[0] if self.n_realisations == 1 else out
+        out = out.reshape((self.n_runs,) + x.shape)
+        return out[0] if self.n_runs == 1 else out
 
     def grid(self, track: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The FFT grid positions (m) and the exact heights (m) the spline interpolates.
@@ -694,11 +699,11 @@ class RoadProfile:
         track : int
             Which track.
         """
-        X = np.zeros((self.n_realisations, self.n_grid // 2 + 1), dtype=complex)
+        X = np.zeros((self.n_runs, self.n_grid // 2 + 1), dtype=complex)
         X[:, self._index] = self.coeffs[:, self._track(track)] * (self.n_grid / 2.0)
         y = scipy.fft.irfft(X, self.n_grid, axis=-1)
         x = self.x_start + self.dx * np.arange(self.n_grid)
-        return x, (y[0] if self.n_realisations == 1 else y)
+        return x, (y[0] if self.n_runs == 1 else y)
 
     def pade_delayed(self, wheelbase: float) -> RoadProfile:
         """The paper's Padé rear-wheel road (Eq. 14) as a spatial profile.
@@ -725,14 +730,14 @@ class RoadProfile:
         j : int
             Index of the realisation in this batch.
         """
-        j = check_int("j", j, minimum=0, maximum=self.n_realisations - 1)
+        j = check_int("j", j, minimum=0, maximum=self.n_runs - 1)
         return RoadProfile(self.n, self.coeffs[j:j + 1], self.x_start, self.x_end,
                            self.road_class, self.oversample, self.tracks)
 
     def __repr__(self) -> str:
         return (f"RoadProfile(class={self.road_class!r}, x=[{self.x_start:g}, {self.x_end:g}] m, "
                 f"harmonics={self.n.size}, tracks={self.n_tracks}, "
-                f"realisations={self.n_realisations})")
+                f"realisations={self.n_runs})")
 
 
 # -- the filtered-white-noise road of Eq. 2 ------------------------------------------------------

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import check_memory, check_positive, check_real, config_value
+from .checks import check_memory, check_positive, check_real, config_value, renamed
 from .errors import ConfigError, ParameterError
 from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
@@ -537,17 +537,18 @@ class Scenario:
         return RandomInputs(self.road, self.motion, self.vehicle, delay=self.delay,
                             seed=self.seed if seed is None else seed)
 
-    def road_profile(self, n_realisations: int = 1, seed: int | None = None,
+    @renamed(n_realisations="n_runs")
+    def road_profile(self, n_runs: int = 1, seed: int | None = None,
                      first: int = 0) -> RoadProfile:
         """The scenario's road, long enough for every wheel over the whole duration.
 
         Parameters
         ----------
-        n_realisations : int
+        n_runs : int
         seed : int, optional
         first : int
         """
-        return self.random_inputs(seed).profile(self.duration, n_realisations=n_realisations,
+        return self.random_inputs(seed).profile(self.duration, n_runs=n_runs,
                                                 first=first)
 
     def wheel_inputs(self, profile: RoadProfile | None = None) -> WheelInputs:
@@ -575,16 +576,17 @@ class Scenario:
         return TimeDomainCheck(self.wheel_inputs(profile).with_noise(self.sensor_noise()), t,
                                self.label())
 
-    def sensor_noise(self, n_realisations: int = 1) -> SensorNoise:
+    @renamed(n_realisations="n_runs")
+    def sensor_noise(self, n_runs: int = 1) -> SensorNoise:
         """The scenario's measurement noise (every sensor of the vehicle, the scenario's
         densities), seeded from the road seed, over the duration at fs.
 
         Parameters
         ----------
-        n_realisations : int
+        n_runs : int
         """
         return SensorNoise(self.sensors.channels(self.vehicle), self.duration, self.fs,
-                           seed=self.seed, n_realisations=n_realisations)
+                           seed=self.seed, n_runs=n_runs)
 
     def design_context(self, *, band_hz=None, check: TimeDomainCheck | None = None):
         """The scenario as the case of every design (:class:`ridebands.synthesis.DesignContext`):

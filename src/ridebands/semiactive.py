@@ -45,7 +45,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .checks import check_choice, check_positive
+from .checks import check_choice, check_positive, renamed
 from .errors import ParameterError, ParameterTypeError
 from .nonlinear import corner_damping
 from .vehicles import VehicleParameters
@@ -70,15 +70,16 @@ def _ratio(num, v):
 class _DamperLaw:
     kind = "damper"
 
-    def __init__(self, car: VehicleParameters, c_min: float, c_max: float):
-        if not isinstance(car, VehicleParameters):
-            raise ParameterTypeError("car", car, "a ridebands QuarterCar, HalfCar or FullCar")
+    def __init__(self, vehicle: VehicleParameters, c_min: float, c_max: float):
+        if not isinstance(vehicle, VehicleParameters):
+            raise ParameterTypeError("vehicle", vehicle,
+                                     "a ridebands QuarterCar, HalfCar or FullCar")
         c_min = check_positive("c_min", c_min, allow_zero=True)
         c_max = check_positive("c_max", c_max)
         if c_max < c_min:
             raise ParameterError("c_max", c_max, f"a number >= c_min = {c_min:g}")
-        self.car = car
-        self.c_nom = corner_damping(car)
+        self.vehicle = vehicle
+        self.c_nom = corner_damping(vehicle)
         self.lo, self.hi = c_min * self.c_nom, c_max * self.c_nom
 
     def _two_state(self, on, v):
@@ -92,7 +93,7 @@ class Skyhook(_DamperLaw):
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
         Default: the paper's half car. Needed for the corners' passive damping.
     mode : {"two-state", "linear"}
         Two-state on/off, or the linear approximation c = c_sky·ż_s/v.
@@ -113,12 +114,13 @@ class Skyhook(_DamperLaw):
     ridebands.errors.ParameterError: mode = 'ideal' is not allowed: one of 'two-state', 'linear'
     """
 
-    def __init__(self, car=None, *, mode: str = "two-state", c_sky: float = 2.0,
+    @renamed(car="vehicle")
+    def __init__(self, vehicle=None, *, mode: str = "two-state", c_sky: float = 2.0,
                  c_min: float = 0.2, c_max: float = 3.0):
         from .vehicles import HalfCar
 
         check_choice("mode", mode, ("two-state", "linear"))
-        super().__init__(HalfCar() if car is None else car, c_min, c_max)
+        super().__init__(HalfCar() if vehicle is None else vehicle, c_min, c_max)
         self.mode = mode
         self.c_sky = check_positive("c_sky", c_sky)
 
@@ -133,7 +135,7 @@ class Groundhook(_DamperLaw):
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     mode : {"two-state", "linear"}
     c_ground : float
         Ground damping of the linear mode, × the passive damping (default 2).
@@ -145,12 +147,13 @@ class Groundhook(_DamperLaw):
     2.0
     """
 
-    def __init__(self, car=None, *, mode: str = "two-state", c_ground: float = 2.0,
+    @renamed(car="vehicle")
+    def __init__(self, vehicle=None, *, mode: str = "two-state", c_ground: float = 2.0,
                  c_min: float = 0.2, c_max: float = 3.0):
         from .vehicles import HalfCar
 
         check_choice("mode", mode, ("two-state", "linear"))
-        super().__init__(HalfCar() if car is None else car, c_min, c_max)
+        super().__init__(HalfCar() if vehicle is None else vehicle, c_min, c_max)
         self.mode = mode
         self.c_ground = check_positive("c_ground", c_ground)
 
@@ -165,7 +168,7 @@ class ADD(_DamperLaw):
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     c_min, c_max : float
 
     Examples
@@ -174,10 +177,11 @@ class ADD(_DamperLaw):
     'damper'
     """
 
-    def __init__(self, car=None, *, c_min: float = 0.2, c_max: float = 3.0):
+    @renamed(car="vehicle")
+    def __init__(self, vehicle=None, *, c_min: float = 0.2, c_max: float = 3.0):
         from .vehicles import HalfCar
 
-        super().__init__(HalfCar() if car is None else car, c_min, c_max)
+        super().__init__(HalfCar() if vehicle is None else vehicle, c_min, c_max)
 
     def __call__(self, t, s):
         return self._two_state(s.body_acc * s.rel_vel > 0, s.rel_vel)
@@ -189,7 +193,7 @@ class MixedSHADD(_DamperLaw):
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     alpha : float
         Crossover, rad/s (default 2π·1.5: between the body and the wheel modes).
     c_min, c_max : float
@@ -200,11 +204,12 @@ class MixedSHADD(_DamperLaw):
     10.0
     """
 
-    def __init__(self, car=None, *, alpha: float = 2 * math.pi * 1.5, c_min: float = 0.2,
+    @renamed(car="vehicle")
+    def __init__(self, vehicle=None, *, alpha: float = 2 * math.pi * 1.5, c_min: float = 0.2,
                  c_max: float = 3.0):
         from .vehicles import HalfCar
 
-        super().__init__(HalfCar() if car is None else car, c_min, c_max)
+        super().__init__(HalfCar() if vehicle is None else vehicle, c_min, c_max)
         self.alpha = check_positive("alpha", alpha)
 
     def __call__(self, t, s):
@@ -394,7 +399,8 @@ def _velocity_states(car):
     return list(vehicle_model(car, road_input="velocity").state_labels)
 
 
-def make_law(name: str, car, *, c_min: float = 0.2, c_max: float = 3.0, design=None,
+@renamed(car="vehicle")
+def make_law(name: str, vehicle, *, c_min: float = 0.2, c_max: float = 3.0, design=None,
              **options):
     """A law by its study name.
 
@@ -402,7 +408,7 @@ def make_law(name: str, car, *, c_min: float = 0.2, c_max: float = 3.0, design=N
     ----------
     name : str
         ``skyhook``, ``groundhook``, ``add``, ``mixed-sh-add`` or ``clipped-<method>``.
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     c_min, c_max : float
         The damper's range, × the passive damping.
     design : ridebands.synthesis.Design, optional
@@ -441,4 +447,4 @@ mode, c_sky
         if k not in allowed:
             raise ParameterError(k, options[k], f"an option of {name}: " + ", ".join(allowed)
                                  if allowed else f"no option for {name}")
-    return cls(car, c_min=c_min, c_max=c_max, **options)
+    return cls(vehicle, c_min=c_min, c_max=c_max, **options)

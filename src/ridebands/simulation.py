@@ -250,7 +250,7 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
         check_sampling_rate(sys, 1.0 / dt)
     mats = ltv_matrices(sys)
     n, m = sys.nstates, sys.ninputs
-    R = inputs.n_realisations if isinstance(inputs, WheelInputs) else \
+    R = inputs.n_runs if isinstance(inputs, WheelInputs) else \
         (np.shape(inputs)[0] if not callable(inputs) and np.ndim(inputs) == 3 else 1)
     check_memory("simulate", 8.0 * t.size * R * (4 * m + 2 * n + sys.noutputs),
                  "simulate a shorter time, at a lower rate, or fewer realisations")
@@ -446,7 +446,7 @@ def simulate_ensemble(sys: control.StateSpace, timepts, inputs: RandomInputs, *,
             ug = np.empty((k, sys.ninputs, t.size - 1, 3)) if method == "gl3" else None
             for j in range(0, k, road_chunk):
                 kj = min(road_chunk, k - j)
-                fn = inputs.realise(t[-1], n_realisations=kj, first=first + j).for_inputs(
+                fn = inputs.realise(t[-1], n_runs=kj, first=first + j).for_inputs(
                     sys.input_labels)
                 u[j:j + kj] = fn(t).reshape(kj, sys.ninputs, t.size)
                 if ug is not None:

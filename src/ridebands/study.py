@@ -941,7 +941,7 @@ def _scheduled_ensemble(design: ScheduledDesign, sc: Scenario, n_runs: int, perf
     ys = {k: [] for k in perf}
     for first in range(0, n_runs, 25):
         k = min(25, n_runs - first)
-        y = scheduled_response(design, inputs.realise(sc.duration, n_realisations=k,
+        y = scheduled_response(design, inputs.realise(sc.duration, n_runs=k,
                                                       first=first), t)
         for name in perf:
             ys[name].append(np.atleast_2d(y[name]))

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..checks import check_band, check_positive
+from ..checks import check_band, check_positive, renamed
 from ..errors import ParameterError
 from ..road import N0, ISORoad, as_road
 from ..vehicles import VehicleParameters, vehicle_model
@@ -146,9 +146,10 @@ def _setup(vehicle, constraints, actuator, sensors, weights, road, speed):
     return vehicle, c, wts, G, w, ch, road_velocity_density(road, _design_speed(speed))
 
 
+@renamed(weights="comfort_weights")
 def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = None, *,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
-                  weights: ComfortWeights | None = None, speed: float = 20.0, road="C",
+                  comfort_weights: ComfortWeights | None = None, speed: float = 20.0, road="C",
                   state_feedback: bool = False):
     """The H2 synthesis plant of the comfort designs (module docstring).
 
@@ -158,7 +159,7 @@ def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = 
     constraints : Constraints, optional
     actuator : Actuator, optional
     sensors : Sensors, optional
-    weights : ComfortWeights, optional
+    comfort_weights : ComfortWeights, optional
     speed : float
         Design speed, m/s.
     road : str or ISORoad
@@ -179,7 +180,7 @@ def comfort_plant(vehicle: VehicleParameters, constraints: Constraints | None = 
     >>> P.nstates, nmeas, ncon, len(limits)
     (20, 4, 2, 6)
     """
-    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, weights,
+    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, comfort_weights,
                                           road, speed)
     scales = {x: math.sqrt(S / 2) for x in w}
     scales.update({f"n_{s}": a / math.sqrt(2) for s, a in ch.items()})
@@ -250,9 +251,10 @@ def band_weight(band_hz, signal: str) -> control.StateSpace:
                       states=[f"band_{signal}_{i}" for i in (1, 2)], name=f"band_{signal}")
 
 
+@renamed(weights="comfort_weights")
 def hinf_plant(vehicle: VehicleParameters, constraints: Constraints | None = None, *,
                actuator: Actuator | None = None, sensors: Sensors | None = None,
-               weights: ComfortWeights | None = None, speed: float = 20.0, road="C",
+               comfort_weights: ComfortWeights | None = None, speed: float = 20.0, road="C",
                band_hz=None):
     """The H∞ synthesis plant of ``hinf-of``/``ffhinf-of``: road velocities in m/s (as the
     state-feedback designs), sensor noises relative to the road's density, objective the
@@ -263,7 +265,7 @@ def hinf_plant(vehicle: VehicleParameters, constraints: Constraints | None = Non
     ----------
     vehicle : QuarterCar, HalfCar or FullCar
     constraints : Constraints, optional
-    actuator, sensors, weights, speed, road :
+    actuator, sensors, comfort_weights, speed, road :
         As :func:`comfort_plant`.
     band_hz : (float, float), optional
         Weight the objective by :func:`band_weight` (``ffhinf-of``).
@@ -281,7 +283,7 @@ def hinf_plant(vehicle: VehicleParameters, constraints: Constraints | None = Non
     >>> P.nstates, nmeas, len(limits)
     (10, 4, 8)
     """
-    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, weights,
+    vehicle, c, wts, G, w, ch, S = _setup(vehicle, constraints, actuator, sensors, comfort_weights,
                                           road, speed)
     Gs = _scaled_inputs(G, {f"n_{s}": a / math.sqrt(S) for s, a in ch.items()})
     cmd = [x for x in G.input_labels if x not in w and not x.startswith("n_")]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from ..checks import renamed
 from ..vehicles import HalfCar, QuarterCar, vehicle_model
 from .weights import augment, comfort_weight
 
@@ -65,12 +66,13 @@ def _with_lag(car, bandwidth):
     return sys, w, [f"{x}_cmd" for x in u]
 
 
-def quarter_car_lag_plant(car: QuarterCar | None = None, *, bandwidth: float = 60.0):
+@renamed(car="vehicle")
+def quarter_car_lag_plant(vehicle: QuarterCar | None = None, *, bandwidth: float = 60.0):
     """Quarter car + actuator lag + a first-order low-pass (10 Hz) on z̈_s (6 states).
 
     Parameters
     ----------
-    car : QuarterCar, optional
+    vehicle : QuarterCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
 
@@ -80,8 +82,8 @@ def quarter_car_lag_plant(car: QuarterCar | None = None, *, bandwidth: float = 6
     >>> P.nstates, nmeas, ncon
     (6, 2, 1)
     """
-    car = QuarterCar() if car is None else car
-    G, w, u = _with_lag(car, bandwidth)
+    vehicle = QuarterCar() if vehicle is None else vehicle
+    G, w, u = _with_lag(vehicle, bandwidth)
     lp = control.ss(control.tf([2 * np.pi * 10.0], [1.0, 2 * np.pi * 10.0]))
     P = augment(G, disturbances=w, controls=u, performance={"z_s_ddot": lp, "defl": 20.0},
                 control_weights={u[0]: 1.0 / 2000.0},
@@ -89,12 +91,13 @@ def quarter_car_lag_plant(car: QuarterCar | None = None, *, bandwidth: float = 6
     return P, 2, 1
 
 
-def half_car_measured_plant(car: HalfCar | None = None, *, bandwidth: float = 60.0):
+@renamed(car="vehicle")
+def half_car_measured_plant(vehicle: HalfCar | None = None, *, bandwidth: float = 60.0):
     """Half car + actuator lags (10 states), four noisy measurements.
 
     Parameters
     ----------
-    car : HalfCar, optional
+    vehicle : HalfCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
 
@@ -104,9 +107,9 @@ def half_car_measured_plant(car: HalfCar | None = None, *, bandwidth: float = 60
     >>> P.nstates, nmeas, ncon
     (10, 4, 2)
     """
-    car = HalfCar() if car is None else car
-    G, w, u = _with_lag(car, bandwidth)
-    G = _axle_accelerations(G, car)
+    vehicle = HalfCar() if vehicle is None else vehicle
+    G, w, u = _with_lag(vehicle, bandwidth)
+    G = _axle_accelerations(G, vehicle)
     P = augment(G, disturbances=w, controls=u,
                 performance={"z_c_ddot": 1.0, "phi_c_ddot": 1.0, "defl_f": 10.0,
                              "defl_r": 10.0},
@@ -116,12 +119,13 @@ def half_car_measured_plant(car: HalfCar | None = None, *, bandwidth: float = 60
     return P, 4, 2
 
 
-def weighted_half_car_plant(car: HalfCar | None = None, *, bandwidth: float = 60.0):
+@renamed(car="vehicle")
+def weighted_half_car_plant(vehicle: HalfCar | None = None, *, bandwidth: float = 60.0):
     """Half car + actuator lags + the ISO 2631-1 Wk weight on z̈_c (16 states).
 
     Parameters
     ----------
-    car : HalfCar, optional
+    vehicle : HalfCar, optional
     bandwidth : float
         Actuator bandwidth, rad/s.
 
@@ -131,9 +135,9 @@ def weighted_half_car_plant(car: HalfCar | None = None, *, bandwidth: float = 60
     >>> P.nstates, nmeas, ncon
     (16, 4, 2)
     """
-    car = HalfCar() if car is None else car
-    G, w, u = _with_lag(car, bandwidth)
-    G = _axle_accelerations(G, car)
+    vehicle = HalfCar() if vehicle is None else vehicle
+    G, w, u = _with_lag(vehicle, bandwidth)
+    G = _axle_accelerations(G, vehicle)
     P = augment(G, disturbances=w, controls=u,
                 performance={"z_c_ddot": comfort_weight("Wk", band_limit=False,
                                                         signal="z_c_ddot"),

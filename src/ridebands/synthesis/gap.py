@@ -107,14 +107,15 @@ def design_optimality(design: Design, constraints: Constraints | None = None, *,
         speed = design.extra["design_speed"]
         if m == "h2":
             P, _, ncon, limits = rl.comfort_plant(car, c, actuator=rl.Actuator(math.inf),
-                                                  weights=wts, speed=speed, road=road,
+                                                  comfort_weights=wts, speed=speed, road=road,
                                                   state_feedback=True)
             args = (P, 0, ncon, "h2", None, limits, None, design.extra["h2_norm"])
         else:
             act = rl.Actuator.from_dict(design.extra["actuator"])
             sen = rl.Sensors.from_dict(design.extra["sensors"])
             P, nmeas, ncon, limits = rl.comfort_plant(car, c, actuator=act, sensors=sen,
-                                                      weights=wts, speed=speed, road=road)
+                                                      comfort_weights=wts, speed=speed,
+                                                      road=road)
             if np.any(np.asarray(P.D)[-nmeas:, -ncon:]):
                 return {"objective": "h2", "value": design.extra["h2_norm"],
                         "reason": "the plant has D22 ≠ 0 (an ideal actuator seen by the "

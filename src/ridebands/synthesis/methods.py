@@ -14,7 +14,7 @@ bug), never a no-op.
 Examples
 --------
 >>> REGISTRY["h2-of"].options[:3], REGISTRY["h2-of"].buildable
-(('actuator', 'sensors', 'weights'), True)
+(('actuator', 'sensors', 'comfort_weights'), True)
 """
 
 from __future__ import annotations
@@ -110,6 +110,14 @@ class Method:
             The band (None: the context's).
         options : dict
         """
+        weights = [o for o in self.options if o.endswith("_weights")]
+        if "weights" in options and weights:  # the retired name, for one release
+            import warnings
+
+            warnings.warn(f"design({self.name!r}): the option 'weights' is now called "
+                          f"'{weights[0]}' (the old name goes in the next release)",
+                          DeprecationWarning, stacklevel=3)
+            options = {(weights[0] if k == "weights" else k): v for k, v in options.items()}
         for k, v in options.items():
             if k not in self.options:
                 raise ParameterTypeError(k, v, f"not an option of design method {self.name!r}"
@@ -133,7 +141,8 @@ def _preview_speeds(context: DesignContext):
 
 
 _DESIGN = ("check",)
-_COMFORT = {"weights": "comfort_weights", "check": "check", "speed": "speed", "road": "road"}
+_COMFORT = {"comfort_weights": "comfort_weights", "check": "check", "speed": "speed",
+            "road": "road"}
 _REAL = {"actuator": "actuator", "sensors": "sensors", **_COMFORT}
 
 #: the registry: method name → :class:`Method`, in the order a study lists them
@@ -165,7 +174,7 @@ for _m in (
            ("road", "motion", "check", "delay", "springs", "bounds", "timepts",
             "max_evaluations"),
            {"road": "road", "motion": "motion", "check": "check", "delay": "delay"},
-           band="report_band", buildable=True,
+           band="report_band_hz", buildable=True,
            summary="the passive car's dampers tuned to the lowest exact a_v within the limits"),
     Method("lqr", design_lqr, ("weights", "check"),
            {"weights": "lqr_weights", "check": "check"}, band="report_band",
@@ -177,22 +186,24 @@ for _m in (
     Method("scheduled", design_scheduled, ("road", "speeds", "check", "search", "progress"),
            {"road": "road", "check": "check"}, returns=ScheduledDesign,
            summary="FF-H∞ gains scheduled by speed, each on the band tracked there"),
-    Method("h2", design_h2, ("weights", "check", "speed", "road"), _COMFORT,
-           band="report_band", summary="comfort H2 state feedback, ideal actuator, no noise"),
-    Method("h2-of", design_h2_of, ("actuator", "sensors", "weights", "check", "speed", "road"),
-           _REAL, band="report_band", buildable=True,
+    Method("h2", design_h2, ("comfort_weights", "check", "speed", "road"), _COMFORT,
+           band="report_band_hz", summary="comfort H2 state feedback, ideal actuator, no noise"),
+    Method("h2-of", design_h2_of,
+           ("actuator", "sensors", "comfort_weights", "check", "speed", "road"),
+           _REAL, band="report_band_hz", buildable=True,
            summary="comfort H2 output feedback from the sensors, with the actuator"),
     Method("hinf-of", design_hinf_of,
-           ("actuator", "sensors", "weights", "check", "speed", "road"), _REAL,
-           band="report_band", buildable=True, fixed={"band_hz": None},
+           ("actuator", "sensors", "comfort_weights", "check", "speed", "road"), _REAL,
+           band="report_band_hz", buildable=True, fixed={"band_hz": None},
            summary="output-feedback H∞ on the body accelerations"),
     Method("ffhinf-of", design_hinf_of,
-           ("actuator", "sensors", "weights", "check", "speed", "road"), _REAL,
-           band="band_hz", buildable=True, not_taken=("report_band",),
+           ("actuator", "sensors", "comfort_weights", "check", "speed", "road"), _REAL,
+           band="band_hz", buildable=True, not_taken=("report_band_hz",),
            summary="output-feedback H∞ weighted on the band"),
     Method("robust", design_robust,
-           ("payload", "actuator", "sensors", "weights", "check", "speed", "road", "progress"),
-           {"payload": "payload", **_REAL}, band="report_band", buildable=True,
+           ("payload", "actuator", "sensors", "comfort_weights", "check", "speed", "road",
+            "progress"),
+           {"payload": "payload", **_REAL}, band="report_band_hz", buildable=True,
            summary="comfort H2 output feedback robust over the payload"),
     Method("preview", design_preview_bank,
            ("speeds", "lookahead", "dx", "weights", "road", "lookahead_noise"),

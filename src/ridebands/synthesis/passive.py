@@ -24,7 +24,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_positive
+from ..checks import check_positive, renamed
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import FullCar, HalfCar, QuarterCar, VehicleParameters, vehicle_model
 from .designs import Design, _constraints, _vehicle
@@ -74,17 +74,18 @@ def _loop(car: VehicleParameters, name: str) -> control.StateSpace:
     return cl
 
 
-def design_passive_opt(car: VehicleParameters | None = None,
+@renamed(car="vehicle", report_band="report_band_hz")
+def design_passive_opt(vehicle: VehicleParameters | None = None,
                        constraints: Constraints | None = None, *, road="C", motion=None,
                        check: TimeDomainCheck | None = None, delay: str = "exact",
-                       springs: bool = False, bounds=(0.2, 5.0), report_band=(4.0, 7.0),
+                       springs: bool = False, bounds=(0.2, 5.0), report_band_hz=(4.0, 7.0),
                        timepts=None, max_evaluations: int = 40) -> Design:
     """The passive car with its dampers (and optionally springs) tuned to the lowest exact
     a_v within the limits (module docstring).
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
         The car whose passive elements are the starting point (Table 1's half car).
     constraints : Constraints, optional
         Its stroke and tire-load limits are checked on ``check``.
@@ -100,7 +101,7 @@ def design_passive_opt(car: VehicleParameters | None = None,
         the linear model does not see: off by default).
     bounds : (float, float)
         Each factor's range, × the car's value.
-    report_band : (float, float)
+    report_band_hz : (float, float)
         Band of the reported in-band peak, Hz.
     timepts : array_like, optional
         Times of the final exact statistics (default: 36 over the check's duration, or 14 s).
@@ -128,7 +129,7 @@ def design_passive_opt(car: VehicleParameters | None = None,
     from ..comfort import seat_axes
     from ..stochastic import comfort_value
 
-    car, c = _vehicle(car), _constraints(constraints)
+    vehicle, c = _vehicle(vehicle), _constraints(constraints)
     if motion is None:
         raise ParameterError("motion", None, "the speed history of the exact statistics "
                              "(a ridebands SpeedProfile)")
@@ -142,17 +143,17 @@ def design_passive_opt(car: VehicleParameters | None = None,
     if not isinstance(max_evaluations, int) or isinstance(max_evaluations, bool) \
             or max_evaluations < 4:
         raise ParameterError("max_evaluations", max_evaluations, "a whole number >= 4")
-    names = passive_parameters(car, springs)
-    start = np.array([getattr(car, n) for n in names], dtype=float)
+    names = passive_parameters(vehicle, springs)
+    start = np.array([getattr(vehicle, n) for n in names], dtype=float)
     if np.any(start <= 0):
         bad = names[int(np.argmin(start))]
-        raise ParameterError(bad, getattr(car, bad), "> 0 to be tuned (a factor of zero)")
+        raise ParameterError(bad, getattr(vehicle, bad), "> 0 to be tuned (a factor of zero)")
     duration = float(check.timepts[-1]) if check is not None else 14.0
     t_search = np.linspace(0.0, duration, 36)
-    axes = seat_axes(car)
+    axes = seat_axes(vehicle)
 
     def tuned(x):
-        return dataclasses.replace(car, **dict(zip(names, start * np.exp(x), strict=True)))
+        return dataclasses.replace(vehicle, **dict(zip(names, start * np.exp(x), strict=True)))
 
     def a_v(v, t):
         sys = vehicle_model(v, road_input="velocity")
@@ -187,14 +188,14 @@ def design_passive_opt(car: VehicleParameters | None = None,
     if cost(x) > a0:  # never worse than the car it started from
         x = np.zeros(len(names))
     best = tuned(x)
-    if excess(best) > 0 and excess(car) == 0:
+    if excess(best) > 0 and excess(vehicle) == 0:
         raise DesignError("passive-opt: the search ended outside the limits although the "
                           "starting car is inside them")
     cl = _loop(best, "passive-opt")
     t_final = np.linspace(0.0, duration, 36) if timepts is None else np.asarray(timepts)
     a_best = a_v(best, t_final)
-    K = control.ss([], [], [], np.zeros((len(control_inputs(car)), cl.nstates)),
-                   inputs=[f"x_{s}" for s in cl.state_labels], outputs=control_inputs(car),
+    K = control.ss([], [], [], np.zeros((len(control_inputs(vehicle)), cl.nstates)),
+                   inputs=[f"x_{s}" for s in cl.state_labels], outputs=control_inputs(vehicle),
                    name="K_passive_opt")
     info = {"status": "converged" if res.success else
             f"search budget used ({len(seen)} exact a_v evaluations; Nelder–Mead: "
@@ -203,15 +204,15 @@ def design_passive_opt(car: VehicleParameters | None = None,
     extra = {
         "parameters": {n: float(getattr(best, n)) for n in names},
         "factors": {n: float(math.exp(v)) for n, v in zip(names, x, strict=True)},
-        "a_v": a_best, "a_v_start": a_v(car, t_final),
+        "a_v": a_best, "a_v_start": a_v(vehicle, t_final),
         "evaluations": len(seen), "springs_tuned": springs}
     try:
-        verification = verify_design(cl, best, c, band_hz=report_band, check=check)
+        verification = verify_design(cl, best, c, band_hz=report_band_hz, check=check)
     except LimitViolation as e:
         broken = Verification.of_violation(e, check)
         raise LimitViolation(str(e), e.broken, e.peaks, design=Design(
-            "passive-opt", best, K, cl, a_best, report_band, info, broken, extra)) from None
-    return Design("passive-opt", best, K, cl, a_best, report_band, info, verification, extra)
+            "passive-opt", best, K, cl, a_best, report_band_hz, info, broken, extra)) from None
+    return Design("passive-opt", best, K, cl, a_best, report_band_hz, info, verification, extra)
 
 
 def _response(v, check) -> dict:

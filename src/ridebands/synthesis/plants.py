@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 import control
 import numpy as np
 
-from ..checks import check_positive
+from ..checks import check_positive, renamed
 from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import FullCar, VehicleParameters, vehicle_model
 from ..vehicles.hardware import _suffixes
@@ -248,7 +248,7 @@ def control_inputs(vehicle: VehicleParameters) -> list[str]:
 
 def _kind(vehicle) -> str:
     if not isinstance(vehicle, VehicleParameters):
-        raise ParameterTypeError("car", vehicle, "a QuarterCar, HalfCar or FullCar")
+        raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar or FullCar")
     return vehicle.kind
 
 
@@ -286,13 +286,14 @@ def kinematic_modes(A, B_u, tol: float = 1e-8):
     return out
 
 
-def suspension_plant(car: VehicleParameters, constraints: Constraints | None = None, *,
+@renamed(car="vehicle")
+def suspension_plant(vehicle: VehicleParameters, constraints: Constraints | None = None, *,
                      performance=None, warp_leak: float = WARP_LEAK) -> control.StateSpace:
     """The ideal generalized plant of a vehicle (module docstring) as a named StateSpace.
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     constraints : Constraints, optional
         The limits that normalise the limited outputs.
     performance : list of str, optional
@@ -316,18 +317,18 @@ def suspension_plant(car: VehicleParameters, constraints: Constraints | None = N
     c = Constraints() if constraints is None else constraints
     if not isinstance(c, Constraints):
         raise ParameterTypeError("constraints", c, "a ridebands.synthesis.Constraints")
-    base = tire_spring_load(vehicle_model(car, actuators=True, road_input="velocity"), car)
+    base = tire_spring_load(vehicle_model(vehicle, actuators=True, road_input="velocity"), vehicle)
     A, B = np.asarray(base.A), np.asarray(base.B)
     C, D = np.asarray(base.C), np.asarray(base.D)
-    nw = len(car.wheels.names)
+    nw = len(vehicle.wheels.names)
     rows = {name: i for i, name in enumerate(base.output_labels)}
-    perf = performance_outputs(car) if performance is None else list(performance)
+    perf = performance_outputs(vehicle) if performance is None else list(performance)
     for name in perf:
         if name not in rows:
             raise ParameterError("performance", name, "outputs of the vehicle: "
                                  + ", ".join(base.output_labels))
-    s = _suffixes(car)
-    loads = car.static_tire_loads
+    s = _suffixes(vehicle)
+    loads = vehicle.static_tire_loads
     Cz = [C[rows[p]] for p in perf]
     Dz = [D[rows[p]] for p in perf]
     for x in s:
@@ -341,13 +342,13 @@ def suspension_plant(car: VehicleParameters, constraints: Constraints | None = N
         d = np.zeros(B.shape[1])
         d[nw + j] = 1.0 / c.force
         Dz.append(d)
-    if isinstance(car, FullCar):
+    if isinstance(vehicle, FullCar):
         eps = check_positive("warp_leak", warp_leak)
         for v, w in kinematic_modes(A, B[:, nw:]):
             A = A - eps * np.outer(v, w) / float(w @ v)
     sys = control.ss(A, B, np.array(Cz), np.array(Dz), states=base.state_labels,
-                     inputs=base.input_labels, outputs=perf + limit_outputs(car),
+                     inputs=base.input_labels, outputs=perf + limit_outputs(vehicle),
                      name="generalized_plant")
-    sys.wheels = car.wheels
+    sys.wheels = vehicle.wheels
     return sys
 

@@ -40,7 +40,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_band
+from ..checks import check_band, renamed
 from ..errors import DesignError, LimitViolation, ParameterTypeError
 from ..excitation import SensorNoise
 from ..parallel import map_processes
@@ -135,18 +135,19 @@ def _options(actuator, sensors, weights, speed):
     return actuator, sensors, weights, _design_speed(speed)
 
 
-def design_h2(car: VehicleParameters | None = None, constraints: Constraints | None = None, *,
-              weights: ComfortWeights | None = None, report_band=(4.0, 7.0),
+@renamed(car="vehicle", report_band="report_band_hz", weights="comfort_weights")
+def design_h2(vehicle: VehicleParameters | None = None, constraints: Constraints | None = None, *,
+              comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
               check: TimeDomainCheck | None = None, speed: float = 20.0, road="C") -> Design:
     """``h2``: comfort-weighted H2 state feedback, ideal actuator, no noise — the upper bound
     of what feedback can do on the comfort measure (module docstring).
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
-    weights : ComfortWeights, optional
-    report_band : (float, float)
+    comfort_weights : ComfortWeights, optional
+    report_band_hz : (float, float)
         Band of the reported in-band peak, Hz.
     check : TimeDomainCheck, optional
     speed : float
@@ -164,27 +165,28 @@ def design_h2(car: VehicleParameters | None = None, constraints: Constraints | N
     >>> d.controller.nstates, d.verification.max_real_eig < 0   # Wk's states
     (6, True)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    band = check_band("report_band", report_band)
-    _, _, weights, speed = _options(None, None, weights, speed)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    band = check_band("report_band_hz", report_band_hz)
+    _, _, comfort_weights, speed = _options(None, None, comfort_weights, speed)
 
     def once(wts):
-        P, _, ncon, limits = comfort_plant(car, c, actuator=Actuator(math.inf),
-                                           weights=wts, speed=speed, road=road,
+        P, _, ncon, limits = comfort_plant(vehicle, c, actuator=Actuator(math.inf),
+                                           comfort_weights=wts, speed=speed, road=road,
                                            state_feedback=True)
         Kx, _, norm, info = h2syn(P, 0, ncon, constraints=limits, state_feedback=True,
                                   margin=c.margin, name="K_h2")
-        K = _sf_comfort_controller(P, Kx, car)
-        cl = _sf_comfort_loop(car, K, "h2")
-        return _finish_loop("h2", car, c, K, cl, norm, band, info, check,
+        K = _sf_comfort_controller(P, Kx, vehicle)
+        cl = _sf_comfort_loop(vehicle, K, "h2")
+        return _finish_loop("h2", vehicle, c, K, cl, norm, band, info, check,
                             {"design_speed": speed, "h2_norm": norm})
 
-    return _with_weight_tightening(once, weights, check)
+    return _with_weight_tightening(once, comfort_weights, check)
 
 
-def design_h2_of(car: VehicleParameters | None = None, constraints: Constraints | None = None,
+@renamed(car="vehicle", report_band="report_band_hz", weights="comfort_weights")
+def design_h2_of(vehicle: VehicleParameters | None = None, constraints: Constraints | None = None,
                  *, actuator: Actuator | None = None, sensors: Sensors | None = None,
-                 weights: ComfortWeights | None = None, report_band=(4.0, 7.0),
+                 comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                  check: TimeDomainCheck | None = None, speed: float = 20.0,
                  road="C") -> Design:
     """``h2-of``: comfort-weighted H2 output feedback from the sensors, with the actuator and
@@ -192,12 +194,12 @@ def design_h2_of(car: VehicleParameters | None = None, constraints: Constraints 
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
     actuator : Actuator, optional
     sensors : Sensors, optional
-    weights : ComfortWeights, optional
-    report_band : (float, float)
+    comfort_weights : ComfortWeights, optional
+    report_band_hz : (float, float)
     check : TimeDomainCheck, optional
         The case of the time-domain check; the sensors' noise is attached to it.
     speed : float
@@ -216,15 +218,15 @@ def design_h2_of(car: VehicleParameters | None = None, constraints: Constraints 
     >>> d.controller.input_labels, d.controller.nstates
     (['acc_f_m', 'acc_r_m', 'defl_f_m', 'defl_r_m'], 20)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    band = check_band("report_band", report_band)
-    actuator, sensors, weights, speed = _options(actuator, sensors, weights, speed)
-    check = _noisy_check(check, sensors.channels(car))
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    band = check_band("report_band_hz", report_band_hz)
+    actuator, sensors, comfort_weights, speed = _options(actuator, sensors, comfort_weights, speed)
+    check = _noisy_check(check, sensors.channels(vehicle))
 
     def once(wts):
-        return _h2_of_once(car, c, actuator, sensors, wts, speed, road, band, check, "h2-of")
+        return _h2_of_once(vehicle, c, actuator, sensors, wts, speed, road, band, check, "h2-of")
 
-    return _with_weight_tightening(once, weights, check)
+    return _with_weight_tightening(once, comfort_weights, check)
 
 
 def _shift_d22(P, nmeas, ncon):
@@ -282,14 +284,14 @@ def _plant_of(car, c, actuator, sensors, wts, speed, road):
     try:
         hash(args)
     except TypeError:  # an unhashable argument (a user's road class): no memo
-        return comfort_plant(car, c, actuator=actuator, sensors=sensors, weights=wts,
+        return comfort_plant(car, c, actuator=actuator, sensors=sensors, comfort_weights=wts,
                              speed=speed, road=road)
     return _plant_memo(*args)
 
 
 @functools.lru_cache(maxsize=16)
 def _plant_memo(car, c, actuator, sensors, wts, speed, road):
-    return comfort_plant(car, c, actuator=actuator, sensors=sensors, weights=wts,
+    return comfort_plant(car, c, actuator=actuator, sensors=sensors, comfort_weights=wts,
                          speed=speed, road=road)
 
 
@@ -321,10 +323,11 @@ def _comfort_norm(v, K, c, actuator, sensors, wts, speed, road):
     return h2_norm(cl, outputs=z)
 
 
-def design_hinf_of(car: VehicleParameters | None = None,
+@renamed(car="vehicle", report_band="report_band_hz", weights="comfort_weights")
+def design_hinf_of(vehicle: VehicleParameters | None = None,
                    constraints: Constraints | None = None, *, band_hz=None,
                    actuator: Actuator | None = None, sensors: Sensors | None = None,
-                   weights: ComfortWeights | None = None, report_band=(4.0, 7.0),
+                   comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                    check: TimeDomainCheck | None = None, speed: float = 20.0,
                    road="C") -> Design:
     """``hinf-of`` (``band_hz=None``) and ``ffhinf-of`` (aimed at ``band_hz``): output-feedback
@@ -339,12 +342,12 @@ def design_hinf_of(car: VehicleParameters | None = None,
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
     band_hz : (float, float), optional
         The design band (FF-H∞).
-    actuator, sensors, weights : optional
-    report_band : (float, float)
+    actuator, sensors, comfort_weights : optional
+    report_band_hz : (float, float)
         Band of the reported in-band peak (the design band for FF-H∞).
     check : TimeDomainCheck, optional
     speed : float
@@ -362,18 +365,18 @@ def design_hinf_of(car: VehicleParameters | None = None,
     >>> d.method, d.controller.nstates
     ('hinf-of', 5)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    actuator, sensors, weights, speed = _options(actuator, sensors, weights, speed)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    actuator, sensors, comfort_weights, speed = _options(actuator, sensors, comfort_weights, speed)
     method = "hinf-of" if band_hz is None else "ffhinf-of"
     band = check_band("band_hz", band_hz, fmax=50.0) if band_hz is not None else None
-    rep = band if band is not None else check_band("report_band", report_band)
-    check = _noisy_check(check, sensors.channels(car))
+    rep = band if band is not None else check_band("report_band_hz", report_band_hz)
+    check = _noisy_check(check, sensors.channels(vehicle))
 
     def once(cc):
-        P, nmeas, ncon, limits = hinf_plant(car, cc, actuator=actuator, sensors=sensors,
-                                            weights=weights, speed=speed, road=road,
+        P, nmeas, ncon, limits = hinf_plant(vehicle, cc, actuator=actuator, sensors=sensors,
+                                            comfort_weights=comfort_weights, speed=speed, road=road,
                                             band_hz=band)
-        nobj = len(performance_outputs(car))
+        nobj = len(performance_outputs(vehicle))
         # an ideal force reaches the accelerometers directly (D22 ≠ 0): design on y − D22·u,
         # which the controller knows, and close that loop inside it (the same closed loop)
         P, D22 = _shift_d22(P, nmeas, ncon)
@@ -381,8 +384,8 @@ def design_hinf_of(car: VehicleParameters | None = None,
                                     constraints=limits, margin=cc.margin, family="classic",
                                     name=f"K_{method}")
         K = _unshift(K, D22)
-        cl = output_feedback_loop(car, K, actuator, sensors, method)
-        return _finish_loop(method, car, cc, K, cl, info.certificate, rep, info, check,
+        cl = output_feedback_loop(vehicle, K, actuator, sensors, method)
+        return _finish_loop(method, vehicle, cc, K, cl, info.certificate, rep, info, check,
                             {"gamma_verified": gamma, "design_speed": speed,
                              "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
 
@@ -392,10 +395,11 @@ def design_hinf_of(car: VehicleParameters | None = None,
 
 
 
-def design_robust(car: VehicleParameters | None = None,
+@renamed(car="vehicle", report_band="report_band_hz", weights="comfort_weights")
+def design_robust(vehicle: VehicleParameters | None = None,
                   constraints: Constraints | None = None, *, payload: Payload | None = None,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
-                  weights: ComfortWeights | None = None, report_band=(4.0, 7.0),
+                  comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                   check: TimeDomainCheck | None = None, speed: float = 20.0, road="C",
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
@@ -406,11 +410,11 @@ def design_robust(car: VehicleParameters | None = None,
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
     payload : Payload, optional
-    actuator, sensors, weights : optional
-    report_band : (float, float)
+    actuator, sensors, comfort_weights : optional
+    report_band_hz : (float, float)
     check : TimeDomainCheck, optional
     speed : float
     road : str or ISORoad
@@ -430,30 +434,30 @@ def design_robust(car: VehicleParameters | None = None,
     >>> d.extra["certificate"]["kind"], len(d.extra["vertices"])
     ('guardian map (exact over the payload interval)', 2)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    band = check_band("report_band", report_band)
-    actuator, sensors, weights, speed = _options(actuator, sensors, weights, speed)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    band = check_band("report_band_hz", report_band_hz)
+    actuator, sensors, comfort_weights, speed = _options(actuator, sensors, comfort_weights, speed)
     payload = Payload() if payload is None else payload
     if not isinstance(payload, Payload):
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
-    check = _noisy_check(check, sensors.channels(car))
-    verts = payload.vehicles(car)
+    check = _noisy_check(check, sensors.channels(vehicle))
+    verts = payload.vehicles(vehicle)
 
     def once(wts):
         # candidates: the LQG of the nominal car, of the payload interval's centre in 1/m
         # (the loop is affine in 1/m) and of each vertex; each certified exactly over the
         # interval (guardian map); the one with the best worst-vertex objective is kept
         s_mid = 2.0 / (1.0 / (1.0 - payload.mass) + 1.0 / (1.0 + payload.mass))
-        mid = Payload(abs(s_mid - 1.0)).vehicles(car)[0 if s_mid < 1 else 1] \
-            if abs(s_mid - 1.0) > 1e-12 else car
-        cands = [("nominal car", car, 0.0),
+        mid = Payload(abs(s_mid - 1.0)).vehicles(vehicle)[0 if s_mid < 1 else 1] \
+            if abs(s_mid - 1.0) > 1e-12 else vehicle
+        cands = [("nominal car", vehicle, 0.0),
                  (f"sprung mass × {s_mid:.3f} (centre in 1/m)", mid, 0.0),
                  ("light vertex", verts[0], 0.0), ("heavy vertex", verts[1], 0.0)]
         # loop transfer recovery on the nominal car, and its two lightest levels on each
         # vertex (the heavy vertex's is the paper case's best: worst-vertex a_v 0.677× its
         # passive car against 0.697× for the nominal car's; benchmarks/README.md)
         cands += [(f"{name}, LTR input noise {f * c.force:g} N/√Hz", vc, f * c.force)
-                  for name, vc, levels in (("nominal car", car, _LTR),
+                  for name, vc, levels in (("nominal car", vehicle, _LTR),
                                            ("light vertex", verts[0], _LTR[:2]),
                                            ("heavy vertex", verts[1], _LTR[:2]))
                   for f in levels]
@@ -462,7 +466,8 @@ def design_robust(car: VehicleParameters | None = None,
         # choice as certifying all and keeping the best certified, without the guardian maps
         # of the candidates it beats)
         results = map_processes(_robust_candidate, [
-            (car, design_car, ltr, c, actuator, sensors, wts, weights, speed, road, verts)
+            (vehicle, design_car, ltr, c, actuator, sensors, wts, comfort_weights, speed, road,
+             verts)
             for _, design_car, ltr in cands])
         notes = [note for note, _ in results]
         # in the order of their worst-vertex objective, the first candidate certified stable
@@ -476,11 +481,11 @@ def design_robust(car: VehicleParameters | None = None,
                 notes[i] = (f"worst-vertex objective {worst:.4g} (not needed: a better "
                             "candidate holds)")
                 continue
-            cert = payload_stability(car, K, actuator, sensors, payload, c.margin)
+            cert = payload_stability(vehicle, K, actuator, sensors, payload, c.margin)
             if not cert["certified"]:
                 notes[i] = cert["status"]
                 continue
-            rows, broken = _vertex_rows(car, K, verts, actuator, sensors, c, band, check)
+            rows, broken = _vertex_rows(vehicle, K, verts, actuator, sensors, c, band, check)
             if broken is not None:
                 notes[i] = f"certified, but {broken}"
                 first_break = first_break or broken
@@ -496,8 +501,8 @@ def design_robust(car: VehicleParameters | None = None,
                               + "; narrow the payload range")
         worst, label, K, norm, info, cert, vrows = best
         _say(progress, f"robust: the LQG of the {label} kept ({'; '.join(tried)})")
-        cl = output_feedback_loop(car, K, actuator, sensors, "robust")
-        d = _finish_loop("robust", car, c, K, cl, norm, band, info, check,
+        cl = output_feedback_loop(vehicle, K, actuator, sensors, "robust")
+        d = _finish_loop("robust", vehicle, c, K, cl, norm, band, info, check,
                          {"design_speed": speed, "h2_norm": norm, "worst_vertex_h2": worst,
                           "designed_for": label, "candidates": tried,
                           "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
@@ -509,7 +514,7 @@ def design_robust(car: VehicleParameters | None = None,
 
     # a broken limit at a vertex raises its family's weight by 25 % a round (doubling
     # overshoots: on the paper case it made every LQG but the LTR ones unstable at a vertex)
-    return _with_weight_tightening(once, weights, check, attempts=6, factor=1.25)
+    return _with_weight_tightening(once, comfort_weights, check, attempts=6, factor=1.25)
 
 
 def _vertex_rows(car, K, verts, actuator, sensors, c, band, check):

@@ -12,7 +12,7 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from ..checks import check_positive
+from ..checks import check_positive, renamed
 from ..errors import DesignError, ParameterTypeError
 from ..vehicles import VehicleParameters
 from ..vehicles.hardware import Actuator, Payload, Sensors
@@ -87,7 +87,8 @@ def quadratic_stability(loops, margin: float = 0.0) -> dict:
             "condition": float(t.value), "max_eig": worst}
 
 
-def payload_stability(car: VehicleParameters, K: control.StateSpace,
+@renamed(car="vehicle")
+def payload_stability(vehicle: VehicleParameters, K: control.StateSpace,
                       actuator: Actuator | None = None, sensors: Sensors | None = None,
                       payload: Payload | None = None, margin: float = 0.0) -> dict:
     """Exact robust stability of an output-feedback loop over the payload interval by the
@@ -103,7 +104,7 @@ def payload_stability(car: VehicleParameters, K: control.StateSpace,
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     K : control.StateSpace
         The controller (measurements → commands).
     actuator, sensors, payload : optional
@@ -130,7 +131,7 @@ def payload_stability(car: VehicleParameters, K: control.StateSpace,
     from .verify import deflate_kinematic
 
     t0 = time.perf_counter()
-    car = _vehicle(car)
+    vehicle = _vehicle(vehicle)
     if not isinstance(K, control.StateSpace):
         raise ParameterTypeError("K", K, "a control.StateSpace controller (measurements → "
                                  "commands), e.g. a Design's .controller")
@@ -138,15 +139,16 @@ def payload_stability(car: VehicleParameters, K: control.StateSpace,
     if not isinstance(payload, Payload):
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
     alpha = check_positive("margin", margin, allow_zero=True)
-    lo, hi = payload.vehicles(car)
-    f = "m_s" if car.kind == "quarter" else "m_c"
+    lo, hi = payload.vehicles(vehicle)
+    f = "m_s" if vehicle.kind == "quarter" else "m_c"
 
     def a_of(v):
         loop = output_feedback_loop(v, K, actuator, sensors, "guardian")
         return np.asarray(deflate_kinematic(loop).A, dtype=float)
 
-    A0, Alo, Ahi = a_of(car), a_of(lo), a_of(hi)
-    d_lo, d_hi = getattr(car, f) / getattr(lo, f) - 1.0, getattr(car, f) / getattr(hi, f) - 1.0
+    A0, Alo, Ahi = a_of(vehicle), a_of(lo), a_of(hi)
+    d_lo = getattr(vehicle, f) / getattr(lo, f) - 1.0
+    d_hi = getattr(vehicle, f) / getattr(hi, f) - 1.0
     A1 = (Alo - A0) / d_lo
     err = float(np.abs(A0 + d_hi * A1 - Ahi).max() / max(np.abs(Ahi).max(), 1e-300))
     n = A0.shape[0]

@@ -217,7 +217,7 @@ def scheduled_response(design: ScheduledDesign, inputs, timepts):
     Hs = A[None] + B2[None] @ design.gain(vm)
     Bs = np.broadcast_to(B1, (vm.size,) + B1.shape)
     tg = ptim.gauss_times(t)
-    R = inputs.n_realisations
+    R = inputs.n_runs
     ug = inputs.velocity(tg.ravel()).reshape(R, nw, *tg.shape)
     X = ptim.ltv_gl3(Hs, Bs, t, ug)  # (R, n, T)
     Kt = design.gain(motion.v(t))  # (T, nu, n)

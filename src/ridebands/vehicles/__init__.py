@@ -15,6 +15,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from ..checks import renamed
 from ..errors import ParameterTypeError
 from ._base import G, RoadInput, VehicleParameters, Wheels, read_toml, wheels_of
 from .full import CORNERS, FullCar, full_car_model
@@ -63,13 +64,14 @@ def vehicle_class(kind: str) -> type:
     return _KINDS[check_choice("vehicle.kind", kind, tuple(_KINDS))]
 
 
-def vehicle_model(car: VehicleParameters, *, actuators: bool = False,
+@renamed(car="vehicle")
+def vehicle_model(vehicle: VehicleParameters, *, actuators: bool = False,
                   road_input: RoadInput = "displacement") -> control.StateSpace:
-    """The model of any vehicle of the family (dispatches on the type of ``car``).
+    """The model of any vehicle of the family (dispatches on the type of ``vehicle``).
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     actuators : bool
         Add the corner actuator forces.
     road_input : {"displacement", "velocity"}
@@ -85,9 +87,9 @@ def vehicle_model(car: VehicleParameters, *, actuators: bool = False,
     """
     builders = {QuarterCar: quarter_car_model, HalfCar: half_car_model, FullCar: full_car_model}
     for cls, build in builders.items():
-        if isinstance(car, cls):
-            return build(car, actuators=actuators, road_input=road_input)
-    raise ParameterTypeError("car", car, "a QuarterCar, HalfCar or FullCar")
+        if isinstance(vehicle, cls):
+            return build(vehicle, actuators=actuators, road_input=road_input)
+    raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar or FullCar")
 
 
 def modes_hz(sys: control.StateSpace) -> np.ndarray:

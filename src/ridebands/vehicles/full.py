@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..checks import renamed
 from ..errors import ParameterTypeError
 from ._base import G, RoadInput, VehicleParameters, Wheels, _Mechanics, assemble
 from .half import HalfCar
@@ -161,13 +162,14 @@ class FullCar(VehicleParameters):
             name="full_car")
 
 
-def full_car_model(car: FullCar | None = None, *, actuators: bool = False,
+@renamed(car="vehicle")
+def full_car_model(vehicle: FullCar | None = None, *, actuators: bool = False,
                    road_input: RoadInput = "displacement") -> control.StateSpace:
     """State-space model of the full car with named signals (see the module docstring).
 
     Parameters
     ----------
-    car : FullCar, optional
+    vehicle : FullCar, optional
         Parameters (defaults: :class:`FullCar`).
     actuators : bool
         Add the corner forces ``u_fl, u_fr, u_rl, u_rr`` (N).
@@ -187,7 +189,7 @@ def full_car_model(car: FullCar | None = None, *, actuators: bool = False,
     >>> full_car_model(road_input="velocity").nstates
     15
     """
-    car = FullCar() if car is None else car
-    if not isinstance(car, FullCar):
-        raise ParameterTypeError("car", car, "a ridebands.FullCar")
-    return assemble(car.mechanics(), actuators, road_input)
+    vehicle = FullCar() if vehicle is None else vehicle
+    if not isinstance(vehicle, FullCar):
+        raise ParameterTypeError("vehicle", vehicle, "a ridebands.FullCar")
+    return assemble(vehicle.mechanics(), actuators, road_input)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..checks import renamed
 from ..errors import ParameterTypeError
 from ._base import G, RoadInput, VehicleParameters, Wheels, _Mechanics, assemble
 
@@ -117,13 +118,14 @@ class HalfCar(VehicleParameters):
             name="half_car")
 
 
-def half_car_model(car: HalfCar | None = None, *, actuators: bool = False,
+@renamed(car="vehicle")
+def half_car_model(vehicle: HalfCar | None = None, *, actuators: bool = False,
                    road_input: RoadInput = "displacement") -> control.StateSpace:
     """State-space model of the half-car with named signals.
 
     Parameters
     ----------
-    car : HalfCar, optional
+    vehicle : HalfCar, optional
         Parameters; the paper's Table 1 by default.
     actuators : bool
         Add force inputs ``u_f, u_r`` (N), acting between body and wheel, positive pushing
@@ -147,7 +149,7 @@ def half_car_model(car: HalfCar | None = None, *, actuators: bool = False,
     >>> [round(float(f), 3) for f in rb.modes_hz(sys)]
     [0.822, 0.911, 8.309, 8.537]
     """
-    car = HalfCar() if car is None else car
-    if not isinstance(car, HalfCar):
-        raise ParameterTypeError("car", car, "a ridebands.HalfCar")
-    return assemble(car.mechanics(), actuators, road_input)
+    vehicle = HalfCar() if vehicle is None else vehicle
+    if not isinstance(vehicle, HalfCar):
+        raise ParameterTypeError("vehicle", vehicle, "a ridebands.HalfCar")
+    return assemble(vehicle.mechanics(), actuators, road_input)

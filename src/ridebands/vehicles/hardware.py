@@ -323,7 +323,7 @@ def physical_plant(vehicle: VehicleParameters, actuator: Actuator | None = None,
 
     vehicle = HalfCar() if vehicle is None else vehicle
     if not isinstance(vehicle, VehicleParameters):
-        raise ParameterTypeError("car", vehicle, "a QuarterCar, HalfCar or FullCar")
+        raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar or FullCar")
     actuator = Actuator() if actuator is None else actuator
     sensors = Sensors() if sensors is None else sensors
     if not isinstance(actuator, Actuator):

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..checks import renamed
 from ..errors import ParameterTypeError
 from ._base import G, RoadInput, VehicleParameters, Wheels, _Mechanics, assemble
 
@@ -97,13 +98,14 @@ class QuarterCar(VehicleParameters):
             accel_outputs=[("z_s_ddot", np.array([1.0, 0.0]))], name="quarter_car")
 
 
-def quarter_car_model(car: QuarterCar | None = None, *, actuators: bool = False,
+@renamed(car="vehicle")
+def quarter_car_model(vehicle: QuarterCar | None = None, *, actuators: bool = False,
                       road_input: RoadInput = "displacement") -> control.StateSpace:
     """State-space model of the quarter car with named signals (see the module docstring).
 
     Parameters
     ----------
-    car : QuarterCar, optional
+    vehicle : QuarterCar, optional
         Parameters (defaults: :class:`QuarterCar`).
     actuators : bool
         Add the force input ``u`` (N).
@@ -121,19 +123,20 @@ def quarter_car_model(car: QuarterCar | None = None, *, actuators: bool = False,
     >>> sys.state_labels, sys.input_labels
     (['defl', 'tire_defl', 'z_s_dot', 'z_u_dot'], ['q_dot', 'u'])
     """
-    car = QuarterCar() if car is None else car
-    if not isinstance(car, QuarterCar):
-        raise ParameterTypeError("car", car, "a ridebands.QuarterCar")
-    return assemble(car.mechanics(), actuators, road_input)
+    vehicle = QuarterCar() if vehicle is None else vehicle
+    if not isinstance(vehicle, QuarterCar):
+        raise ParameterTypeError("vehicle", vehicle, "a ridebands.QuarterCar")
+    return assemble(vehicle.mechanics(), actuators, road_input)
 
 
-def invariant_points(car: QuarterCar | None = None) -> tuple[float, float]:
+@renamed(car="vehicle")
+def invariant_points(vehicle: QuarterCar | None = None) -> tuple[float, float]:
     """The tire-hop and rattle-space invariant frequencies sqrt(k_t/m_u) and
     sqrt(k_t/(m_s + m_u)) of a quarter car, Hz (docs/reference.md §11).
 
     Parameters
     ----------
-    car : QuarterCar, optional
+    vehicle : QuarterCar, optional
         Default: the quarter car of Sun, Gao & Kaynak.
 
     Examples
@@ -141,6 +144,6 @@ def invariant_points(car: QuarterCar | None = None) -> tuple[float, float]:
     >>> [round(f, 2) for f in invariant_points(QuarterCar())]
     [4.74, 1.54]
     """
-    car = QuarterCar() if car is None else car
-    return (math.sqrt(car.k_t / car.m_u) / (2 * math.pi),
-            math.sqrt(car.k_t / (car.m_s + car.m_u)) / (2 * math.pi))
+    vehicle = QuarterCar() if vehicle is None else vehicle
+    return (math.sqrt(vehicle.k_t / vehicle.m_u) / (2 * math.pi),
+            math.sqrt(vehicle.k_t / (vehicle.m_s + vehicle.m_u)) / (2 * math.pi))
