@@ -527,10 +527,9 @@ def _broken_cells(result: StudyResult, name: str) -> set:
 
 
 def _has_scheduled(result: StudyResult) -> bool:
-    """Whether the study has a speed-scheduled controller (its exact values are Monte Carlo)."""
-    from .synthesis import ScheduledDesign
-
-    return any(isinstance(d, ScheduledDesign) for d in result.designs.values())
+    """Whether the study has a time-varying (speed-scheduled) design: its exact values are a
+    Monte Carlo (the controller interface, ``ridebands.synthesis.controller``)."""
+    return any(not d.time_invariant for d in result.designs.values())
 
 
 def _max_real_eig(d):

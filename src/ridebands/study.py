@@ -29,15 +29,16 @@ from .errors import (
 )
 from .parallel import map_calls, map_processes
 from .scenario import CONTROLLER_METHODS, Scenario, is_method
-from .simulation import simulate
-from .synthesis import ScheduledDesign, band_peak, hinf_norm, scheduled_response
+from .synthesis import band_peak, hinf_norm
+from .synthesis.controller import LTILoop, loop_noise, statistics_times
 from .synthesis.gap import design_optimality
 from .synthesis.plants import performance_outputs, road_velocity_inputs
 from .synthesis.verify import deflate_kinematic, time_domain_peaks
 from .vehicles import vehicle_model
 
 __all__ = ["StudyResult", "run_study", "controller_metrics", "metric_keys", "design_band",
-           "loop_noise", "realism_costs", "loop_margins_of"]
+           "loop_noise", "realism_costs", "loop_margins_of", "dfd_stage", "design_stage",
+           "optimality_stage", "simulate_stage", "statistics_stage", "metrics_stage"]
 
 
 def metric_keys(vehicle) -> list[str]:
@@ -168,6 +169,9 @@ class StudyResult:
         Design → the margins of its loop at the plant input and its poles
         (:func:`ridebands.synthesis.export.loop_margins`), or ``{"reason"}`` where there is no
         single LTI feedback loop.
+    controllers : dict
+        Method → every designed controller (:class:`ridebands.synthesis.controller.Controller`):
+        the ``designs`` and those not verified at design time (a preview bank).
 
     Examples
     --------
@@ -195,6 +199,7 @@ class StudyResult:
     optimality: dict = field(default_factory=dict)
     nonlinear: dict = field(default_factory=dict)
     margins: dict = field(default_factory=dict)
+    controllers: dict = field(default_factory=dict)
 
     def _within_limits(self, *, buildable: bool) -> dict:
         return {k: v for k, v in self.metrics.items()
@@ -326,15 +331,6 @@ def _say(progress, msg):
         progress(msg)
 
 
-def _loop_statistics(args):
-    """RMS(t) of the performance outputs and the comfort values of one loop, exact by PEM
-    (the sensor noise's share added by Van Loan)."""
-    sys_, sc, t_rms, perf, axes = args
-    cv = stochastic.comfort_value(sys_, axes, sc.road, sc.motion, t_rms, delay=sc.delay,
-                                  noise=loop_noise(sys_, sc), outputs=perf)
-    return cv.pop("rms"), cv
-
-
 def _bar(progress, items, desc: str, total: int | None = None):
     """``items`` (or ``total`` steps: ``.update()``) with progress: a tqdm bar on stderr when
     ``progress`` asks for one (its ``tqdm`` attribute: the command line), otherwise a line
@@ -399,12 +395,19 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
               mc_runs: int = 100, cache=None, realism: bool = True) -> StudyResult:
     """Passive against active on one scenario.
 
-    Stages: (1) the passive car's DFD from its evolutionary PSD (PEM) — the band the
-    designs target unless the scenario fixes one; (2) the designs, each verified on this
-    scenario (its road realisation, car, motion, delay); (3) every closed loop on the same
-    road realisation (PTIM; a scheduled bank as an LTV loop); (4) exact RMS(t) and the exact
-    ISO 2631-1 comfort values by PEM for the time-invariant loops, a Monte Carlo of
-    ``mc_runs`` realisations for the scheduled loop; (5) the metrics.
+    Stages, each a function over the controller interface
+    (:class:`ridebands.synthesis.controller.Controller`; none asks for a controller's type):
+    (1) :func:`dfd_stage` — the passive car's DFD from its evolutionary PSD (PEM), the band
+    the designs target unless the scenario fixes one; (2) :func:`design_stage` — the
+    designs, each verified on this scenario (its road realisation, car, motion, delay);
+    :func:`optimality_stage` and :func:`loop_margins_of` for the time-invariant ones;
+    (3) :func:`simulate_stage` — every loop on the same road realisation
+    (``Controller.simulate``: PTIM, a scheduled bank as an LTV loop); (4)
+    :func:`statistics_stage` — ``Controller.statistics``: exact RMS(t) and ISO 2631-1
+    comfort values by PEM for the time-invariant loops, a Monte Carlo of ``mc_runs``
+    realisations for a time-varying one; (5) :func:`metrics_stage` — the metrics, and the
+    limits of a controller not verified at design time on the realisation; then the
+    nonlinear check and the cost of realism.
 
     Parameters
     ----------
@@ -457,22 +460,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     cache = DesignCache(enabled=False) if cache is None else cache
     if not isinstance(cache, DesignCache):
         raise ParameterTypeError("cache", cache, "a ridebands.cache.DesignCache or None")
-    car = sc.vehicle
-    perf = performance_outputs(car)
-    axes = comfort.seat_axes(car)
     timings: dict = {}
     notes: list = []
 
     t0 = time.perf_counter()
-    passive = sc.model(road_input="velocity")
-    dband, tfr = timefreq.dfd_band(passive, sc.road, sc.motion, sc.duration, output=perf[0],
-                                   delay=sc.delay)
-    s = dband.summary()
-    band = design_band(sc, s)
-    timings["dfd"] = time.perf_counter() - t0
-    _say(progress, f"study: DFD of the passive car {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz "
-                   f"(centre {s['f_center']:.2f} Hz); design band {band[0]}-{band[1]} Hz "
-                   f"[{timings['dfd']:.1f} s]")
+    passive, dband, tfr, s, band = dfd_stage(sc, timings, progress)
 
     t = sc.time_grid()
     profile = sc.road_profile()
@@ -480,74 +472,13 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     # the one design context of the study: every design (and the realism stages, the
     # nonlinear check's clipped designs) reads the scenario's blocks from it
     ctx = sc.design_context(band_hz=band, check=check)
-    designs, status = {}, {"passive": {"status": "ok", "message": ""}}
-    from . import synthesis
-
     base = {"scenario": sc.to_dict(), "band": list(band)}
-    preview_bank = None
-    for m in _bar(progress, methods, "study: designs"):
-        if m == "passive" or m not in CONTROLLER_METHODS:  # semi-active: nonlinear_check
-            continue
-        if m == "preview":
-            t1 = time.perf_counter()
-            try:
-                preview_bank = synthesis.design("preview", ctx)
-                status[m] = {"status": "ok", "message": ""}
-                msg = f"bank of {len(preview_bank)} speeds designed"
-            except (DesignError, ParameterError) as e:
-                status[m] = {"status": "failed", "message": str(e)}
-                msg = f"failed ({e})"
-            timings["design_preview"] = time.perf_counter() - t1
-            _say(progress, f"study: preview {msg} [{timings['design_preview']:.1f} s]")
-            continue
-        t1 = time.perf_counter()
-        key = cache.key(kind="design", method=m, **base)
-        hit = cache.get(key, f"design {m}")
-        if hit is not None:
-            d, status[m] = hit
-            if d is not None:
-                designs[m] = d
-            timings[f"design_{m}"] = time.perf_counter() - t1
-            _say(progress, f"study: {m} from the cache ({status[m]['status']})")
-            continue
-        try:
-            designs[m] = synthesis.design(m, ctx)
-            status[m] = {"status": "ok", "message": ""}
-            msg = "designed and verified"
-        except LimitViolation as e:
-            status[m] = {"status": "breaks limits", "message": str(e),
-                         "broken": {k: list(v) for k, v in e.broken.items()}}
-            if e.design is not None:
-                designs[m] = e.design
-            msg = f"breaks its limits on this scenario ({e})"
-        except DesignError as e:
-            status[m] = {"status": "failed", "message": str(e)}
-            msg = f"failed ({e})"
-        cache.put(key, (designs.get(m), status[m]))
-        timings[f"design_{m}"] = time.perf_counter() - t1
-        _say(progress, f"study: {m} {msg} [{timings[f'design_{m}']:.1f} s]")
-
-    # how far each design is from the limit of performance of its own objective
-    t1 = time.perf_counter()
-    optimality = {}
-    for m, d in designs.items():
-        if isinstance(d, ScheduledDesign):
-            optimality[m] = {"objective": None, "reason": "a speed-scheduled bank "
-                             "(time-varying): no single LTI objective"}
-            continue
-        key = cache.key(kind="optimality", method=m, **base)
-        hit = cache.get(key, f"optimality {m}")
-        if hit is None:
-            try:
-                hit = design_optimality(d, sc.constraints, road=sc.road)
-            except (DesignError, ParameterError) as e:
-                hit = {"objective": None, "reason": f"not computed: {e}"}
-            cache.put(key, hit)
-        optimality[m] = hit
-    if designs:
-        timings["optimality"] = time.perf_counter() - t1
-        _say(progress, f"study: distance to the limit of performance "
-                       f"[{timings['optimality']:.1f} s]")
+    controllers, status = design_stage(ctx, methods, cache, base, timings, progress)
+    # the designs verified at design time (their limits, norms, margins and optimality);
+    # the others (a preview bank) are judged on the realisation
+    designs = {m: c for m, c in controllers.items() if c.verification is not None}
+    controllers = {**designs, **{m: c for m, c in controllers.items() if m not in designs}}
+    optimality = optimality_stage(sc, designs, cache, base, timings, progress)
 
     # the loops' margins at the plant input and their poles (frequency domain, #26)
     t1 = time.perf_counter()
@@ -557,84 +488,12 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         _say(progress, f"study: disk and classical margins of {len(margins)} loops "
                        f"[{timings['margins']:.1f} s]")
 
-    # one road realisation for every loop
-    t1 = time.perf_counter()
     w = check.inputs
-    responses = {"passive": _signals(simulate(passive, t, w))}
-    for m, d in designs.items():
-        if isinstance(d, ScheduledDesign):
-            responses[m] = scheduled_response(d, w, t)
-        else:
-            responses[m] = _signals(simulate(d.closed_loop, t, w, gl3_form="product",
-                                             check_rate=False))
-    if preview_bank is not None:
-        from .synthesis.preview import simulate_preview
-
-        out = simulate_preview(preview_bank, profile, sc.motion, t)
-        responses["preview"] = {k: v for k, v in out.items() if k != "t"}
-    timings["simulate"] = time.perf_counter() - t1
-    _say(progress, f"study: {len(responses)} loops on one class {sc.road_class} realisation "
-                   f"[{timings['simulate']:.1f} s]")
-
-    # exact statistics
-    t1 = time.perf_counter()
-    rms, exact = {}, {}
-    t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
-    loops = {"passive": passive, **{m: d.closed_loop for m, d in designs.items()
-                                    if not isinstance(d, ScheduledDesign)}}
-    todo = []
-    for m, sys_ in loops.items():
-        key = cache.key(kind="statistics", method=m, **base)
-        hit = cache.get(key, f"statistics {m}")
-        if hit is not None:
-            rms[m], exact[m] = hit
-        else:
-            todo.append((m, key, (sys_, sc, t_rms, perf, axes)))
-    # the largest loops first: the workers take the calls in order, so the last ones to
-    # finish are small (the PEM's cost grows with the states)
-    todo.sort(key=lambda item: -item[2][0].nstates)
-    # the loops' statistics are independent: on worker processes (ridebands.parallel)
-    with _bar(progress, None, "study: exact statistics (PEM)", total=len(todo)) as bar:
-
-        def done(i, result):
-            m, key, _ = todo[i]
-            rms[m], exact[m] = result
-            cache.put(key, result)
-            bar.update()
-
-        map_processes(_loop_statistics, [args for _, _, args in todo], done=done)
-    for m, d in designs.items():
-        if isinstance(d, ScheduledDesign):
-            rms[m], exact[m] = _scheduled_ensemble(d, sc, mc_runs, perf, axes)
-    # the controllers' order (results arrive as the workers finish): figures and tables
-    order = ["passive", *designs]
-    rms = {m: rms[m] for m in order if m in rms}
-    exact = {m: exact[m] for m in order if m in exact}
-    timings["statistics"] = time.perf_counter() - t1
-    _say(progress, "study: RMS(t) and comfort by PEM"
-         + (f" (scheduled: {mc_runs}-run Monte Carlo)" if any(
-             isinstance(d, ScheduledDesign) for d in designs.values()) else "")
-         + f" [{timings['statistics']:.1f} s]")
-
-    w_in = road_velocity_inputs(car)
-    pdefl = deflate_kinematic(passive)
-    metrics = {"passive": controller_metrics(
-        t, responses["passive"], car,
-        band_peak_value=band_peak(pdefl, band, inputs=w_in, outputs=[perf[0]])[0],
-        hinf_value=hinf_norm(pdefl, inputs=w_in, outputs=[perf[0]]), exact=exact["passive"])}
-    for m, d in designs.items():
-        v = d.verification
-        metrics[m] = controller_metrics(t, responses[m], car,
-                                        band_peak_value=v.band_peak,
-                                        hinf_value=v.hinf, exact=exact.get(m))
-    if preview_bank is not None:
-        metrics["preview"] = controller_metrics(t, responses["preview"], car)
-        broken = _broken_limits(metrics["preview"], car, sc.constraints)
-        if broken:
-            status["preview"] = {"status": "breaks limits", "message": "on this scenario: "
-                                 + ", ".join(f"{k} {v:.3g} > {lim:g}"
-                                             for k, (v, lim) in broken.items()),
-                                 "broken": {k: list(v) for k, v in broken.items()}}
+    responses = simulate_stage(sc, passive, controllers, w, t, timings, progress)
+    t_rms = statistics_times(sc)
+    rms, exact = statistics_stage(sc, passive, controllers, t_rms, mc_runs, cache, base,
+                                  timings, progress)
+    metrics = metrics_stage(sc, passive, controllers, t, responses, exact, band, status)
     nonlinear = {}
     if sc.nonlinear.check or any(m not in CONTROLLER_METHODS for m in methods):
         t1 = time.perf_counter()
@@ -669,7 +528,209 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                      + ", ".join(cache.hits) + ".")
     return StudyResult(sc, band, {"band": dband, "summary": s, "tfr": tfr}, designs, status,
                        metrics, responses, rms, timings, notes, linear, realism,
-                       list(cache.hits), optimality, nonlinear, margins)
+                       list(cache.hits), optimality, nonlinear, margins, controllers)
+
+
+# -- the stages of run_study: each over the controller interface
+# (ridebands.synthesis.controller), none asks for a controller's type -----------------------
+
+def dfd_stage(sc: Scenario, timings: dict, progress=None):
+    """Stage 1: the passive car (an :class:`LTILoop`) and its DFD from its evolutionary PSD
+    (PEM); the band the designs target unless the scenario fixes one.
+
+    Returns
+    -------
+    (LTILoop, DynamicBand, tfr, dict, (float, float))
+        The passive car, its band, its time-frequency representation, the band's summary and
+        the design band.
+    """
+    t0 = time.perf_counter()
+    passive = sc.model(road_input="velocity")
+    dband, tfr = timefreq.dfd_band(passive, sc.road, sc.motion, sc.duration,
+                                   output=performance_outputs(sc.vehicle)[0], delay=sc.delay)
+    s = dband.summary()
+    band = design_band(sc, s)
+    timings["dfd"] = time.perf_counter() - t0
+    _say(progress, f"study: DFD of the passive car {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz "
+                   f"(centre {s['f_center']:.2f} Hz); design band {band[0]}-{band[1]} Hz "
+                   f"[{timings['dfd']:.1f} s]")
+    return LTILoop("passive", passive), dband, tfr, s, band
+
+
+def design_stage(ctx, methods, cache, base: dict, timings: dict, progress=None):
+    """Stage 2: every controller method's design on the study's context (from the cache when
+    it has it). A design that breaks a limit is kept with its status; a failed one (a
+    :class:`DesignError` or a :class:`ParameterError` of the method on this case) has only
+    its status.
+
+    Returns
+    -------
+    (dict, dict)
+        Method → Controller, and controller → status (``passive`` included).
+    """
+    from . import synthesis
+
+    controllers, status = {}, {"passive": {"status": "ok", "message": ""}}
+    for m in _bar(progress, methods, "study: designs"):
+        if m == "passive" or m not in CONTROLLER_METHODS:  # semi-active: nonlinear_check
+            continue
+        t1 = time.perf_counter()
+        key = cache.key(kind="design", method=m, **base)
+        hit = cache.get(key, f"design {m}")
+        if hit is not None:
+            d, status[m] = hit
+            if d is not None:
+                controllers[m] = d
+            timings[f"design_{m}"] = time.perf_counter() - t1
+            _say(progress, f"study: {m} from the cache ({status[m]['status']})")
+            continue
+        try:
+            d = controllers[m] = synthesis.design(m, ctx)
+            status[m] = {"status": "ok", "message": ""}
+            msg = "designed and verified" if d.verification is not None else \
+                f"designed ({d.structure})"
+        except LimitViolation as e:
+            status[m] = {"status": "breaks limits", "message": str(e),
+                         "broken": {k: list(v) for k, v in e.broken.items()}}
+            if e.design is not None:
+                controllers[m] = e.design
+            msg = f"breaks its limits on this scenario ({e})"
+        except (DesignError, ParameterError) as e:
+            status[m] = {"status": "failed", "message": str(e)}
+            msg = f"failed ({e})"
+        cache.put(key, (controllers.get(m), status[m]))
+        timings[f"design_{m}"] = time.perf_counter() - t1
+        _say(progress, f"study: {m} {msg} [{timings[f'design_{m}']:.1f} s]")
+    return controllers, status
+
+
+def optimality_stage(sc: Scenario, designs: dict, cache, base: dict, timings: dict,
+                     progress=None) -> dict:
+    """Stage 3: how far each time-invariant design is from the limit of performance of its
+    own objective (:func:`ridebands.synthesis.gap.design_optimality`); a time-varying one
+    has no single LTI objective."""
+    t1 = time.perf_counter()
+    optimality = {}
+    for m, d in designs.items():
+        if not d.time_invariant:
+            optimality[m] = {"objective": None, "reason": f"{d.structure} (time-varying): "
+                             "no single LTI objective"}
+            continue
+        key = cache.key(kind="optimality", method=m, **base)
+        hit = cache.get(key, f"optimality {m}")
+        if hit is None:
+            try:
+                hit = design_optimality(d, sc.constraints, road=sc.road)
+            except (DesignError, ParameterError) as e:
+                hit = {"objective": None, "reason": f"not computed: {e}"}
+            cache.put(key, hit)
+        optimality[m] = hit
+    if designs:
+        timings["optimality"] = time.perf_counter() - t1
+        _say(progress, f"study: distance to the limit of performance "
+                       f"[{timings['optimality']:.1f} s]")
+    return optimality
+
+
+def simulate_stage(sc: Scenario, passive, controllers: dict, inputs, t, timings: dict,
+                   progress=None) -> dict:
+    """Stage 4: the passive car and every controller on one road realisation
+    (``Controller.simulate``): controller → signal name → samples."""
+    t1 = time.perf_counter()
+    responses = {"passive": passive.simulate(inputs, t)}
+    for m, c in controllers.items():
+        responses[m] = c.simulate(inputs, t)
+    timings["simulate"] = time.perf_counter() - t1
+    _say(progress, f"study: {len(responses)} loops on one class {sc.road_class} realisation "
+                   f"[{timings['simulate']:.1f} s]")
+    return responses
+
+
+def _exact_statistics(args):
+    """``Controller.statistics`` of one exact (PEM) loop, on a worker process."""
+    c, sc, t_rms = args
+    return c.statistics(sc, t_rms)
+
+
+def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, mc_runs: int, cache,
+                     base: dict, timings: dict, progress=None):
+    """Stage 5: ``Controller.statistics`` of every loop that has them — exact RMS(t) and ISO
+    2631-1 comfort values by PEM (``statistics_method == "pem"``: on worker processes, from
+    the cache when it has them), a Monte Carlo of ``mc_runs`` realisations otherwise.
+
+    Returns
+    -------
+    (dict, dict)
+        Controller → RMSResult, controller → comfort values.
+    """
+    t1 = time.perf_counter()
+    rms, exact = {}, {}
+    todo = []
+    for c in (passive, *controllers.values()):
+        if c.statistics_method != "pem":
+            continue
+        key = cache.key(kind="statistics", method=c.name, **base)
+        hit = cache.get(key, f"statistics {c.name}")
+        if hit is not None:
+            rms[c.name], exact[c.name] = hit
+        else:
+            todo.append((c.name, key, (c, sc, t_rms)))
+    # the largest loops first: the workers take the calls in order, so the last ones to
+    # finish are small (the PEM's cost grows with the states)
+    todo.sort(key=lambda item: -item[2][0].closed_loop.nstates)
+    # the loops' statistics are independent: on worker processes (ridebands.parallel)
+    with _bar(progress, None, "study: exact statistics (PEM)", total=len(todo)) as bar:
+
+        def done(i, result):
+            m, key, _ = todo[i]
+            rms[m], exact[m] = result
+            cache.put(key, result)
+            bar.update()
+
+        map_processes(_exact_statistics, [args for _, _, args in todo], done=done)
+    sampled = [m for m, c in controllers.items() if c.statistics_method == "montecarlo"]
+    for m in sampled:
+        rms[m], exact[m] = controllers[m].statistics(sc, n_runs=mc_runs)
+    # the controllers' order (results arrive as the workers finish): figures and tables
+    order = ["passive", *controllers]
+    rms = {m: rms[m] for m in order if m in rms}
+    exact = {m: exact[m] for m in order if m in exact}
+    timings["statistics"] = time.perf_counter() - t1
+    _say(progress, "study: RMS(t) and comfort by PEM"
+         + (f" ({', '.join(sampled)}: {mc_runs}-run Monte Carlo)" if sampled else "")
+         + f" [{timings['statistics']:.1f} s]")
+    return rms, exact
+
+
+def metrics_stage(sc: Scenario, passive, controllers: dict, t, responses: dict, exact: dict,
+                  band, status: dict) -> dict:
+    """Stage 6: the metrics of every loop (:func:`controller_metrics`: the realisation's
+    figures, the exact ones, the verified band peak and H∞ norm); a controller not verified
+    at design time (``verification`` None) is judged against the limits on the realisation
+    (its ``status`` completed in place)."""
+    car = sc.vehicle
+    perf = performance_outputs(car)
+    w_in = road_velocity_inputs(car)
+    pdefl = deflate_kinematic(passive.closed_loop)
+    metrics = {"passive": controller_metrics(
+        t, responses["passive"], car,
+        band_peak_value=band_peak(pdefl, band, inputs=w_in, outputs=[perf[0]])[0],
+        hinf_value=hinf_norm(pdefl, inputs=w_in, outputs=[perf[0]]), exact=exact["passive"])}
+    for m, c in controllers.items():
+        v = c.verification
+        metrics[m] = controller_metrics(t, responses[m], car,
+                                        band_peak_value=None if v is None else v.band_peak,
+                                        hinf_value=None if v is None else v.hinf,
+                                        exact=exact.get(m))
+        if v is not None:
+            continue
+        broken = _broken_limits(metrics[m], car, sc.constraints)
+        if broken:
+            status[m] = {"status": "breaks limits", "message": "on this scenario: "
+                         + ", ".join(f"{k} {val:.3g} > {lim:g}"
+                                     for k, (val, lim) in broken.items()),
+                         "broken": {k: list(pair) for k, pair in broken.items()}}
+    return metrics
 
 
 def loop_margins_of(designs: dict) -> dict:
@@ -679,7 +740,7 @@ def loop_margins_of(designs: dict) -> dict:
     Parameters
     ----------
     designs : dict
-        Method → Design.
+        Method → Design (a time-varying one has no single LTI loop).
 
     Examples
     --------
@@ -693,8 +754,8 @@ def loop_margins_of(designs: dict) -> dict:
 
     out = {}
     for m, d in designs.items():
-        if isinstance(d, ScheduledDesign):
-            out[m] = {"reason": "a speed-scheduled bank: no single LTI loop"}
+        if not d.time_invariant:
+            out[m] = {"reason": f"{d.structure}: no single LTI loop"}
             continue
         try:
             out[m] = loop_margins(d)
@@ -763,7 +824,7 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     ctx = (sc.design_context(band_hz=band, check=check) if context is None
            else context.replace(band_hz=band, check=check))
     if t_rms is None:
-        t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.02)) + 1))
+        t_rms = statistics_times(sc)
     designs = designs or {}
     exact = exact or {}
     quiet = ctx.sensors.scaled(0.01)
@@ -893,26 +954,6 @@ def robust_note(d) -> str:
                "times by 25 %" if d.extra.get("weights_tightened") else ""))
 
 
-def loop_noise(sys, scenario: Scenario) -> dict:
-    """The measurement-noise inputs of a closed loop → the scenario's amplitude densities.
-
-    Parameters
-    ----------
-    sys : control.StateSpace
-    scenario : Scenario
-
-    Examples
-    --------
-    >>> import ridebands as rb
-    >>> from ridebands.synthesis import design
-    >>> d = design("h2-of", rb.QuarterCar())
-    >>> loop_noise(d.closed_loop, rb.Scenario(vehicle=rb.QuarterCar()))
-    {'n_acc': 0.01, 'n_defl': 0.0005}
-    """
-    ch = scenario.sensors.channels(scenario.vehicle)
-    return {f"n_{s}": a for s, a in ch.items() if f"n_{s}" in sys.input_labels}
-
-
 def _broken_limits(metrics: dict, car, c) -> dict:
     """Limit name → (value, limit) of the time-domain peaks that exceed the constraints."""
     strokes = [v for k, v in metrics.items() if k.startswith("stroke_peak")]
@@ -924,40 +965,6 @@ def _broken_limits(metrics: dict, car, c) -> dict:
     if metrics["force_peak_n"] > c.force:
         out["force"] = (metrics["force_peak_n"], c.force)
     return out
-
-
-def _signals(r) -> dict:
-    lab = list(r.output_labels)
-    return {k: r.outputs[lab.index(k)] for k in lab}
-
-
-def _scheduled_ensemble(design: ScheduledDesign, sc: Scenario, n_runs: int, perf, axes):
-    """RMS(t) with its χ² band and the weighted RMS per comfort axis of the LTV scheduled
-    loop, from a batched Monte Carlo of ``n_runs`` realisations (starting at the scenario's
-    seed)."""
-    t = sc.time_grid()
-    fs = sc.fs
-    inputs = sc.random_inputs()
-    ys = {k: [] for k in perf}
-    for first in range(0, n_runs, 25):
-        k = min(25, n_runs - first)
-        y = scheduled_response(design, inputs.realise(sc.duration, n_realisations=k,
-                                                      first=first), t)
-        for name in perf:
-            ys[name].append(np.atleast_2d(y[name]))
-    Y = {k: np.concatenate(v) for k, v in ys.items()}  # (R, T)
-    rms = {k: np.sqrt(np.mean(v**2, axis=0)) for k, v in Y.items()}
-    lower, upper = stochastic.chi2_band(rms, n_runs, 0.99)
-    r = stochastic.RMSResult(t, sc.motion.v(t), rms, "montecarlo", sc.delay, lower=lower,
-                             upper=upper, info={"n_runs": n_runs})
-    exact = {}
-    total = 0.0
-    for name, wname, kf in axes:
-        a = kf * float(np.sqrt(np.mean(comfort.weight(Y[name], fs, wname) ** 2)))
-        exact[name] = a
-        total += a * a
-    exact["a_v"] = math.sqrt(total)
-    return r, exact
 
 
 def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metrics: dict,

@@ -173,7 +173,8 @@ def _metrics(base: dict, params: dict) -> dict:
     from .errors import LimitViolation
     from .simulation import simulate
     from .study import controller_metrics
-    from .synthesis import METHODS, ScheduledDesign, design, scheduled_response
+    from .synthesis import METHODS, design
+    from .synthesis.controller import signals
     from .synthesis.norms import band_peak, hinf_norm
     from .synthesis.plants import performance_outputs, road_velocity_inputs
     from .synthesis.verify import deflate_kinematic
@@ -212,13 +213,13 @@ def _metrics(base: dict, params: dict) -> dict:
         sys_, peak, hinf = dsg.closed_loop, dsg.verification.band_peak, \
             dsg.verification.hinf
     t = sc.time_grid()
-    if isinstance(dsg, ScheduledDesign):
-        y = scheduled_response(dsg, check.inputs, t)
-        exact = None
-    else:
-        r = simulate(sys_, t, check.inputs, gl3_form="product", check_rate=False)
-        lab = list(r.output_labels)
-        y = {k: r.outputs[lab.index(k)] for k in lab}
+    # the design through the controller interface (ridebands.synthesis.controller): its
+    # loop on the case's realisation, and the exact comfort values where it is one LTI loop
+    # (a time-varying design's would be a Monte Carlo: not part of a sweep's row)
+    y = signals(simulate(passive, t, check.inputs, gl3_form="product", check_rate=False)) \
+        if dsg is None else dsg.simulate(check.inputs, t)
+    exact = None
+    if dsg is None or dsg.time_invariant:
         t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))
         exact = stochastic.comfort_value(sys_, seat_axes(car), sc.road, sc.motion, t_rms,
                                          delay=sc.delay)

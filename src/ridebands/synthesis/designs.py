@@ -23,6 +23,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import ClassVar
 
 import control
 import numpy as np
@@ -30,6 +31,7 @@ import numpy as np
 from ..checks import check_band
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import HalfCar, VehicleParameters, vehicle_model
+from .controller import lti_statistics, signals
 from .engine import SynthesisInfo, h2syn, hinfsyn
 from .plants import (
     Constraints,
@@ -50,7 +52,9 @@ DEFAULT_LQR_WEIGHTS = {"pitch": 0.5, "roll": 0.5, "stroke": 1.0, "load": 1.0, "f
 
 @dataclass
 class Design:
-    """A verified active-suspension design.
+    """A verified active-suspension design: a time-invariant
+    :class:`~ridebands.synthesis.controller.Controller` (``simulate`` runs its
+    ``closed_loop``, ``statistics`` are exact by PEM).
 
     Attributes
     ----------
@@ -93,10 +97,68 @@ class Design:
     verification: Verification = field(default_factory=Verification)
     extra: dict = field(default_factory=dict)
 
+    #: the controller interface (:mod:`ridebands.synthesis.controller`)
+    time_invariant: ClassVar[bool] = True
+    structure: ClassVar[str] = "a linear time-invariant controller"
+    statistics_method: ClassVar[str | None] = "pem"
+
     def __post_init__(self):
         if not isinstance(self.verification, Verification):
             raise ParameterTypeError("verification", self.verification,
                                      "a ridebands.synthesis.verify.Verification")
+
+    @property
+    def name(self) -> str:
+        """The method (:attr:`method`): the controller interface's name."""
+        return self.method
+
+    def simulate(self, inputs, timepts) -> dict:
+        """The closed loop on wheel inputs (PTIM, :func:`ridebands.simulate`).
+
+        Parameters
+        ----------
+        inputs : WheelInputs
+            With the sensor noise of an output-feedback design (``with_noise``).
+        timepts : array_like
+            Evenly spaced times, s.
+
+        Returns
+        -------
+        dict
+            Signal name → samples: the vehicle's outputs and the forces.
+        """
+        from ..simulation import simulate
+
+        return signals(simulate(self.closed_loop, timepts, inputs, gl3_form="product",
+                                check_rate=False))
+
+    def statistics(self, scenario, timepts=None):
+        """RMS(t) of the performance outputs and the ISO 2631-1 comfort values of the closed
+        loop on the scenario's random road, exact by PEM with the sensor noise's share
+        (:func:`ridebands.synthesis.controller.lti_statistics`).
+
+        Parameters
+        ----------
+        scenario : Scenario
+        timepts : array_like, optional
+            Default every 0.02 s over the scenario's duration.
+
+        Returns
+        -------
+        (RMSResult, dict)
+        """
+        return lti_statistics(self.closed_loop, scenario, timepts)
+
+    def frozen_loop(self, v: float | None = None) -> control.StateSpace:
+        """The LTI closed loop at speed ``v``: :attr:`closed_loop` (a time-invariant design
+        does not depend on the speed).
+
+        Parameters
+        ----------
+        v : float, optional
+            Speed, m/s.
+        """
+        return self.closed_loop
 
     @property
     def verified(self):

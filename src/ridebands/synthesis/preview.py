@@ -41,8 +41,8 @@ from ..road import as_road
 from .designs import _weighted_plant, lqr_weights
 from .plants import Constraints, control_inputs
 
-__all__ = ["PreviewDesign", "design_preview", "design_preview_bank", "preview_size",
-           "simulate_preview"]
+__all__ = ["PreviewDesign", "PreviewBank", "design_preview", "design_preview_bank",
+           "preview_size", "simulate_preview"]
 
 #: the cost model of one preview design (the discrete Riccati equation and the Lyapunov
 #: solves on the augmented state of size N): bytes ≈ MEMORY_PER_STATE2·N², seconds ≈
@@ -120,6 +120,59 @@ class PreviewDesign:
     def cost_ratio(self) -> float:
         """Preview cost / non-preview cost."""
         return self.cost / self.reference_cost
+
+
+class PreviewBank(list):
+    """The preview designs of a bank (a list of :class:`PreviewDesign` at increasing speeds,
+    what :func:`design_preview_bank` returns) as a
+    :class:`~ridebands.synthesis.controller.Controller`: time-varying (the gains are
+    interpolated in speed), ``simulate`` runs :func:`simulate_preview` on the wheel inputs'
+    road profile and speed history; nothing is verified at design time (``verification`` is
+    None: a study judges its limits on the realisation) and it has no ensemble statistics in
+    this release (``statistics_method`` None).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> bank = design_preview_bank(rb.HalfCar(), speeds=[10.0, 20.0])
+    >>> bank.name, bank.time_invariant, [d.speed for d in bank]
+    ('preview', False, [10.0, 20.0])
+    """
+
+    name = "preview"
+    time_invariant = False
+    structure = "a speed-scheduled preview bank"
+    statistics_method = None
+    verification = None
+
+    def simulate(self, inputs, timepts) -> dict:
+        """The preview loop on the road profile and the speed history of ``inputs``
+        (:func:`simulate_preview`, speed-aware).
+
+        Parameters
+        ----------
+        inputs : WheelInputs
+        timepts : array_like
+            Uniform times, s (see :func:`simulate_preview`).
+
+        Returns
+        -------
+        dict
+            Signal name → samples (the car's outputs and the forces).
+        """
+        out = simulate_preview(self, inputs.profile, inputs.motion, timepts)
+        return {k: v for k, v in out.items() if k != "t"}
+
+    def statistics(self, scenario, timepts=None, **options):
+        """Not available: a preview bank has no ensemble statistics in this release (its
+        :attr:`statistics_method` is None); judge it on a realisation (:meth:`simulate`).
+
+        Raises
+        ------
+        DesignError
+        """
+        raise DesignError("a preview bank has no ensemble statistics in this release: "
+                          "judge it on a realisation (PreviewBank.simulate)")
 
 
 #: a wheel more than this off the track of a front wheel (m) cannot be previewed from it
@@ -413,7 +466,8 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
 
     Returns
     -------
-    list of PreviewDesign
+    PreviewBank
+        A list of PreviewDesign, one per speed.
 
     Examples
     --------
@@ -427,9 +481,9 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
     vs = [check_positive("speeds", s) for s in speeds]
     if len(vs) < 1 or any(b <= a for a, b in zip(vs, vs[1:], strict=False)):
         raise ParameterError("speeds", speeds, "increasing speeds")
-    return [design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
-                           weights=weights, road=road, lookahead_noise=lookahead_noise)
-            for s in vs]
+    return PreviewBank(design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
+                                      weights=weights, road=road,
+                                      lookahead_noise=lookahead_noise) for s in vs)
 
 
 def _check_bank(bank) -> list:

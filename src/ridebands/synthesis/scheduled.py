@@ -19,12 +19,13 @@ import numpy as np
 
 from .. import ptim
 from ..checks import check_band
-from ..errors import DesignError, ParameterError
+from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..parallel import map_processes
 from ..timefreq import band_at_speed
 from ..vehicles import VehicleParameters, vehicle_model
+from .controller import check_runs, ensemble_statistics
 from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
-from .plants import Constraints, control_inputs, road_velocity_inputs
+from .plants import Constraints, control_inputs, performance_outputs, road_velocity_inputs
 from .verify import TimeDomainCheck, Verification, check_limits
 
 __all__ = ["ScheduledDesign", "design_scheduled", "scheduled_response", "DEFAULT_SPEEDS"]
@@ -36,7 +37,10 @@ class ScheduledDesign(Design):
     """A bank of FF-H∞ gains K_i at speeds v_i; :meth:`gain` interpolates (module docstring).
 
     ``K`` and ``closed_loop`` are those of the gain at the reference speed
-    (``extra["reference_speed"]``, the mean speed of the checked case).
+    (``extra["reference_speed"]``, the mean speed of the checked case). As a
+    :class:`~ridebands.synthesis.controller.Controller` it is time-varying: ``simulate`` runs
+    the LTV loop (:func:`scheduled_response`), ``statistics`` are a Monte Carlo;
+    :meth:`frozen_loop` is the LTI loop of the gain at one speed.
 
     Attributes
     ----------
@@ -53,6 +57,67 @@ class ScheduledDesign(Design):
     >>> d.gain(15.0).shape   # interpolated between the two gains
     (1, 4)
     """
+
+    time_invariant = False
+    structure = "a speed-scheduled bank"
+    statistics_method = "montecarlo"
+
+    def simulate(self, inputs, timepts) -> dict:
+        """The LTV closed loop on wheel inputs (:func:`scheduled_response`).
+
+        Parameters
+        ----------
+        inputs : WheelInputs
+        timepts : array_like
+            Evenly spaced times, s.
+        """
+        return scheduled_response(self, inputs, timepts)
+
+    def statistics(self, scenario, timepts=None, *, n_runs: int = 100):
+        """RMS(t) with its 99 % χ² band and the weighted RMS per comfort axis of the LTV loop,
+        from a batched Monte Carlo of ``n_runs`` realisations of the scenario's road (starting
+        at its seed), on the scenario's time grid.
+
+        Parameters
+        ----------
+        scenario : Scenario
+        timepts : None
+            The Monte Carlo runs on ``scenario.time_grid()``: other times are refused.
+        n_runs : int
+
+        Returns
+        -------
+        (RMSResult, dict)
+        """
+        if timepts is not None:
+            raise ParameterTypeError("timepts", "times", "None: the Monte Carlo of a "
+                                     "scheduled loop runs on the scenario's time grid")
+        n_runs = check_runs(n_runs)
+        t = scenario.time_grid()
+        inputs = scenario.random_inputs()
+        perf = performance_outputs(scenario.vehicle)
+        ys = {k: [] for k in perf}
+        for first in range(0, n_runs, 25):
+            k = min(25, n_runs - first)
+            y = scheduled_response(self, inputs.realise(scenario.duration, n_realisations=k,
+                                                        first=first), t)
+            for name in perf:
+                ys[name].append(np.atleast_2d(y[name]))
+        return ensemble_statistics({k: np.concatenate(v) for k, v in ys.items()}, scenario,
+                                   n_runs)
+
+    def frozen_loop(self, v=None):
+        """The LTI closed loop of the gain K(v) frozen at speed ``v`` (the reference speed's,
+        :attr:`closed_loop`, when None).
+
+        Parameters
+        ----------
+        v : float, optional
+            Speed, m/s.
+        """
+        if v is None:
+            return self.closed_loop
+        return state_feedback_loop(self.vehicle, self.gain(float(v)), name="scheduled")
 
     def gain(self, v=None) -> np.ndarray:
         """K(v): (nu, nx) for a scalar speed, (len v, nu, nx) for an array of speeds.
