@@ -538,11 +538,32 @@ def dfd_stage(sc: Scenario, timings: dict, progress=None):
     """Stage 1: the passive car (an :class:`LTILoop`) and its DFD from its evolutionary PSD
     (PEM); the band the designs target unless the scenario fixes one.
 
+    Parameters
+    ----------
+    sc : Scenario
+    timings : dict
+        Completed with the stage's time (``"dfd"``).
+    progress : callable, optional
+
     Returns
     -------
     (LTILoop, DynamicBand, tfr, dict, (float, float))
         The passive car, its band, its time-frequency representation, the band's summary and
         the design band.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> passive.name, band
+    ('passive', (1.0, 3.0))
     """
     t0 = time.perf_counter()
     passive = sc.model(road_input="velocity")
@@ -563,10 +584,37 @@ def design_stage(ctx, methods, cache, base: dict, timings: dict, progress=None):
     :class:`DesignError` or a :class:`ParameterError` of the method on this case) has only
     its status.
 
+    Parameters
+    ----------
+    ctx : DesignContext
+        The study's (``Scenario.design_context``).
+    methods : list of str
+        The study's methods (``passive`` and the semi-active ones are skipped).
+    cache : DesignCache
+    base : dict
+        The cache key's scenario and band.
+    timings : dict
+        Completed with each design's time.
+    progress : callable, optional
+
     Returns
     -------
     (dict, dict)
         Method → Controller, and controller → status (``passive`` included).
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> controllers["lqr"].time_invariant, status["lqr"]["status"]
+    (True, 'ok')
     """
     from . import synthesis
 
@@ -608,7 +656,38 @@ def optimality_stage(sc: Scenario, designs: dict, cache, base: dict, timings: di
                      progress=None) -> dict:
     """Stage 3: how far each time-invariant design is from the limit of performance of its
     own objective (:func:`ridebands.synthesis.gap.design_optimality`); a time-varying one
-    has no single LTI objective."""
+    has no single LTI objective.
+
+    Parameters
+    ----------
+    sc : Scenario
+    designs : dict
+        Method → Design.
+    cache : DesignCache
+    base : dict
+        The cache key's scenario and band.
+    timings : dict
+    progress : callable, optional
+
+    Returns
+    -------
+    dict
+        Method → the optimality entry.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> optimality_stage(sc, controllers, cache, base, timings)["lqr"]["objective"] is not None
+    True
+    """
     t1 = time.perf_counter()
     optimality = {}
     for m, d in designs.items():
@@ -635,7 +714,40 @@ def optimality_stage(sc: Scenario, designs: dict, cache, base: dict, timings: di
 def simulate_stage(sc: Scenario, passive, controllers: dict, inputs, t, timings: dict,
                    progress=None) -> dict:
     """Stage 4: the passive car and every controller on one road realisation
-    (``Controller.simulate``): controller → signal name → samples."""
+    (``Controller.simulate``): controller → signal name → samples.
+
+    Parameters
+    ----------
+    sc : Scenario
+    passive : LTILoop
+    controllers : dict
+        Method → Controller.
+    inputs : WheelInputs
+        The realisation (with the sensor noise).
+    t : ndarray
+        Times, s.
+    timings : dict
+    progress : callable, optional
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> y = simulate_stage(sc, passive, controllers, ctx.check.inputs, sc.time_grid(), timings)
+    >>> sorted(y), y["lqr"]["u"].shape
+    (['lqr', 'passive'], (1001,))
+    """
     t1 = time.perf_counter()
     responses = {"passive": passive.simulate(inputs, t)}
     for m, c in controllers.items():
@@ -658,10 +770,42 @@ def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, mc_runs: i
     2631-1 comfort values by PEM (``statistics_method == "pem"``: on worker processes, from
     the cache when it has them), a Monte Carlo of ``mc_runs`` realisations otherwise.
 
+    Parameters
+    ----------
+    sc : Scenario
+    passive : LTILoop
+    controllers : dict
+        Method → Controller.
+    t_rms : ndarray
+        Times of the exact statistics, s.
+    mc_runs : int
+        Realisations of a Monte Carlo.
+    cache : DesignCache
+    base : dict
+        The cache key's scenario and band.
+    timings : dict
+    progress : callable, optional
+
     Returns
     -------
     (dict, dict)
         Controller → RMSResult, controller → comfort values.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> rms, exact = statistics_stage(sc, passive, controllers, statistics_times(sc), 100,
+    ...                               cache, base, timings)
+    >>> sorted(exact), rms["lqr"].method
+    (['lqr', 'passive'], 'pem')
     """
     t1 = time.perf_counter()
     rms, exact = {}, {}
@@ -707,7 +851,48 @@ def metrics_stage(sc: Scenario, passive, controllers: dict, t, responses: dict, 
     """Stage 6: the metrics of every loop (:func:`controller_metrics`: the realisation's
     figures, the exact ones, the verified band peak and H∞ norm); a controller not verified
     at design time (``verification`` None) is judged against the limits on the realisation
-    (its ``status`` completed in place)."""
+    (its ``status`` completed in place).
+
+    Parameters
+    ----------
+    sc : Scenario
+    passive : LTILoop
+    controllers : dict
+        Method → Controller.
+    t : ndarray
+        Times of the realisation, s.
+    responses : dict
+        :func:`simulate_stage`'s.
+    exact : dict
+        :func:`statistics_stage`'s comfort values.
+    band : (float, float)
+        The design band, Hz.
+    status : dict
+
+    Returns
+    -------
+    dict
+        Controller → :func:`controller_metrics`.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> from ridebands.cache import DesignCache
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0,
+    ...                  controllers={"methods": ["passive", "lqr"], "band": [1.0, 3.0]})
+    >>> timings = {}
+    >>> passive, _, _, _, band = dfd_stage(sc, timings)
+    >>> ctx = sc.design_context(band_hz=band, check=sc.check())
+    >>> cache, base = DesignCache(enabled=False), {"scenario": sc.to_dict(), "band": band}
+    >>> controllers, status = design_stage(ctx, ["lqr"], cache, base, timings)
+    >>> t = sc.time_grid()
+    >>> y = simulate_stage(sc, passive, controllers, ctx.check.inputs, t, timings)
+    >>> _, exact = statistics_stage(sc, passive, controllers, statistics_times(sc), 100,
+    ...                             cache, base, timings)
+    >>> m = metrics_stage(sc, passive, controllers, t, y, exact, band, status)
+    >>> m["lqr"]["a_v_exact"] == exact["lqr"]["a_v"]
+    True
+    """
     car = sc.vehicle
     perf = performance_outputs(car)
     w_in = road_velocity_inputs(car)

@@ -47,7 +47,16 @@ __all__ = ["Controller", "LTILoop", "lti_statistics", "loop_noise", "statistics_
 
 @runtime_checkable
 class Controller(Protocol):
-    """What every controller of a study offers (module docstring)."""
+    """What every controller of a study offers (module docstring); ``isinstance(c,
+    Controller)`` checks that ``c`` has every member.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> isinstance(LTILoop("passive", rb.quarter_car_model(road_input="velocity")),
+    ...            Controller)
+    True
+    """
 
     name: str
     time_invariant: bool
@@ -57,13 +66,33 @@ class Controller(Protocol):
     @property
     def verification(self): ...
 
-    def simulate(self, inputs, timepts) -> dict: ...
+    def simulate(self, inputs, timepts) -> dict:
+        """The closed loop on wheel inputs: signal name → samples.
 
-    def statistics(self, scenario, timepts=None, **options): ...
+        Parameters
+        ----------
+        inputs : WheelInputs
+        timepts : array_like
+        """
+
+    def statistics(self, scenario, timepts=None, **options):
+        """``(RMSResult, comfort values)`` on the scenario's random road.
+
+        Parameters
+        ----------
+        scenario : Scenario
+        timepts : array_like, optional
+        **options
+            ``n_runs`` of a Monte Carlo.
+        """
 
 
 def statistics_times(scenario) -> np.ndarray:
     """The study's times of the exact statistics: every 0.02 s over the scenario's duration.
+
+    Parameters
+    ----------
+    scenario : Scenario
 
     Examples
     --------
@@ -111,6 +140,14 @@ def lti_statistics(sys, scenario, timepts=None):
     -------
     (RMSResult, dict)
         The RMS(t) and ``{"a_v", <axis output>: a_w …}``.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0)
+    >>> rms, ex = lti_statistics(sc.model(road_input="velocity"), sc)
+    >>> sorted(rms.rms), sorted(ex), rms.method
+    (['z_s_ddot'], ['a_v', 'z_s_ddot'], 'pem')
     """
     from .plants import performance_outputs
 
@@ -137,6 +174,15 @@ def ensemble_statistics(Y: dict, scenario, n_runs: int):
     Returns
     -------
     (RMSResult, dict)
+
+    Examples
+    --------
+    >>> import numpy as np, ridebands as rb
+    >>> sc = rb.Scenario(vehicle=rb.QuarterCar(), duration=1.0, fs=100.0)
+    >>> Y = {"z_s_ddot": np.random.default_rng(0).standard_normal((8, 101))}
+    >>> r, ex = ensemble_statistics(Y, sc, 8)
+    >>> r.method, bool(r.lower["z_s_ddot"][5] < r.rms["z_s_ddot"][5] < r.upper["z_s_ddot"][5])
+    ('montecarlo', True)
     """
     from .plants import performance_outputs
 
@@ -161,7 +207,20 @@ def check_runs(n_runs) -> int:
 
 
 def signals(r) -> dict:
-    """A ``TimeResponseData``'s outputs by name."""
+    """A ``TimeResponseData``'s outputs by name.
+
+    Parameters
+    ----------
+    r : control.TimeResponseData
+
+    Examples
+    --------
+    >>> import numpy as np, ridebands as rb
+    >>> t = np.linspace(0.0, 1.0, 101)
+    >>> y = signals(rb.simulate(rb.quarter_car_model(), t, np.zeros((1, t.size))))
+    >>> sorted(y)
+    ['defl', 'tire', 'z_s_ddot']
+    """
     lab = list(r.output_labels)
     return {k: r.outputs[lab.index(k)] for k in lab}
 
@@ -193,11 +252,25 @@ class LTILoop:
 
     def simulate(self, inputs, timepts) -> dict:
         """The loop on wheel inputs (:func:`ridebands.simulate`, its sampling-rate check
-        included): signal name → samples."""
+        included): signal name → samples.
+
+        Parameters
+        ----------
+        inputs : WheelInputs
+        timepts : array_like
+            Evenly spaced times, s.
+        """
         from ..simulation import simulate
 
         return signals(simulate(self.closed_loop, timepts, inputs))
 
     def statistics(self, scenario, timepts=None):
-        """Exact statistics by PEM (:func:`lti_statistics`)."""
+        """Exact statistics by PEM (:func:`lti_statistics`).
+
+        Parameters
+        ----------
+        scenario : Scenario
+        timepts : array_like, optional
+            Default :func:`statistics_times`.
+        """
         return lti_statistics(self.closed_loop, scenario, timepts)

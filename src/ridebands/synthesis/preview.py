@@ -167,6 +167,13 @@ class PreviewBank(list):
         """Not available: a preview bank has no ensemble statistics in this release (its
         :attr:`statistics_method` is None); judge it on a realisation (:meth:`simulate`).
 
+        Parameters
+        ----------
+        scenario : Scenario
+        timepts : array_like, optional
+        **options
+            Whatever a Monte Carlo would take (none is used: the call always raises).
+
         Raises
         ------
         DesignError

@@ -49,6 +49,8 @@ class ScheduledDesign(Design):
     extra : dict
         ``speeds`` (m/s) and ``gains`` (len speeds, nu, nx) of the bank, the reference speed
         and the per-speed bounds.
+    time_invariant, structure, statistics_method : \
+            the controller interface: False, "a speed-scheduled bank", "montecarlo"
 
     Examples
     --------
