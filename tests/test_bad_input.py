@@ -388,7 +388,7 @@ API_CASES = [
     (lambda: rb.synthesis.OutputLimit("x", kind="rms"), ValueError, "OutputLimit.kind"),
     (lambda: rb.synthesis.design_ffhinf(band_hz=(7.0, 4.0)), ValueError, "band_hz"),
     (lambda: rb.synthesis.design_ffhinf(band_hz=(4.0, 70.0)), ValueError, "band_hz"),
-    (lambda: rb.synthesis.design_lqr(weights={"comfort": 1.0}), ValueError, "weights"),
+    (lambda: rb.synthesis.design_lqr(lqr_weights={"comfort": 1.0}), ValueError, "lqr_weights"),
     (lambda: rb.synthesis.design_lqr(constraints={"stroke": 0.1}), TypeError, "constraints"),
     (lambda: rb.synthesis.design("fuzzy", rb.HalfCar()), ValueError, "method"),
     (lambda: rb.synthesis.design_scheduled(speeds=(10.0,)), ValueError, "speeds"),

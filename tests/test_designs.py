@@ -71,7 +71,7 @@ def test_lqr_equals_control_lqr_and_cuts_wk_rms_by_40_percent(paper_check):
 
 @pytest.fixture(scope="module")
 def band_4_7():
-    return design_ffhinf(CAR, band_hz=(4.0, 7.0)), design_hinf(CAR, report_band=(4.0, 7.0))
+    return design_ffhinf(CAR, band_hz=(4.0, 7.0)), design_hinf(CAR, report_band_hz=(4.0, 7.0))
 
 
 @pytest.mark.slow

@@ -118,7 +118,7 @@ def test_paper_case_exact_tau_beats_constant_tau_on_the_rear():
 
 
 @pytest.mark.parametrize("kw", [{"dx": 0.075}, {"lookahead": 1.03}, {"speed": -1.0},
-                                {"dx": 0.0}, {"weights": {"comfort": 1.0}},
+                                {"dx": 0.0}, {"lqr_weights": {"comfort": 1.0}},
                                 {"lookahead_noise": -0.5}, {"lookahead_noise": float("nan")}])
 def test_bad_input(kw):
     args = {"speed": 10.0, **kw}

@@ -46,7 +46,7 @@ def test_the_meta_test_fails_on_an_ignored_or_missing_option():
     lqr = REGISTRY["lqr"]
     assert mismatch(dataclasses.replace(lqr, options=(*lqr.options, "road"))) == {"road"}
     assert mismatch(dataclasses.replace(lqr, options=("check",),
-                                        context={"check": "check"})) == {"weights"}
+                                        context={"check": "check"})) == {"lqr_weights"}
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
@@ -120,7 +120,7 @@ def test_the_old_call_builds_the_default_context():
     new = design("lqr", DesignContext(car, rb.synthesis.Constraints(force=2000.0),
                                       band_hz=(1.0, 3.0)))
     direct = rb.synthesis.design_lqr(car, rb.synthesis.Constraints(force=2000.0),
-                                     report_band=(1.0, 3.0))
+                                     report_band_hz=(1.0, 3.0))
     np.testing.assert_allclose(old.K, new.K, rtol=1e-12)
     np.testing.assert_allclose(old.K, direct.K, rtol=1e-12)
     assert old.band_hz == (1.0, 3.0) and old.verification == direct.verification

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import comfort, stochastic, timefreq
-from .checks import check_int
+from .checks import check_int, renamed
 from .errors import (
     DesignError,
     LimitViolation,
@@ -391,8 +391,9 @@ def design_band(scenario: Scenario, tracked: dict) -> tuple[float, float]:
     return (round(tracked["f_lo"], 2), round(tracked["f_hi"], 2))
 
 
+@renamed(mc_runs="n_runs")
 def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
-              mc_runs: int = 100, cache=None, realism: bool = True) -> StudyResult:
+              n_runs: int = 100, cache=None, realism: bool = True) -> StudyResult:
     """Passive against active on one scenario.
 
     Stages, each a function over the controller interface
@@ -404,7 +405,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     (3) :func:`simulate_stage` — every loop on the same road realisation
     (``Controller.simulate``: PTIM, a scheduled bank as an LTV loop); (4)
     :func:`statistics_stage` — ``Controller.statistics``: exact RMS(t) and ISO 2631-1
-    comfort values by PEM for the time-invariant loops, a Monte Carlo of ``mc_runs``
+    comfort values by PEM for the time-invariant loops, a Monte Carlo of ``n_runs``
     realisations for a time-varying one; (5) :func:`metrics_stage` — the metrics, and the
     limits of a controller not verified at design time on the realisation; then the
     nonlinear check and the cost of realism.
@@ -417,7 +418,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         Controllers (the scenario's by default); "passive" is always included.
     progress : callable, optional
         Called with a line per stage.
-    mc_runs : int
+    n_runs : int
         Monte Carlo runs of a scheduled loop.
     cache : DesignCache, optional
         Designs, their exact statistics and the cost of realism are taken from it when the
@@ -451,7 +452,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
                                  + ", a semi-active law or clipped-<design method>")
     if "passive" not in methods:
         methods.insert(0, "passive")
-    mc_runs = check_int("mc_runs", mc_runs, minimum=2)
+    n_runs = check_int("n_runs", n_runs, minimum=2)
     if not isinstance(realism, bool):
         raise ParameterTypeError("realism", realism, "True or False")
     do_realism = realism
@@ -491,7 +492,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     w = check.inputs
     responses = simulate_stage(sc, passive, controllers, w, t, timings, progress)
     t_rms = statistics_times(sc)
-    rms, exact = statistics_stage(sc, passive, controllers, t_rms, mc_runs, cache, base,
+    rms, exact = statistics_stage(sc, passive, controllers, t_rms, n_runs, cache, base,
                                   timings, progress)
     metrics = metrics_stage(sc, passive, controllers, t, responses, exact, band, status)
     nonlinear = {}
@@ -764,11 +765,11 @@ def _exact_statistics(args):
     return c.statistics(sc, t_rms)
 
 
-def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, mc_runs: int, cache,
+def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, n_runs: int, cache,
                      base: dict, timings: dict, progress=None):
     """Stage 5: ``Controller.statistics`` of every loop that has them — exact RMS(t) and ISO
     2631-1 comfort values by PEM (``statistics_method == "pem"``: on worker processes, from
-    the cache when it has them), a Monte Carlo of ``mc_runs`` realisations otherwise.
+    the cache when it has them), a Monte Carlo of ``n_runs`` realisations otherwise.
 
     Parameters
     ----------
@@ -778,7 +779,7 @@ def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, mc_runs: i
         Method → Controller.
     t_rms : ndarray
         Times of the exact statistics, s.
-    mc_runs : int
+    n_runs : int
         Realisations of a Monte Carlo.
     cache : DesignCache
     base : dict
@@ -834,14 +835,14 @@ def statistics_stage(sc: Scenario, passive, controllers: dict, t_rms, mc_runs: i
         map_processes(_exact_statistics, [args for _, _, args in todo], done=done)
     sampled = [m for m, c in controllers.items() if c.statistics_method == "montecarlo"]
     for m in sampled:
-        rms[m], exact[m] = controllers[m].statistics(sc, n_runs=mc_runs)
+        rms[m], exact[m] = controllers[m].statistics(sc, n_runs=n_runs)
     # the controllers' order (results arrive as the workers finish): figures and tables
     order = ["passive", *controllers]
     rms = {m: rms[m] for m in order if m in rms}
     exact = {m: exact[m] for m in order if m in exact}
     timings["statistics"] = time.perf_counter() - t1
     _say(progress, "study: RMS(t) and comfort by PEM"
-         + (f" ({', '.join(sampled)}: {mc_runs}-run Monte Carlo)" if sampled else "")
+         + (f" ({', '.join(sampled)}: {n_runs}-run Monte Carlo)" if sampled else "")
          + f" [{timings['statistics']:.1f} s]")
     return rms, exact
 

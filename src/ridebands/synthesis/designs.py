@@ -28,7 +28,7 @@ from typing import ClassVar
 import control
 import numpy as np
 
-from ..checks import check_band
+from ..checks import check_band, renamed
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import HalfCar, VehicleParameters, vehicle_model
 from .controller import lti_statistics, signals
@@ -252,13 +252,14 @@ def _json(v):
     return v
 
 
-def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
+@renamed(car="vehicle")
+def state_feedback_loop(vehicle: VehicleParameters, K, name: str = "closed_loop"
                         ) -> control.StateSpace:
     """The closed loop u = K·x of a vehicle with ``control.interconnect`` (names kept).
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     K : array_like or control.StateSpace
         Static gain on the velocity-form states (forces × states).
     name : str
@@ -276,12 +277,12 @@ def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
     >>> cl.output_labels[-2:]
     ['u_f', 'u_r']
     """
-    base = vehicle_model(car, actuators=True, road_input="velocity")
+    base = vehicle_model(vehicle, actuators=True, road_input="velocity")
     if isinstance(K, control.StateSpace) and K.nstates:
-        return _dynamic_state_feedback_loop(car, base, K, name)
+        return _dynamic_state_feedback_loop(vehicle, base, K, name)
     Kd = np.asarray(K.D if isinstance(K, control.StateSpace) else K, dtype=float)
     n = base.nstates
-    u = control_inputs(car)
+    u = control_inputs(vehicle)
     if Kd.shape != (len(u), n):
         raise ParameterError("K", f"shape {Kd.shape}", f"shape ({len(u)}, {n}): forces × states")
     with_states = control.ss(base.A, base.B, np.vstack([base.C, np.eye(n)]),
@@ -292,7 +293,7 @@ def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
                              name="car")
     gain = control.ss([], [], [], Kd, inputs=[f"x_{s}" for s in base.state_labels], outputs=u,
                       name="K")
-    w = road_velocity_inputs(car)
+    w = road_velocity_inputs(vehicle)
     cl = control.interconnect([with_states, gain], inputs=w,
                               outputs=list(base.output_labels) + u, name=name,
                               check_unused=False)
@@ -300,7 +301,7 @@ def state_feedback_loop(car: VehicleParameters, K, name: str = "closed_loop"
     A_ref = np.asarray(base.A) + np.asarray(base.B)[:, nw:] @ Kd
     if not np.allclose(np.asarray(cl.A), A_ref, rtol=1e-9, atol=1e-9 * np.abs(A_ref).max()):
         raise DesignError("closed loop from control.interconnect disagrees with A + B2·K")
-    cl.wheels = car.wheels
+    cl.wheels = vehicle.wheels
     return cl
 
 
@@ -446,13 +447,13 @@ def finish_design(method, car, c, K, cl, bound, band, info, check, extra=None) -
     return Design(method, car, K, cl, bound, band, info, verification, dict(extra or {}))
 
 
-def lqr_weights(weights: dict | None) -> dict:
+def _lqr_weight_table(weights: dict | None) -> dict:
     """:data:`DEFAULT_LQR_WEIGHTS` updated by ``weights`` (an unknown name is an error)."""
     w = dict(DEFAULT_LQR_WEIGHTS)
     if weights:
         unknown = set(weights) - set(w)
         if unknown:
-            raise ParameterError("weights", sorted(unknown)[0], "one of " + ", ".join(w))
+            raise ParameterError("lqr_weights", sorted(unknown)[0], "one of " + ", ".join(w))
         w.update(weights)
     return w
 
@@ -463,8 +464,9 @@ def _check(check):
     return check
 
 
-def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | None = None,
-               *, weights: dict | None = None, report_band=(4.0, 7.0),
+@renamed(car="vehicle", report_band="report_band_hz", weights="lqr_weights")
+def design_lqr(vehicle: VehicleParameters | None = None, constraints: Constraints | None = None,
+               *, lqr_weights: dict | None = None, report_band_hz=(4.0, 7.0),
                check: TimeDomainCheck | None = None) -> Design:
     """LQR/H2 state feedback through the engine's H2 LMI, cross-checked against
     ``control.lqr``.
@@ -475,14 +477,14 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
         Table 1's half car by default.
     constraints : Constraints, optional
         The limits that normalise the outputs (and are checked).
-    weights : dict, optional
+    lqr_weights : dict, optional
         ``pitch``, ``roll``, ``stroke``, ``load``, ``force`` (defaults
         :data:`DEFAULT_LQR_WEIGHTS`).
-    report_band : (float, float)
+    report_band_hz : (float, float)
         Band of the reported in-band peak, Hz.
     check : TimeDomainCheck, optional
         The case the limits are checked on in the time domain.
@@ -498,13 +500,13 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
     >>> d.info.family, d.extra["lqr_relative_difference"] < 1e-3   # the engine's Riccati path
     ('riccati', True)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    band = check_band("report_band", report_band)
-    w = lqr_weights(weights)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    band = check_band("report_band_hz", report_band_hz)
+    w = _lqr_weight_table(lqr_weights)
 
     def once(cc):
-        P, rho = _weighted_plant(car, cc, w)
-        nu = len(control_inputs(car))
+        P, rho = _weighted_plant(vehicle, cc, w)
+        nu = len(control_inputs(vehicle))
         K, _, norm, info = h2syn(P, 0, nu, state_feedback=True, name="K_lqr")
         # an independent reference: python-control's Riccati solution (u = −K_lqr·x)
         A, B2 = np.asarray(P.A), np.asarray(P.B)[:, -nu:]
@@ -515,7 +517,7 @@ def design_lqr(car: VehicleParameters | None = None, constraints: Constraints | 
         if rel > 1e-3:
             raise DesignError(f"the H2 LMI gain differs from control.lqr by {rel:.2e} "
                               "(relative): the solver result is not trustworthy")
-        return _finish("lqr", car, cc, K, info, band, check, info.certificate,
+        return _finish("lqr", vehicle, cc, K, info, band, check, info.certificate,
                        {"weights": w, "lqr_relative_difference": rel, "h2_norm": norm})
 
     return with_tightening(once, c, check)
@@ -571,8 +573,9 @@ def _best_of_families(method, car, c, check, families, key="hinf"):
     return d
 
 
-def design_hinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
-                *, report_band=(4.0, 7.0), check: TimeDomainCheck | None = None,
+@renamed(car="vehicle", report_band="report_band_hz")
+def design_hinf(vehicle: VehicleParameters | None = None, constraints: Constraints | None = None,
+                *, report_band_hz=(4.0, 7.0), check: TimeDomainCheck | None = None,
                 search: dict | None = None) -> Design:
     """Entire-frequency H∞ state feedback (road velocity → z̈) with the hard limits.
 
@@ -586,9 +589,9 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
-    report_band : (float, float)
+    report_band_hz : (float, float)
         Band of the reported in-band peak, Hz.
     check : TimeDomainCheck, optional
     search : dict, optional
@@ -606,18 +609,19 @@ def design_hinf(car: VehicleParameters | None = None, constraints: Constraints |
     >>> bool(d.verification.hinf <= d.bound * 1.002)
     True
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
-    rb_ = check_band("report_band", report_band)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
+    rb_ = check_band("report_band_hz", report_band_hz)
     search = {"sigmas": (0.3, 1.0, 3.0), "deltas": (0.3, 1.0, 3.0), "budget": 14,
               **(search or {})}
     ws = 2 * math.pi * 5.0
-    return _best_of_families("hinf", car, c, check, {
-        "classic": lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, None, ws,
+    return _best_of_families("hinf", vehicle, c, check, {
+        "classic": lambda cc: _sf_hinf("hinf", vehicle, cc, None, rb_, check, None, ws,
                                        family="classic"),
-        "dilated": lambda cc: _sf_hinf("hinf", car, cc, None, rb_, check, search, ws)})
+        "dilated": lambda cc: _sf_hinf("hinf", vehicle, cc, None, rb_, check, search, ws)})
 
 
-def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints | None = None,
+@renamed(car="vehicle")
+def design_ffhinf(vehicle: VehicleParameters | None = None, constraints: Constraints | None = None,
                   *, band_hz=(4.0, 7.0), check: TimeDomainCheck | None = None,
                   search: dict | None = None, family: str = "dilated") -> Design:
     """Finite-frequency H∞ state feedback on ``band_hz`` (generalized KYP, real gain) with the
@@ -625,7 +629,7 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
     band_hz : (float, float)
         Design band, Hz.
@@ -652,17 +656,17 @@ def design_ffhinf(car: VehicleParameters | None = None, constraints: Constraints
     >>> bool(d.verification.band_peak < d.verification.passive_band_peak)
     True
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
     band = check_band("band_hz", band_hz, fmax=50.0)
     search = {"sigmas": (1.0, 3.0), "deltas": (1.0,), "budget": 8, **(search or {})}
     if family not in ("best", "dilated"):
         raise ParameterError("family", family, "'best' or 'dilated'")
-    dilated = with_tightening(lambda cc: _sf_hinf("ffhinf", car, cc, band, band, check,
+    dilated = with_tightening(lambda cc: _sf_hinf("ffhinf", vehicle, cc, band, band, check,
                                                   search, None), c, check)
     if family == "dilated":
         return dilated
     try:
-        youla = with_tightening(lambda cc: _youla_family("ffhinf", car, cc, band, band, check,
+        youla = with_tightening(lambda cc: _youla_family("ffhinf", vehicle, cc, band, band, check,
                                                          central=dilated.controller), c, check)
     except (DesignError, ParameterError, np.linalg.LinAlgError) as e:
         dilated.extra["family"] = "dilated"

@@ -71,7 +71,7 @@ class Method:
     --------
     >>> m = REGISTRY["lqr"]
     >>> m.options, m.band, m.ideal
-    (('weights', 'check'), 'report_band', True)
+    (('lqr_weights', 'check'), 'report_band_hz', True)
     """
 
     name: str
@@ -176,10 +176,11 @@ for _m in (
            {"road": "road", "motion": "motion", "check": "check", "delay": "delay"},
            band="report_band_hz", buildable=True,
            summary="the passive car's dampers tuned to the lowest exact a_v within the limits"),
-    Method("lqr", design_lqr, ("weights", "check"),
-           {"weights": "lqr_weights", "check": "check"}, band="report_band",
+    Method("lqr", design_lqr, ("lqr_weights", "check"),
+           {"lqr_weights": "lqr_weights", "check": "check"}, band="report_band_hz",
            summary="LQR/H2 state feedback of the weighted outputs"),
-    Method("hinf", design_hinf, ("check", "search"), {"check": "check"}, band="report_band",
+    Method("hinf", design_hinf, ("check", "search"), {"check": "check"},
+           band="report_band_hz",
            summary="entire-band H∞ state feedback with the limits"),
     Method("ffhinf", design_ffhinf, ("check", "search", "family"), {"check": "check"},
            band="band_hz", summary="finite-frequency H∞ state feedback on the band"),
@@ -206,8 +207,8 @@ for _m in (
            {"payload": "payload", **_REAL}, band="report_band_hz", buildable=True,
            summary="comfort H2 output feedback robust over the payload"),
     Method("preview", design_preview_bank,
-           ("speeds", "lookahead", "dx", "weights", "road", "lookahead_noise"),
-           {"speeds": _preview_speeds, "weights": "lqr_weights", "road": "road"},
+           ("speeds", "lookahead", "dx", "lqr_weights", "road", "lookahead_noise"),
+           {"speeds": _preview_speeds, "lqr_weights": "lqr_weights", "road": "road"},
            returns=list,
            summary="wheelbase (and look-ahead) preview LQ, a bank over the run's speeds"),
 ):
@@ -275,7 +276,7 @@ def design(method: str, context: DesignContext | VehicleParameters | None = None
     Traceback (most recent call last):
     ...
     ridebands.errors.ParameterTypeError: road: a str is not allowed: not an option of design \
-method 'lqr' (its options: weights, check)
+method 'lqr' (its options: lqr_weights, check)
     """
     entry = REGISTRY[check_choice("method", method, tuple(REGISTRY))]
     if isinstance(context, DesignContext):

@@ -35,10 +35,10 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..checks import check_bool, check_memory, check_positive, check_seed
+from ..checks import check_bool, check_memory, check_positive, check_seed, renamed
 from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..road import as_road
-from .designs import _weighted_plant, lqr_weights
+from .designs import _lqr_weight_table, _weighted_plant
 from .plants import Constraints, control_inputs
 
 __all__ = ["PreviewDesign", "PreviewBank", "design_preview", "design_preview_bank",
@@ -61,7 +61,7 @@ class PreviewDesign:
 
     Attributes
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     speed : float
         m/s.
     dx : float
@@ -99,7 +99,7 @@ class PreviewDesign:
     (112, True)
     """
 
-    car: object
+    vehicle: object
     speed: float
     dx: float
     lookahead: float
@@ -115,6 +115,11 @@ class PreviewDesign:
     reference_rms: dict
     info: dict = field(default_factory=dict)
     lookahead_noise: float = 0.0
+
+    @property
+    def car(self):
+        """Old name of :attr:`vehicle` (goes in the next release)."""
+        return self.vehicle
 
     @property
     def cost_ratio(self) -> float:
@@ -223,14 +228,15 @@ def _preview_wheels(car, dx, lookahead):
     return wheels, tracks, track_of, delays, n_ahead, T
 
 
-def preview_size(car, lookahead: float, dx: float) -> dict:
+@renamed(car="vehicle")
+def preview_size(vehicle, lookahead: float, dx: float) -> dict:
     """The size of a preview design before it is made: taps per track, the augmented state,
     and the memory (bytes) and time (s) the cost model (:data:`MEMORY_PER_STATE2`,
     :data:`SECONDS_PER_STATE3`) expects.
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar
+    vehicle : QuarterCar, HalfCar or FullCar
     lookahead : float
         ℓ, m.
     dx : float
@@ -249,7 +255,7 @@ def preview_size(car, lookahead: float, dx: float) -> dict:
     """
     ell = check_positive("lookahead", lookahead, allow_zero=True)
     dx = check_positive("dx", dx, maximum=MAX_DX)
-    wheels = car.wheels
+    wheels = vehicle.wheels
     front = min(wheels.lags)
     nt = len({y for y, lag in zip(wheels.y, wheels.lags, strict=True) if lag == front})
     taps = (ell + float(max(wheels.lags))) / dx  # Python floats: inf, not an overflow
@@ -365,15 +371,16 @@ def _evaluate(a, F, s2, noise_ratio=0.0):
     return cl, float(var.sum()), var
 
 
-def design_preview(car=None, constraints: Constraints | None = None, *, speed: float,
-                   lookahead: float = 0.0, dx: float = 0.025, weights: dict | None = None,
+@renamed(car="vehicle", weights="lqr_weights")
+def design_preview(vehicle=None, constraints: Constraints | None = None, *, speed: float,
+                   lookahead: float = 0.0, dx: float = 0.025, lqr_weights: dict | None = None,
                    road="C", lookahead_noise: float = 0.0) -> PreviewDesign:
     """H2 (LQ) wheelbase and look-ahead preview by the discrete Riccati equation on the car
     with its distance-sampled delay lines (module docstring), with the LQR's weights.
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
         The half car by default; the quarter car needs a look-ahead (it has one axle); the
         full car has a delay line per track.
     constraints : Constraints, optional
@@ -384,7 +391,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
         Look-ahead ℓ of a road sensor ahead of the front axle, m (0: wheelbase preview).
     dx : float
         Tap spacing, m (divides the wheelbase and ℓ; at most :data:`MAX_DX`).
-    weights : dict, optional
+    lqr_weights : dict, optional
         As :func:`ridebands.synthesis.design_lqr`.
     road : str or ISORoad
         Scales the white road velocity (the ratios do not depend on it).
@@ -412,7 +419,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
     from .designs import _constraints, _vehicle
 
     t0 = time.perf_counter()
-    car = HalfCar() if car is None else _vehicle(car)
+    vehicle = HalfCar() if vehicle is None else _vehicle(vehicle)
     c = _constraints(constraints)
     v = check_positive("speed", speed)
     dx = check_positive("dx", dx, maximum=MAX_DX)
@@ -422,9 +429,9 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
         raise ParameterError("lookahead_noise", lookahead_noise, "0 without a look-ahead "
                              "(lookahead = 0: the wheelbase preview reads the road the front "
                              "wheels met, exactly)")
-    check_preview_size(car, ell, dx)  # before anything is allocated
-    w = lqr_weights(weights)
-    a = _augmented(car, c, w, v, dx, ell)
+    check_preview_size(vehicle, ell, dx)  # before anything is allocated
+    w = _lqr_weight_table(lqr_weights)
+    a = _augmented(vehicle, c, w, v, dx, ell)
     dt = a["dt"]
     Q = a["Ca"].T @ a["Ca"] * dt
     R = a["Du"].T @ a["Du"] * dt
@@ -450,7 +457,7 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
            for o, x, s in zip(names, var, sc, strict=True)}
     rrms = {o: float(math.sqrt(max(x, 0.0)) / s)
             for o, x, s in zip(names, ref_var, sc, strict=True)}
-    return PreviewDesign(car, v, dx, ell, a["T"], F[:, :a["n"]], F[:, a["n"]:], cl, ref, s2,
+    return PreviewDesign(vehicle, v, dx, ell, a["T"], F[:, :a["n"]], F[:, a["n"]:], cl, ref, s2,
                          cost, ref_cost, rms, rrms,
                          {"time_s": time.perf_counter() - t0, "dt": dt, "weights": w,
                           "states": a["states"], "inputs": a["inputs"],
@@ -458,15 +465,16 @@ def design_preview(car=None, constraints: Constraints | None = None, *, speed: f
                           "solver": "scipy.linalg.solve_discrete_are"}, r)
 
 
-def design_preview_bank(car=None, constraints: Constraints | None = None, *, speeds,
-                        lookahead: float = 0.0, dx: float = 0.025, weights: dict | None = None,
+@renamed(car="vehicle", weights="lqr_weights")
+def design_preview_bank(vehicle=None, constraints: Constraints | None = None, *, speeds,
+                        lookahead: float = 0.0, dx: float = 0.025, lqr_weights: dict | None = None,
                         road="C", lookahead_noise: float = 0.0) -> list[PreviewDesign]:
     """Preview designs at several speeds: gains of one shape (the taps are in distance),
     interpolated in speed by :func:`simulate_preview`.
 
     Parameters
     ----------
-    car, constraints, lookahead, dx, weights, road, lookahead_noise
+    vehicle, constraints, lookahead, dx, lqr_weights, road, lookahead_noise
         As :func:`design_preview`.
     speeds : sequence of float
         Increasing, m/s.
@@ -488,8 +496,8 @@ def design_preview_bank(car=None, constraints: Constraints | None = None, *, spe
     vs = [check_positive("speeds", s) for s in speeds]
     if len(vs) < 1 or any(b <= a for a, b in zip(vs, vs[1:], strict=False)):
         raise ParameterError("speeds", speeds, "increasing speeds")
-    return PreviewBank(design_preview(car, constraints, speed=s, lookahead=lookahead, dx=dx,
-                                      weights=weights, road=road,
+    return PreviewBank(design_preview(vehicle, constraints, speed=s, lookahead=lookahead, dx=dx,
+                                      lqr_weights=lqr_weights, road=road,
                                       lookahead_noise=lookahead_noise) for s in vs)
 
 
@@ -505,8 +513,8 @@ def _check_bank(bank) -> list:
     for i, d in enumerate(bank):
         if not isinstance(d, PreviewDesign):
             raise ParameterTypeError(f"bank[{i}]", d, "a PreviewDesign")
-        if (d.car, d.dx, d.lookahead, d.n_taps, d.lookahead_noise) != (
-                bank[0].car, bank[0].dx, bank[0].lookahead, bank[0].n_taps,
+        if (d.vehicle, d.dx, d.lookahead, d.n_taps, d.lookahead_noise) != (
+                bank[0].vehicle, bank[0].dx, bank[0].lookahead, bank[0].n_taps,
                 bank[0].lookahead_noise):
             raise ParameterError(f"bank[{i}]", f"a design at {d.speed:g} m/s",
                                  "designs of one car, dx, look-ahead and look-ahead noise")
@@ -611,7 +619,7 @@ def simulate_preview(bank, profile, motion, timepts, *, constant_tau: bool = Fal
     constant_tau = check_bool("constant_tau", constant_tau)
     seed = check_seed("seed", seed)
     t, h = _check_times(timepts)
-    car = bank[0].car
+    car = bank[0].vehicle
     dx, ell, T = bank[0].dx, bank[0].lookahead, bank[0].n_taps
     wheels, tracks, track_of, _, M, _ = _preview_wheels(car, dx, ell)
     try:

@@ -129,7 +129,7 @@ def _options(actuator, sensors, weights, speed):
     sensors = Sensors() if sensors is None else sensors
     weights = ComfortWeights() if weights is None else weights
     for name, v, cls in (("actuator", actuator, Actuator), ("sensors", sensors, Sensors),
-                         ("weights", weights, ComfortWeights)):
+                         ("comfort_weights", weights, ComfortWeights)):
         if not isinstance(v, cls):
             raise ParameterTypeError(name, v, f"a ridebands.synthesis.{cls.__name__}")
     return actuator, sensors, weights, _design_speed(speed)

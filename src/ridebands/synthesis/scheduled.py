@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from .. import ptim
-from ..checks import check_band
+from ..checks import check_band, renamed
 from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..parallel import map_processes
 from ..timefreq import band_at_speed
@@ -148,7 +148,8 @@ class ScheduledDesign(Design):
         return d
 
 
-def design_scheduled(car: VehicleParameters | None = None,
+@renamed(car="vehicle")
+def design_scheduled(vehicle: VehicleParameters | None = None,
                      constraints: Constraints | None = None, *, road="C",
                      speeds=DEFAULT_SPEEDS, check: TimeDomainCheck | None = None,
                      search: dict | None = None, progress=None) -> ScheduledDesign:
@@ -157,7 +158,7 @@ def design_scheduled(car: VehicleParameters | None = None,
 
     Parameters
     ----------
-    car : QuarterCar, HalfCar or FullCar, optional
+    vehicle : QuarterCar, HalfCar or FullCar, optional
     constraints : Constraints, optional
     road : str or ISORoad
         The road whose stationary response sets the band at each speed.
@@ -183,12 +184,12 @@ def design_scheduled(car: VehicleParameters | None = None,
     >>> d.gain([10.0, 15.0, 20.0]).shape
     (3, 1, 4)
     """
-    car, c, check = _vehicle(car), _constraints(constraints), _check(check)
+    vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
     speeds = np.sort(np.asarray(speeds, dtype=float))
     if speeds.size < 2 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise ParameterError("speeds", speeds.tolist(), "at least two speeds > 0 m/s")
     search = {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5, **(search or {})}
-    passive = vehicle_model(car)
+    passive = vehicle_model(vehicle)
     t0 = time.perf_counter()
     bands = [check_band("band", tuple(round(f, 2) for f in band_at_speed(passive, road,
                                                                         float(v))))
@@ -204,7 +205,7 @@ def design_scheduled(car: VehicleParameters | None = None,
                      f"(passive {d.verification.passive_band_peak:.3f})")
 
     # the bands' designs are independent: on worker processes (ridebands.parallel)
-    results = map_processes(_band_design, [(car, c, b, search) for b in distinct], done=done)
+    results = map_processes(_band_design, [(vehicle, c, b, search) for b in distinct], done=done)
     cache = dict(zip(distinct, results, strict=True))
     designs = [cache[b] for b in bands]
     gains = [d.K for d in designs]
@@ -219,18 +220,18 @@ def design_scheduled(car: VehicleParameters | None = None,
         v_range = (float(speeds[0]), float(speeds[-1]))
     extra = {"speeds": speeds.tolist(), "bands": bands, "gains": np.array(gains),
              "reference_speed": ref_v}
-    tmp = ScheduledDesign("scheduled", car, designs[0].controller, designs[0].closed_loop,
+    tmp = ScheduledDesign("scheduled", vehicle, designs[0].controller, designs[0].closed_loop,
                           0.0, None, {}, extra=extra)  # the bank, for its gains
     K_ref = tmp.gain(ref_v)
-    verification = _verify_scheduled(car, c, tmp, v_range, check)
+    verification = _verify_scheduled(vehicle, c, tmp, v_range, check)
     import control
 
     Kss = control.ss([], [], [], K_ref, inputs=designs[0].controller.input_labels,
-                     outputs=control_inputs(car), name="K_scheduled")
-    cl = state_feedback_loop(car, K_ref, name="scheduled")
+                     outputs=control_inputs(vehicle), name="K_scheduled")
+    cl = state_feedback_loop(vehicle, K_ref, name="scheduled")
     info = {"name": "CLARABEL", "status": _worst(statuses), "statuses": statuses,
             "time_s": elapsed, "designs": len(cache)}
-    return ScheduledDesign("scheduled", car, Kss, cl, max(d.bound for d in designs), None,
+    return ScheduledDesign("scheduled", vehicle, Kss, cl, max(d.bound for d in designs), None,
                            info, verification, extra)
 
 

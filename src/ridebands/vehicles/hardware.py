@@ -342,7 +342,7 @@ def physical_plant(vehicle: VehicleParameters, actuator: Actuator | None = None,
     sens_true = [f"{s}_true" for s in ch]
     veh = control.ss(G.A, G.B, C, D, states=G.state_labels, inputs=G.input_labels,
                      outputs=list(G.output_labels) + [f"{x}_out" for x in u] + sens_true,
-                     name="vehicle")
+                     name="car")
     blocks = [veh]
     cmd = [f"{x}_cmd" for x in u]
     chain_in = cmd
