@@ -82,3 +82,124 @@ def test_check_runs_on_the_scenario():
     assert "class E" in c.label and "seed 3" in c.label
     assert c.inputs.wheels.wheelbase == pytest.approx(2.0)
     assert c.timepts.size == 14001
+
+
+# -- design weights from the scenario file (#26) ---------------------------------------------
+
+_WEIGHTS_CASE = """
+[vehicle]
+kind = "quarter"
+[simulation]
+duration = 2.0
+fs = 500.0
+[controllers]
+methods = ["passive", "lqr", "h2-of"]
+band = [1.0, 3.0]
+[weights.lqr]
+stroke = 4.0
+pitch = 2.0
+[weights.comfort]
+stroke = 1.5
+command = 0.05
+"""
+
+
+@pytest.fixture
+def made(monkeypatch):
+    """Every controller the registry's ``lqr`` and ``h2-of`` entries make, with the weights
+    they were handed."""
+    import dataclasses
+
+    from ridebands.synthesis import REGISTRY
+
+    out = []
+    for method in ("lqr", "h2-of"):
+        entry = REGISTRY[method]
+
+        def record(car, c, _fn=entry.function, _m=method, **kw):
+            d = _fn(car, c, **kw)
+            out.append((_m, kw.get("weights"), d.controller))
+            return d
+
+        monkeypatch.setitem(REGISTRY, method, dataclasses.replace(entry, function=record))
+    return out
+
+
+def _gains_equal(K1, K2):
+    import numpy as np
+
+    for M in ("A", "B", "C", "D"):
+        a, b = np.asarray(getattr(K1, M)), np.asarray(getattr(K2, M))
+        if a.shape != b.shape or not np.allclose(a, b, rtol=1e-8,
+                                                 atol=1e-8 * max(np.abs(a).max(initial=0), 1)):
+            return False
+    return True
+
+
+def test_toml_weights_reach_the_cli_design_and_a_sweep_case_alike(tmp_path, made):
+    from ridebands.cli import main
+    from ridebands.sweep import run_case
+    from ridebands.synthesis import ComfortWeights, design
+
+    cfg = tmp_path / "w.toml"
+    cfg.write_text(_WEIGHTS_CASE)
+    sc = Scenario.from_toml(cfg)
+    assert sc.lqr_weights == {"pitch": 2.0, "roll": 0.5, "stroke": 4.0, "load": 1.0,
+                              "force": 0.1}
+    assert sc.comfort_weights == ComfortWeights(stroke=1.5, command=0.05)
+    for method in ("lqr", "h2-of"):
+        assert main(["design", "--method", method, "--config", str(cfg),
+                     "--out", str(tmp_path / method)]) == 0
+        row = run_case(Scenario.from_toml(cfg).to_dict(), {"controller": method})
+        assert row["status"] == "ok", row["error"]
+    by_door = {}
+    for method, weights, K in made:
+        by_door.setdefault(method, []).append((weights, K))
+    made.clear()
+    # the independent reference: the weights handed to design() by hand, on a context that
+    # does not come from the file
+    plain = Scenario(vehicle=rb.QuarterCar(), duration=2.0, fs=500.0)
+    ctx = plain.design_context(band_hz=(1.0, 3.0))
+    ref = {"lqr": design("lqr", ctx.replace(lqr_weights={"stroke": 4.0, "pitch": 2.0})),
+           "h2-of": design("h2-of", ctx.replace(
+               comfort_weights=ComfortWeights(stroke=1.5, command=0.05)))}
+    default = {m: design(m, ctx) for m in ("lqr", "h2-of")}
+    for method in ("lqr", "h2-of"):
+        (w_cli, K_cli), (w_sweep, K_sweep) = by_door[method]
+        assert w_cli == w_sweep
+        assert _gains_equal(K_cli, ref[method].controller), method
+        assert _gains_equal(K_sweep, ref[method].controller), method
+        # and the weight matters: the default weights give another controller
+        assert not _gains_equal(K_cli, default[method].controller), method
+    assert ref["lqr"].extra["weights"]["stroke"] == 4.0
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[weights.lqr]\npich = 2.0\n", "weights.lqr.pich"),
+    ("[weights.lqr]\nforce = 0.0\n", "weights.lqr.force"),
+    ("[weights.comfort]\nstroke = -1.0\n", "weights.comfort.stroke"),
+    ("[weights.comfort]\ncrest = \"3\"\n", "weights.comfort.crest"),
+    ("[weights.comfort]\nload_ratio = 1.0\n", "weights.comfort.load_ratio"),
+    ("[weights]\nhinf = {gamma = 1.0}\n", "weights.hinf"),
+    ("[weights]\nlqr = 2.0\n", "weights.lqr"),
+])
+def test_bad_weights_are_refused_naming_the_key(tmp_path, text, key):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        Scenario.from_toml(cfg)
+    assert e.value.field == key
+    # the scenario as a Python object is checked the same way
+    if key.startswith("weights.lqr."):
+        with pytest.raises(ConfigError):
+            Scenario(lqr_weights={key.rsplit(".", 1)[1]: 0.0})
+
+
+def test_weights_round_trip_and_default_to_the_designs_defaults():
+    from ridebands.synthesis import DEFAULT_LQR_WEIGHTS, ComfortWeights
+
+    sc = Scenario()
+    assert sc.lqr_weights == DEFAULT_LQR_WEIGHTS and sc.comfort_weights == ComfortWeights()
+    w = Scenario.from_dict({"weights": {"comfort": {"pitch": 2.5}}})
+    assert Scenario.from_dict(w.to_dict()) == w
+    assert w.design_context(band_hz=(4.0, 7.0)).comfort_weights.pitch == 2.5

@@ -28,13 +28,14 @@ from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTabl
 from .nonlinear import ActuatorLimits, BumpStop, Nonlinearities, SemiActiveDamper, TireContact
 from .road import ISO8608, ISORoad, RoadProfile
 from .simulation import check_sampling_rate
+from .synthesis import DEFAULT_LQR_WEIGHTS, ComfortWeights, Constraints, TimeDomainCheck
 from .synthesis import METHODS as DESIGN_METHODS
-from .synthesis import Constraints, TimeDomainCheck
 from .vehicles import HalfCar, VehicleParameters, read_toml, vehicle_class, vehicle_model
 from .vehicles.hardware import Actuator, Payload, Sensors
 
 __all__ = ["Scenario", "motion_from_dict", "CONTROLLER_METHODS", "describe_motion",
-           "SemiActiveTable", "NonlinearTable", "SEMIACTIVE_METHODS", "is_method"]
+           "SemiActiveTable", "NonlinearTable", "SEMIACTIVE_METHODS", "is_method",
+           "lqr_weights_checked", "comfort_weights_from_dict"]
 
 
 def is_method(name) -> bool:
@@ -201,7 +202,9 @@ DEFAULT_METHODS = ("passive", "passive-opt", "lqr", "h2", "h2-of", "robust")
 #: the longest simulated time (s) and the highest rate (Hz) a scenario may ask for
 MAX_DURATION, MAX_RATE = 1e7, 1e8
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
-           "actuator", "sensors", "payload", "semiactive", "nonlinear")
+           "actuator", "sensors", "payload", "semiactive", "nonlinear", "weights")
+#: the keys of ``[weights.comfort]`` (the fields of ComfortWeights)
+_COMFORT_KEYS = tuple(f.name for f in dataclasses.fields(ComfortWeights))
 
 
 def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False) -> float:
@@ -223,6 +226,44 @@ def _check_keys(table: str, data, allowed) -> None:
 #: the half-car parameters that ``[vehicle] per = "axle"`` halves into the one-side model
 #: (masses, inertia, springs, dampers, tires; the lengths a, b stay)
 _PER_AXLE = ("m_c", "J_c", "m_tf", "m_tr", "k_tf", "k_tr", "k_f", "k_r", "c_f", "c_r")
+
+
+def lqr_weights_checked(weights, table: str = "weights.lqr") -> dict:
+    """The LQR weights of a scenario: :data:`ridebands.synthesis.DEFAULT_LQR_WEIGHTS` updated
+    by ``weights`` (each a number > 0; an unknown name or a bad value is a ConfigError naming
+    ``table.key``).
+
+    Parameters
+    ----------
+    weights : dict
+    table : str
+
+    Examples
+    --------
+    >>> lqr_weights_checked({"pitch": 2.0})["pitch"], lqr_weights_checked({})["force"]
+    (2.0, 0.1)
+    """
+    _check_keys(table, weights, tuple(DEFAULT_LQR_WEIGHTS))
+    return {**DEFAULT_LQR_WEIGHTS,
+            **{k: _number(f"{table}.{k}", v) for k, v in weights.items()}}
+
+
+def comfort_weights_from_dict(data, table: str = "weights.comfort") -> ComfortWeights:
+    """The comfort designs' weights from a ``[weights.comfort]`` table (the defaults of
+    :class:`ridebands.synthesis.ComfortWeights` for the keys not given).
+
+    Parameters
+    ----------
+    data : dict
+    table : str
+
+    Examples
+    --------
+    >>> comfort_weights_from_dict({"pitch": 3.0}).pitch
+    3.0
+    """
+    _check_keys(table, data, _COMFORT_KEYS)
+    return ComfortWeights(**{k: _number(f"{table}.{k}", v) for k, v in data.items()})
 
 
 def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
@@ -326,6 +367,12 @@ class Scenario:
         The semi-active dampers and gains (``[semiactive]``).
     nonlinear : NonlinearTable
         The elements of the nonlinear check (``[nonlinear]``).
+    lqr_weights : dict
+        The weights of ``lqr`` and ``preview`` (``[weights.lqr]``: pitch, roll, stroke, load,
+        force; the names not given keep :data:`ridebands.synthesis.DEFAULT_LQR_WEIGHTS`).
+    comfort_weights : ComfortWeights
+        The weights of the comfort designs ``h2``, ``h2-of``, ``hinf-of``, ``ffhinf-of`` and
+        ``robust`` (``[weights.comfort]``).
 
     Examples
     --------
@@ -351,6 +398,8 @@ class Scenario:
     payload: Payload = field(default_factory=Payload)
     semiactive: SemiActiveTable = field(default_factory=SemiActiveTable)
     nonlinear: NonlinearTable = field(default_factory=NonlinearTable)
+    lqr_weights: dict = field(default_factory=lambda: dict(DEFAULT_LQR_WEIGHTS))
+    comfort_weights: ComfortWeights = field(default_factory=ComfortWeights)
 
     def __post_init__(self):
         if not isinstance(self.vehicle, VehicleParameters):
@@ -388,6 +437,9 @@ class Scenario:
                           ("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
+        object.__setattr__(self, "lqr_weights", lqr_weights_checked(self.lqr_weights))
+        if not isinstance(self.comfort_weights, ComfortWeights):
+            raise ConfigError("weights.comfort", self.comfort_weights, "a ComfortWeights")
 
     # -- reading ------------------------------------------------------------------------------
     @classmethod
@@ -446,6 +498,12 @@ class Scenario:
         for name, cls_ in (("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
             if name in data:
                 kw[name] = cls_.from_dict(data[name])
+        weights = data.get("weights", {})
+        _check_keys("weights", weights, ("lqr", "comfort"))
+        if "lqr" in weights:
+            kw["lqr_weights"] = lqr_weights_checked(weights["lqr"])
+        if "comfort" in weights:
+            kw["comfort_weights"] = comfort_weights_from_dict(weights["comfort"])
         return cls(**kw)
 
     @classmethod
@@ -489,6 +547,8 @@ class Scenario:
             "payload": self.payload.to_dict(),
             "semiactive": self.semiactive.to_dict(),
             "nonlinear": self.nonlinear.to_dict(),
+            "weights": {"lqr": dict(self.lqr_weights),
+                        "comfort": self.comfort_weights.to_dict()},
         }
 
     def label(self) -> str:
@@ -589,7 +649,7 @@ class Scenario:
     def design_context(self, *, band_hz=None, check: TimeDomainCheck | None = None):
         """The scenario as the case of every design (:class:`ridebands.synthesis.DesignContext`):
         its vehicle, limits, band, time-domain check, road, actuator, sensors, payload, design
-        speed, motion and delay, and the run's speed range — built once, the one place every
+        speed, motion and delay, the run's speed range and the designs' weights — built once, the one place every
         caller (the study, the sweep, ``design_for``, ``bode_figure``) takes them from.
 
         Parameters
@@ -623,7 +683,8 @@ class Scenario:
         return DesignContext(self.vehicle, self.constraints, band_hz, check=check,
                              road=self.road, actuator=self.actuator, sensors=self.sensors,
                              payload=self.payload, speed=self.design_speed, motion=self.motion,
-                             delay=self.delay,
+                             delay=self.delay, lqr_weights=dict(self.lqr_weights),
+                             comfort_weights=self.comfort_weights,
                              speed_range=(max(float(v.min()), 1.0), max(float(v.max()), 1.0)))
 
     def design_options(self, method: str) -> dict:
