@@ -9,13 +9,15 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
+from matplotlib.ticker import FixedLocator, NullFormatter  # noqa: E402
 
 from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
 
 __all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_validation",
            "plot_rms", "plot_tf_surface", "plot_dfd", "plot_design_bode", "plot_metrics",
-           "plot_spectrogram_pair", "design_color", "metric_label", "plot_poles"]
+           "plot_spectrogram_pair", "design_color", "metric_label", "plot_poles",
+           "plot_transmissibility"]
 
 #: one colour per design in every figure (passive always black, its tuned version grey)
 _DESIGN_COLORS = {
@@ -91,12 +93,70 @@ _LABELS = {
 }
 
 
-def _figure(fig, nrows: int, figsize):
+def _figure(fig, nrows: int, figsize, margins: dict | None = None):
+    """A figure of ``nrows`` axes: laid out by the constrained layout engine, or, with
+    ``margins`` (inches, :func:`_adjust`), by fixed margins set once — the report's figures:
+    the layout engine measures every tick label of every axis at every draw."""
     if fig is None:
-        fig, axes = plt.subplots(nrows, 1, figsize=figsize, constrained_layout=True)
+        fig = plt.figure(figsize=figsize, constrained_layout=margins is None)
+        axes = fig.subplots(nrows, 1)
+        if margins is not None:
+            _adjust(fig, nrows, 1, **margins)
     else:
         axes = fig.subplots(nrows, 1)
     return fig, np.atleast_1d(axes)
+
+
+def _adjust(fig, nrows: int, ncols: int, *, left=0.8, right=0.2, top=0.4, bottom=0.55,
+            hgap=0.55, wgap=0.8):
+    """Fixed figure margins and gaps between the axes, inches (``subplots_adjust`` takes
+    fractions of the figure and of the mean axes size)."""
+    w, h = fig.get_size_inches()
+    ax_h = (h - top - bottom - (nrows - 1) * hgap) / nrows
+    ax_w = (w - left - right - (ncols - 1) * wgap) / ncols
+    fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h,
+                        hspace=hgap / ax_h if nrows > 1 else 0.0,
+                        wspace=wgap / ax_w if ncols > 1 else 0.0)
+
+
+def _log_ticks(axis, lo: float, hi: float) -> None:
+    """Fixed ticks of a log axis from ``lo`` to ``hi``, set once and labelled in plain numbers
+    (1, 3, 10, … within three decades, the decades beyond; unlabelled minor ticks at 2–9):
+    an autoscaled log axis recomputes its ticks and renders mathtext labels at every draw."""
+    e0, e1 = int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi)))
+    mult = (1, 3) if e1 - e0 <= 3 else (1,)
+    major = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in mult
+             if lo * (1 - 1e-9) <= m * 10.0 ** e <= hi * (1 + 1e-9)]
+    minor = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in range(2, 10)
+             if lo <= m * 10.0 ** e <= hi and m not in mult]
+    axis.set_major_locator(FixedLocator(major))
+    axis.set_major_formatter(lambda v, _pos: f"{v:g}")
+    axis.set_minor_locator(FixedLocator(minor))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _log_limits(values, pad: float = 1.25) -> tuple[float, float]:
+    """Limits of a log axis holding every positive value, with a margin."""
+    v = np.concatenate([np.ravel(x) for x in values])
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return 0.1, 10.0
+    lo, hi = float(v.min()) / pad, float(v.max()) * pad
+    return (lo, hi) if hi > lo * 1.01 else (lo / 2, hi * 2)
+
+
+def _responses(systems: dict, outputs, inputs, f) -> dict:
+    """Label → complex frequency response (outputs × inputs × frequencies) of each system,
+    by ``control.frequency_response`` at 2πf."""
+    import control
+
+    out = {}
+    for label, sys in systems.items():
+        sub = sys[[sys.output_labels.index(o) for o in outputs],
+                  [sys.input_labels.index(i) for i in inputs]]
+        resp = control.frequency_response(sub, 2 * np.pi * np.asarray(f, dtype=float))
+        out[label] = np.asarray(resp.complex).reshape(len(outputs), len(inputs), len(f))
+    return out
 
 
 def plot_road(profile: RoadProfile, x_range=None, fig=None):
@@ -303,7 +363,8 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
     'time t (s)'
     >>> plt.close(fig)
     """
-    fig, axes = _figure(fig, len(outputs), (7.5, 3.2 * len(outputs)))
+    fig, axes = _figure(fig, len(outputs), (7.5, 3.2 * len(outputs)),
+                        margins=dict(left=0.85, right=0.2, top=0.35, bottom=0.55, hgap=0.75))
     for ax, name in zip(axes, outputs, strict=True):
         title, unit = _LABELS.get(name, (name, ""))
         for i, (label, r) in enumerate(results.items()):
@@ -389,11 +450,18 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None,
     'frequency f (Hz)'
     >>> plt.close(fig)
     """
-    fig, (ax1, ax2) = _figure(fig, 2, (8, 7))
+    own = fig is None
+    fig, (ax1, ax2) = _figure(fig, 2, (8, 7), margins=dict(left=0.8, right=1.0, top=0.35,
+                                                           bottom=0.55, hgap=0.75))
+    box = ax1.get_position()
     tfr.plot(ax=ax1, band=band, fmax=fmax)
     for ax in fig.axes:  # the colourbar's dB with its reference
         if ax.get_ylabel() == "PSD (dB)":
             ax.set_ylabel(f"PSD, dB re 1 {unit}")
+            if own:  # the map as wide as the trend below, its colourbar in the right margin
+                w = fig.get_size_inches()[0]
+                ax1.set_position(box)
+                ax.set_position((box.x1 + 0.1 / w, box.y0, 0.14 / w, box.height))
     ax1.set_title(title or "Time–frequency spectrum and dynamic frequency domain")
     band.plot(ax=ax2)
     ax2.set_xlim(ax1.get_xlim())
@@ -440,35 +508,54 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     (2, 1)
     >>> plt.close(fig)
     """
-    import control
-
     outs = list(outputs) if outputs is not None else [
         o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
     ins = list(inputs) if inputs is not None else list(passive.input_labels)
     cols = len(ins) if len(ins) <= 2 else 1
     phase = phase and (cols > 1 or len(ins) == 1)  # σ̄ over several inputs has no phase
     rows = len(outs) * (2 if phase else 1)
-    heights = ([3, 1.6] * len(outs)) if phase else [1] * rows
-    if fig is None:
-        fig = plt.figure(figsize=(5 * cols + 0.5, (2.9 + 1.5 * phase) * len(outs)),
-                         constrained_layout=True)
-    axes = np.atleast_2d(fig.subplots(rows, cols, sharex=True, squeeze=False,
-                                      gridspec_kw={"height_ratios": heights}))
-    f = np.geomspace(fmin, fmax, 600)
+    own = fig is None
+    if own:
+        fig = plt.figure(figsize=(5 * cols + 0.5, (2.9 + 1.5 * phase) * len(outs) + 0.4))
+    # a gain and its phase close together, an empty row (room for the next title) between
+    # the pairs
+    per = 2 if phase else 1
+    heights = []
+    for i in range(len(outs)):
+        heights += ([0.55] if i else []) + ([3.0, 1.6] if phase else [3.0])
+    w_in, h_in = fig.get_size_inches()
+    top, bottom = (0.75 if title else 0.35), 0.5
+    gs = fig.add_gridspec(len(heights), cols, height_ratios=heights,
+                          hspace=0.12 * len(heights) / sum(heights), wspace=0.8 / (
+                              (w_in - 1.0 - 0.8 * (cols - 1)) / cols),
+                          left=0.85 / w_in, right=1 - 0.15 / w_in, top=1 - top / h_in,
+                          bottom=bottom / h_in)
+    axes = np.empty((rows, cols), dtype=object)
+    for i in range(len(outs)):
+        for p in range(per):
+            for j in range(cols):
+                axes[i * per + p, j] = fig.add_subplot(
+                    gs[i * (per + 1) + p, j], sharex=None if axes[0, 0] is None else axes[0, 0])
+    for ax in axes[:-1].ravel():
+        ax.tick_params(labelbottom=False)
+    f = np.geomspace(fmin, fmax, 400)
     systems = {"passive": passive, **designs}
+    resp = _responses(systems, outs, ins, f) if cols > 1 or len(ins) == 1 else None
     for i, out in enumerate(outs):
         for j in range(cols):
             ax = axes[i * (2 if phase else 1), j]
-            use = [ins[j]] if cols > 1 or len(ins) == 1 else ins
+            gains = []
             for k, (label, sys) in enumerate(systems.items()):
-                H = sigma_max(sys, f, inputs=use, outputs=[out])
+                H = np.abs(resp[label][i, j]) if resp is not None else \
+                    sigma_max(sys, f, inputs=ins, outputs=[out])
+                gains.append(H)
                 c = design_color(label, k)
                 ax.loglog(f, H, color=c, lw=1.6 if label == "passive" else 1.2, label=label)
                 if phase:
-                    sub = sys[[sys.output_labels.index(out)], [sys.input_labels.index(use[0])]]
-                    resp = control.frequency_response(sub, 2 * np.pi * f)
-                    ph = np.degrees(np.unwrap(np.angle(np.asarray(resp.complex).ravel())))
+                    ph = np.degrees(np.unwrap(np.angle(resp[label][i, j])))
                     axes[i * 2 + 1, j].semilogx(f, ph, color=c, lw=1.0)
+            ax.set_ylim(*_log_limits(gains))
+            _log_ticks(ax.yaxis, *ax.get_ylim())
             if band is not None:
                 for a in (axes[i * (2 if phase else 1):(i + 1) * (2 if phase else 1), j]):
                     a.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
@@ -482,6 +569,81 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
                 pa = axes[i * 2 + 1, j]
                 pa.set(ylabel="phase (°)")
                 pa.grid(True, which="both", alpha=0.3)
+    axes[0, 0].set_xlim(fmin, fmax)
+    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # shared by every panel (sharex)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency (Hz)")
+    axes[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig, axes
+
+
+def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
+                          fmax: float = 30.0, fig=None, title: str | None = None):
+    """Transmissibilities of the suspension strokes and the dynamic tire loads: the gain of
+    each wheel's stroke and tire load per the road velocity under that wheel, for the passive
+    car and each design (one column per wheel, the strokes above the tire loads), from the
+    loops' frequency responses (``control.frequency_response``), design band shaded.
+
+    Parameters
+    ----------
+    designs : dict
+        Label → closed-loop StateSpace (road-velocity inputs).
+    passive : control.StateSpace
+        Velocity-form passive vehicle.
+    band : (float, float), optional
+        Band shaded, Hz.
+    fmin, fmax : float
+        Frequency range, Hz.
+    fig : matplotlib Figure, optional
+    title : str, optional
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import ridebands as rb
+    >>> fig, axes = plot_transmissibility({}, rb.half_car_model(road_input="velocity"))
+    >>> axes.shape, axes[1, 0].get_ylabel()   # stroke and tire load of the front, the rear
+    ((2, 2), 'gain N/(m/s)')
+    >>> plt.close(fig)
+    """
+    strokes = [o for o in passive.output_labels if o == "defl" or o.startswith("defl_")]
+    tires = [o for o in passive.output_labels if o == "tire" or o.startswith("tire_")]
+    wheels = [o[len("defl"):] for o in strokes]          # "", "_f", "_fl", …
+    ins = [f"q{w}_dot" for w in wheels]
+    cols = len(wheels)
+    own = fig is None
+    if own:
+        fig = plt.figure(figsize=(4.6 * cols + 0.6, 6.4 + 0.4 * bool(title)))
+    axes = np.atleast_2d(fig.subplots(2, cols, sharex=True, squeeze=False))
+    if own:
+        _adjust(fig, 2, cols, left=0.85, right=0.15, top=0.75 if title else 0.35,
+                bottom=0.5, hgap=0.5, wgap=0.8)
+    f = np.geomspace(fmin, fmax, 400)
+    systems = {"passive": passive, **designs}
+    resp = _responses(systems, strokes + tires, ins, f)
+    for r, (kind, unit) in enumerate((("stroke", "m/(m/s)"), ("tire load", "N/(m/s)"))):
+        for j in range(cols):
+            ax = axes[r, j]
+            gains = []
+            for k, label in enumerate(systems):
+                H = np.abs(resp[label][r * cols + j, j])
+                gains.append(H)
+                ax.loglog(f, H, color=design_color(label, k),
+                          lw=1.6 if label == "passive" else 1.2, label=label)
+            ax.set_ylim(*_log_limits(gains))
+            _log_ticks(ax.yaxis, *ax.get_ylim())
+            if band is not None:
+                ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
+            where = _INPUT_LABELS.get(ins[j], ins[j])
+            wheel = where.removesuffix("road velocity").strip()
+            name = "suspension stroke" if kind == "stroke" else "dynamic tire load"
+            ax.set(title=f"{(wheel + ' ') if wheel else ''}{name} per {where}",
+                   ylabel=f"gain {unit}")
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].set_xlim(fmin, fmax)
+    _log_ticks(axes[0, 0].xaxis, fmin, fmax)
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
@@ -519,7 +681,8 @@ def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None)
                                 *sorted(k for k in base if k.startswith("stroke_peak")),
                                 "tire_load_ratio_peak", "force_peak_n", "band_peak")
                     if base.get(k)]
-    fig, (ax,) = _figure(fig, 1, (10, 4.4))
+    fig, (ax,) = _figure(fig, 1, (10, 4.4), margins=dict(left=0.8, right=0.2, top=0.35,
+                                                         bottom=1.25))
     names = [n for n in metrics if n != "passive"]
     x = np.arange(len(keys))
     width = 0.8 / max(1, len(names))
@@ -579,10 +742,11 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
     2
     >>> plt.close(fig)
     """
-    if fig is None:
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True, constrained_layout=True)
-    else:
-        axes = fig.subplots(1, 2, sharey=True)
+    own = fig is None
+    fig = plt.figure(figsize=(12, 4.2)) if own else fig
+    axes = fig.subplots(1, 2, sharey=True)
+    if own:
+        _adjust(fig, 1, 2, left=0.75, right=1.25, top=0.35, bottom=0.55, wgap=0.3)
     vmax = max(tfr_a.power.max(), tfr_b.power.max())
     for ax, tfr, band, label in zip(axes, (tfr_a, tfr_b), (band_a, band_b), labels,
                                     strict=True):
@@ -599,7 +763,12 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
     leg.get_frame().set_facecolor("0.3")
     for text in leg.get_texts():
         text.set_color("w")
-    fig.colorbar(mesh, ax=axes, label="PSD, dB re 1 (m/s²)²/Hz")
+    if own:  # the colourbar in the right margin, the two maps keep their widths
+        w, h = fig.get_size_inches()
+        cax = fig.add_axes((1 - 1.05 / w, 0.55 / h, 0.15 / w, 1 - 0.9 / h))
+        fig.colorbar(mesh, cax=cax, label="PSD, dB re 1 (m/s²)²/Hz")
+    else:
+        fig.colorbar(mesh, ax=axes, label="PSD, dB re 1 (m/s²)²/Hz")
     return fig, axes
 
 
@@ -675,7 +844,8 @@ def plot_poles(poles: dict, fig=None):
     'real part Re λ (1/s)'
     >>> plt.close(fig)
     """
-    fig, (ax,) = _figure(fig, 1, (8, 4.6))
+    fig, (ax,) = _figure(fig, 1, (8, 4.6), margins=dict(left=0.8, right=0.2, top=0.35,
+                                                        bottom=0.55))
     fmax = 0.0
     for i, (label, p) in enumerate(poles.items()):
         p = np.asarray(p, dtype=complex)

@@ -272,6 +272,9 @@ def _nonlinear_figure(nonlinear: dict):
             ("saturation_probability", "saturated command"),
             ("saturation_fraction", "time fraction saturated")]
     fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(names) + 2), 3.8))
+    w_in = fig.get_size_inches()[0]
+    fig.subplots_adjust(left=0.8 / w_in, right=1 - 0.2 / w_in, top=1 - 0.35 / 3.8,
+                        bottom=1.0 / 3.8)
     x = np.arange(len(names))
     w = 0.8 / len(keys)
     for i, (k, label) in enumerate(keys):
@@ -286,7 +289,6 @@ def _nonlinear_figure(nonlinear: dict):
     ax.set_ylabel("probability over the run")
     ax.set_title("Events of the nonlinear loops (Monte Carlo; lift-off with its 95 % band)")
     ax.legend(fontsize=8, ncol=4, loc="upper center")
-    fig.tight_layout()
     return fig
 
 
@@ -822,6 +824,115 @@ seat factors 0.40 and 0.63 m/rad, which turn rad/s² into m/s² at the seat.</p>
 """
 
 
+#: the report's PNGs, dots per inch (a 10.5-inch figure is 1050 px, over the page's 860)
+FIGURE_DPI = 100
+
+
+def _figure_jobs(result: StudyResult) -> list:
+    """(file stem, caption, a function drawing the figure) of every figure of the report."""
+    from . import plotting, timefreq
+
+    sc = result.scenario
+    jobs = []
+    passive = sc.model(road_input="velocity")
+    loops = {k: d.closed_loop for k, d in result.designs.items()}
+    sched = [k for k, d in result.designs.items() if d.method == "scheduled"]
+    sched_note = f" ({', '.join(sched)}: the gain at the mean speed)" if sched else ""
+    jobs.append(("bode", "Bode plots (gain and phase) of the body accelerations per road "
+                 "velocity, every controller, design band shaded: look for the gain inside the "
+                 "band against passive (black), and what happens at the wheel hop (8–10 Hz)",
+                 lambda: plotting.plot_design_bode(
+                     loops, passive, band=result.band_hz,
+                     title="Body accelerations per road velocity" + sched_note)[0]))
+    jobs.append(("transmissibility", "Transmissibilities of the suspension strokes and the "
+                 "dynamic tire loads, each per the road velocity under its wheel, every "
+                 "controller against passive (black), design band shaded: what the comfort "
+                 "costs in stroke and in grip, frequency by frequency (the limits are on their "
+                 "peaks in the time domain: see the limits table)",
+                 lambda: plotting.plot_transmissibility(
+                     loops, passive, band=result.band_hz,
+                     title="Suspension strokes and tire loads per road velocity"
+                     + sched_note)[0]))
+    noisy = sorted(k for k, d in result.designs.items()
+                   if getattr(d.closed_loop, "noise_inputs", None))
+    caption = ("RMS(t) of the raw (unweighted) body accelerations, the ensemble over roads "
+               + ("(PEM; scheduled: Monte Carlo, 99 % band)" if _has_scheduled(result)
+                  else "(PEM)")
+               + " — not the ISO-weighted values of "
+               "the comfort table: see “Weighted and raw RMS” for why they can differ")
+    if noisy:
+        caption += (f"; {', '.join(noisy)} start above zero: the sensor noise reaches the "
+                    "body through the controller from t = 0, the road's share builds up")
+    jobs.append(("rms", caption, lambda: plotting.plot_rms(
+        result.rms, outputs=list(result.rms["passive"].rms), x="time")[0]))
+    best = result.recommended() or result.best_ideal() or "passive"
+    which = ("the recommended design" if best == result.recommended() else
+             "the best ideal design (a bound)" if best != "passive" else "no active design")
+
+    def spectrograms():
+        z = list(result.rms["passive"].rms)[0]
+        tf = {k: timefreq.spectrogram(result.responses[k][z], sc.fs, speed=sc.motion.v)
+              for k in {"passive", best}}
+        bands = {k: timefreq.track_band(v) for k, v in tf.items()}
+        return plotting.plot_spectrogram_pair(tf["passive"].weighted("Wk"), bands["passive"],
+                                              tf[best].weighted("Wk"), bands[best],
+                                              labels=("passive", best))[0]
+
+    jobs.append(("spectrograms", f"Spectrograms of one road realisation, passive and {which} "
+                 f"({best}), with the band tracked on it (red: the strongest frequency at each "
+                 "time; white dashed: the band edges)", spectrograms))
+    c = sc.constraints
+    limits = {k: c.stroke for k in metric_keys(sc.vehicle) if k.startswith("stroke_peak")}
+    limits.update(tire_load_ratio_peak=c.tire_load_ratio, force_peak_n=c.force)
+    jobs.append(("metrics", "Every metric relative to the passive car (1 = passive, lower is "
+                 "better); the dashed red lines are the limits in the same scale, a red ✕ marks "
+                 "a bar that breaks one",
+                 lambda: plotting.plot_metrics(result.metrics, limits=limits)[0]))
+    jobs.append(("dfd", "Dynamic frequency domain of the passive car, tracked on its "
+                 "evolutionary PSD (the ensemble over roads): the band the designs aim at, and "
+                 "where it jumps between the car's modes as the speed changes",
+                 lambda: plotting.plot_dfd(
+                     result.dfd["tfr"].weighted("Wk"), result.dfd["band"],
+                     title="Passive car: evolutionary PSD (Wk) and its DFD")[0]))
+    poles = {"passive": None, **{k: mg["poles"] for k, mg in result.margins.items()
+                                 if "poles" in mg}}
+    if len(poles) > 1:
+        poles["passive"] = next(mg["passive_poles"] for mg in result.margins.values()
+                                if "passive_poles" in mg)
+        jobs.append(("poles", "Closed-loop poles of every analysed design against the passive "
+                     "car (crosses): further left is faster decay, the dotted lines are "
+                     "constant damping ratios", lambda: plotting.plot_poles(poles)[0]))
+    if any(result.nonlinear.values()):
+        jobs.append(("nonlinear", "Event probabilities of the nonlinear loops (wheel lift-off, "
+                     "bump stop, saturation)", lambda: _nonlinear_figure(result.nonlinear)))
+    return jobs
+
+
+def _draw_figures(result: StudyResult, folder: Path) -> dict:
+    """Every figure of the report drawn and written as ``folder/<stem>.png``, on the worker
+    processes when there are cores to spare (the figures are independent): caption → path.
+    The folder is the study's staging folder, swapped in whole, so each PNG is written
+    directly (no temporary file of its own) and at its figure's size (no tight bounding
+    box, which draws the figure twice)."""
+    from .parallel import map_calls
+
+    jobs = _figure_jobs(result)
+
+    def draw(stem, make):
+        import matplotlib.pyplot as plt
+
+        fig = make()
+        path = folder / f"{stem}.png"
+        try:
+            fig.savefig(path, dpi=FIGURE_DPI, format="png")
+        finally:
+            plt.close(fig)
+        return path
+
+    paths = map_calls([lambda s=stem, m=make: draw(s, m) for stem, _, make in jobs])
+    return {caption: path for (_, caption, _), path in zip(jobs, paths, strict=True)}
+
+
 def write_study(result: StudyResult, out, progress=None, *,
                 command: str | None = None) -> dict:
     """Write ``summary.json``, ``table.csv``, the PNGs and ``report.html`` into ``out``, all
@@ -849,10 +960,7 @@ def write_study(result: StudyResult, out, progress=None, *,
     >>> sorted(files)[:2]
     ['bode', 'dfd']
     """
-    import matplotlib.pyplot as plt
-
-    from . import plotting, timefreq
-    from .files import save_figure, staging, write_text
+    from .files import staging, write_text
 
     sc = result.scenario
     keys = metric_keys(sc.vehicle)
@@ -867,77 +975,8 @@ def write_study(result: StudyResult, out, progress=None, *,
                 "" if m.get(k) is None else f"{m[k]:.6g}" for k in keys))
         write_text(tmp / "table.csv", "\n".join(lines) + "\n")
         names["table"] = "table.csv"
-        figures = {}
-        passive = sc.model(road_input="velocity")
-        loops = {k: d.closed_loop for k, d in result.designs.items()}
         t_fig = time.perf_counter()
-        sched = [k for k, d in result.designs.items() if d.method == "scheduled"]
-        fig, _ = plotting.plot_design_bode(
-            loops, passive, band=result.band_hz,
-            title="Body accelerations per road velocity" + (
-                f" ({', '.join(sched)}: the gain at the mean speed)" if sched else ""))
-        figures["Bode plots (gain and phase) of the body accelerations per road velocity, "
-                "every controller, design band shaded: look for the gain inside the band "
-                "against passive (black), and what happens at the wheel hop (8–10 Hz)"] = \
-            save_figure(fig, tmp / "bode.png")
-        plt.close(fig)
-        fig, _ = plotting.plot_rms(result.rms, outputs=list(result.rms["passive"].rms), x="time")
-        noisy = sorted(k for k, d in result.designs.items()
-                       if getattr(d.closed_loop, "noise_inputs", None))
-        caption = ("RMS(t) of the raw (unweighted) body accelerations, the ensemble over roads "
-                   + ("(PEM; scheduled: Monte Carlo, 99 % band)" if _has_scheduled(result)
-                      else "(PEM)")
-                   + " — not the ISO-weighted values of "
-                   "the comfort table: see “Weighted and raw RMS” for why they can differ")
-        if noisy:
-            caption += (f"; {', '.join(noisy)} start above zero: the sensor noise reaches the "
-                        "body through the controller from t = 0, the road's share builds up")
-        figures[caption] = save_figure(fig, tmp / "rms.png")
-        plt.close(fig)
-        best = result.recommended() or result.best_ideal() or "passive"
-        which = ("the recommended design" if best == result.recommended() else
-                 "the best ideal design (a bound)" if best != "passive" else "no active design")
-        z = list(result.rms["passive"].rms)[0]
-        tf = {k: timefreq.spectrogram(result.responses[k][z], sc.fs, speed=sc.motion.v)
-              for k in {"passive", best}}
-        bands = {k: timefreq.track_band(v) for k, v in tf.items()}
-        fig, _ = plotting.plot_spectrogram_pair(tf["passive"].weighted("Wk"), bands["passive"],
-                                                tf[best].weighted("Wk"), bands[best],
-                                                labels=("passive", best))
-        figures[f"Spectrograms of one road realisation, passive and {which} ({best}), "
-                "with the band tracked on it (red: the strongest frequency at each time; "
-                "white dashed: the band edges)"] = save_figure(fig, tmp / "spectrograms.png")
-        plt.close(fig)
-        c = sc.constraints
-        limits = {k: c.stroke for k in keys if k.startswith("stroke_peak")}
-        limits.update(tire_load_ratio_peak=c.tire_load_ratio, force_peak_n=c.force)
-        fig, _ = plotting.plot_metrics(result.metrics, limits=limits)
-        figures["Every metric relative to the passive car (1 = passive, lower is better); the "
-                "dashed red lines are the limits in the same scale, a red ✕ marks a bar that "
-                "breaks one"] = save_figure(fig, tmp / "metrics.png")
-        plt.close(fig)
-        fig, _ = plotting.plot_dfd(result.dfd["tfr"].weighted("Wk"), result.dfd["band"],
-                                   title="Passive car: evolutionary PSD (Wk) and its DFD")
-        figures["Dynamic frequency domain of the passive car, tracked on its evolutionary PSD "
-                "(the ensemble over roads): the band the designs aim at, and where it jumps "
-                "between the car's modes as the speed changes"] = \
-            save_figure(fig, tmp / "dfd.png")
-        plt.close(fig)
-        poles = {"passive": None, **{k: mg["poles"] for k, mg in result.margins.items()
-                                     if "poles" in mg}}
-        if len(poles) > 1:
-            poles["passive"] = next(mg["passive_poles"] for mg in result.margins.values()
-                                    if "passive_poles" in mg)
-            fig, _ = plotting.plot_poles(poles)
-            figures["Closed-loop poles of every analysed design against the passive car "
-                    "(crosses): further left is faster decay, the dotted lines are constant "
-                    "damping ratios"] = save_figure(fig, tmp / "poles.png")
-            plt.close(fig)
-        if any(result.nonlinear.values()):
-            fig = _nonlinear_figure(result.nonlinear)
-            figures["Event probabilities of the nonlinear loops (wheel lift-off, bump stop, "
-                    "saturation)"] = save_figure(fig, tmp / "nonlinear.png")
-            plt.close(fig)
+        figures = _draw_figures(result, tmp)
         names.update({p.stem: p.name for p in figures.values()})
         if progress:
             progress(f"study: {len(figures)} figures [{time.perf_counter() - t_fig:.1f} s]")

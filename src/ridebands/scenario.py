@@ -649,8 +649,9 @@ class Scenario:
     def design_context(self, *, band_hz=None, check: TimeDomainCheck | None = None):
         """The scenario as the case of every design (:class:`ridebands.synthesis.DesignContext`):
         its vehicle, limits, band, time-domain check, road, actuator, sensors, payload, design
-        speed, motion and delay, the run's speed range and the designs' weights — built once, the one place every
-        caller (the study, the sweep, ``design_for``, ``bode_figure``) takes them from.
+        speed, motion and delay, the run's speed range and the designs' weights — built once,
+        the one place every caller (the study, the sweep, ``design_for``, ``bode_figure``)
+        takes them from.
 
         Parameters
         ----------
