@@ -215,3 +215,56 @@ def test_own_car_example_is_the_compact_car():
     car = sc.vehicle
     assert (2 * car.m_c, 2 * car.J_c, car.a, car.b) == (1100.0, 1500.0, 1.05, 1.55)
     assert sc.road_class == "B" and sc.motion.to_dict() == {"kind": "constant_speed", "v": 30.0}
+
+
+def _numpy_response(sys, out, inp, f):
+    """C(jωI − A)⁻¹B + D of one channel, by numpy's dense solve (independent of
+    python-control's evaluation)."""
+    i, j = sys.output_labels.index(out), sys.input_labels.index(inp)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = A.shape[0]
+    return np.array([C[i] @ np.linalg.solve(2j * np.pi * fk * np.eye(n) - A, B[:, j]) + D[i, j]
+                     for fk in f])
+
+
+@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.HalfCar()], ids=["quarter", "half"])
+def test_transmissibility_curves_are_the_loops_frequency_responses(car):
+    """Every plotted stroke and tire-load curve equals |C(jωI − A)⁻¹B + D| of its loop's
+    channel (the road velocity under the same wheel) at frequencies off the plot's grid,
+    interpolated on the log grid — and the designs' curves differ from the passive car's."""
+    passive = rb.vehicle_model(car, road_input="velocity")
+    loops = {"lqr": rb.synthesis.design_lqr(car, check=None).closed_loop}
+    fig, axes = plotting.plot_transmissibility(loops, passive, band=(1.0, 3.0))
+    try:
+        wheels = [o[len("defl"):] for o in passive.output_labels if o.startswith("defl")]
+        assert axes.shape == (2, len(wheels))
+        for r, kind in enumerate(("defl", "tire")):
+            for j, w in enumerate(wheels):
+                ax = axes[r, j]
+                lines = {ln.get_label(): ln for ln in ax.get_lines()}
+                assert set(lines) == {"passive", "lqr"}
+                assert ax.get_ylabel() == ("gain m/(m/s)" if kind == "defl" else "gain N/(m/s)")
+                for label, sys in {"passive": passive, **loops}.items():
+                    fx, gy = (np.asarray(v) for v in lines[label].get_data())
+                    f = np.array([0.5, 1.3, 4.1, 9.7, 17.0])
+                    ref = np.abs(_numpy_response(sys, f"{kind}{w}", f"q{w}_dot", f))
+                    got = np.exp(np.interp(np.log(f), np.log(fx), np.log(gy)))
+                    np.testing.assert_allclose(got, ref, rtol=2e-3, err_msg=f"{label} {kind}{w}")
+                    # on the grid itself, to rounding
+                    k = [10, 200, 390]
+                    np.testing.assert_allclose(
+                        gy[k], np.abs(_numpy_response(sys, f"{kind}{w}", f"q{w}_dot", fx[k])),
+                        rtol=1e-9)
+                p, a = (np.asarray(lines[k].get_ydata()) for k in ("passive", "lqr"))
+                assert np.max(np.abs(np.log(a / p))) > 0.1  # the design changes the curve
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+
+def test_the_report_shows_the_transmissibilities(quarter_study, tmp_path):
+    files = report.write_study(quarter_study, tmp_path / "out")
+    assert files["transmissibility"].stat().st_size > 10000
+    page = files["report"].read_text()
+    assert "Transmissibilities of the suspension strokes and the dynamic tire loads" in page
