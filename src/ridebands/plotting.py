@@ -9,7 +9,7 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
-from matplotlib.ticker import FixedLocator, NullFormatter  # noqa: E402
+from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
 
 from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
@@ -119,20 +119,32 @@ def _adjust(fig, nrows: int, ncols: int, *, left=0.8, right=0.2, top=0.4, bottom
                         wspace=wgap / ax_w if ncols > 1 else 0.0)
 
 
-def _log_ticks(axis, lo: float, hi: float) -> None:
-    """Fixed ticks of a log axis from ``lo`` to ``hi``, set once and labelled in plain numbers
-    (1, 3, 10, … within three decades, the decades beyond; unlabelled minor ticks at 2–9):
-    an autoscaled log axis recomputes its ticks and renders mathtext labels at every draw."""
+def _log_ticks(axis, lo: float, hi: float) -> list:
+    """Fixed major ticks of a log axis from ``lo`` to ``hi``, set once and labelled in plain
+    numbers (1, 3, 10, … within three decades, the decades beyond), no minor ticks; returns
+    the minor positions (2–9 × each decade) for :func:`_grid`. An autoscaled log axis
+    recomputes its ticks, makes a Tick artist for each minor one and renders mathtext labels
+    at every draw."""
     e0, e1 = int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi)))
     mult = (1, 3) if e1 - e0 <= 3 else (1,)
     major = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in mult
              if lo * (1 - 1e-9) <= m * 10.0 ** e <= hi * (1 + 1e-9)]
-    minor = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in range(2, 10)
-             if lo <= m * 10.0 ** e <= hi and m not in mult]
     axis.set_major_locator(FixedLocator(major))
     axis.set_major_formatter(lambda v, _pos: f"{v:g}")
-    axis.set_minor_locator(FixedLocator(minor))
-    axis.set_minor_formatter(NullFormatter())
+    axis.set_minor_locator(NullLocator())
+    return [m * 10.0 ** e for e in range(e0, e1 + 1) for m in range(2, 10)
+            if lo <= m * 10.0 ** e <= hi and m not in mult]
+
+
+def _grid(ax, x_minor=(), y_minor=()) -> None:
+    """The major grid, and the minor one of a log axis as one line collection per direction
+    (the look of ``grid(which="both")`` without a Tick artist per minor line)."""
+    ax.grid(True, which="major", alpha=0.3)
+    style = dict(colors="#b0b0b0", alpha=0.3, lw=0.8, zorder=0.5)
+    if len(x_minor):
+        ax.vlines(x_minor, 0, 1, transform=ax.get_xaxis_transform(), **style)
+    if len(y_minor):
+        ax.hlines(y_minor, 0, 1, transform=ax.get_yaxis_transform(), **style)
 
 
 def _log_limits(values, pad: float = 1.25) -> tuple[float, float]:
@@ -539,6 +551,8 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     for ax in axes[:-1].ravel():
         ax.tick_params(labelbottom=False)
     f = np.geomspace(fmin, fmax, 400)
+    axes[0, 0].set_xlim(fmin, fmax)
+    x_minor = _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # shared by every panel (sharex)
     systems = {"passive": passive, **designs}
     resp = _responses(systems, outs, ins, f) if cols > 1 or len(ins) == 1 else None
     for i, out in enumerate(outs):
@@ -555,7 +569,7 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
                     ph = np.degrees(np.unwrap(np.angle(resp[label][i, j])))
                     axes[i * 2 + 1, j].semilogx(f, ph, color=c, lw=1.0)
             ax.set_ylim(*_log_limits(gains))
-            _log_ticks(ax.yaxis, *ax.get_ylim())
+            _grid(ax, x_minor, _log_ticks(ax.yaxis, *ax.get_ylim()))
             if band is not None:
                 for a in (axes[i * (2 if phase else 1):(i + 1) * (2 if phase else 1), j]):
                     a.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
@@ -564,13 +578,11 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
             inp = _INPUT_LABELS.get(ins[j], ins[j]) if (cols > 1 or len(ins) == 1) else \
                 "road velocities (largest singular value)"
             ax.set(title=f"{name} per {inp}", ylabel=f"gain {unit}")
-            ax.grid(True, which="both", alpha=0.3)
             if phase:
                 pa = axes[i * 2 + 1, j]
                 pa.set(ylabel="phase (°)")
-                pa.grid(True, which="both", alpha=0.3)
-    axes[0, 0].set_xlim(fmin, fmax)
-    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # shared by every panel (sharex)
+                _grid(pa, x_minor)
+    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # again: each loglog call resets them
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
@@ -621,6 +633,8 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
         _adjust(fig, 2, cols, left=0.85, right=0.15, top=0.75 if title else 0.35,
                 bottom=0.5, hgap=0.5, wgap=0.8)
     f = np.geomspace(fmin, fmax, 400)
+    axes[0, 0].set_xlim(fmin, fmax)
+    x_minor = _log_ticks(axes[0, 0].xaxis, fmin, fmax)
     systems = {"passive": passive, **designs}
     resp = _responses(systems, strokes + tires, ins, f)
     for r, (kind, unit) in enumerate((("stroke", "m/(m/s)"), ("tire load", "N/(m/s)"))):
@@ -633,7 +647,7 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
                 ax.loglog(f, H, color=design_color(label, k),
                           lw=1.6 if label == "passive" else 1.2, label=label)
             ax.set_ylim(*_log_limits(gains))
-            _log_ticks(ax.yaxis, *ax.get_ylim())
+            _grid(ax, x_minor, _log_ticks(ax.yaxis, *ax.get_ylim()))
             if band is not None:
                 ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
             where = _INPUT_LABELS.get(ins[j], ins[j])
@@ -641,9 +655,7 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
             name = "suspension stroke" if kind == "stroke" else "dynamic tire load"
             ax.set(title=f"{(wheel + ' ') if wheel else ''}{name} per {where}",
                    ylabel=f"gain {unit}")
-            ax.grid(True, which="both", alpha=0.3)
-    axes[0, 0].set_xlim(fmin, fmax)
-    _log_ticks(axes[0, 0].xaxis, fmin, fmax)
+    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # again: each loglog call resets them
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)

@@ -7,6 +7,7 @@ run never leaves a mixed folder.
 from __future__ import annotations
 
 import base64
+import gc
 import html
 import json
 import math
@@ -824,8 +825,9 @@ seat factors 0.40 and 0.63 m/rad, which turn rad/s² into m/s² at the seat.</p>
 """
 
 
-#: the report's PNGs, dots per inch (a 10.5-inch figure is 1050 px, over the page's 860)
-FIGURE_DPI = 100
+#: the report's PNGs, dots per inch (a 10.5-inch figure is 1050 px, over the page's 860), and
+#: their zlib level (3: a third less time than the default 6 for 2–10 % larger files)
+FIGURE_DPI, PNG_COMPRESS = 100, 3
 
 
 def _figure_jobs(result: StudyResult) -> list:
@@ -908,28 +910,60 @@ def _figure_jobs(result: StudyResult) -> list:
     return jobs
 
 
+def _core_free() -> bool:
+    """Whether a core is idle besides this process's (the last minute's load average below
+    the cores less one half): only then do the figures gain from worker processes — on a
+    loaded machine two workers take longer than this process alone (their start-up, and a
+    share of the same cores)."""
+    import os
+
+    try:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else \
+            (os.cpu_count() or 1)
+        return os.getloadavg()[0] < cores - 0.5
+    except OSError:
+        return False
+
+
 def _draw_figures(result: StudyResult, folder: Path) -> dict:
     """Every figure of the report drawn and written as ``folder/<stem>.png``, on the worker
-    processes when there are cores to spare (the figures are independent): caption → path.
+    processes when a core is free (:func:`_core_free`; the figures are independent):
+    caption → path.
     The folder is the study's staging folder, swapped in whole, so each PNG is written
     directly (no temporary file of its own) and at its figure's size (no tight bounding
     box, which draws the figure twice)."""
-    from .parallel import map_calls
+    import matplotlib.pyplot as plt
+
+    from .parallel import map_calls, workers_available
 
     jobs = _figure_jobs(result)
+    workers = None if _core_free() else 1
+    if workers_available(len(jobs), workers) > 1:  # fonts and the mathtext parser loaded
+        fig = plt.figure(figsize=(1, 1))  # once, here, not in each worker
+        fig.text(0.5, 0.5, r"a $\ddot z_c$ (m/s²)")
+        fig.canvas.draw()
+        plt.close(fig)
 
     def draw(stem, make):
-        import matplotlib.pyplot as plt
-
-        fig = make()
-        path = folder / f"{stem}.png"
+        # no cyclic garbage collection while drawing: matplotlib's many small objects set it
+        # off again and again over the study's arrays (a tenth of the figures' time)
+        was = gc.isenabled()
+        gc.disable()
         try:
-            fig.savefig(path, dpi=FIGURE_DPI, format="png")
+            fig = make()
+            path = folder / f"{stem}.png"
+            try:
+                fig.savefig(path, dpi=FIGURE_DPI, format="png",
+                            pil_kwargs={"compress_level": PNG_COMPRESS})
+            finally:
+                plt.close(fig)
         finally:
-            plt.close(fig)
+            if was:
+                gc.enable()
         return path
 
-    paths = map_calls([lambda s=stem, m=make: draw(s, m) for stem, _, make in jobs])
+    paths = map_calls([lambda s=stem, m=make: draw(s, m) for stem, _, make in jobs],
+                      workers=workers)
     return {caption: path for (_, caption, _), path in zip(jobs, paths, strict=True)}
 
 
