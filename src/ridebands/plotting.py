@@ -19,6 +19,11 @@ __all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_va
            "plot_spectrogram_pair", "design_color", "metric_label", "plot_poles",
            "plot_transmissibility"]
 
+#: rcParams of the report's figures: titles at a fixed height above the axes (no top tick
+#: labels here to clear; matplotlib otherwise measures every axis' ticks at each draw to place
+#: each title)
+FIXED_TITLES = {"axes.titley": 1.0}
+
 #: one colour per design in every figure (passive always black, its tuned version grey)
 _DESIGN_COLORS = {
     "passive": "k", "passive-opt": "0.55", "lqr": "C0", "hinf": "C1", "ffhinf": "C2",

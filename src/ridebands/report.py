@@ -934,6 +934,7 @@ def _draw_figures(result: StudyResult, folder: Path) -> dict:
     box, which draws the figure twice)."""
     import matplotlib.pyplot as plt
 
+    from . import plotting
     from .parallel import map_calls, workers_available
 
     jobs = _figure_jobs(result)
@@ -950,13 +951,14 @@ def _draw_figures(result: StudyResult, folder: Path) -> dict:
         was = gc.isenabled()
         gc.disable()
         try:
-            fig = make()
-            path = folder / f"{stem}.png"
-            try:
-                fig.savefig(path, dpi=FIGURE_DPI, format="png",
-                            pil_kwargs={"compress_level": PNG_COMPRESS})
-            finally:
-                plt.close(fig)
+            with plt.rc_context(plotting.FIXED_TITLES):
+                fig = make()
+                path = folder / f"{stem}.png"
+                try:
+                    fig.savefig(path, dpi=FIGURE_DPI, format="png",
+                                pil_kwargs={"compress_level": PNG_COMPRESS})
+                finally:
+                    plt.close(fig)
         finally:
             if was:
                 gc.enable()
