@@ -35,17 +35,24 @@ from ridebands.cache import DesignCache
 from ridebands.report import write_study
 from ridebands.study import run_study
 
+import resource
+
+def cpu():
+    a, b = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
 r = run_study(rb.Scenario(), cache=DesignCache(os.environ["RIDEBANDS_CACHE"]))
-times, figs = [], []
+times, cpus, figs = [], [], []
 for _ in range(int(sys.argv[1])):
     lines = []
     out = os.path.join(tempfile.mkdtemp(), "s")
-    t = time.perf_counter()
+    t, c = time.perf_counter(), cpu()
     write_study(r, out, progress=lines.append)
     times.append(time.perf_counter() - t)
+    cpus.append(cpu() - c)
     figs += [ln for ln in lines if " figures [" in ln]
 pngs = sorted(p for p in os.listdir(out) if p.endswith(".png"))
-print(json.dumps({"times": times, "lines": figs, "pngs": pngs}))
+print(json.dumps({"times": times, "cpu": cpus, "lines": figs, "pngs": pngs}))
 """
 
 
@@ -112,12 +119,17 @@ def main():
             fig[k].append(res)
     print("\nthe report's figures (write_study on a finished default study, best of "
           f"{repeat} calls, two fresh processes per tree):")
-    best = {}
+    best, cpu = {}, {}
     for k in ("old", "new"):
         best[k] = min(t for res in fig[k] for t in res["times"])
-        print(f"  {k}: {best[k]:.2f} s for {len(fig[k][0]['pngs'])} PNGs "
-              f"({', '.join(fig[k][0]['pngs'])}); progress lines: {fig[k][-1]['lines'][-1]}")
-    print(f"  ratio old / new: {best['old'] / best['new']:.1f}x  (target: <= 2 s)")
+        cpu[k] = min(t for res in fig[k] for t in res["cpu"])
+        print(f"  {k}: {best[k]:.2f} s wall, {cpu[k]:.2f} s CPU (workers included) for "
+              f"{len(fig[k][0]['pngs'])} PNGs ({', '.join(fig[k][0]['pngs'])}); "
+              f"progress line: {fig[k][-1]['lines'][-1]}")
+    print(f"  ratio old / new: {best['old'] / best['new']:.1f}x wall, "
+          f"{cpu['old'] / cpu['new']:.1f}x CPU; per figure "
+          f"{best['old'] / len(fig['old'][0]['pngs']):.2f} s against "
+          f"{best['new'] / len(fig['new'][0]['pngs']):.2f} s  (target: the figures <= 2 s)")
     if "--figures-only" not in sys.argv:
         for _ in range(2):
             for k in ("old", "new"):

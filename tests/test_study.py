@@ -75,8 +75,9 @@ def test_summary_json_equals_the_api(small_study):
 def test_report_is_self_contained_with_computed_conclusions(small_study):
     r, out, _ = small_study
     page = (out / "report.html").read_text()
-    # bode, rms, spectrograms, metrics, dfd and the pole map (lqr and ffhinf have loops)
-    assert page.count("data:image/png;base64,") == 6 and "src=\"http" not in page
+    # bode, transmissibility, rms, spectrograms, metrics, dfd and the pole map (lqr and
+    # ffhinf have loops)
+    assert page.count("data:image/png;base64,") == 7 and "src=\"http" not in page
     best = r.best_ideal()  # passive, lqr, ffhinf: only ideal designs, so no recommendation
     assert r.recommended() is None and "none is recommended" in page
     assert f"Bound, not buildable: {best}" in page
