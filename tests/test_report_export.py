@@ -227,7 +227,8 @@ def _numpy_response(sys, out, inp, f):
                      for fk in f])
 
 
-@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.HalfCar()], ids=["quarter", "half"])
+@pytest.mark.parametrize("car", [rb.QuarterCar(), rb.HalfCar(), rb.FullCar()],
+                         ids=["quarter", "half", "full"])
 def test_transmissibility_curves_are_the_loops_frequency_responses(car):
     """Every plotted stroke and tire-load curve equals |C(jωI − A)⁻¹B + D| of its loop's
     channel (the road velocity under the same wheel) at frequencies off the plot's grid,
@@ -237,10 +238,11 @@ def test_transmissibility_curves_are_the_loops_frequency_responses(car):
     fig, axes = plotting.plot_transmissibility(loops, passive, band=(1.0, 3.0))
     try:
         wheels = [o[len("defl"):] for o in passive.output_labels if o.startswith("defl")]
-        assert axes.shape == (2, len(wheels))
+        per, cols = -(-len(wheels) // 2), min(len(wheels), 2)
+        assert axes.shape == (2 * per, cols)
         for r, kind in enumerate(("defl", "tire")):
             for j, w in enumerate(wheels):
-                ax = axes[r, j]
+                ax = axes[r * per + j // cols, j % cols]
                 lines = {ln.get_label(): ln for ln in ax.get_lines()}
                 assert set(lines) == {"passive", "lqr"}
                 assert ax.get_ylabel() == ("gain m/(m/s)" if kind == "defl" else "gain N/(m/s)")

@@ -600,7 +600,7 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
                           fmax: float = 30.0, fig=None, title: str | None = None):
     """Transmissibilities of the suspension strokes and the dynamic tire loads: the gain of
     each wheel's stroke and tire load per the road velocity under that wheel, for the passive
-    car and each design (one column per wheel, the strokes above the tire loads), from the
+    car and each design (the strokes above the tire loads, two wheels a row), from the
     loops' frequency responses (``control.frequency_response``), design band shaded.
 
     Parameters
@@ -615,6 +615,8 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
         Frequency range, Hz.
     fig : matplotlib Figure, optional
     title : str, optional
+        Default: "Suspension strokes and dynamic tire loads per the road velocity under the
+        same wheel".
 
     Examples
     --------
@@ -625,17 +627,21 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
     ((2, 2), 'gain N/(m/s)')
     >>> plt.close(fig)
     """
+    title = title or ("Suspension strokes and dynamic tire loads per the road velocity under "
+                      "the same wheel")
     strokes = [o for o in passive.output_labels if o == "defl" or o.startswith("defl_")]
     tires = [o for o in passive.output_labels if o == "tire" or o.startswith("tire_")]
     wheels = [o[len("defl"):] for o in strokes]          # "", "_f", "_fl", …
     ins = [f"q{w}_dot" for w in wheels]
-    cols = len(wheels)
+    n = len(wheels)
+    cols, per = min(n, 2), -(-n // 2)  # two wheels a row: the full car's left and right
+    rows = 2 * per
     own = fig is None
     if own:
-        fig = plt.figure(figsize=(4.6 * cols + 0.6, 6.4 + 0.4 * bool(title)))
-    axes = np.atleast_2d(fig.subplots(2, cols, sharex=True, squeeze=False))
+        fig = plt.figure(figsize=(max(4.6 * cols + 0.6, 8.0), 3.2 * rows + 0.4 * bool(title)))
+    axes = np.atleast_2d(fig.subplots(rows, cols, sharex=True, squeeze=False))
     if own:
-        _adjust(fig, 2, cols, left=0.85, right=0.15, top=0.75 if title else 0.35,
+        _adjust(fig, rows, cols, left=0.85, right=0.15, top=0.75 if title else 0.35,
                 bottom=0.5, hgap=0.5, wgap=0.8)
     f = np.geomspace(fmin, fmax, 400)
     axes[0, 0].set_xlim(fmin, fmax)
@@ -643,11 +649,11 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
     systems = {"passive": passive, **designs}
     resp = _responses(systems, strokes + tires, ins, f)
     for r, (kind, unit) in enumerate((("stroke", "m/(m/s)"), ("tire load", "N/(m/s)"))):
-        for j in range(cols):
-            ax = axes[r, j]
+        for j in range(n):
+            ax = axes[r * per + j // cols, j % cols]
             gains = []
             for k, label in enumerate(systems):
-                H = np.abs(resp[label][r * cols + j, j])
+                H = np.abs(resp[label][r * n + j, j])
                 gains.append(H)
                 ax.loglog(f, H, color=design_color(label, k),
                           lw=1.6 if label == "passive" else 1.2, label=label)
@@ -655,11 +661,9 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
             _grid(ax, x_minor, _log_ticks(ax.yaxis, *ax.get_ylim()))
             if band is not None:
                 ax.axvspan(band[0], band[1], color="C3", alpha=0.12, lw=0)
-            where = _INPUT_LABELS.get(ins[j], ins[j])
-            wheel = where.removesuffix("road velocity").strip()
+            wheel = _INPUT_LABELS.get(ins[j], ins[j]).removesuffix("road velocity").strip()
             name = "suspension stroke" if kind == "stroke" else "dynamic tire load"
-            ax.set(title=f"{(wheel + ' ') if wheel else ''}{name} per {where}",
-                   ylabel=f"gain {unit}")
+            ax.set(title=f"{(wheel + ' ') if wheel else ''}{name}", ylabel=f"gain {unit}")
     _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # again: each loglog call resets them
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")

@@ -853,8 +853,8 @@ def _figure_jobs(result: StudyResult) -> list:
                  "peaks in the time domain: see the limits table)",
                  lambda: plotting.plot_transmissibility(
                      loops, passive, band=result.band_hz,
-                     title="Suspension strokes and tire loads per road velocity"
-                     + sched_note)[0]))
+                     title="Suspension strokes and dynamic tire loads per the road velocity "
+                     "under the same wheel" + sched_note)[0]))
     noisy = sorted(k for k, d in result.designs.items()
                    if getattr(d.closed_loop, "noise_inputs", None))
     caption = ("RMS(t) of the raw (unweighted) body accelerations, the ensemble over roads "
