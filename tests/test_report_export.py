@@ -3,6 +3,7 @@ jumps it warns of, the broken limits with their reasons, the provenance; the loo
 against the disk-margin formula; the exported controller against the design; the figures'
 one colour per design."""
 
+import dataclasses
 import json
 
 import control
@@ -270,3 +271,13 @@ def test_the_report_shows_the_transmissibilities(quarter_study, tmp_path):
     assert files["transmissibility"].stat().st_size > 10000
     page = files["report"].read_text()
     assert "Transmissibilities of the suspension strokes and the dynamic tire loads" in page
+
+
+def test_the_report_names_the_weights_the_scenario_changed(quarter_study):
+    r = quarter_study
+    assert "Objective weights changed" not in report.render_report(r, {})  # the defaults
+    sc = r.scenario.replace(lqr_weights={"stroke": 4.0},
+                            comfort_weights=rb.synthesis.ComfortWeights(command=0.05))
+    page = report.render_report(dataclasses.replace(r, scenario=sc), {})
+    assert "LQR weights (lqr): stroke 4 (default 1)" in page
+    assert "comfort weights (h2-of): command 0.05 (default 0.01)" in page

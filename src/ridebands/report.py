@@ -405,9 +405,42 @@ def _what_was_compared(result: StudyResult) -> str:
             f"{c.tire_load_ratio:g} × the static load (the tire-load ratio), force ≤ "
             f"{c.force:g} N per actuator. The methods:</p><ul>"
             + "".join(_method_line(k, result) for k in names) + "</ul>"
+            + _weights_note(sc, names) +
             f"<p>{html.escape(_MODEL_LEAVES_OUT)} Linear model valid on this run: "
             f"<b>{'yes' if result.linear_model_valid else 'no'}</b> (passive tire-load ratio "
             f"{result.metrics['passive']['tire_load_ratio_peak']:.2f}).</p>")
+
+
+#: the methods whose objective takes ``[weights.lqr]`` and ``[weights.comfort]``
+_LQR_WEIGHTED = ("lqr", "preview")
+_COMFORT_WEIGHTED = ("h2", "h2-of", "hinf-of", "ffhinf-of", "robust")
+
+
+def _weights_note(sc, names) -> str:
+    """A sentence naming the objective weights the scenario changed from the defaults (and
+    the methods they reach); empty when none was changed."""
+    import dataclasses
+
+    from .synthesis import DEFAULT_LQR_WEIGHTS, ComfortWeights
+
+    parts = []
+    lqr = {k: v for k, v in sc.lqr_weights.items() if v != DEFAULT_LQR_WEIGHTS[k]}
+    reach = [m for m in names if m.removeprefix("clipped-") in _LQR_WEIGHTED]
+    if lqr and reach:
+        parts.append("LQR weights (" + ", ".join(reach) + "): " + ", ".join(
+            f"{k} {v:g} (default {DEFAULT_LQR_WEIGHTS[k]:g})" for k, v in lqr.items()))
+    default = ComfortWeights()
+    comfort = {f.name: getattr(sc.comfort_weights, f.name)
+               for f in dataclasses.fields(ComfortWeights)
+               if getattr(sc.comfort_weights, f.name) != getattr(default, f.name)}
+    reach = [m for m in names if m.removeprefix("clipped-") in _COMFORT_WEIGHTED]
+    if comfort and reach:
+        parts.append("comfort weights (" + ", ".join(reach) + "): " + ", ".join(
+            f"{k} {v:g} (default {getattr(default, k):g})" for k, v in comfort.items()))
+    if not parts:
+        return ""
+    return ("<p>Objective weights changed by the scenario ([weights]): "
+            + html.escape("; ".join(parts)) + ".</p>")
 
 
 def _vehicle_table(car) -> str:
