@@ -220,14 +220,14 @@ def _number(key: str, value, *, positive: bool = True, allow_zero: bool = False)
 _PER_AXLE = ("m_c", "J_c", "m_tf", "m_tr", "k_tf", "k_tr", "k_f", "k_r", "c_f", "c_r")
 
 
-def lqr_weights_checked(weights, table: str = "weights.lqr") -> dict:
+def lqr_weights_checked(lqr_weights, table: str = "weights.lqr") -> dict:
     """The LQR weights of a scenario: :data:`ridebands.synthesis.DEFAULT_LQR_WEIGHTS` updated
-    by ``weights`` (each a number > 0; an unknown name or a bad value is a ConfigError naming
+    by ``lqr_weights`` (each a number > 0; an unknown name or a bad value is a ConfigError naming
     ``table.key``).
 
     Parameters
     ----------
-    weights : dict
+    lqr_weights : dict
     table : str
 
     Examples
@@ -235,9 +235,9 @@ def lqr_weights_checked(weights, table: str = "weights.lqr") -> dict:
     >>> lqr_weights_checked({"pitch": 2.0})["pitch"], lqr_weights_checked({})["force"]
     (2.0, 0.1)
     """
-    check_keys(table, weights, tuple(DEFAULT_LQR_WEIGHTS))
+    check_keys(table, lqr_weights, tuple(DEFAULT_LQR_WEIGHTS))
     return {**DEFAULT_LQR_WEIGHTS,
-            **{k: _number(f"{table}.{k}", v) for k, v in weights.items()}}
+            **{k: _number(f"{table}.{k}", v) for k, v in lqr_weights.items()}}
 
 
 def comfort_weights_from_dict(data, table: str = "weights.comfort") -> ComfortWeights:
