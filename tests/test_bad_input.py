@@ -587,3 +587,31 @@ def test_validate_paper_and_sweep_are_estimated_and_refused_by_max_time(tmp_path
     assert main(["sweep", str(f), "--max-time", "5", "--out", str(tmp_path / "s")]) == 2
     assert "sweep would need about" in capsys.readouterr().err
     assert not (tmp_path / "s").exists()
+
+
+def test_a_scenario_max_time_refuses_long_work_and_the_flag_wins(tmp_path, capsys):
+    """#25: ``[run] max_time`` in the scenario refuses work expected above it; --max-time on
+    the command line replaces it; a bad value is a ConfigError naming run.max_time."""
+    from ridebands.errors import ConfigError
+    from ridebands.scenario import Scenario
+
+    f = tmp_path / "s.toml"
+    f.write_text("[vehicle]\nkind = 'full'\n[run]\nmax_time = 30.0\n")
+    assert Scenario.from_toml(f).max_time == 30.0
+    assert Scenario.from_toml(f).to_dict()["run"] == {"max_time": 30.0}
+    assert main(["design", "--config", str(f), "--method", "hinf", "--out",
+                 str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err
+    assert "at most [run] max_time = 30 s" in err and not (tmp_path / "d").exists()
+    # the flag wins over the file's limit
+    f.write_text("[vehicle]\nkind = 'quarter'\n[run]\nmax_time = 0.001\n")
+    assert main(["simulate", "--config", str(f), "--duration", "2"]) == 2
+    assert "at most [run] max_time = 0.001 s" in capsys.readouterr().err
+    assert main(["simulate", "--config", str(f), "--duration", "2", "--max-time", "100"]) == 0
+    for bad in ("0", "'60'", "-1", "nan"):
+        f.write_text(f"[run]\nmax_time = {bad}\n")
+        with pytest.raises(ConfigError, match="^run.max_time"):
+            Scenario.from_toml(f)
+    f.write_text("[run]\nmax_tim = 3\n")
+    with pytest.raises(ConfigError, match=r"^run.max_tim .*a known key of \[run\]"):
+        Scenario.from_toml(f)

@@ -103,7 +103,13 @@ def _budget(args, command: str, sc, **options):
                 if options.get("method") == "preview" else
                 "a smaller --vehicle, a faster --method (lqr, h2, h2-of), a shorter "
                 "--duration or a lower --fs")
-    check_estimate(e, getattr(args, "max_time", None), hint=hint)
+    # --max-time given wins over the scenario's [run] max_time
+    limit = getattr(args, "max_time", None)
+    if limit is None and sc is not None and getattr(sc, "max_time", None) is not None:
+        limit = sc.max_time
+        check_estimate(e, limit, field="[run] max_time", hint=hint)
+    else:
+        check_estimate(e, limit, hint=hint)
     if e.seconds > ANNOUNCE_S:
         _say(f"{args.command}: {e.describe()} (--max-time refuses long work)")
         if _REPORT_FD is not None:  # the supervisor shows the elapsed time against it
@@ -486,7 +492,7 @@ def cmd_sweep(args) -> int:
     from .sweep import load_sweep, plot_heatmap, read_results, run_sweep
 
     cases, n_cases = _sweep_cases(args.file)
-    _budget(args, "sweep", None, cases=cases, n_cases=n_cases,
+    _budget(args, "sweep", cases[0][0] if cases else None, cases=cases, n_cases=n_cases,
             workers=args.workers or os.cpu_count())
     out = prepare_out(args.out)
     t0 = time.perf_counter()

@@ -203,7 +203,7 @@ DEFAULT_METHODS = ("passive", "passive-opt", "lqr", "h2", "h2-of", "robust")
 #: the longest simulated time (s) and the highest rate (Hz) a scenario may ask for
 MAX_DURATION, MAX_RATE = 1e7, 1e8
 _TABLES = ("vehicle", "road", "motion", "simulation", "constraints", "controllers",
-           "actuator", "sensors", "payload", "semiactive", "nonlinear", "weights")
+           "actuator", "sensors", "payload", "semiactive", "nonlinear", "weights", "run")
 #: the keys of ``[weights.comfort]`` (the fields of ComfortWeights)
 _COMFORT_KEYS = tuple(f.name for f in dataclasses.fields(ComfortWeights))
 
@@ -365,6 +365,9 @@ class Scenario:
     comfort_weights : ComfortWeights
         The weights of the comfort designs ``h2``, ``h2-of``, ``hinf-of``, ``ffhinf-of`` and
         ``robust`` (``[weights.comfort]``).
+    max_time : float, optional
+        ``[run] max_time``: the command line refuses work on this scenario whose up-front
+        estimate exceeds this many seconds (``--max-time`` given wins; default: no limit).
 
     Examples
     --------
@@ -392,6 +395,7 @@ class Scenario:
     nonlinear: NonlinearTable = field(default_factory=NonlinearTable)
     lqr_weights: dict = field(default_factory=lambda: dict(DEFAULT_LQR_WEIGHTS))
     comfort_weights: ComfortWeights = field(default_factory=ComfortWeights)
+    max_time: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.vehicle, VehicleParameters):
@@ -432,6 +436,9 @@ class Scenario:
         object.__setattr__(self, "lqr_weights", lqr_weights_checked(self.lqr_weights))
         if not isinstance(self.comfort_weights, ComfortWeights):
             raise ConfigError("weights.comfort", self.comfort_weights, "a ComfortWeights")
+        if self.max_time is not None:
+            object.__setattr__(self, "max_time", config_value(
+                check_positive, "run.max_time", self.max_time, allow_inf=True))
 
     # -- reading ------------------------------------------------------------------------------
     @classmethod
@@ -490,6 +497,10 @@ class Scenario:
         for name, cls_ in (("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
             if name in data:
                 kw[name] = cls_.from_dict(data[name])
+        run = data.get("run", {})
+        check_keys("run", run, ("max_time",))
+        if "max_time" in run:
+            kw["max_time"] = run["max_time"]
         weights = data.get("weights", {})
         check_keys("weights", weights, ("lqr", "comfort"))
         if "lqr" in weights:
@@ -541,6 +552,7 @@ class Scenario:
             "nonlinear": self.nonlinear.to_dict(),
             "weights": {"lqr": dict(self.lqr_weights),
                         "comfort": self.comfort_weights.to_dict()},
+            **({"run": {"max_time": self.max_time}} if self.max_time is not None else {}),
         }
 
     def label(self) -> str:
