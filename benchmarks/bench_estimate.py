@@ -56,9 +56,8 @@ def main():
     from pathlib import Path
 
     from ridebands import beam
-    from ridebands.cli import _sweep_cases
     from ridebands.paper import write_paper
-    from ridebands.sweep import run_sweep
+    from ridebands.sweep import run_sweep, sample_cases
 
     for label, opts in (("validate, defaults", {}),
                         ("validate, 60 elements, every mode", {"n_elements": 60,
@@ -76,7 +75,7 @@ def main():
         f.write_text('[vehicle]\nkind = "quarter"\n[simulation]\nduration = 4.0\n'
                      '[controllers]\nband = [4.0, 7.0]\n[grid]\n"road.class" = ["B", "C"]\n'
                      'controller = ["passive", "lqr", "h2-of"]\n')
-        cases, n = _sweep_cases(f)
+        cases, n = sample_cases(f)
         e = estimate("sweep", None, cases=cases, n_cases=n, workers=2)
         t = _timed(lambda: run_sweep(f, Path(tmp) / "out", workers=2))
         print(f"{'sweep, quarter car, 6 cases, 2 workers':52s} {e.seconds:8.2f}s {t:8.2f}s "

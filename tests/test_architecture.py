@@ -122,3 +122,23 @@ def test_architecture_page_lists_every_module():
         if not ok:
             missing.append(rel)
     assert not missing, missing
+
+
+def test_every_command_is_parse_one_call_write_in_15_lines():
+    """#23: a command of the command line parses, makes one library call and writes or
+    prints; its work lives in the library (at most 15 lines of body, the lazy imports and
+    the docstring apart)."""
+    import ast
+
+    tree = ast.parse((SRC / "cli.py").read_text())
+    long = {}
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and node.name.lstrip("_").startswith("cmd_"):
+            body = [b for b in node.body[1 if ast.get_docstring(node) else 0:]
+                    if not isinstance(b, ast.Import | ast.ImportFrom)]
+            n = node.end_lineno - body[0].lineno + 1
+            if n > 15:
+                long[node.name] = n
+    assert not long, long
+    assert sum(1 for n in tree.body if isinstance(n, ast.FunctionDef)
+               and n.name.startswith("cmd_")) >= 9

@@ -562,7 +562,7 @@ def test_validate_paper_and_sweep_are_estimated_and_refused_by_max_time(tmp_path
     """#25: the beam validation, the paper's figures and a sweep know their cost before they
     start; --max-time refuses them before any output folder is made."""
     from ridebands.budget import estimate
-    from ridebands.cli import _sweep_cases
+    from ridebands.sweep import sample_cases
 
     small = estimate("validate", None)
     big = estimate("validate", None, n_elements=60, n_modes=None)
@@ -577,9 +577,9 @@ def test_validate_paper_and_sweep_are_estimated_and_refused_by_max_time(tmp_path
     f = tmp_path / "sweep.toml"
     f.write_text("[simulation]\nduration = 2.0\n[grid]\n'road.class' = ['A', 'B', 'C', 'D']\n"
                  "'vehicle.c_f' = [500.0, 700.0, 900.0]\ncontroller = ['passive', 'hinf']\n")
-    cases, n = _sweep_cases(f)
+    cases, n = sample_cases(f)
     assert n == len(cases) == 24
-    sample, _ = _sweep_cases(f, most=6)  # a sample stands for the whole grid
+    sample, _ = sample_cases(f, most=6)  # a sample stands for the whole grid
     one = estimate("sweep", None, cases=cases, workers=1).seconds
     assert estimate("sweep", None, cases=cases, workers=2).seconds == pytest.approx(one / 2)
     est = estimate("sweep", None, cases=sample, n_cases=n, workers=1).seconds

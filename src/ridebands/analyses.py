@@ -38,8 +38,8 @@ from .synthesis.plants import performance_outputs
 from .vehicles import modes_hz
 
 __all__ = ["SimulationSummary", "simulation_summary", "RMSCases", "rms_cases",
-           "DFDAnalysis", "dfd_analysis", "tracked_band", "design_for", "bode_figure",
-           "PADE_SPEEDS"]
+           "DFDAnalysis", "dfd_analysis", "tracked_band", "design_for", "DesignRun",
+           "design_run", "PreviewRun", "preview_run", "bode_figure", "PADE_SPEEDS"]
 
 #: speeds of the Padé-error table, m/s
 PADE_SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0)
@@ -92,6 +92,13 @@ class SimulationSummary:
             "peak": {k: float(np.max(np.abs(y[i]))) for i, k in enumerate(labels)},
             "modes_hz": [float(f) for f in modes_hz(sc.model())],
         }
+
+    def lines(self) -> list[str]:
+        """What ``ridebands simulate`` prints."""
+        d = self.to_dict()
+        return [f"simulate: {self.t.size} samples in {self.wall_time_s:.3f} s",
+                f"  distance {d['distance_m']:.1f} m, final speed {d['final_speed_mps']:.1f} m/s",
+                *(f"  {k:12s} rms {d['rms'][k]:.4g}  peak {d['peak'][k]:.4g}" for k in d["rms"])]
 
     def plot(self) -> dict:
         """Paper Figs. 6–8: file name → matplotlib Figure."""
@@ -209,6 +216,13 @@ class RMSCases:
             cases.append({"accel": a, "t": d["t"], "speed": d["speed"], "rms": d["rms"]})
         return {"method": self.method, "delay": self.delay, "cases": cases,
                 "pade_error": self.pade_rows}
+
+    def lines(self) -> list[str]:
+        """What ``ridebands rms`` prints: the Padé rear's error at each speed."""
+        return ["rms: Padé rear against the exact delay (relative RMS error, PEM, at the time "
+                "each speed is reached):"] + [
+            f"   a = {row['accel']:g}, v = {row['speed']:4.1f} m/s: " + ", ".join(
+                f"{k} {100 * row[k]:+.1f} %" for k in self.outputs) for row in self.pade_rows]
 
     def plot(self) -> dict:
         """Fig. 9 against time and against speed: file name → Figure."""
@@ -374,6 +388,12 @@ class DFDAnalysis:
         """The JSON of ``ridebands dfd --json``."""
         return {"source": self.source, "weighting": self.weighting, **self.band.to_dict(200)}
 
+    def lines(self) -> list[str]:
+        """What ``ridebands dfd`` prints."""
+        s = self.band.summary()
+        return [f"dfd: band over the manoeuvre {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz, centre "
+                f"{s['f_center']:.2f} Hz ({self.weighting}-weighted, {self.source})"]
+
     def plot(self) -> dict:
         """Fig. 10 (surface and heat map with the band): file name → Figure."""
         from . import plotting
@@ -521,6 +541,197 @@ def design_for(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     check_choice("method", method, METHODS)
     check = sc.check()  # a bad time grid fails here, before the band's PEM and the design
     return _design(_context(sc, band, check), method, progress)
+
+
+@dataclass
+class DesignRun:
+    """``ridebands design``: a design made for a scenario, what it prints and writes.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    design : Design
+    wall_time_s : float
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> r = design_run(Scenario(duration=2.0), "lqr", band=(4.0, 7.0))
+    >>> r.lines()[1].startswith("design: on class C road")
+    True
+    """
+
+    scenario: Scenario
+    design: Design
+    wall_time_s: float
+
+    def lines(self) -> list[str]:
+        """The design's verified figures, as ``ridebands design`` prints them."""
+        d, m = self.design, self.design.method
+        v = d.verified
+        line = f"design: {m} in {self.wall_time_s:.1f} s; bound {d.bound:.4g}"
+        if d.band_hz:
+            line += (f"; in-band peak {v['band_peak']:.4g} (passive "
+                     f"{v['passive_band_peak']:.4g}) over {d.band_hz[0]:.2f}-"
+                     f"{d.band_hz[1]:.2f} Hz; H∞ {v['hinf']:.4g}")
+        return [line, f"design: on {v['time_domain']}: stroke {v['stroke_peak_m']:.4f} m, "
+                f"tire-load ratio {v['tire_load_ratio_peak']:.3f}, force "
+                f"{v['force_peak_n']:.0f} N; max Re λ {v['max_real_eig']:.3g} 1/s; solver "
+                f"{d.solver['status']}"]
+
+    def write(self, out) -> list[Path]:
+        """``bode_<method>.png`` and ``design_<method>.json`` into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import json
+
+        import matplotlib.pyplot as plt
+
+        from . import plotting
+        from .files import prepare_out, save_figure, write_text
+
+        out, m = prepare_out(out), self.design.method
+        fig, _ = plotting.plot_design_bode({m: self.design.closed_loop},
+                                           self.scenario.model(road_input="velocity"),
+                                           band=self.design.band_hz, title=f"{m} design")
+        paths = [save_figure(fig, out / f"bode_{m}.png")]
+        plt.close(fig)
+        paths.append(write_text(out / f"design_{m}.json",
+                                json.dumps(self.to_dict(), indent=2, default=_json_default)))
+        return paths
+
+    def to_dict(self) -> dict:
+        """The JSON of ``ridebands design --json``."""
+        return self.design.to_dict()
+
+
+def design_run(scenario: Scenario, method: str, *, band=None, progress=None) -> DesignRun:
+    """:func:`design_for`, timed, as the result ``ridebands design`` prints and writes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : str
+    band : (float, float) or "auto", optional
+    progress : callable, optional
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> design_run(Scenario(duration=2.0), "lqr", band=(4.0, 7.0)).design.method
+    'lqr'
+    """
+    t0 = time.perf_counter()
+    d = design_for(scenario, method, band=band, progress=progress)
+    return DesignRun(scenario, d, time.perf_counter() - t0)
+
+
+def _json_default(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return str(v)
+
+
+@dataclass
+class PreviewRun:
+    """``ridebands design --method preview``: the figures of :func:`preview_for`, what it
+    prints and writes.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    result : dict
+        :func:`preview_for`'s result without its time series.
+    responses : dict
+        Per loop its time series.
+    wall_time_s : float
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> r = preview_run(Scenario(duration=2.0))
+    >>> r.lines()[-1].startswith("design: done in"), sorted(r.responses)[0]
+    (True, 'constant tau')
+    """
+
+    scenario: Scenario
+    result: dict
+    responses: dict
+    wall_time_s: float
+
+    def lines(self) -> list[str]:
+        """The bank and each loop's figures, as ``ridebands design`` prints them."""
+        r, sc = self.result, self.scenario
+        st, ell, noise_ = r["stationary"], r["lookahead"], r["lookahead_noise"]
+        noise = f", sensor noise {noise_:g}×" if noise_ else ""
+        pitch = f", pitch {st['phi_c_ddot_ratio']:.3f}×" if "phi_c_ddot_ratio" in st else ""
+        out = [f"design: preview bank of {len(r['speeds'])} speeds "
+               f"({r['speeds'][0]:.1f}-{r['speeds'][-1]:.1f} m/s, look-ahead {ell:g} m"
+               f"{noise}) in {r['bank_time_s']:.1f} s; at {st['speed']:.1f} m/s the H2 cost is "
+               f"{st['cost_ratio']:.3f}× the same-weight LQ without preview; rear stroke RMS "
+               f"{st['rear_stroke_ratio']:.3f}×, rear tire load {st['rear_load_ratio']:.3f}×"
+               f"{pitch}"]
+        for label, lp in r["loops"].items():
+            pitch = "" if sc.vehicle.kind == "quarter" else \
+                f", pitch a_w {lp['pitch_a_w']:.4f} m/s²"
+            out.append(f"design: {label} on {sc.label()}: a_w {lp['a_w']:.4f} m/s²{pitch}, "
+                       f"stroke {max(lp['stroke_peak_m']):.4f} m, tire-load ratio "
+                       f"{max(lp['tire_load_ratio_peak']):.3f}, force {lp['force_peak_n']:.0f} N"
+                       + ("" if lp["within_limits"] else " — breaks a limit"))
+        return out + [f"design: done in {self.wall_time_s:.1f} s"]
+
+    def write(self, out) -> list[Path]:
+        """``preview.png`` and ``design_preview.json`` into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import json
+
+        import matplotlib.pyplot as plt
+
+        from . import plotting
+        from .files import prepare_out, save_figure, write_text
+
+        out = prepare_out(out)
+        fig, _ = plotting.plot_preview(self.responses, self.scenario.vehicle, self.scenario.fs)
+        paths = [save_figure(fig, out / "preview.png")]
+        plt.close(fig)
+        paths.append(write_text(out / "design_preview.json",
+                                json.dumps(self.result, indent=2, default=_json_default)))
+        return paths
+
+    def to_dict(self) -> dict:
+        """The JSON of ``ridebands design --method preview --json``."""
+        return self.result
+
+
+def preview_run(scenario: Scenario, *, lookahead: float = 0.0,
+                lookahead_noise: float = 0.0) -> PreviewRun:
+    """:func:`preview_for`, timed, as the result ``ridebands design --method preview``
+    prints and writes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    lookahead, lookahead_noise : float
+
+    Examples
+    --------
+    >>> from ridebands.scenario import Scenario
+    >>> sorted(preview_run(Scenario(duration=2.0)).to_dict()["loops"])
+    ['constant tau', 'lqr (no preview)', 'preview']
+    """
+    t0 = time.perf_counter()
+    r = preview_for(scenario, lookahead=lookahead, lookahead_noise=lookahead_noise)
+    responses = r.pop("responses")
+    return PreviewRun(scenario, r, responses, time.perf_counter() - t0)
 
 
 def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8,

@@ -527,6 +527,46 @@ class Validation:
     settings: dict
     wall_time_s: float = 0.0
 
+    def lines(self) -> list[str]:
+        """What ``ridebands validate`` prints: the frequencies and the observed orders."""
+        fr = self.natural_frequencies_hz
+        return (["validate: natural frequencies (Hz)   FE        continuous   paper"]
+                + [f"   mode {i + 1}                     {fr['fe'][i]:9.3f}  "
+                   f"{fr['analytic'][i]:9.3f}  {fr['paper'][i]:9.2f}" for i in range(5)]
+                + [f"validate: observed orders at {self.order_load_hz:g} Hz: " + ", ".join(
+                    f"{m} {o:.2f}" if o is not None else f"{m} n/a (at the rounding floor)"
+                    for m, o in self.orders.items()),
+                   f"validate: {self.wall_time_s:.2f} s"])
+
+    def write(self, out) -> list:
+        """``errors.csv`` and the paper's Figs. 4–5 (one per load frequency) into ``out``.
+
+        Parameters
+        ----------
+        out : str or Path
+        """
+        import matplotlib.pyplot as plt
+
+        from . import plotting
+        from .files import prepare_out, save_figure, write_text
+
+        out = prepare_out(out)
+        cols = [*METHODS, "ptim_gl3_product"]
+        rows = ["load_hz,dt," + ",".join(cols)]
+        rows += [f"{c['load_hz']:g},{c['dt']:g}," + ",".join(f"{c['errors'][m]:.3e}"
+                                                             for m in cols) for c in self.cases]
+        paths = [write_text(out / "errors.csv", "\n".join(rows) + "\n")]
+        paper_windows = {4.0: ((0.0, 2.0), (0.275, 0.345)), 23.9: ((0.0, 0.8), (0.21, 0.26))}
+        for hz in self.responses:
+            full, window = paper_windows.get(hz, (None, None))
+            t_end = self.responses[hz]["t"][-1]
+            full = (full[0], min(full[1], t_end)) if full else None
+            window = window if window and window[1] <= t_end else None
+            fig, _ = plotting.plot_beam_validation(self, hz, full=full, window=window)
+            paths.append(save_figure(fig, out / f"beam_response_{hz:g}hz.png"))
+            plt.close(fig)
+        return paths
+
     def to_dict(self) -> dict:
         """The JSON interface of ``ridebands validate --json``."""
         return {

@@ -184,132 +184,85 @@ def _json_default(v):
     return str(v)
 
 
+def _out(args):
+    """The command's output folder (made now, after the estimate), or None."""
+    from .files import prepare_out
+
+    return prepare_out(args.out) if getattr(args, "out", None) is not None else None
+
+
+def _finish(args, result, out, *, text_with_json: bool = False) -> int:
+    """The end of every command: the result's files into ``out`` (its ``write``), then its
+    lines (its ``lines``; with ``--json`` only when ``text_with_json``) on stderr and its JSON
+    (its ``to_dict``) on stdout."""
+    if out is not None:
+        paths = result.write(out)
+        _say(f"{args.command}: wrote {', '.join(p.name for p in paths)} to {out}")
+    if text_with_json or not getattr(args, "json", False):
+        for line in result.lines():
+            _say(line)
+    if getattr(args, "json", False):
+        _print_json(result.to_dict())
+    return 0
+
+
 # -- commands -------------------------------------------------------------------------------
 
 def cmd_simulate(args) -> int:
     from .analyses import simulation_summary
-    from .files import prepare_out
 
     sc = _scenario(args)
     _budget(args, "simulate", sc)
-    out = prepare_out(args.out) if args.out is not None else None
+    out = _out(args)
     _say(f"simulate: {sc.label()}")
-    s = simulation_summary(sc)
-    _say(f"simulate: {s.t.size} samples in {s.wall_time_s:.3f} s")
-    d = s.to_dict()
-    if out is not None:
-        s.write(out)
-        _say(f"simulate: wrote response.csv and 3 figures to {out}")
-    if args.json:
-        _print_json(d)
-    else:
-        _say(f"  distance {d['distance_m']:.1f} m, final speed {d['final_speed_mps']:.1f} m/s")
-        for k in d["rms"]:
-            _say(f"  {k:12s} rms {d['rms'][k]:.4g}  peak {d['peak'][k]:.4g}")
-    return 0
+    return _finish(args, simulation_summary(sc), out)
 
 
 def cmd_validate(args) -> int:
-    from . import beam, plotting
+    from . import beam
     from .errors import ParameterError
-    from .files import prepare_out, save_figure, write_text
 
-    if args.modes == "all":
-        n_modes = None
-    else:
-        try:
-            n_modes = int(args.modes)
-        except ValueError:
-            raise ParameterError("--modes", args.modes, "a number of modes or 'all'") from None
+    if args.modes != "all" and not args.modes.strip().lstrip("-").isdigit():
+        raise ParameterError("--modes", args.modes, "a number of modes or 'all'")
+    n_modes = None if args.modes == "all" else int(args.modes)
     _budget(args, "validate", None, load_hz=args.load_hz, dts=args.dt, duration=args.duration,
             n_elements=args.elements, n_modes=n_modes)
-    out = prepare_out(args.out) if args.out is not None else None
+    out = _out(args)
     v = beam.validate(load_hz=args.load_hz, dts=args.dt, duration=args.duration,
                       n_elements=args.elements, n_modes=n_modes, damping=args.damping,
                       load_x=args.load_x, response_x=args.response_x, progress=_say)
-    fr = v.natural_frequencies_hz
-    _say("validate: natural frequencies (Hz)   FE        continuous   paper")
-    for i in range(5):
-        _say(f"   mode {i + 1}                     {fr['fe'][i]:9.3f}  {fr['analytic'][i]:9.3f}"
-             f"  {fr['paper'][i]:9.2f}")
-    _say(f"validate: observed orders at {v.order_load_hz:g} Hz: " + ", ".join(
-        f"{m} {o:.2f}" if o is not None else f"{m} n/a (at the rounding floor)"
-        for m, o in v.orders.items()))
-    if out is not None:
-        import matplotlib.pyplot as plt
-
-        cols = [*beam.METHODS, "ptim_gl3_product"]
-        lines = ["load_hz,dt," + ",".join(cols)]
-        lines += [f"{c['load_hz']:g},{c['dt']:g}," + ",".join(f"{c['errors'][m]:.3e}" for m in cols)
-                  for c in v.cases]
-        write_text(out / "errors.csv", "\n".join(lines) + "\n")
-        paper_windows = {4.0: ((0.0, 2.0), (0.275, 0.345)), 23.9: ((0.0, 0.8), (0.21, 0.26))}
-        for hz in v.responses:
-            full, window = paper_windows.get(hz, (None, None))
-            t_end = v.responses[hz]["t"][-1]
-            full = (full[0], min(full[1], t_end)) if full else None
-            window = window if window and window[1] <= t_end else None
-            fig, _ = plotting.plot_beam_validation(v, hz, full=full, window=window)
-            save_figure(fig, out / f"beam_response_{hz:g}hz.png")
-            plt.close(fig)
-        _say(f"validate: wrote errors.csv and {len(v.responses)} figures to {out}")
-    _say(f"validate: {v.wall_time_s:.2f} s")
-    if args.json:
-        _print_json(v.to_dict())
-    return 0
+    return _finish(args, v, out, text_with_json=True)
 
 
 def cmd_rms(args) -> int:
     from .analyses import rms_cases
-    from .files import prepare_out
 
     sc = _scenario(args)
     _budget(args, "rms", sc, accels=args.accels, runs=args.runs, rms_method=args.method)
-    out = prepare_out(args.out) if args.out is not None else None
+    out = _out(args)
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
     t0 = time.perf_counter()
     r = rms_cases(sc, args.accels, method=args.method, n_runs=args.runs, delay=delay)
     _say(f"rms: {len(args.accels)} accelerations by {args.method} ({delay} rear) in "
          f"{time.perf_counter() - t0:.2f} s")
-    if out is not None:
-        r.write(out)
-        _say(f"rms: wrote fig9_rms_time.png, fig9_rms_speed.png, rms.csv, pade_error.csv to "
-             f"{out}")
-    _say("rms: Padé rear against the exact delay (relative RMS error, PEM, at the time each "
-         "speed is reached):")
-    for row in r.pade_rows:
-        _say(f"   a = {row['accel']:g}, v = {row['speed']:4.1f} m/s: " + ", ".join(
-            f"{k} {100 * row[k]:+.1f} %" for k in r.outputs))
-    if args.json:
-        _print_json(r.to_dict())
-    return 0
+    return _finish(args, r, out, text_with_json=True)
 
 
 def cmd_dfd(args) -> int:
     from .analyses import dfd_analysis
-    from .files import prepare_out
 
     sc = _scenario(args)
     _budget(args, "dfd", sc)
-    out = prepare_out(args.out) if args.out is not None else None
+    out = _out(args)
     t0 = time.perf_counter()
     a = dfd_analysis(sc, source=args.source, weighting=args.weighting, fmin=args.fmin,
                      fmax=args.fmax)
-    s = a.band.summary()
-    _say(f"dfd: band over the manoeuvre {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz, centre "
-         f"{s['f_center']:.2f} Hz ({args.weighting}-weighted, {args.source}) in "
-         f"{time.perf_counter() - t0:.2f} s")
-    if out is not None:
-        a.write(out)
-        _say(f"dfd: wrote fig10a_surface.png, fig10b_dfd.png, dfd.csv to {out}")
-    if args.json:
-        _print_json(a.to_dict())
-    return 0
+    _say(f"dfd: analysed in {time.perf_counter() - t0:.2f} s")
+    return _finish(args, a, out, text_with_json=True)
 
 
-def _cmd_preview(args, sc) -> int:
-    from .analyses import preview_for
-    from .files import prepare_out, write_text
+def _preview_flags(args, sc) -> None:
+    """The flags ``--method preview`` refuses, named as the command line's."""
     from .synthesis.preview import check_preview_size
 
     if args.export is not None or args.export_fs is not None:
@@ -325,54 +278,10 @@ def _cmd_preview(args, sc) -> int:
         check_preview_size(sc.vehicle, args.lookahead, 0.025)
     except RidebandsError as e:  # named as the command line's flags
         raise type(e)("--lookahead", e.value, e.allowed) from None
-    _budget(args, "design", sc, method="preview", lookahead=args.lookahead)
-    out = prepare_out(args.out) if args.out is not None else None
-
-    t0 = time.perf_counter()
-    r = preview_for(sc, lookahead=args.lookahead, lookahead_noise=args.lookahead_noise)
-    st = r["stationary"]
-    noise = f", sensor noise {args.lookahead_noise:g}×" if args.lookahead_noise else ""
-    pitch = f", pitch {st['phi_c_ddot_ratio']:.3f}×" if "phi_c_ddot_ratio" in st else ""
-    _say(f"design: preview bank of {len(r['speeds'])} speeds "
-         f"({r['speeds'][0]:.1f}-{r['speeds'][-1]:.1f} m/s, look-ahead {args.lookahead:g} m"
-         f"{noise}) in {r['bank_time_s']:.1f} s; at {st['speed']:.1f} m/s the H2 cost is "
-         f"{st['cost_ratio']:.3f}× the same-weight LQ without preview; rear stroke RMS "
-         f"{st['rear_stroke_ratio']:.3f}×, rear tire load {st['rear_load_ratio']:.3f}×"
-         f"{pitch}")
-    for label, lp in r["loops"].items():
-        pitch = "" if sc.vehicle.kind == "quarter" else \
-            f", pitch a_w {lp['pitch_a_w']:.4f} m/s²"
-        _say(f"design: {label} on {sc.label()}: a_w {lp['a_w']:.4f} m/s²{pitch}, "
-             f"stroke {max(lp['stroke_peak_m']):.4f} m, tire-load "
-             f"ratio {max(lp['tire_load_ratio_peak']):.3f}, force {lp['force_peak_n']:.0f} N"
-             + ("" if lp["within_limits"] else " — breaks a limit"))
-    _say(f"design: done in {time.perf_counter() - t0:.1f} s")
-    responses = r.pop("responses")
-    if out is not None:
-        import matplotlib.pyplot as plt
-
-        from . import plotting
-        from .files import save_figure
-
-        fig, _ = plotting.plot_preview(responses, sc.vehicle, sc.fs)
-        save_figure(fig, out / "preview.png")
-        plt.close(fig)
-        write_text(out / "design_preview.json", json.dumps(r, indent=2, default=_json_default))
-        _say(f"design: wrote preview.png and design_preview.json to {out}")
-    if args.json:
-        _print_json(r)
-    return 0
 
 
-def cmd_design(args) -> int:
-    from . import plotting
-    from .analyses import design_for
-    from .files import prepare_out, save_figure, write_text
-
-    sc = _scenario(args)
-    if args.method == "preview":
-        return _cmd_preview(args, sc)
-    band = _band_arg(args.band)
+def _design_flags(args) -> None:
+    """The flags a design other than preview refuses, named as the command line's."""
     if args.lookahead:
         raise ConfigError("--lookahead", args.lookahead, "only with --method preview")
     if args.lookahead_noise:
@@ -386,41 +295,72 @@ def cmd_design(args) -> int:
         raise ConfigError("--export", args.export, "a method with one LTI controller (not "
                           "scheduled, a bank of gains, nor passive-opt, tuned dampers with "
                           "no controller)")
+
+
+def _cmd_preview(args, sc) -> int:
+    from .analyses import preview_run
+
+    _preview_flags(args, sc)
+    _budget(args, "design", sc, method="preview", lookahead=args.lookahead)
+    out = _out(args)
+    r = preview_run(sc, lookahead=args.lookahead, lookahead_noise=args.lookahead_noise)
+    return _finish(args, r, out, text_with_json=True)
+
+
+def cmd_design(args) -> int:
+    from .analyses import design_run
+
+    sc = _scenario(args)
+    if args.method == "preview":
+        return _cmd_preview(args, sc)
+    band = _band_arg(args.band)
+    _design_flags(args)
     _budget(args, "design", sc, method=args.method,
             band=band if band is not None else sc.controllers["band"])
-    out = prepare_out(args.out) if args.out is not None else None
-    t0 = time.perf_counter()
-    d = design_for(sc, args.method, band=band, progress=_say)
-    v = d.verified
-    line = f"design: {args.method} in {time.perf_counter() - t0:.1f} s; bound {d.bound:.4g}"
-    if d.band_hz:
-        line += (f"; in-band peak {v['band_peak']:.4g} (passive {v['passive_band_peak']:.4g}) "
-                 f"over {d.band_hz[0]:.2f}-{d.band_hz[1]:.2f} Hz; H∞ {v['hinf']:.4g}")
-    _say(line)
-    _say(f"design: on {v['time_domain']}: stroke {v['stroke_peak_m']:.4f} m, tire-load ratio "
-         f"{v['tire_load_ratio_peak']:.3f}, force {v['force_peak_n']:.0f} N; max Re λ "
-         f"{v['max_real_eig']:.3g} 1/s; solver {d.solver['status']}")
-    if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, _ = plotting.plot_design_bode({args.method: d.closed_loop},
-                                           sc.model(road_input="velocity"), band=d.band_hz,
-                                           title=f"{args.method} design")
-        save_figure(fig, out / f"bode_{args.method}.png")
-        plt.close(fig)
-        write_text(out / f"design_{args.method}.json", json.dumps(d.to_dict(), indent=2,
-                                                                 default=_json_default))
-        _say(f"design: wrote bode_{args.method}.png and design_{args.method}.json to {out}")
+    out = _out(args)
+    r = design_run(sc, args.method, band=band, progress=_say)
     if args.export is not None:
-        e = d.export(args.export, fs=args.export_fs)
-        disc = (f"; discrete at {args.export_fs:g} Hz, closed-loop largest |pole| "
-                f"{e['discrete']['closed_loop_max_abs_pole']:.6f} < 1" if "discrete" in e
-                else "")
-        _say(f"design: wrote the controller ({len(e['states'])} states, inputs "
-             f"{', '.join(e['inputs'])}) to {args.export}{disc}")
-    if args.json:
-        _print_json(d.to_dict())
-    return 0
+        _say(_exported(r.design.export(args.export, fs=args.export_fs), args))
+    return _finish(args, r, out, text_with_json=True)
+
+
+def _exported(e: dict, args) -> str:
+    disc = (f"; discrete at {args.export_fs:g} Hz, closed-loop largest |pole| "
+            f"{e['discrete']['closed_loop_max_abs_pole']:.6f} < 1" if "discrete" in e else "")
+    return (f"design: wrote the controller ({len(e['states'])} states, inputs "
+            f"{', '.join(e['inputs'])}) to {args.export}{disc}")
+
+
+class _Stages:
+    """The study's progress callback: each line on stderr (bars for the stages), the stages
+    done remembered for the interrupt message."""
+
+    tqdm = True  # the stages' progress as bars on stderr (study._bar)
+
+    def __init__(self):
+        self.done = []
+
+    def __call__(self, msg):
+        self.done.append(msg.split(":", 1)[-1].strip().split(" [")[0])
+        _say(msg)
+
+    def interrupted(self, out) -> int:
+        """Say what was done, and that ``out`` is as it was → exit status 130."""
+        _say("ridebands study: interrupted; completed stages: " + ("; ".join(self.done)
+             or "none") + f". {out} is as it was: the results are swapped in only when "
+             "complete.")
+        return 130
+
+
+def _with_methods(sc, methods):
+    """The scenario with ``--methods`` as its ``[controllers] methods`` (the estimate sees
+    them)."""
+    if methods is None:
+        return sc
+    try:
+        return sc.replace(controllers={**sc.controllers, "methods": list(methods)})
+    except RidebandsError as e:  # named as the command line's flag
+        raise type(e)("--methods", e.value, e.allowed) from None
 
 
 def cmd_study(args) -> int:
@@ -429,33 +369,17 @@ def cmd_study(args) -> int:
     from .report import write_study
     from .study import run_study
 
-    sc = _scenario(args)
-    if args.methods is not None:  # as the config's [controllers] methods: the estimate sees them
-        try:
-            sc = sc.replace(controllers={**sc.controllers, "methods": list(args.methods)})
-        except RidebandsError as e:  # named as the command line's flag
-            raise type(e)("--methods", e.value, e.allowed) from None
+    sc = _with_methods(_scenario(args), args.methods)
     _budget(args, "study", sc)
     check_replaceable(args.out)
-    done = []
-
-    def progress(msg):
-        done.append(msg.split(":", 1)[-1].strip().split(" [")[0])
-        _say(msg)
-
-    progress.tqdm = True  # the stages' progress as bars on stderr (study._bar)
-
-    t0 = time.perf_counter()
+    progress, t0 = _Stages(), time.perf_counter()
     try:
-        result = run_study(sc, progress=progress,
-                           cache=DesignCache(enabled=not args.no_cache),
+        result = run_study(sc, progress=progress, cache=DesignCache(enabled=not args.no_cache),
                            realism=not args.no_realism)
         write_study(result, args.out, progress=progress,
                     command=" ".join(["ridebands", *(args.argv or [])]))
     except KeyboardInterrupt:
-        _say("ridebands study: interrupted; completed stages: " + ("; ".join(done) or "none")
-             + f". {args.out} is as it was: the results are swapped in only when complete.")
-        return 130
+        return progress.interrupted(args.out)
     _say(f"study: done in {time.perf_counter() - t0:.1f} s — open {args.out}/report.html")
     if args.json:
         _print_json(result.to_dict())
@@ -488,64 +412,24 @@ def cmd_paper(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .files import prepare_out, save_figure
-    from .sweep import load_sweep, plot_heatmap, read_results, run_sweep
+    from .files import prepare_out
+    from .sweep import describe_counts, run_sweep, sample_cases, write_heatmap
 
-    cases, n_cases = _sweep_cases(args.file)
+    cases, n_cases = sample_cases(args.file)
     _budget(args, "sweep", cases[0][0] if cases else None, cases=cases, n_cases=n_cases,
             workers=args.workers or os.cpu_count())
-    out = prepare_out(args.out)
-    t0 = time.perf_counter()
+    out, t0 = prepare_out(args.out), time.perf_counter()
     counts = run_sweep(args.file, out, scheduler=args.scheduler, workers=args.workers,
                        resume=args.resume, progress=True)
-    wall = time.perf_counter() - t0
-    _say(f"sweep: {counts['ok']} ok, {counts['error']} failed, {counts['skipped']} already done, "
-         f"{wall:.1f} s; results in {counts['results']}")
+    counts["wall_time_s"] = time.perf_counter() - t0
+    paths = [] if counts.get("interrupted") else write_heatmap(args.file, out)
+    for line in describe_counts(counts, out, paths):
+        _say(line)
     if counts.get("interrupted"):
-        _say(f"sweep: interrupted with {counts['remaining']} cases left; run again with --resume")
         return 130
-    _, grid = load_sweep(args.file)
-    rows = read_results(out / "results.csv")
-    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
-                                                 not isinstance(x, bool) for x in v)]
-    if len(numeric) >= 2 and any(r.get("status") == "ok" for r in rows):
-        import matplotlib.pyplot as plt
-
-        fig, _ = plot_heatmap(rows, grid, "a_v")
-        save_figure(fig, out / "heatmap_a_v.png")
-        plt.close(fig)
-        _say(f"sweep: wrote heatmap_a_v.png to {out}")
     if args.json:
-        _print_json({**counts, "wall_time_s": wall})
+        _print_json(counts)
     return 0
-
-
-def _sweep_cases(path, most: int = 200) -> tuple[list, int]:
-    """(Scenario, method) of a sweep file's cases for the estimate, and the number of cases:
-    every case of a grid of at most ``most``, else ``most`` of them spread over it; a case
-    whose scenario is invalid is left out (the sweep reports it as a failed row)."""
-    import copy
-
-    from .errors import RidebandsError
-    from .scenario import Scenario
-    from .sweep import _set, expand, load_sweep
-
-    base, grid = load_sweep(path)
-    n = math.prod(len(v) for v in grid.values())
-    keep = set(range(n)) if n <= most else {round(i * (n - 1) / (most - 1)) for i in range(most)}
-    cases = []
-    for i, params in enumerate(expand(base, grid)):
-        if i not in keep:
-            continue
-        d = copy.deepcopy(base)
-        for k, v in params.items():
-            if k != "controller":
-                _set(d, k, v)
-        try:
-            cases.append((Scenario.from_dict(d), params.get("controller", "passive")))
-        except RidebandsError:
-            continue
-    return cases, n
 
 
 # -- the parser -----------------------------------------------------------------------------

@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ParameterError, RidebandsError
 from .files import exclusive_lock, prepare_out, write_text
 from .scenario import CONTROLLER_METHODS, Scenario
 from .study import metric_keys
 
 __all__ = ["load_sweep", "expand", "case_hash", "run_case", "run_sweep", "read_results",
-           "plot_heatmap"]
+           "sample_cases", "describe_counts", "write_heatmap", "plot_heatmap"]
 
 
 def _set(d: dict, dotted: str, value) -> None:
@@ -470,6 +470,107 @@ def _main_thread() -> bool:
 
 
 # -- the heat map ------------------------------------------------------------------------------
+
+def sample_cases(path, most: int = 200) -> tuple[list, int]:
+    """(Scenario, controller) of a sweep file's cases, for its up-front estimate, and the
+    number of cases: every case of a grid of at most ``most``, else ``most`` of them spread
+    over it; a case whose scenario is invalid is left out (the sweep reports it as a failed
+    row).
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep file.
+    most : int
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "s.toml"
+    >>> _ = f.write_text("[grid]\\n'road.class' = ['B', 'C']\\ncontroller = ['passive', 'lqr']\\n")
+    >>> cases, n = sample_cases(f)
+    >>> n, [c for _, c in cases]
+    (4, ['passive', 'lqr', 'passive', 'lqr'])
+    """
+    base, grid = load_sweep(path)
+    n = math.prod(len(v) for v in grid.values())
+    keep = set(range(n)) if n <= most else {round(i * (n - 1) / (most - 1)) for i in range(most)}
+    cases = []
+    for i, params in enumerate(expand(base, grid)):
+        if i not in keep:
+            continue
+        d = copy.deepcopy(base)
+        for k, v in params.items():
+            if k != "controller":
+                _set(d, k, v)
+        try:
+            cases.append((Scenario.from_dict(d), params.get("controller", "passive")))
+        except RidebandsError:
+            continue
+    return cases, n
+
+
+def describe_counts(counts: dict, out, written=()) -> list[str]:
+    """What ``ridebands sweep`` prints at the end: the cases done, failed and left.
+
+    Parameters
+    ----------
+    counts : dict
+        :func:`run_sweep`'s counts (with ``wall_time_s``).
+    out : str or Path
+    written : sequence of Path
+        The figures written.
+
+    Examples
+    --------
+    >>> describe_counts({"ok": 3, "error": 0, "skipped": 1, "wall_time_s": 2.0,
+    ...                  "results": "r.csv"}, "out")
+    ['sweep: 3 ok, 0 failed, 1 already done, 2.0 s; results in r.csv']
+    """
+    lines = [f"sweep: {counts['ok']} ok, {counts['error']} failed, {counts['skipped']} already "
+             f"done, {counts['wall_time_s']:.1f} s; results in {counts['results']}"]
+    if counts.get("interrupted"):
+        lines.append(f"sweep: interrupted with {counts['remaining']} cases left; run again "
+                     "with --resume")
+    return lines + [f"sweep: wrote {Path(p).name} to {out}" for p in written]
+
+
+def write_heatmap(path, out, metric: str = "a_v") -> list[Path]:
+    """The heat map of ``metric`` over the first two numeric grid keys, into ``out``, when the
+    grid has two and a case succeeded → the paths written (none otherwise).
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep file.
+    out : str or Path
+        The sweep's folder (its ``results.csv``).
+    metric : str
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "s.toml").write_text("[grid]\\n'road.class' = ['B', 'C']\\n")
+    >>> _ = (d / "results.csv").write_text("case,road.class,status\\nx,B,ok\\n")
+    >>> write_heatmap(d / "s.toml", d)  # one key: no map
+    []
+    """
+    import matplotlib.pyplot as plt
+
+    from .files import save_figure
+
+    _, grid = load_sweep(path)
+    rows = read_results(Path(out) / "results.csv")
+    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
+                                                 not isinstance(x, bool) for x in v)]
+    if len(numeric) < 2 or not any(r.get("status") == "ok" for r in rows):
+        return []
+    fig, _ = plot_heatmap(rows, grid, metric)
+    path = save_figure(fig, Path(out) / f"heatmap_{metric}.png")
+    plt.close(fig)
+    return [path]
+
 
 def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", fig=None):
     """Heat maps of ``metric`` over the first two numeric grid keys, one panel per combination
