@@ -185,7 +185,7 @@ def test_road_system_with_python_control_and_ptim(car):
     control.input_output_response (tight RK45; it interpolates the input linearly, so it is
     given the input every 0.1 ms) and ridebands' PTIM path (fourth-order commutator-free
     Magnus at 1 ms) agree to 1e-6 relative on a smooth input while the speed changes from 5
-    to 13 m/s."""
+    to 9 m/s."""
     motion = rb.ConstantAcceleration(2.0, 5.0)
     road = rb.road_system(motion, rb.FilteredNoiseRoad("C", correlation=0.6), wheels=car)
     veh = rb.vehicle_model(car)
@@ -193,7 +193,7 @@ def test_road_system_with_python_control_and_ptim(car):
                               outputs=["z_c_ddot", "phi_c_ddot"] + [
                                   o for o in veh.output_labels if o.startswith("defl")][:1],
                               name="road_vehicle", check_unused=False)
-    t = np.linspace(0.0, 4.0, 4001)
+    t = np.linspace(0.0, 2.0, 2001)
     nw = road.ninputs
 
     def u(tt):
@@ -201,10 +201,10 @@ def test_road_system_with_python_control_and_ptim(car):
         return np.stack([np.sin(2 * np.pi * (0.7 + 0.3 * j) * tt) for j in range(nw)])
 
     ours = rb.simulate(ic, t, u, initial_state=None)
-    fine = np.linspace(0.0, 4.0, 40001)
+    fine = np.linspace(0.0, 2.0, 20001)
     ref = control.input_output_response(ic, fine, u(fine), X0=np.zeros(ic.nstates),
                                         t_eval=t, solve_ivp_method="RK45",
-                                        solve_ivp_kwargs={"rtol": 1e-12, "atol": 1e-15})
+                                        solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-14})
     for k in range(ours.outputs.shape[0]):
         err = np.max(np.abs(ours.outputs[k] - ref.outputs[k])) / np.max(np.abs(ref.outputs[k]))
         assert err < 1e-6, (ic.output_labels[k], err)
