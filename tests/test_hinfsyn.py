@@ -15,6 +15,7 @@ import pytest
 
 from ridebands.errors import DesignError, ParameterError, ParameterTypeError, RidebandsError
 from ridebands.synthesis import OutputLimit, h2syn, hinfsyn, norms
+from ridebands.synthesis.engine.elimination import elimination_gamma
 from ridebands.synthesis.riccati import hinf_gamma, lqg
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "compleib_few.npz")
@@ -209,6 +210,34 @@ def test_singular_plant_against_its_infimum():
     assert info.lower_bound == pytest.approx(1.0, rel=1e-4)
     assert _independent(P, K, 1, 1) == pytest.approx(gamma, rel=1e-6)
     assert any("singular problem" in d for d in info.diagnostics)
+
+
+def singular_random_plant(seed, n):
+    """random_plant with noise-free measurements: D21 = 0, a singular problem."""
+    P = random_plant(seed, n)
+    D = P.D.copy()
+    D[4:, :3] = 0.0
+    return control.ss(P.A, P.B, P.C, D)
+
+
+def test_singular_random_plant_of_twenty_states():
+    """n = 20, D21 = 0 (seeded): the engine's interior-point infimum against the same LMIs
+    solved by Clarabel through cvxpy (another solver and formulation), and the verified γ
+    against it and against an independent closed loop."""
+    P = singular_random_plant(40, 20)
+    K, _, gamma, info = hinfsyn(P, 2, 2)
+    assert info.family == "elimination"
+    assert _independent(P, K, 2, 2) == pytest.approx(gamma, rel=1e-6)
+    assert info.lower_bound <= gamma <= 1.01 * info.lower_bound
+    assert info.solves[0]["solver"] == "interior point (ridebands)"
+    m = (P.A, P.B[:, :3], P.B[:, 3:], P.C[:4], P.D[:4, :3], P.D[:4, 3:], P.C[4:], P.D[4:, :3])
+    g_ipm = elimination_gamma(*m, k0=gamma)[0]
+    g_clarabel = elimination_gamma(*m, k0=gamma, solver="clarabel")[0]
+    # the infimum is not attained here (the certificate diverges): both solvers agree to
+    # their accuracy on such a problem, ~1e-4
+    assert g_ipm == pytest.approx(g_clarabel, rel=1e-3)
+    assert info.lower_bound == pytest.approx(g_ipm, rel=1e-3)
+    assert g_clarabel <= gamma * (1 + 1e-6)
 
 
 def test_python_control_issue_367_plant():

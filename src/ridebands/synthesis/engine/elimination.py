@@ -49,7 +49,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ...errors import DesignError
+from ...errors import DesignError, ParameterError
 from ..lmi import solve
 from .hinf_riccati import riccati_hinf
 from .problem import Problem
@@ -351,7 +351,7 @@ def elimination_gamma(A, B1, B2, C1, D11, D12, C2, D21, k0=1.0, solver="auto"):
     (large: the infimum is not attained by a controller of bounded gain), the solves.
     """
     if solver not in ("auto", "clarabel"):
-        raise ValueError(f"solver {solver!r}")  # internal: callers pass one of the two
+        raise ParameterError("solver", solver, "'auto' or 'clarabel'")
     n = A.shape[0]
     k = k0 if math.isfinite(k0) and k0 > 1e-9 else 1.0
     solves = []
