@@ -243,11 +243,15 @@ def _ipm(blocks, lin, sym, nmat, c, x, max_iter=100):
         pobj = float(c @ x)
         pinf = max(max(np.abs(r).max() for r in rp), abs(rpl)) / scale_p
         dinf = np.abs(rd).max()
-        stats = {"status": "iteration limit", "iterations": it, "gap": gap / max(1, abs(pobj)),
-                 "primal_residual": pinf, "dual_residual": dinf}
+        dobj = -sum(np.sum(b.F0 * Zi) for b, Zi in zip(blocks, Z, strict=True)) - a0 * lz
+        stats = {"status": "iteration limit", "iterations": it,
+                 "gap": float(gap / max(1, abs(pobj))), "primal_residual": float(pinf),
+                 "dual_residual": float(dinf)}
+        # the accuracy of γ: complementarity and primal − dual objective
+        stats["accuracy"] = float(max(gap, abs(pobj - dobj)) / max(1.0, abs(pobj)))
         if gap <= TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= TOL:
             return x, {**stats, "status": "optimal"}
-        if gap <= 10 * TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= 100 * TOL:
+        if gap <= 100 * TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= 1e3 * TOL:
             loose = (x, {**stats, "status": "optimal_inaccurate"})  # if it goes no further
         try:  # the NT scaling V = W⁻¹ (W·Z·W = S) of every block
             Vs, Sinv = [], []
@@ -411,6 +415,8 @@ def singular_route(m, conditioning, info, finish, g):
     g_inf, cond, solves = elimination_gamma(
         *m, k0=1.0 if isinstance(first, str) else first[4])
     info.solves.extend(solves)
+    # the lower bound: γ_inf less twice the solver's accuracy (at least 1e-6)
+    margin = max(1e-6, 2 * float(solves[-1].get("accuracy", 0.0)))
     best, errors, base = None, [], list(info.diagnostics)
     for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
         info.diagnostics = list(base)
@@ -420,7 +426,7 @@ def singular_route(m, conditioning, info, finish, g):
             errors.append(f"ε = {eps:g}: {got}")
             continue
         AK, BK, CK, DK, gk, lo, diag = got
-        info.family, info.lower_bound = "elimination", g_inf * (1 - 1e-6)
+        info.family, info.lower_bound = "elimination", g_inf * (1 - margin)
         try:
             out = finish(AK, BK, CK, DK, gk, {"epsilon": eps}, g)
         except DesignError as e:
@@ -437,6 +443,14 @@ def singular_route(m, conditioning, info, finish, g):
     out, eps, state = best
     info.__dict__.update(state)
     out = (*out, info)
+    if out[2] < info.lower_bound:  # the SDP did not reach its infimum: no claim
+        info.diagnostics = [d for d in info.diagnostics if not d.startswith("optimality:")]
+        info.diagnostics.append(
+            f"optimality: not claimed — the elimination SDP's estimate of the infimum, "
+            f"{g_inf * g:.6g}, is above the verified γ {out[2]:.6g} (the solver did not "
+            f"reach the infimum of this singular problem)")
+        info.lower_bound = math.nan
+        return out
     info.diagnostics.append(
         f"singular problem: the infimum γ_inf = {g_inf * g:.6g} (elimination LMIs); the "
         f"controller is the Riccati central controller of the plant regularised by ε = "
