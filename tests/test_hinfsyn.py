@@ -240,6 +240,24 @@ def test_singular_random_plant_of_twenty_states():
     assert g_clarabel <= gamma * (1 + 1e-6)
 
 
+def test_singular_route_claims_no_lower_bound_its_controller_beats(monkeypatch):
+    """An SDP that stops above the infimum (as on COMPleib AC18 and FS) must not become a
+    lower bound that the verified controller contradicts: here the infimum estimate is
+    inflated by 10 % on purpose."""
+    import ridebands.synthesis.engine.elimination as el
+
+    real = el.elimination_gamma
+    monkeypatch.setattr(el, "elimination_gamma",
+                        lambda *a, **k: (1.1 * real(*a, **k)[0], *real(*a, **k)[1:]))
+    P = control.ss(0.5, [[1.0, 1.0]], [[1.0], [1.0]], [[1.0, 0.0], [0.0, 0.0]])
+    K, _, gamma, info = hinfsyn(P, 1, 1, state_feedback=False)
+    assert info.family == "elimination"
+    assert math.isnan(info.lower_bound)
+    assert any(d.startswith("optimality: not claimed") for d in info.diagnostics)
+    assert not any("% above it" in d for d in info.diagnostics)
+    assert _independent(P, K, 1, 1) == pytest.approx(gamma, rel=1e-6)
+
+
 def test_python_control_issue_367_plant():
     """The plant on which slycot's SB10FD fails (D21 = 0)."""
     A = np.array([[-1, 0, 0], [0, -12, -5], [0, 4, 0]], dtype=float)
