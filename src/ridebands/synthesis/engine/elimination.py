@@ -29,12 +29,16 @@ method of its own (Nesterov–Todd scaling, Mehrotra's predictor-corrector, an i
 start), whose Schur complement Σ A*(V·A(·)·V) is formed in closed form from the structure of
 the LMIs — each block is F0 + PᵀXQ + QᵀXP in a symmetric X, whose Schur block is a sum of
 Kronecker products (:meth:`_Block.schur`) — in O(n⁴), then one dense Cholesky of order
-n(n + 1) + 1 per iteration. Clarabel, on the same SDP, factorises a KKT system of the dense
-projected LMIs whose fill-in grows as n⁶ (17–130 s per solve at n = 20–40 on the 2-core
-machine, against 0.5–12 s here: benchmarks/bench_elimination.py). tr R + tr S <= ρ (1e6, in
-the scaled units) keeps the certificate bounded where the infimum is not attained. z is
-divided by the γ of the ε = 1e-2 regularised controller first, so that γ is at most one
-in the SDP. Where the method does not reach its tolerances, the Clarabel formulation
+n(n + 1) + 1 per iteration. Clarabel, on the same SDP, factorises the KKT system of the
+dense projected LMIs (its cost grows as n⁶: 14 s at n = 20, 129 s at n = 40 on the 2-core
+machine, against 1.5 s and 11 s here: benchmarks/bench_elimination.py). tr R + tr S <= ρ
+(1e6, in the scaled units) keeps the certificate bounded where the infimum is not attained.
+z is divided by the γ of the ε = 1e-2 regularised controller first, so that γ is at most one
+in the SDP. The lower bound reported is γ_inf less twice the method's accuracy (the larger of
+the complementarity gap and primal − dual objective, relative; at least 1e-6) — on singular
+problems whose certificate diverges that accuracy is ~1e-4 for any solver — and none at all
+when a verified controller achieves less than it (the solver stopped above the infimum: said
+in ``info.diagnostics``). Where the method does not converge, the Clarabel formulation
 (:func:`_lmis`) is solved instead, as before.
 """
 
