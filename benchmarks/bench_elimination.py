@@ -82,7 +82,7 @@ def main():
     a = ap.parse_args()
     print(f"# {machine()}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; "
           f"load average {os.getloadavg()[0]:.1f}")
-    print("| n | ridebands s | SDP s | IPM iterations | γ verified | γ_inf | Clarabel s "
+    print("| n | ridebands s | SDP s | IPM iterations | γ verified | lower bound | Clarabel s "
           "| Clarabel γ_inf | slycot s (regularised) | slycot γ achieved | ridebands/slycot |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     hinfsyn(singular_random_plant(30, 10), 2, 2)  # warm-up (imports, caches)
