@@ -258,6 +258,17 @@ def test_singular_route_claims_no_lower_bound_its_controller_beats(monkeypatch):
     assert _independent(P, K, 1, 1) == pytest.approx(gamma, rel=1e-6)
 
 
+def test_unverifiable_high_gain_closed_loop_is_a_design_error():
+    """State feedback of the n = 20 plant: the classic LMIs return a gain of ~3e7, whose loop
+    python-control's lft refuses as not well posed (a rank test at working precision); that
+    is a DesignError naming it, not a bare ValueError."""
+    P = singular_random_plant(40, 20)
+    Psf = control.ss(P.A, P.B, np.vstack([P.C[:4], np.eye(20)]),
+                     np.vstack([P.D[:4], np.zeros((20, 5))]))
+    with pytest.raises(DesignError, match="cannot be verified"):
+        hinfsyn(Psf, 20, 2, state_feedback=True)
+
+
 def test_python_control_issue_367_plant():
     """The plant on which slycot's SB10FD fails (D21 = 0)."""
     A = np.array([[-1, 0, 0], [0, -12, -5], [0, 4, 0]], dtype=float)

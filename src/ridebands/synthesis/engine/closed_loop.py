@@ -54,7 +54,13 @@ def lft(P: control.StateSpace, K: control.StateSpace, nmeas: int, ncon: int,
     nz = P.noutputs - nmeas
     nw = P.ninputs - ncon
     Kn = control.ss(K.A, K.B, K.C, K.D)
-    star = control.ss(P.A, P.B, P.C, P.D).lft(Kn, nu=ncon, ny=nmeas)
+    try:
+        star = control.ss(P.A, P.B, P.C, P.D).lft(Kn, nu=ncon, ny=nmeas)
+    except ValueError as e:  # python-control's rank test of [[I, −D22], [−D_K, I]]
+        raise DesignError(
+            f"the closed loop cannot be verified: python-control's lft says {e} (controller "
+            f"feedthrough up to {np.abs(np.asarray(K.D)).max():.3g}: a gain that large "
+            "usually means the optimum is not attained)") from None
     states = [f"P_{x}" for x in P.state_labels] + [f"K_{x}" for x in K.state_labels]
     cl = control.ss(star.A, star.B, star.C, star.D, states=states[:star.nstates],
                     inputs=list(P.input_labels[:nw]), outputs=list(P.output_labels[:nz]),
