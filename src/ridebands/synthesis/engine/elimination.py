@@ -32,7 +32,7 @@ Kronecker products (:meth:`_Block.schur`) — in O(n⁴), then one dense Cholesk
 n(n + 1) + 1 per iteration. Clarabel, on the same SDP, factorises the KKT system of the
 dense projected LMIs (its cost grows as n⁶: 14 s at n = 20, 129 s at n = 40 on the 2-core
 machine, against 1.5 s and 11 s here: benchmarks/bench_elimination.py). tr R + tr S <= ρ
-(1e6, in the scaled units) keeps the certificate bounded where the infimum is not attained.
+(1e8, in the scaled units) keeps the certificate bounded where the infimum is not attained.
 z is divided by the γ of the ε = 1e-2 regularised controller first, so that γ is at most one
 in the SDP. The lower bound reported is γ_inf less twice the method's accuracy (the larger of
 the complementarity gap and primal − dual objective, relative; at least 1e-6) — on singular
@@ -87,7 +87,7 @@ def _lmis(A, B1, B2, C1, D11, D12, C2, D21, R, S, gam, margin=EPS):
     return cons, XX
 
 
-RHO = 1e6  # tr R + tr S <= RHO (scaled units): a bounded certificate where γ_inf is not attained
+RHO = 1e8  # tr R + tr S <= RHO (scaled units): a bounded certificate where γ_inf is not attained
 TOL = 1e-7  # the interior-point method's relative gap and residuals
 
 
@@ -255,7 +255,7 @@ def _ipm(blocks, lin, sym, nmat, c, x, max_iter=100):
         stats["accuracy"] = float(max(gap, abs(pobj - dobj)) / max(1.0, abs(pobj)))
         if gap <= TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= TOL:
             return x, {**stats, "status": "optimal"}
-        if gap <= 100 * TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= 1e3 * TOL:
+        if gap <= 1e4 * TOL * max(1.0, abs(pobj)) and pinf <= 0.1 * TOL and dinf <= 1e3 * TOL:
             loose = (x, {**stats, "status": "optimal_inaccurate"})  # if it goes no further
         try:  # the NT scaling V = W⁻¹ (W·Z·W = S) of every block
             Vs, Sinv = [], []
@@ -372,15 +372,21 @@ def elimination_gamma(A, B1, B2, C1, D11, D12, C2, D21, k0=1.0, solver="auto"):
             g_s, R, S = got[0]
             cond = float(np.linalg.cond(np.block([[R, np.eye(n)], [np.eye(n), S]])))
             return g_s * k, cond, solves
-    for _ in range(3):  # the Clarabel formulation, re-scaled until γ is of order one
+    for it in range(3):  # the Clarabel formulation, re-scaled until γ is of order one
         R = cp.Variable((n, n), symmetric=True)
         S = cp.Variable((n, n), symmetric=True)
         gam = cp.Variable(nonneg=True)
         cons, XX = _lmis(A, B1, B2, C1 / k, D11 / k, D12 / k, C2, D21, R, S, gam)
         cons.append(XX >> 0)
         prob = cp.Problem(cp.Minimize(gam), cons)
-        res = solve(prob, "H∞ elimination LMI", "check that the plant is stabilisable and "
-                    "detectable")
+        try:
+            res = solve(prob, "H∞ elimination LMI", "check that the plant is stabilisable "
+                        "and detectable")
+        except DesignError:
+            if it > 0 or k == 1.0:
+                raise
+            k = 1.0  # Clarabel can fail in the scaling of k0: once more in the plant's own
+            continue
         solves.append({**res.to_dict(), "step": "elimination", "solver": "Clarabel",
                        "z_scale": k})
         g_s = float(gam.value)
