@@ -213,7 +213,7 @@ def _steps(it, dS, dZ, dls, dlz):
     return min(1.0, ap), min(1.0, ad)
 
 
-def _ipm(blocks, lin, sym, nmat, c, x, max_iter=100):
+def _ipm(blocks, lin, sym, nmat, c, x, max_iter=250):
     """min cᵀx s.t. F_b(x) ⪰ 0 (blocks) and a0 + aᵀx >= 0 (``lin``, one (a0, a)): the
     infeasible primal-dual method of the module docstring; the dual is A*(Z) = c, Z ⪰ 0.
     Returns (x, stats) or (None, stats)."""
