@@ -30,12 +30,13 @@ start), whose Schur complement Σ A*(V·A(·)·V) is formed in closed form from 
 the LMIs — each block is F0 + PᵀXQ + QᵀXP in a symmetric X, whose Schur block is a sum of
 Kronecker products (:meth:`_Block.schur`) — in O(n⁴), then one dense Cholesky of order
 n(n + 1) + 1 per iteration. Clarabel, on the same SDP, factorises the KKT system of the
-dense projected LMIs (its cost grows as n⁶: 14 s at n = 20, 129 s at n = 40 on the 2-core
-machine, against 1.5 s and 11 s here: benchmarks/bench_elimination.py). tr R + tr S <= ρ
-(1e8, in the scaled units) keeps the certificate bounded where the infimum is not attained.
-z is divided by the γ of the ε = 1e-2 regularised controller first, so that γ is at most one
-in the SDP. The lower bound reported is γ_inf less twice the method's accuracy (the larger of
-the complementarity gap and primal − dual objective, relative; at least 1e-6) — on singular
+dense projected LMIs (its cost grows as n⁶: 12 s at n = 20, 164 s at n = 40, against 1.6 s
+and 12 s here, in one run on the loaded 2-core machine: benchmarks/bench_elimination.py).
+tr R + tr S <= ρ (1e8, in the scaled units) keeps the certificate bounded where the infimum
+is not attained. z is divided by the γ of the ε = 1e-2 regularised controller first, so that
+γ is at most one in the SDP. The lower bound reported is γ_inf less twice the method's
+accuracy (the larger of the complementarity gap and primal − dual objective, relative; at
+least 1e-6) — on singular
 problems whose certificate diverges that accuracy is ~1e-4 for any solver — and none at all
 when a verified controller achieves less than it (the solver stopped above the infimum: said
 in ``info.diagnostics``). Where the method does not converge, the Clarabel formulation
