@@ -36,11 +36,10 @@ tr R + tr S <= ρ (1e8, in the scaled units) keeps the certificate bounded where
 is not attained. z is divided by the γ of the ε = 1e-2 regularised controller first, so that
 γ is at most one in the SDP. The lower bound reported is γ_inf less twice the method's
 accuracy (the larger of the complementarity gap and primal − dual objective, relative; at
-least 1e-6) — on singular
-problems whose certificate diverges that accuracy is ~1e-4 for any solver — and none at all
-when a verified controller achieves less than it (the solver stopped above the infimum: said
-in ``info.diagnostics``). Where the method does not converge, the Clarabel formulation
-(:func:`_lmis`) is solved instead, as before.
+least 1e-6) — on singular problems whose certificate diverges that accuracy is ~1e-4 for
+any solver — and none at all when a verified controller achieves less than it (the solver
+stopped above the infimum: said in ``info.diagnostics``). Where the method does not
+converge, the Clarabel formulation (:func:`_lmis`) is solved instead, as before.
 """
 
 from __future__ import annotations
