@@ -15,6 +15,7 @@ import pytest
 
 from ridebands.errors import DesignError, ParameterError, ParameterTypeError, RidebandsError
 from ridebands.synthesis import OutputLimit, h2syn, hinfsyn, norms
+from ridebands.synthesis.engine.elimination import elimination_gamma
 from ridebands.synthesis.riccati import hinf_gamma, lqg
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "compleib_few.npz")
@@ -209,6 +210,63 @@ def test_singular_plant_against_its_infimum():
     assert info.lower_bound == pytest.approx(1.0, rel=1e-4)
     assert _independent(P, K, 1, 1) == pytest.approx(gamma, rel=1e-6)
     assert any("singular problem" in d for d in info.diagnostics)
+
+
+def singular_random_plant(seed, n):
+    """random_plant with noise-free measurements: D21 = 0, a singular problem."""
+    P = random_plant(seed, n)
+    D = P.D.copy()
+    D[4:, :3] = 0.0
+    return control.ss(P.A, P.B, P.C, D)
+
+
+def test_singular_random_plant_of_twenty_states():
+    """n = 20, D21 = 0 (seeded): the engine's interior-point infimum against the same LMIs
+    solved by Clarabel through cvxpy (another solver and formulation), and the verified γ
+    against it and against an independent closed loop."""
+    P = singular_random_plant(40, 20)
+    K, _, gamma, info = hinfsyn(P, 2, 2)
+    assert info.family == "elimination"
+    assert _independent(P, K, 2, 2) == pytest.approx(gamma, rel=1e-6)
+    assert info.lower_bound <= gamma <= 1.01 * info.lower_bound
+    assert info.solves[0]["solver"] == "interior point (ridebands)"
+    m = (P.A, P.B[:, :3], P.B[:, 3:], P.C[:4], P.D[:4, :3], P.D[:4, 3:], P.C[4:], P.D[4:, :3])
+    g_ipm = elimination_gamma(*m, k0=gamma)[0]
+    g_clarabel = elimination_gamma(*m, k0=gamma, solver="clarabel")[0]
+    # the infimum is not attained here (the certificate diverges): both solvers agree to
+    # their accuracy on such a problem, ~1e-4
+    assert g_ipm == pytest.approx(g_clarabel, rel=1e-3)
+    assert info.lower_bound == pytest.approx(g_ipm, rel=1e-3)
+    assert g_clarabel <= gamma * (1 + 1e-6)
+
+
+def test_singular_route_claims_no_lower_bound_its_controller_beats(monkeypatch):
+    """An SDP that stops above the infimum (as on COMPleib AC18 and FS) must not become a
+    lower bound that the verified controller contradicts: here the infimum estimate is
+    inflated by 10 % on purpose."""
+    import ridebands.synthesis.engine.elimination as el
+
+    real = el.elimination_gamma
+    monkeypatch.setattr(el, "elimination_gamma",
+                        lambda *a, **k: (1.1 * real(*a, **k)[0], *real(*a, **k)[1:]))
+    P = control.ss(0.5, [[1.0, 1.0]], [[1.0], [1.0]], [[1.0, 0.0], [0.0, 0.0]])
+    K, _, gamma, info = hinfsyn(P, 1, 1, state_feedback=False)
+    assert info.family == "elimination"
+    assert math.isnan(info.lower_bound)
+    assert any(d.startswith("optimality: not claimed") for d in info.diagnostics)
+    assert not any("% above it" in d for d in info.diagnostics)
+    assert _independent(P, K, 1, 1) == pytest.approx(gamma, rel=1e-6)
+
+
+def test_unverifiable_high_gain_closed_loop_is_a_design_error():
+    """State feedback of the n = 20 plant: the classic LMIs return a gain of ~3e7, whose loop
+    python-control's lft refuses as not well posed (a rank test at working precision); that
+    is a DesignError naming it, not a bare ValueError."""
+    P = singular_random_plant(40, 20)
+    Psf = control.ss(P.A, P.B, np.vstack([P.C[:4], np.eye(20)]),
+                     np.vstack([P.D[:4], np.zeros((20, 5))]))
+    with pytest.raises(DesignError, match="cannot be verified"):
+        hinfsyn(Psf, 20, 2, state_feedback=True)
 
 
 def test_python_control_issue_367_plant():
