@@ -162,6 +162,31 @@ def test_gamma_follows_the_scaling_laws():
         assert _independent(Ps, K, 2, 2) == pytest.approx(g, rel=1e-6)
 
 
+def test_h2_norm_follows_the_scaling_laws():
+    """#24: h2syn's answer does not depend on units — ‖T‖₂ scales with the disturbance and
+    the performance outputs and as √s_t with time (t → t/s_t), to 1e-6, down to outputs in
+    units 1e8 apart (the Riccati route once returned a controller 16 % above the optimum
+    there)."""
+    P = random_plant(7, 5, d11=0.0)
+    nw, nz = 3, 4
+    A, B, C, D = (np.asarray(m) for m in (P.A, P.B, P.C, P.D))
+    _, _, n0, _ = h2syn(P, 2, 2)
+    for sw, sz, st in ((1e8, 1.0, 1.0), (1.0, 1e-8, 1.0), (1.0, 1e8, 1.0), (1e-4, 1e5, 1.0),
+                       (1.0, 1.0, 1e4), (1.0, 1.0, 1e-4)):
+        Bs, Ds, Cs = B.copy(), D.copy(), C.copy()
+        Bs[:, :nw] *= sw
+        Ds[:, :nw] *= sw
+        Cs[:nz] *= sz
+        Ds[:nz] *= sz
+        Ps = control.ss(st * A, st * Bs, Cs, Ds)
+        K, _, n, info = h2syn(Ps, 2, 2)
+        assert info.family == "riccati"
+        assert n == pytest.approx(n0 * sw * sz * math.sqrt(st), rel=1e-6), (sw, sz, st)
+        Kn = control.ss(K.A, K.B, K.C, K.D)
+        assert norms.h2_norm(control.ss(Ps.A, Ps.B, Ps.C, Ps.D).lft(Kn, nu=2, ny=2)) == \
+            pytest.approx(n, rel=1e-6)
+
+
 def test_riccati_route_on_fifty_states():
     P = random_plant(11, 50)
     K, _, gamma, info = hinfsyn(P, 2, 2)

@@ -106,3 +106,20 @@ def test_the_glossary_names_every_word():
             assert f"`{word}`" in glossary, word
     for word in ("`sys`", "`P`", "`band_hz`"):
         assert word in glossary
+
+
+def test_old_attribute_names_warn_and_give_the_new_value():
+    road = rb.ISORoad("C").profile(40.0, n_runs=2)
+    law = rb.semiactive.Skyhook(rb.QuarterCar())
+    for obj, old, new in ((road, "n_realisations", "n_runs"), (law, "car", "vehicle")):
+        with pytest.warns(DeprecationWarning, match="is now called"):
+            value = getattr(obj, old)
+        assert value == getattr(obj, new)
+
+
+def test_a_retired_name_beside_its_new_name_is_refused_everywhere():
+    with pytest.raises(rb.errors.ParameterTypeError, match="only one of"):
+        rb.synthesis.design_lqr(rb.HalfCar(), car=rb.HalfCar())  # new by position
+    with pytest.raises(rb.errors.ParameterTypeError, match="only one of"):
+        rb.synthesis.design("lqr", rb.QuarterCar(), weights={"force": 0.3},
+                            lqr_weights={"force": 0.2})

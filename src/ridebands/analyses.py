@@ -369,6 +369,7 @@ class DFDAnalysis:
     band : DynamicBand
     fmax : float
         Upper frequency of the analysis, Hz.
+    wall_time_s : float
 
     Examples
     --------
@@ -383,6 +384,7 @@ class DFDAnalysis:
     tfr: object
     band: object
     fmax: float = 20.0
+    wall_time_s: float = 0.0
 
     def to_dict(self) -> dict:
         """The JSON of ``ridebands dfd --json``."""
@@ -392,7 +394,8 @@ class DFDAnalysis:
         """What ``ridebands dfd`` prints."""
         s = self.band.summary()
         return [f"dfd: band over the manoeuvre {s['f_lo']:.2f}-{s['f_hi']:.2f} Hz, centre "
-                f"{s['f_center']:.2f} Hz ({self.weighting}-weighted, {self.source})"]
+                f"{s['f_center']:.2f} Hz ({self.weighting}-weighted, {self.source}) in "
+                f"{self.wall_time_s:.2f} s"]
 
     def plot(self) -> dict:
         """Fig. 10 (surface and heat map with the band): file name → Figure."""
@@ -455,6 +458,7 @@ def dfd_analysis(scenario: Scenario, *, source: str = "realisation", weighting: 
     >>> round(s["f_lo"], 2), round(s["f_hi"], 2)
     (6.55, 9.25)
     """
+    t0 = time.perf_counter()
     sc = _check_scenario(scenario)
     check_choice("source", source, ("realisation", "epsd"))
     check_choice("weighting", weighting, ("Wk", "Wd", "We", "none"))
@@ -475,7 +479,7 @@ def dfd_analysis(scenario: Scenario, *, source: str = "realisation", weighting: 
         r = stochastic.pem(model, sc.road, sc.motion, t, outputs=[z], delay=sc.delay)
         tfr = timefreq.from_epsd(r.epsd, z, np.arange(0.05, 25.0 + 1e-9, 0.05))
     band = timefreq.track_band(tfr, weighting=w, fmin=fmin, fmax=fmax)
-    return DFDAnalysis(source, weighting, tfr, band, fmax)
+    return DFDAnalysis(source, weighting, tfr, band, fmax, time.perf_counter() - t0)
 
 
 # -- design and bode ------------------------------------------------------------------------

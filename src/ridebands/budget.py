@@ -108,6 +108,14 @@ class Estimate:
     n_runs: int = 1
     parts: dict = field(default_factory=dict)
 
+    @property
+    def runs(self) -> int:
+        """Old name of :attr:`n_runs` (goes in the next release)."""
+        from .checks import old_name
+
+        old_name("runs", "n_runs")
+        return self.n_runs
+
     def add(self, name: str, seconds: float) -> None:
         """Add a term.
 
@@ -183,7 +191,7 @@ def estimate(command: str, sc, **options) -> Estimate:
     sc : Scenario or None
         The scenario (None for ``validate``; ``paper`` uses the paper's case).
     **options
-        ``method``, ``band`` (design), ``accels``, ``runs``, ``rms_method`` (rms),
+        ``method``, ``band`` (design), ``accels``, ``n_runs``, ``rms_method`` (rms),
         ``lookahead``, ``n_speeds``, ``dx`` (preview), ``methods`` (bode); ``load_hz``,
         ``dts``, ``duration``, ``n_elements``, ``n_modes`` (validate, as
         :func:`ridebands.beam.validate`); ``cases`` (sweep: a list of (Scenario, method)
@@ -213,7 +221,7 @@ def estimate(command: str, sc, **options) -> Estimate:
     elif command == "rms":
         accels = list(options.get("accels", [2.0]))
         if options.get("rms_method", "pem") == "montecarlo":
-            runs = int(options.get("runs", 200))
+            runs = int(options.get("n_runs", 200))
             _simulation(e, sc, runs=runs * len(accels), label="Monte Carlo runs")
             e.n_runs = runs
         else:

@@ -212,6 +212,29 @@ RETIRED_NAMES = {"car": "vehicle", "n_realisations": "n_runs", "runs": "n_runs",
                  "weights": "lqr_weights or comfort_weights"}
 
 
+def old_name(old: str, new: str) -> None:
+    """Warn that the attribute ``old`` is now called ``new`` (a :class:`DeprecationWarning`;
+    the alias of an attribute, as :func:`renamed` is of a keyword).
+
+    Parameters
+    ----------
+    old, new : str
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     old_name("car", "vehicle")
+    >>> w[0].category.__name__
+    'DeprecationWarning'
+    """
+    import warnings
+
+    warnings.warn(f"'{old}' is now called '{new}' (the old name goes in the next release)",
+                  DeprecationWarning, stacklevel=3)
+
+
 def renamed(**old_to_new):
     """Keep a function's retired keyword names working for one release (python-control's
     alias tables): a call with an old name passes it on under its new name with a
@@ -235,14 +258,18 @@ def renamed(**old_to_new):
     3
     """
     import functools
+    import inspect
     import warnings
 
     def wrap(fn):
+        positional = [p.name for p in inspect.signature(fn).parameters.values()
+                      if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+
         @functools.wraps(fn)
         def call(*args, **kwargs):
             for old, new in old_to_new.items():
                 if old in kwargs:
-                    if new in kwargs:
+                    if new in kwargs or new in positional[:len(args)]:
                         raise ParameterTypeError(old, kwargs[old],
                                                  f"only one of '{new}' and its old name "
                                                  f"'{old}'")

@@ -191,17 +191,22 @@ def _out(args):
     return prepare_out(args.out) if getattr(args, "out", None) is not None else None
 
 
-def _finish(args, result, out, *, text_with_json: bool = False) -> int:
-    """The end of every command: the result's files into ``out`` (its ``write``), then its
-    lines (its ``lines``; with ``--json`` only when ``text_with_json``) on stderr and its JSON
-    (its ``to_dict``) on stdout."""
+def _finish(args, result, out, *, text_with_json: bool = False, always: int = 0,
+            after=()) -> int:
+    """The end of every command: the result's lines (its ``lines``; with ``--json`` only
+    the first ``always`` of them, or all when ``text_with_json``) on stderr, its files into
+    ``out`` (its ``write``), the lines ``after``, and its JSON (its ``to_dict``) on
+    stdout."""
+    as_json = getattr(args, "json", False)
+    lines = result.lines()
+    for line in lines if text_with_json or not as_json else lines[:always]:
+        _say(line)
     if out is not None:
         paths = result.write(out)
         _say(f"{args.command}: wrote {', '.join(p.name for p in paths)} to {out}")
-    if text_with_json or not getattr(args, "json", False):
-        for line in result.lines():
-            _say(line)
-    if getattr(args, "json", False):
+    for line in after:
+        _say(line)
+    if as_json:
         _print_json(result.to_dict())
     return 0
 
@@ -215,16 +220,17 @@ def cmd_simulate(args) -> int:
     _budget(args, "simulate", sc)
     out = _out(args)
     _say(f"simulate: {sc.label()}")
-    return _finish(args, simulation_summary(sc), out)
+    return _finish(args, simulation_summary(sc), out, always=1)
 
 
 def cmd_validate(args) -> int:
     from . import beam
     from .errors import ParameterError
 
-    if args.modes != "all" and not args.modes.strip().lstrip("-").isdigit():
-        raise ParameterError("--modes", args.modes, "a number of modes or 'all'")
-    n_modes = None if args.modes == "all" else int(args.modes)
+    try:
+        n_modes = None if args.modes == "all" else int(args.modes)
+    except ValueError:
+        raise ParameterError("--modes", args.modes, "a number of modes or 'all'") from None
     _budget(args, "validate", None, load_hz=args.load_hz, dts=args.dt, duration=args.duration,
             n_elements=args.elements, n_modes=n_modes)
     out = _out(args)
@@ -238,7 +244,7 @@ def cmd_rms(args) -> int:
     from .analyses import rms_cases
 
     sc = _scenario(args)
-    _budget(args, "rms", sc, accels=args.accels, runs=args.runs, rms_method=args.method)
+    _budget(args, "rms", sc, accels=args.accels, n_runs=args.runs, rms_method=args.method)
     out = _out(args)
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
     t0 = time.perf_counter()
@@ -254,10 +260,8 @@ def cmd_dfd(args) -> int:
     sc = _scenario(args)
     _budget(args, "dfd", sc)
     out = _out(args)
-    t0 = time.perf_counter()
     a = dfd_analysis(sc, source=args.source, weighting=args.weighting, fmin=args.fmin,
                      fmax=args.fmax)
-    _say(f"dfd: analysed in {time.perf_counter() - t0:.2f} s")
     return _finish(args, a, out, text_with_json=True)
 
 
@@ -319,9 +323,9 @@ def cmd_design(args) -> int:
             band=band if band is not None else sc.controllers["band"])
     out = _out(args)
     r = design_run(sc, args.method, band=band, progress=_say)
-    if args.export is not None:
-        _say(_exported(r.design.export(args.export, fs=args.export_fs), args))
-    return _finish(args, r, out, text_with_json=True)
+    after = [] if args.export is None else [
+        _exported(r.design.export(args.export, fs=args.export_fs), args)]
+    return _finish(args, r, out, text_with_json=True, after=after)
 
 
 def _exported(e: dict, args) -> str:
@@ -576,6 +580,7 @@ _SIZE_HINTS = {
     "bode": "a smaller --vehicle",
     "validate": "fewer --elements, larger --dt steps or a shorter --duration",
     "sweep": "a smaller grid, a shorter duration or a lower rate in the sweep file",
+    "paper": "a larger --max-time (the paper's case is fixed: its figures take what they take)",
 }
 
 

@@ -34,7 +34,15 @@ import math
 import control
 import numpy as np
 
-from .checks import check_choice, check_int, check_memory, check_positive, check_seed, renamed
+from .checks import (
+    check_choice,
+    check_int,
+    check_memory,
+    check_positive,
+    check_seed,
+    old_name,
+    renamed,
+)
 from .errors import ParameterError, ParameterTypeError
 from .motion import SpeedProfile
 from .road import FilteredNoiseRoad, ISORoad, RoadProfile, as_road, filter_gain
@@ -137,8 +145,11 @@ class WheelInputs:
         """Number of realisations of the profile."""
         return self.profile.n_runs
 
-    n_realisations = property(lambda self: self.n_runs,
-                              doc="Old name of :attr:`n_runs` (goes in the next release).")
+    @property
+    def n_realisations(self) -> int:
+        """Old name of :attr:`n_runs` (goes in the next release)."""
+        old_name("n_realisations", "n_runs")
+        return self.n_runs
 
     @property
     def wheelbase(self) -> float:
@@ -341,8 +352,11 @@ class SensorNoise:
         rows = [np.interp(t.ravel(), self._t, zk).reshape(t.shape) for zk in z]
         return rows[0] if self.n_runs == 1 else np.stack(rows)
 
-    n_realisations = property(lambda self: self.n_runs,
-                              doc="Old name of ``n_runs`` (goes in the next release).")
+    @property
+    def n_realisations(self) -> int:
+        """Old name of ``n_runs`` (goes in the next release)."""
+        old_name("n_realisations", "n_runs")
+        return self.n_runs
 
     def __repr__(self):
         return (f"SensorNoise({self.asd}, fs={self.fs:g}, seed={self.seed}, "

@@ -36,7 +36,15 @@ import control
 import numpy as np
 
 from . import ptim
-from .checks import check_bool, check_choice, check_finite_array, check_int, check_memory, renamed
+from .checks import (
+    check_bool,
+    check_choice,
+    check_finite_array,
+    check_int,
+    check_memory,
+    old_name,
+    renamed,
+)
 from .errors import ParameterError, ParameterTypeError, SimulationError
 from .excitation import RandomInputs, WheelInputs
 from .nonlinear import Nonlinearities, corner_damping
@@ -206,6 +214,8 @@ def _law_kind(law, elements: Nonlinearities, car) -> str | None:
         raise ParameterTypeError("law", law, "a callable (t, signals) -> (n_runs, corners)")
     kind = getattr(law, "kind", "damper" if elements.damper is not None else "force")
     lcar = getattr(law, "vehicle", None)
+    if lcar is None and "car" in getattr(law, "__dict__", {}):  # a law of earlier releases
+        lcar = law.__dict__["car"]
     if lcar is not None and lcar != car:
         other = "with other parameters" if lcar.kind == car.kind else f"a {lcar.kind} car"
         raise ParameterError("law", type(law).__name__, f"a law made for this car (it was made "
@@ -436,6 +446,13 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
 
 
 class _Kernels:
+
+    @property
+    def car(self):
+        """Old name of ``vehicle`` (goes in the next release)."""
+        old_name("car", "vehicle")
+        return self.vehicle
+
     def __init__(self, nc: NonlinearCar, dt: float, method: str):
         A = nc.A
         if method == "gl3":

@@ -44,7 +44,15 @@ import scipy.fft
 import scipy.sparse
 import scipy.special
 
-from .checks import check_choice, check_int, check_positive, check_real, check_seed, renamed
+from .checks import (
+    check_choice,
+    check_int,
+    check_positive,
+    check_real,
+    check_seed,
+    old_name,
+    renamed,
+)
 from .errors import ParameterError, ParameterTypeError
 
 __all__ = [
@@ -581,8 +589,11 @@ class RoadProfile:
         """Number of realisations K."""
         return self.coeffs.shape[0]
 
-    n_realisations = property(lambda self: self.n_runs,
-                              doc="Old name of :attr:`n_runs` (goes in the next release).")
+    @property
+    def n_realisations(self) -> int:
+        """Old name of :attr:`n_runs` (goes in the next release)."""
+        old_name("n_realisations", "n_runs")
+        return self.n_runs
 
     @property
     def n_tracks(self) -> int:

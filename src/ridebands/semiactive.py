@@ -45,7 +45,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .checks import check_choice, check_positive, renamed
+from .checks import check_choice, check_positive, old_name, renamed
 from .errors import ParameterError, ParameterTypeError
 from .nonlinear import corner_damping
 from .vehicles import VehicleParameters
@@ -81,6 +81,12 @@ class _DamperLaw:
         self.vehicle = vehicle
         self.c_nom = corner_damping(vehicle)
         self.lo, self.hi = c_min * self.c_nom, c_max * self.c_nom
+
+    @property
+    def car(self):
+        """Old name of ``vehicle`` (goes in the next release)."""
+        old_name("car", "vehicle")
+        return self.vehicle
 
     def _two_state(self, on, v):
         """c_max where ``on`` and the relative velocity is not zero (|v| > 1e-9 m/s: rounding

@@ -473,7 +473,9 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
     # the one design context of the study: every design (and the realism stages, the
     # nonlinear check's clipped designs) reads the scenario's blocks from it
     ctx = sc.design_context(band_hz=band, check=check)
-    base = {"scenario": sc.to_dict(), "band": list(band)}
+    # the cache key: the scenario without its [run] table (a time limit changes no result)
+    base = {"scenario": {k: v for k, v in sc.to_dict().items() if k != "run"},
+            "band": list(band)}
     controllers, status = design_stage(ctx, methods, cache, base, timings, progress)
     # the designs verified at design time (their limits, norms, margins and optimality);
     # the others (a preview bank) are judged on the realisation

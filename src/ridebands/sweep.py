@@ -131,6 +131,8 @@ def case_hash(base: dict, params: dict) -> str:
     >>> len(h), h == case_hash({}, {"road.class": "B"}), h == case_hash({}, {"road.class": "C"})
     (16, True, False)
     """
+    # a [run] table (a time limit) changes no result: not part of the case
+    base = {k: v for k, v in base.items() if k != "run"}
     blob = json.dumps({"base": base, "params": params}, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:16]
 

@@ -358,11 +358,11 @@ def _youla_family(method, car, c, band, report_band, check, central=None):
                           "controller_order": K.nstates})
 
 
-def _vehicle(car) -> VehicleParameters:
-    car = HalfCar() if car is None else car
-    if not isinstance(car, VehicleParameters):
-        raise ParameterTypeError("car", car, "a QuarterCar, HalfCar or FullCar")
-    return car
+def _vehicle(vehicle) -> VehicleParameters:
+    vehicle = HalfCar() if vehicle is None else vehicle
+    if not isinstance(vehicle, VehicleParameters):
+        raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar or FullCar")
+    return vehicle
 
 
 def _constraints(c) -> Constraints:

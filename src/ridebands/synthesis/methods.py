@@ -114,6 +114,10 @@ class Method:
         if "weights" in options and weights:  # the retired name, for one release
             import warnings
 
+            if weights[0] in options:
+                raise ParameterTypeError("weights", options["weights"],
+                                         f"only one of '{weights[0]}' and its old name "
+                                         "'weights'")
             warnings.warn(f"design({self.name!r}): the option 'weights' is now called "
                           f"'{weights[0]}' (the old name goes in the next release)",
                           DeprecationWarning, stacklevel=3)

@@ -35,7 +35,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..checks import check_bool, check_memory, check_positive, check_seed, renamed
+from ..checks import check_bool, check_memory, check_positive, check_seed, old_name, renamed
 from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..road import as_road
 from .designs import _lqr_weight_table, _weighted_plant
@@ -119,6 +119,7 @@ class PreviewDesign:
     @property
     def car(self):
         """Old name of :attr:`vehicle` (goes in the next release)."""
+        old_name("car", "vehicle")
         return self.vehicle
 
     @property
@@ -216,7 +217,7 @@ def _preview_wheels(car, dx, lookahead):
         delays.append(n_ahead + d)
         k = int(np.argmin([abs(y - yt) for yt in tracks]))
         if abs(y - tracks[k]) > TRACK_TOLERANCE:
-            raise ParameterError("car", f"wheel {name} at y = {y:g} m",
+            raise ParameterError("vehicle", f"wheel {name} at y = {y:g} m",
                                  f"rear wheels within {TRACK_TOLERANCE:g} m of a front "
                                  f"wheel's track (nearest {tracks[k]:g} m): preview reads "
                                  "the rear road from the front's")

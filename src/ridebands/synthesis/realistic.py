@@ -404,7 +404,8 @@ def design_robust(vehicle: VehicleParameters | None = None,
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
-    1/m and the two vertices, each also with loop transfer recovery, those certified
+    1/m and the two vertices, and with loop transfer recovery the nominal car (four levels)
+    and each vertex (the two lightest), those certified
     stable over the whole interval by the guardian map, the best on its worst-vertex H2
     objective; every vertex passes the time-domain check.
 

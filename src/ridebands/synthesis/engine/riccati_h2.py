@@ -102,6 +102,11 @@ def riccati_h2(problem: Problem, t0: float):
                                          for i, li in enumerate(lam) if li > 0])
                 D12 = np.vstack([p.D12] + [math.sqrt(li) * p.Dl2[i:i + 1]
                                            for i, li in enumerate(lam) if li > 0])
+                # z in units of its largest entry: the gain does not depend on z's units,
+                # and the Riccati solver's tolerances are absolute (outputs × 1e-8 gave a
+                # gain 1 % off the optimum)
+                sz = max(float(np.abs(C1).max(initial=0.0)), float(np.abs(D12).max()), 1e-300)
+                C1, D12 = C1 / sz, D12 / sz
                 Rl = D12.T @ D12
                 X = scipy.linalg.solve_continuous_are(As, p.B2, C1.T @ C1, Rl, s=C1.T @ D12)
                 F = -np.linalg.solve(Rl, p.B2.T @ X + D12.T @ C1)
