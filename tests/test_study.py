@@ -233,8 +233,10 @@ def test_bode_command(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("car", [rb.QuarterCar(), rb.FullCar()])
 def test_study_of_the_other_vehicles(car, tmp_path):
+    # the full car's H∞ LMIs take minutes (the engine's tests cover them on random plants):
+    # its study runs the Riccati designs
     methods = ["passive", "lqr", "ffhinf"] if isinstance(car, rb.QuarterCar) else \
-        ["passive", "lqr", "hinf"]
+        ["passive", "lqr", "h2"]
     sc = Scenario(vehicle=car, duration=5.0, controllers={"methods": methods, "band": "auto"})
     r = study.run_study(sc)
     keys = set(study.metric_keys(car))
