@@ -36,7 +36,7 @@ def test_warm_study_equals_cold(tmp_path):
     warm = rb.run_study(_scenario(), cache=warm_cache)
     assert set(warm.from_cache) == {"design lqr", "design h2-of", "statistics passive",
                                     "statistics lqr", "statistics h2-of", "cost of realism",
-                                    "optimality lqr", "optimality h2-of"}
+                                    "optimality lqr", "optimality h2-of", "margins"}
     assert _comparable(warm) == _comparable(cold)
     assert any("design cache" in n for n in warm.notes)
     # a different seed, or another limit, is another case

@@ -281,3 +281,22 @@ def test_the_report_names_the_weights_the_scenario_changed(quarter_study):
     page = report.render_report(dataclasses.replace(r, scenario=sc), {})
     assert "LQR weights (lqr): stroke 4 (default 1)" in page
     assert "comfort weights (h2-of): command 0.05 (default 0.01)" in page
+
+
+def test_the_figures_of_a_study_drawn_before_come_from_the_cache(quarter_study, tmp_path):
+    """#26: a rerun's figures are the PNGs drawn for the same scenario and summary (byte for
+    byte what drawing gives); a result that differs in any reported number is drawn anew."""
+    from ridebands.cache import DesignCache
+
+    cache = DesignCache(tmp_path / "cache")
+    report.write_study(quarter_study, tmp_path / "a", cache=cache)
+    assert "figures" not in cache.hits
+    report.write_study(quarter_study, tmp_path / "b", cache=cache)
+    assert cache.hits == ["figures"]
+    drawn = report.write_study(quarter_study, tmp_path / "c")  # no cache: drawn
+    for name in ("bode", "rms", "metrics"):
+        assert (tmp_path / "b" / f"{name}.png").read_bytes() == drawn[name].read_bytes()
+    other = dataclasses.replace(quarter_study, band_hz=(quarter_study.band_hz[0],
+                                                        quarter_study.band_hz[1] + 0.5))
+    report.write_study(other, tmp_path / "d", cache=cache)
+    assert cache.hits == ["figures"]  # a different study: not from the cache

@@ -68,8 +68,8 @@ DESIGN_S = {
                 "hinf-of": 6.1, "ffhinf-of": 17.0, "scheduled": 28.0, "robust": 3.0,
                 "preview": 0.0},
     "half": {"lqr": 0.3, "h2": 0.4, "hinf": 12.0, "ffhinf": 11.0, "h2-of": 0.7,
-             "hinf-of": 420.0, "ffhinf-of": 420.0, "scheduled": 420.0, "robust": 20.0,
-             "preview": 0.0},
+             "hinf-of": 420.0, "ffhinf-of": 420.0, "scheduled": 420.0, "robust": 4.0,
+             "passive-opt": 2.5, "preview": 0.0},
     "full": {"lqr": 2.3, "h2": 1.0, "hinf": 600.0, "ffhinf": 600.0, "h2-of": 20.0,
              "hinf-of": 300.0, "ffhinf-of": 600.0, "scheduled": 600.0, "robust": 60.0,
              "preview": 0.0},
@@ -253,8 +253,9 @@ def estimate(command: str, sc, **options) -> Estimate:
                     extra_states=sc.model().nstates)
         _pem(e, sc, len(methods) + 1, "statistics (PEM)")
         realistic = [m for m in methods if m in ("h2-of", "robust", "hinf-of", "ffhinf-of")]
-        if realistic:
-            e.add("cost of realism", 5 * sum(DESIGN_S[sc.vehicle.kind][m] for m in realistic)
+        if realistic:  # four stages each a comfort H2 design (the robust one is the study's),
+            # each judged by its PEM statistics
+            e.add("cost of realism", 4 * DESIGN_S[sc.vehicle.kind]["h2-of"]
                   + 5 * e.parts["statistics (PEM)"] / (len(methods) + 1))
     elif command == "validate":
         _beam(e, **options)

@@ -1,4 +1,5 @@
-"""A design cache on disk (layer 7): a rerun of a study does not redo identical designs.
+"""A design cache on disk (layer 7): a rerun of a study does not redo identical designs
+(nor their statistics, optimality, margins, cost of realism and the report's figures).
 
 Each entry is keyed by the SHA-256 of everything it depends on — the scenario as its TOML
 dictionary (car, road, seed, motion, simulation, limits, actuator, sensors, payload), the

@@ -376,11 +376,10 @@ def cmd_study(args) -> int:
     sc = _with_methods(_scenario(args), args.methods)
     _budget(args, "study", sc)
     check_replaceable(args.out)
-    progress, t0 = _Stages(), time.perf_counter()
+    progress, t0, cache = _Stages(), time.perf_counter(), DesignCache(enabled=not args.no_cache)
     try:
-        result = run_study(sc, progress=progress, cache=DesignCache(enabled=not args.no_cache),
-                           realism=not args.no_realism)
-        write_study(result, args.out, progress=progress,
+        result = run_study(sc, progress=progress, cache=cache, realism=not args.no_realism)
+        write_study(result, args.out, progress=progress, cache=cache,
                     command=" ".join(["ridebands", *(args.argv or [])]))
     except KeyboardInterrupt:
         return progress.interrupted(args.out)

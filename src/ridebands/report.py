@@ -957,10 +957,33 @@ def _core_free() -> bool:
         return False
 
 
-def _draw_figures(result: StudyResult, folder: Path) -> dict:
+def _result_digest(result: StudyResult) -> str:
+    """SHA-256 of what a study's figures are drawn from, as the design cache keys its
+    entries: the scenario (its [run] time limit apart) and the band, which with the code and
+    the libraries (in :meth:`~ridebands.cache.DesignCache.key`) determine every design,
+    response and statistic, and the study's summary without its timings, notes and cache
+    hits (the controllers, their figures and the realism stages: any difference is a miss)."""
+    import hashlib
+
+    def scrub(v):
+        if isinstance(v, dict):
+            return {k: scrub(x) for k, x in v.items()
+                    if k not in ("timings_s", "from_cache", "notes") and not str(k).endswith(
+                        "time_s")}
+        if isinstance(v, list | tuple):
+            return [scrub(x) for x in v]
+        return v
+
+    text = json.dumps(scrub(result.to_dict()), sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _draw_figures(result: StudyResult, folder: Path, cache=None) -> dict:
     """Every figure of the report drawn and written as ``folder/<stem>.png``, on the worker
     processes when a core is free (:func:`_core_free`; the figures are independent):
-    caption → path.
+    caption → path. With a :class:`ridebands.cache.DesignCache`, the PNGs of a study drawn
+    before (the same scenario and summary, by the same code and libraries:
+    :func:`_result_digest` in the cache key) are copied from it instead.
     The folder is the study's staging folder, swapped in whole, so each PNG is written
     directly (no temporary file of its own) and at its figure's size (no tight bounding
     box, which draws the figure twice)."""
@@ -970,6 +993,17 @@ def _draw_figures(result: StudyResult, folder: Path) -> dict:
     from .parallel import map_calls, workers_available
 
     jobs = _figure_jobs(result)
+    key = None
+    if cache is not None and cache.enabled:
+        key = cache.key(kind="figures", result=_result_digest(result),
+                        stems=[s for s, _, _ in jobs], dpi=FIGURE_DPI)
+        pngs = cache.get(key, "figures", expect=dict)
+        if pngs is not None and set(pngs) == {s for s, _, _ in jobs}:
+            out = {}
+            for stem, caption, _ in jobs:
+                (folder / f"{stem}.png").write_bytes(pngs[stem])
+                out[caption] = folder / f"{stem}.png"
+            return out
     workers = None if _core_free() else 1
     if workers_available(len(jobs), workers) > 1:  # fonts and the mathtext parser loaded
         fig = plt.figure(figsize=(1, 1))  # once, here, not in each worker
@@ -998,11 +1032,14 @@ def _draw_figures(result: StudyResult, folder: Path) -> dict:
 
     paths = map_calls([lambda s=stem, m=make: draw(s, m) for stem, _, make in jobs],
                       workers=workers)
+    if key is not None:
+        cache.put(key, {stem: p.read_bytes() for (stem, _, _), p in zip(jobs, paths,
+                                                                        strict=True)})
     return {caption: path for (_, caption, _), path in zip(jobs, paths, strict=True)}
 
 
 def write_study(result: StudyResult, out, progress=None, *,
-                command: str | None = None) -> dict:
+                command: str | None = None, cache=None) -> dict:
     """Write ``summary.json``, ``table.csv``, the PNGs and ``report.html`` into ``out``, all
     at once (a staging folder swapped in whole; :func:`ridebands.files.staging`).
 
@@ -1013,6 +1050,9 @@ def write_study(result: StudyResult, out, progress=None, *,
     progress : callable, optional
     command : str, optional
         The command line that made the study, for the report's provenance footer.
+    cache : ridebands.cache.DesignCache, optional
+        Where the figures of a result drawn before are found (the study's cache; none:
+        every figure is drawn).
 
     Returns
     -------
@@ -1044,10 +1084,13 @@ def write_study(result: StudyResult, out, progress=None, *,
         write_text(tmp / "table.csv", "\n".join(lines) + "\n")
         names["table"] = "table.csv"
         t_fig = time.perf_counter()
-        figures = _draw_figures(result, tmp)
+        hits = len(cache.hits) if cache is not None else 0
+        figures = _draw_figures(result, tmp, cache)
         names.update({p.stem: p.name for p in figures.values()})
+        cached = cache is not None and len(cache.hits) > hits
         if progress:
-            progress(f"study: {len(figures)} figures [{time.perf_counter() - t_fig:.1f} s]")
+            progress(f"study: {len(figures)} figures{' (from the cache)' if cached else ''} "
+                     f"[{time.perf_counter() - t_fig:.1f} s]")
         write_text(tmp / "report.html", render_report(result, figures, command=command))
         names["report"] = "report.html"
     out = Path(out)

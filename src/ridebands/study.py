@@ -485,7 +485,11 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
 
     # the loops' margins at the plant input and their poles (frequency domain, #26)
     t1 = time.perf_counter()
-    margins = loop_margins_of(designs)
+    key = cache.key(kind="margins", methods=list(designs), **base)  # the designs' own key
+    margins = cache.get(key, "margins", expect=dict)
+    if margins is None:
+        margins = loop_margins_of(designs)
+        cache.put(key, margins)
     if margins:
         timings["margins"] = time.perf_counter() - t1
         _say(progress, f"study: disk and classical margins of {len(margins)} loops "
