@@ -284,3 +284,20 @@ def test_a_dead_worker_is_a_clear_error(sweep_file, tmp_path, monkeypatch, capsy
     assert main(["sweep", str(sweep_file), "--out", str(tmp_path / "dead")]) == 2
     err = capsys.readouterr().err
     assert "worker died" in err and "--resume" in err and "Traceback" not in err
+
+
+def test_a_threads_sweep_leaves_no_thread_behind(tmp_path):
+    """After its last case a sweep joins its threads: a process with threads left would no
+    longer fork worker pools (ridebands.parallel) for the rest of its life."""
+    import threading
+
+    f = tmp_path / "s.toml"
+    f.write_text("[vehicle]\nkind = 'quarter'\n[simulation]\nduration = 1.0\n[grid]\n"
+                 "'road.class' = ['B', 'C']\n")
+    before = set(threading.enumerate())
+    counts = sweep.run_sweep(f, tmp_path / "out", scheduler="threads", workers=2,
+                             progress=False)
+    assert counts["ok"] == 2
+    left = [t.name for t in set(threading.enumerate()) - before
+            if type(t).__name__ != "TMonitor"]
+    assert left == []

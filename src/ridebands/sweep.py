@@ -441,7 +441,7 @@ def run_sweep(path, out, *, scheduler: str = "processes", workers: int | None = 
             bar.close()
             os.close(fd)
             if ex is not None:
-                _shutdown(ex)
+                _shutdown(ex, finished=not counts.get("interrupted"))
             if old_handler is not None:
                 signal.signal(signal.SIGTERM, old_handler)
     counts["results"] = str(results)
@@ -455,14 +455,17 @@ def _on_term(signum, frame):  # finish cleanly: no half line, pool shut down
     raise KeyboardInterrupt
 
 
-def _shutdown(ex) -> None:
-    """Stop an executor without waiting for queued cases (Dask's executor: close its client)."""
+def _shutdown(ex, finished: bool = False) -> None:
+    """Stop an executor (Dask's executor: close its client): after the last case, joining its
+    threads or processes (a threads sweep would otherwise leave its idle threads behind, and
+    a process with threads no longer forks worker pools); interrupted, without waiting for
+    the queued cases."""
     client = getattr(ex, "_client", None)
     if client is not None:
         ex.shutdown(wait=False)
         client.close()
         return
-    ex.shutdown(wait=False, cancel_futures=True)
+    ex.shutdown(wait=finished, cancel_futures=True)
 
 
 def _main_thread() -> bool:
