@@ -595,7 +595,7 @@ class DesignRun:
         import matplotlib.pyplot as plt
 
         from . import plotting
-        from .files import prepare_out, save_figure, write_text
+        from .files import json_default, prepare_out, save_figure, write_text
 
         out, m = prepare_out(out), self.design.method
         fig, _ = plotting.plot_design_bode({m: self.design.closed_loop},
@@ -604,7 +604,7 @@ class DesignRun:
         paths = [save_figure(fig, out / f"bode_{m}.png")]
         plt.close(fig)
         paths.append(write_text(out / f"design_{m}.json",
-                                json.dumps(self.to_dict(), indent=2, default=_json_default)))
+                                json.dumps(self.to_dict(), indent=2, default=json_default)))
         return paths
 
     def to_dict(self) -> dict:
@@ -633,12 +633,6 @@ def design_run(scenario: Scenario, method: str, *, band=None, progress=None) -> 
     return DesignRun(scenario, d, time.perf_counter() - t0)
 
 
-def _json_default(v):
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    return str(v)
 
 
 @dataclass
@@ -701,14 +695,14 @@ class PreviewRun:
         import matplotlib.pyplot as plt
 
         from . import plotting
-        from .files import prepare_out, save_figure, write_text
+        from .files import json_default, prepare_out, save_figure, write_text
 
         out = prepare_out(out)
         fig, _ = plotting.plot_preview(self.responses, self.scenario.vehicle, self.scenario.fs)
         paths = [save_figure(fig, out / "preview.png")]
         plt.close(fig)
         paths.append(write_text(out / "design_preview.json",
-                                json.dumps(self.result, indent=2, default=_json_default)))
+                                json.dumps(self.result, indent=2, default=json_default)))
         return paths
 
     def to_dict(self) -> dict:

@@ -25,6 +25,7 @@ import sys
 import time
 
 from .errors import ConfigError, RidebandsError
+from .files import json_default as _json_default
 
 __all__ = ["main", "build_parser"]
 
@@ -172,16 +173,6 @@ def _band_arg(values):
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, default=_json_default))
-
-
-def _json_default(v):
-    import numpy as np
-
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    return str(v)
 
 
 def _out(args):

@@ -210,3 +210,15 @@ def exclusive_lock(path, what: str, *, field: str = "--out"):
         yield path
     finally:
         os.close(fd)
+
+
+def json_default(v):
+    """``json.dumps``'s ``default`` for ridebands' results: numpy scalars and arrays as
+    numbers and lists, anything else by ``str``."""
+    import numpy as np
+
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return str(v)

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .errors import ParameterError
+from .files import json_default as _json_default
 from .study import StudyResult, metric_keys
 
 __all__ = ["render_report", "conclusions", "write_study"]
@@ -1101,11 +1102,3 @@ def write_study(result: StudyResult, out, progress=None, *,
     return paths
 
 
-def _json_default(v):
-    import numpy as np
-
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    return str(v)
