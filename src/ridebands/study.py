@@ -942,18 +942,21 @@ def loop_margins_of(designs: dict) -> dict:
     >>> 0 < m["disk_margin"] < 2
     True
     """
+    # the loops are independent: on worker processes (ridebands.parallel)
+    items = list(designs.items())
+    return dict(zip((m for m, _ in items), map_processes(_margins_of, [d for _, d in items]),
+                    strict=True))
+
+
+def _margins_of(d) -> dict:
     from .synthesis.export import loop_margins
 
-    out = {}
-    for m, d in designs.items():
-        if not d.time_invariant:
-            out[m] = {"reason": f"{d.structure}: no single LTI loop"}
-            continue
-        try:
-            out[m] = loop_margins(d)
-        except DesignError as e:
-            out[m] = {"reason": str(e)}
-    return out
+    if not d.time_invariant:
+        return {"reason": f"{d.structure}: no single LTI loop"}
+    try:
+        return loop_margins(d)
+    except DesignError as e:
+        return {"reason": str(e)}
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
