@@ -134,7 +134,7 @@ def test_report_opens_in_headless_chromium(small_study, tmp_path):
                          text=True, timeout=120).stdout
     title = dom.split("<title>")[1].split("</title>")[0]
     sizes = json.loads(title.replace("&quot;", '"'))
-    assert len(sizes) == 6  # bode, rms, spectrograms, metrics, dfd, poles
+    assert len(sizes) == 7  # bode, transmissibility, rms, spectrograms, metrics, dfd, poles
     assert all(ok and w > 300 and h > 200 for ok, w, h in sizes), sizes
     shot = tmp_path / "report_screenshot.png"
     subprocess.run([chromium, *flags, "--window-size=1300,2600", f"--screenshot={shot}",
