@@ -60,11 +60,13 @@ _V_EPS = 1e-9  # m/s: below this relative velocity every law asks for c_min
 
 
 def _ratio(num, v):
-    """num/v where abs(v) > _V_EPS, −1 (below any c_min) elsewhere."""
-    num = np.asarray(num, dtype=float)
-    out = np.full(np.broadcast_shapes(num.shape, np.shape(v)), -1.0)
-    with np.errstate(over="ignore"):  # a huge ratio is clipped to c_max
-        return np.divide(num, v, out=out, where=np.abs(v) > _V_EPS)
+    """num/v where abs(v) > _V_EPS, −1 (below any c_min) elsewhere (a law calls it once a
+    step: no error-state context, whose cost was a third of the call; a finite num over
+    abs(v) > 1e-9 cannot overflow)."""
+    num, v = np.asarray(num, dtype=float), np.asarray(v, dtype=float)
+    out = np.full_like(v, -1.0) if num.shape == v.shape else \
+        np.full(np.broadcast_shapes(num.shape, v.shape), -1.0)
+    return np.divide(num, v, out=out, where=np.abs(v) > _V_EPS)
 
 
 class _DamperLaw:
