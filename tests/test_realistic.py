@@ -413,3 +413,28 @@ def test_sensor_noise_at_its_floor_designs_and_below_is_refused(car):
     for field in NOISE_FLOOR:
         with pytest.raises(ParameterError, match=f"sensors.{field}"):
             rl.Sensors(**{field: NOISE_FLOOR[field] / 10})
+
+
+def test_riccati_route_survives_a_pencil_its_balancing_cannot_reorder():
+    """The compact car of examples/own_car.toml with 1 % sensor noise and its 60 rad/s
+    actuators (the cost of realism's third stage): scipy's balanced Riccati solver fails to
+    reorder the α-shifted LQR pencil; solved again unbalanced, the route gives the H2
+    optimum (verified on the closed loop by an independent norm) instead of minutes of
+    LMIs."""
+    from pathlib import Path
+
+    from ridebands.scenario import Scenario
+    from ridebands.synthesis.norms import h2_norm
+
+    sc = Scenario.from_toml(Path(__file__).parent.parent / "examples" / "own_car.toml")
+    ctx = sc.design_context(check=None)
+    quiet = ctx.sensors.scaled(0.01)
+    K, norm, info = rl._h2_of_controller(ctx.vehicle, ctx.constraints, ctx.actuator, quiet,
+                                         ctx.comfort_weights, ctx.speed, ctx.road, "t",
+                                         riccati="only")
+    assert info.family == "riccati"
+    P, nmeas, ncon, _ = rl._plant_of(ctx.vehicle, ctx.constraints, ctx.actuator, quiet,
+                                     ctx.comfort_weights, ctx.speed, ctx.road)
+    cl = rl.lft(P, K, nmeas, ncon)
+    z = [o for o in cl.output_labels if not o.startswith("lim_")]
+    assert h2_norm(cl, outputs=z) == pytest.approx(norm, rel=1e-6)

@@ -17,6 +17,7 @@ import time
 import warnings
 
 import numpy as np
+import scipy.linalg
 
 from ...errors import DesignError
 from .closed_loop import controller_system, verify
@@ -47,6 +48,17 @@ def h2_feedthrough(p: Parts, obj, names) -> None:
                                   if np.any(p.D11[i])) + ": only a controller with the "
                       "feedthrough D_K that cancels it has a finite H2 norm, and h2syn's "
                       "controllers are strictly proper; remove the direct path")
+
+
+def _care(a, b, q, r, s=None):
+    """``scipy.linalg.solve_continuous_are``, again without its balancing where the balanced
+    pencil's Schur reordering fails ("too far from generalized Schur form": a compact car's
+    α-shifted LQR with a 60 rad/s actuator did, and the LMIs then took 270 s for what this
+    solves in milliseconds); the controller is verified on its closed loop either way."""
+    try:
+        return scipy.linalg.solve_continuous_are(a, b, q, r, s=s)
+    except (ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+        return scipy.linalg.solve_continuous_are(a, b, q, r, s=s, balanced=False)
 
 
 def riccati_h2(problem: Problem, t0: float):
@@ -93,7 +105,7 @@ def riccati_h2(problem: Problem, t0: float):
                 Sy = 1.0 / np.sqrt(np.clip(np.diag(p.D21 @ p.D21.T), 1e-300, None))
                 C2s, D21s = Sy[:, None] * p.C2, Sy[:, None] * p.D21
                 Rt = D21s @ D21s.T
-                Y = scipy.linalg.solve_continuous_are(As.T, C2s.T, p.B1 @ p.B1.T, Rt,
+                Y = _care(As.T, C2s.T, p.B1 @ p.B1.T, Rt,
                                                       s=p.B1 @ D21s.T)
                 L = (-(Y @ C2s.T + p.B1 @ D21s.T) @ np.linalg.inv(Rt)) * Sy[None, :]
 
@@ -108,7 +120,7 @@ def riccati_h2(problem: Problem, t0: float):
                 sz = max(float(np.abs(C1).max(initial=0.0)), float(np.abs(D12).max()), 1e-300)
                 C1, D12 = C1 / sz, D12 / sz
                 Rl = D12.T @ D12
-                X = scipy.linalg.solve_continuous_are(As, p.B2, C1.T @ C1, Rl, s=C1.T @ D12)
+                X = _care(As, p.B2, C1.T @ C1, Rl, s=C1.T @ D12)
                 F = -np.linalg.solve(Rl, p.B2.T @ X + D12.T @ C1)
                 if sf:
                     Acl, Bcl = p.A + p.B2 @ F, p.B1
