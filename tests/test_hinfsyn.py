@@ -141,20 +141,22 @@ def test_riccati_route_with_d11_and_d22_against_the_lmis(seed):
     assert info.lower_bound <= g_lmi * (1 + 1e-6)
 
 
+def _in_other_units(P, sw, sz, st, nw=3, nz=4):
+    """The plant with w → s_w·w (the new disturbance is w/s_w), z → s_z·z, t → t/s_t."""
+    A, B, C, D = (np.array(m, dtype=float) for m in (P.A, P.B, P.C, P.D))
+    B[:, :nw] *= sw
+    D[:, :nw] *= sw
+    C[:nz] *= sz
+    D[:nz] *= sz
+    return control.ss(st * A, st * B, C, D)
+
+
 def test_gamma_follows_the_scaling_laws():
     P = random_plant(7, 5, d11=0.3)
-    nw, nz = 3, 4
-    A, B, C, D = (np.asarray(m) for m in (P.A, P.B, P.C, P.D))
     _, _, g0, i0 = hinfsyn(P, 2, 2)
     for sw, sz, st in ((1e3, 1.0, 1.0), (1.0, 1e-6, 1.0), (1e-4, 1e5, 1.0),
                        (1.0, 1.0, 1e4), (1.0, 1.0, 1e-5)):
-        # w → s_w·w (the new disturbance is w/s_w), z → s_z·z, t → t/s_t
-        Bs, Ds, Cs = B.copy(), D.copy(), C.copy()
-        Bs[:, :nw] *= sw
-        Ds[:, :nw] *= sw
-        Cs[:nz] *= sz
-        Ds[:nz] *= sz
-        Ps = control.ss(st * A, st * Bs, Cs, Ds)
+        Ps = _in_other_units(P, sw, sz, st)
         K, _, g, info = hinfsyn(Ps, 2, 2)
         assert info.family == "riccati"
         assert g == pytest.approx(g0 * sw * sz, rel=3e-3)
@@ -168,17 +170,10 @@ def test_h2_norm_follows_the_scaling_laws():
     units 1e8 apart (the Riccati route once returned a controller 16 % above the optimum
     there)."""
     P = random_plant(7, 5, d11=0.0)
-    nw, nz = 3, 4
-    A, B, C, D = (np.asarray(m) for m in (P.A, P.B, P.C, P.D))
     _, _, n0, _ = h2syn(P, 2, 2)
     for sw, sz, st in ((1e8, 1.0, 1.0), (1.0, 1e-8, 1.0), (1.0, 1e8, 1.0), (1e-4, 1e5, 1.0),
                        (1.0, 1.0, 1e4), (1.0, 1.0, 1e-4)):
-        Bs, Ds, Cs = B.copy(), D.copy(), C.copy()
-        Bs[:, :nw] *= sw
-        Ds[:, :nw] *= sw
-        Cs[:nz] *= sz
-        Ds[:nz] *= sz
-        Ps = control.ss(st * A, st * Bs, Cs, Ds)
+        Ps = _in_other_units(P, sw, sz, st)
         K, _, n, info = h2syn(Ps, 2, 2)
         assert info.family == "riccati"
         assert n == pytest.approx(n0 * sw * sz * math.sqrt(st), rel=1e-6), (sw, sz, st)
