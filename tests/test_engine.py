@@ -155,6 +155,48 @@ def test_h2_limit_by_lagrange_multipliers_against_the_lmis(sf):
     assert free[2] < n <= n_lmi * (1 + 1e-3)
 
 
+def test_coupled_h2_limits_reach_the_lagrangian_optimum():
+    """Four coupled H2 limits of a compact car's comfort plant (tire load and force on both
+    axles, class C at 30 m/s, 60 rad/s actuators): the multipliers are met by Newton's method,
+    not limit by limit (that rule drove them up ×14, ended with a dual gap of 1.4 and sent
+    the design to the LMIs for 90–440 s). Certified by the KKT conditions with references
+    outside the engine: the limits by python-control's lft and the Gramians, the dual bound
+    by the separate two-Riccati LQG (synthesis.riccati.lqg) of the Lagrangian's plant."""
+    from ridebands.synthesis import Actuator, Sensors, comfort_plant
+    from ridebands.synthesis.riccati import lqg
+
+    car = rb.HalfCar(m_c=550, J_c=750, a=1.05, b=1.55, m_tf=40, m_tr=35, k_f=25000,
+                     k_r=22000, c_f=1500, c_r=1300, k_tf=2e5, k_tr=2e5)
+    P, nmeas, ncon, limits = comfort_plant(car, rb.synthesis.Constraints(),
+                                           actuator=Actuator(60.0), sensors=Sensors(),
+                                           speed=30.0, road="C")
+    K, CL, n, info = h2syn(P, nmeas, ncon, constraints=limits, margin=0.1, riccati="only")
+    lam = info.multipliers
+    assert sum(v > 0 for v in lam.values()) >= 2  # coupled: several limits active
+    w = list(P.input_labels[:-ncon])
+    cl = lft(P, K, nmeas, ncon)
+    for lim in limits:
+        ratio = norms.h2_norm(cl, inputs=w, outputs=[lim.output]) / lim.bound
+        assert ratio <= 1 + 1e-6
+        if lam[lim.output] > 0:
+            assert ratio >= 1 - 1e-5  # complementary slackness
+    # the dual bound: the Lagrangian's minimum (LQG of z with √λ·l appended) less Σ λ·b²
+    lab, C, D = list(P.output_labels), np.asarray(P.C), np.asarray(P.D)
+    keep = [i for i, o in enumerate(lab[:-nmeas]) if not o.startswith("lim_")]
+    Cs, Ds, names = [C[keep]], [D[keep]], [lab[i] for i in keep]
+    for lim in limits:
+        if lam[lim.output] > 0:
+            i = lab.index(lim.output)
+            Cs.append(math.sqrt(lam[lim.output]) * C[i:i + 1])
+            Ds.append(math.sqrt(lam[lim.output]) * D[i:i + 1])
+            names.append(lim.output)
+    Pl = control.ss(P.A, P.B, np.vstack(Cs + [C[-nmeas:]]), np.vstack(Ds + [D[-nmeas:]]),
+                    inputs=P.input_labels, outputs=names + lab[-nmeas:])
+    _, n_lag = lqg(Pl, nmeas, ncon)
+    dual = n_lag**2 - sum(lam[lim.output] * lim.bound**2 for lim in limits)
+    assert dual <= n**2 <= dual * (1 + 1e-5)
+
+
 def test_slycot_hinfsyn_is_judged_by_what_its_controller_achieves():
     """control.hinfsyn prints a γ its controller does not reach (docs/reference.md §9); the
     engine's verified γ is at most the norm slycot's controller achieves."""

@@ -398,6 +398,39 @@ def test_cost_of_realism_judges_each_stage_by_its_exact_comfort_values():
         assert a["a_v_ratio"] == pytest.approx(b["a_v_ratio"], rel=1e-12)
 
 
+def test_cost_of_realism_keeps_the_studys_verdicts(monkeypatch, tmp_path):
+    """A design the study made and found breaking its limits is not an "ok" row of the cost
+    of realism (the compact car of examples/own_car.toml on class C showed "ok" beside a
+    tire-load ratio of 1.57), and a design the study could not make on this very context is
+    its verdict, not a second attempt (the robust design was tried twice, 32 s each)."""
+    from ridebands import synthesis
+    from ridebands.study import realism_costs
+
+    sc = rb.Scenario(vehicle=QC2.replace(c_t=0.0), road_class="D", seed=3, duration=3.0)
+    band = (1.0, 3.0)
+    h2 = rl.design_h2(sc.vehicle, sc.constraints, report_band_hz=band,
+                      speed=sc.design_speed, road=sc.road)
+    real, log = synthesis.design, tmp_path / "calls"
+
+    def spy(method, *a, **k):  # the stages run on forked workers: a file records them
+        with open(log, "a") as f:
+            f.write(method + "\n")
+        return real(method, *a, **k)
+
+    monkeypatch.setattr(synthesis, "design", spy)
+    status = {"h2": {"status": "breaks limits", "message": "tire-load-ratio 1.2 > 1"},
+              "robust": {"status": "failed", "message": "no robust design"}}
+    rows = realism_costs(sc, band=band, t_rms=np.linspace(0.0, 3.0, 76), designs={"h2": h2},
+                         status=status)
+    called = log.read_text().split()
+    assert rows[0]["status"] == "breaks limits" and "1.2 > 1" in rows[0]["message"]
+    assert rows[0]["a_v"] is not None  # the design is still measured
+    assert rows[-1]["status"] == "failed" and rows[-1]["message"] == "no robust design"
+    assert "a_v" not in rows[-1] and "robust" not in called and "h2" not in called
+    assert called.count("h2-of") == 3  # the two intermediate stages and h2-of itself
+    assert all(r["status"] == "ok" for r in rows[1:4])
+
+
 @pytest.mark.parametrize("car", [rb.QuarterCar(), rb.HalfCar()], ids=["quarter", "half"])
 def test_sensor_noise_at_its_floor_designs_and_below_is_refused(car):
     """#25: accelerometers of 1e-7 m/s²/√Hz made the h2-of LMI fail after 30–50 s with a

@@ -524,7 +524,7 @@ def run_study(scenario: Scenario | None = None, *, methods=None, progress=None,
         if realism is None:
             realism = realism_costs(sc, band=band, check=check, t_rms=t_rms, context=ctx,
                                     designs=designs, passive_exact=exact["passive"],
-                                    exact=exact, progress=progress)
+                                    exact=exact, progress=progress, status=status)
             cache.put(key, realism)
         timings["realism"] = time.perf_counter() - t1
         _say(progress, f"study: cost of realism, {len(realism)} stages "
@@ -960,7 +960,8 @@ def _margins_of(d) -> dict:
 
 
 def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=None,
-                  passive_exact=None, exact=None, progress=None, context=None) -> list[dict]:
+                  passive_exact=None, exact=None, progress=None, context=None,
+                  status=None) -> list[dict]:
     """The cost of realism: the comfort H2 design from the ideal to the one an engineer can
     build, one step at a time, each verified on the scenario (time-domain limits) and judged
     by its exact comfort values (PEM, plus the noise's share).
@@ -989,6 +990,11 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
         the same times: reused for the stages those designs fill.
     progress : callable, optional
         When given, a progress bar of the stages (with an ETA) is shown on stderr.
+    status : dict, optional
+        Method → the verdict of the design in ``designs`` (``{"status", "message"}``, as
+        :func:`run_study` gives it): a reused design keeps its verdict (a design that breaks
+        its limits is not an "ok" row), and a method whose design failed on this context is
+        not designed again.
     context : DesignContext, optional
         The scenario's design context (default: ``scenario.design_context`` with ``band``
         and ``check``); each stage changes its actuator and sensors only.
@@ -1024,17 +1030,29 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
     exact = exact or {}
     quiet = ctx.sensors.scaled(0.01)
     ideal_act = rl.Actuator(_m.inf)
+    status = status or {}
+
+    def own(method):
+        """The study's design of a method on this very context: reused with the study's
+        verdict (a design that breaks its limits is not an "ok" row), or, where the study
+        could make none, that verdict without a second attempt."""
+        def make():
+            if method in designs:
+                return designs[method]
+            if method in status:
+                return None
+            return design(method, ctx)
+        return make
+
     stages = [
-        ("ideal (all states, ideal actuator, no noise)", "h2",
-         lambda: designs.get("h2") or design("h2", ctx), None),
+        ("ideal (all states, ideal actuator, no noise)", "h2", own("h2"), None),
         ("measured outputs (1 % noise)", "h2-of",
          lambda: design("h2-of", ctx, actuator=ideal_act, sensors=quiet), quiet),
         (f"+ actuator lag ({ctx.actuator.bandwidth:g} rad/s)", "h2-of",
          lambda: design("h2-of", ctx, sensors=quiet), quiet),
-        ("+ sensor noise", "h2-of",
-         lambda: designs.get("h2-of") or design("h2-of", ctx), ctx.sensors),
+        ("+ sensor noise", "h2-of", own("h2-of"), ctx.sensors),
         (f"+ robust over ±{100 * ctx.payload.mass:g} % payload (worst vertex)", "robust",
-         lambda: designs.get("robust") or design("robust", ctx), ctx.sensors),
+         own("robust"), ctx.sensors),
     ]
     if passive_exact is None:
         passive_exact = stochastic.comfort_value(sc.model(road_input="velocity"), axes, sc.road,
@@ -1075,11 +1093,19 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             row[k] = getattr(d.verification, k)
         return row
 
+    def verdict(method, d):
+        """The study's verdict of its own design d (nothing for a design made here)."""
+        st = status.get(method)
+        if st is None or designs.get(method) is not d:
+            return {}
+        return {"status": st["status"], "message": st.get("message", "")}
+
     def evaluate(stage, method, make, sensors):
         """One stage's row: its design, judged by its exact comfort values."""
         row = {"stage": stage, "method": method, "status": "ok", "message": ""}
         try:
             d = make()
+            row.update(verdict(method, d))
         except LimitViolation as e:
             d = e.design
             row.update(status="breaks limits", message=str(e))
@@ -1124,7 +1150,8 @@ def realism_costs(scenario: Scenario, *, band, check=None, t_rms=None, designs=N
             rows.append(out[item[2]])
             continue
         _, st, d, a, b = item
-        rows.append(finish({"stage": st[0], "method": st[1], "status": "ok", "message": ""},
+        rows.append(finish({"stage": st[0], "method": st[1], "status": "ok", "message": "",
+                            **verdict(st[1], d)},
                            d, worst_vertex(zip(out[a:b:2], out[a + 1:b:2], strict=True))))
     for row in rows:
         if row["method"] == "robust" and row["status"] == "ok":

@@ -61,6 +61,56 @@ def _care(a, b, q, r, s=None):
         return scipy.linalg.solve_continuous_are(a, b, q, r, s=s, balanced=False)
 
 
+#: relative tolerance of the H2 limits on ‖T_l‖² at the multipliers' optimum (5e-7 on the
+#: norm; the closed-loop verification accepts 1e-4): the dual's solution meets its active
+#: limits only to the accuracy of the L-BFGS-B search
+_FEAS = 1e-6
+
+
+def _feasible_multipliers(solve_lam, lam, n2, bounds2, scale, iters=12):
+    """Newton's method on the active limits: the λ at which every active ‖T_li‖² equals its
+    bound less a hair (the dual optimum's gradient is zero there), from the dual search's λ.
+    The dual's Hessian ∂‖T_l‖²/∂λ is taken by finite differences (one Riccati evaluation per
+    active limit); steps are halved until the worst violation shrinks, so that coupled limits
+    do not drive each other up (a one-limit-at-a-time rule blew the multipliers up ×14 and
+    ended 40 % above the optimum on a compact car). Returns (λ, solve_lam(λ), evaluations), or
+    (None, None, evaluations) when no feasible λ was found."""
+    target = bounds2 * (1 - 0.5 * _FEAS)
+    res, evals = None, 0
+    viol = float(np.max(n2 / bounds2 - 1))
+    for _ in range(iters):
+        active = np.flatnonzero((lam > 0) | (n2 > bounds2))
+        r = n2[active] - target[active]
+        Jac = np.empty((active.size, active.size))
+        for j, i in enumerate(active):
+            h = 1e-4 * max(lam[i], 1e-3 * scale[i])
+            lp = lam.copy()
+            lp[i] += h
+            Jac[:, j] = (solve_lam(lp)[2][active] - n2[active]) / h
+            evals += 1
+        step = np.zeros_like(lam)
+        step[active] = np.linalg.lstsq(Jac, -r, rcond=None)[0]
+        t = 1.0
+        for _ in range(20):  # backtracking: λ >= 0 and a smaller worst violation
+            trial = np.maximum(lam + t * step, 0.0)
+            try:
+                cand = solve_lam(trial)
+            except (np.linalg.LinAlgError, ValueError):
+                cand = None
+            evals += 1
+            if cand is not None and float(np.max(cand[2] / bounds2 - 1)) < viol:
+                break
+            t /= 2
+        else:
+            return None, None, evals
+        lam, res = trial, cand
+        n2 = res[2]
+        viol = float(np.max(n2 / bounds2 - 1))
+        if viol <= _FEAS:
+            return lam, res, evals
+    return None, None, evals
+
+
 def riccati_h2(problem: Problem, t0: float):
     """The H2 optimum from Riccati equations — LQR for state feedback, LQG (two equations)
     for output feedback — with the H2 limits by their Lagrange multipliers.
@@ -71,12 +121,12 @@ def riccati_h2(problem: Problem, t0: float):
     by the LQG of the plant with the rows √λ_i·l_i appended to z. The dual
     g(λ) = J_LQG(λ) − Σ λ_i·b_i² is concave with gradient ‖T_li‖² − b_i²: it is maximised by
     L-BFGS-B over λ >= 0 (the Kalman gain does not depend on λ: one filter Riccati equation,
-    one control equation per evaluation). The controller is primal-feasible to 1e-5 and its
-    objective within 1e-4 of the dual bound, both reported; this is the optimum the
-    multi-objective LMIs approach from above (they share one Lyapunov matrix between the
-    objective and the limits, which is conservative). None where the plant is outside the
-    Riccati assumptions, a limit is energy-to-peak, or the margin is not met (the LMIs
-    decide), with the reason as a string."""
+    one control equation per evaluation). The active limits are then met by Newton's method on
+    the multipliers (to 1e-6 in ‖T_l‖²) and the objective is within 1e-3 of the dual bound,
+    both reported; this is the optimum the multi-objective LMIs approach from above (they
+    share one Lyapunov matrix between the objective and the limits, which is conservative).
+    None where the plant is outside the Riccati assumptions, a limit is energy-to-peak, or the
+    margin is not met (the LMIs decide), with the reason as a string."""
     import scipy.optimize
 
     p = problem.parts[0]
@@ -175,17 +225,14 @@ def riccati_h2(problem: Problem, t0: float):
                                                        "maxiter": 200})
                 lam = res.x * scale
                 evals = len(cache) + 1
-                # primal feasibility: nudge the active multipliers up until every limit holds
-                for _ in range(30):
-                    F, J, n2, Acl = solve_lam(lam)
-                    evals += 1
-                    over = n2 / bounds2
-                    if np.all(over <= 1 - 1e-6):
-                        break
-                    lam = np.where(over > 1 - 1e-6, np.maximum(lam * (1 + 50 * (over - 1 + 1e-6)),
-                                                               lam + 1e-6 * scale), lam)
-                else:
-                    return "the multipliers did not reach a feasible controller"
+                F, J, n2, Acl = solve_lam(lam)
+                evals += 1
+                if np.any(n2 > bounds2 * (1 + _FEAS)):
+                    lam, got, k = _feasible_multipliers(solve_lam, lam, n2, bounds2, scale)
+                    evals += k
+                    if lam is None:
+                        return "the multipliers did not reach a feasible controller"
+                    F, J, n2, Acl = got
                 dual = J + float(np.dot(lam, n2 - bounds2))
                 gap = (J - dual) / J
                 if gap > 1e-3:
