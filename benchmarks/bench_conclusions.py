@@ -43,7 +43,7 @@ for name, car in cars:
     t_old = time.perf_counter() - t0
     floor = (f"{math.sqrt(car.k_t * car.m_u) / car.m_s:.4f}" if car.kind == "quarter"
              else "–")
-    print(f"| {name} | {floor} | {d.verified['hinf']:.4f} ({d.extra['family']}) | "
+    print(f"| {name} | {floor} | {d.verified['hinf']:.4f} ({d.details.family}) | "
           f"{t_new:.2f} s | {old.verified['hinf']:.4f} | {t_old:.2f} s |")
 
 print("\n## 2. The tuned passive car and the active designs against both passive cars\n")
@@ -64,8 +64,8 @@ def a_v(sys, noise=None):
 
 a_p = a_v(sc.model(road_input="velocity"))
 a_po = a_v(po.closed_loop)
-print(f"passive-opt: {po.extra['parameters']} (× {po.extra['factors']}), "
-      f"{po.extra['evaluations']} exact a_v evaluations, {t_po:.1f} s")
+print(f"passive-opt: {po.details.parameters} (× {po.details.factors}), "
+      f"{po.details.evaluations} exact a_v evaluations, {t_po:.1f} s")
 print("\n| design | a_v (m/s²) | / Table 1 car | / passive-opt |")
 print("|---|---|---|---|")
 print(f"| passive (Table 1) | {a_p:.4f} | 1 | {a_p / a_po:.3f} |")
@@ -97,8 +97,8 @@ for m in ("h2-of", "robust"):
         except LimitViolation as e:
             ok = "no: " + ", ".join(f"{k} {x:.3f} > {lim:g}" for k, (x, lim) in e.broken.items())
         print(f"| {m} | sprung mass × {v.m_c / sc.vehicle.m_c:.2f} | {ratio:.3f} | {ok} |")
-print(f"\nrobust kept: {designs['robust'].extra['designed_for']}, weights raised "
-      f"{designs['robust'].extra['weights_tightened']} times")
+print(f"\nrobust kept: {designs['robust'].details.designed_for}, weights raised "
+      f"{designs['robust'].details.weights_tightened} times")
 
 print("\n## 4. FF-H∞ on the DFD band: the dilated gain, the Youla family, the limit\n")
 print("| case | band (Hz) | dilated (static) | best of both (family, order) | time | "
@@ -132,7 +132,7 @@ for name, case in cases:
     o = design_optimality(d, case.constraints)
     lo = (f"{o['limit_lower']:.4f} ({o['lower_kind'].split(' (')[0]})"
           if o.get("limit_lower") else f"– ({o.get('lower_kind')})")
-    print(f"| {name} | {band[0]}–{band[1]} | {d.extra['families']['dilated']['gamma_verified']:.4f}"
-          f" | {d.verified['band_peak']:.4f} ({d.extra['family']}, "
+    print(f"| {name} | {band[0]}–{band[1]} | {d.details.families['dilated']['gamma_verified']:.4f}"
+          f" | {d.verified['band_peak']:.4f} ({d.details.family}, "
           f"{d.controller.nstates} states) | {t_d:.0f} s | {o['limit_upper']:.4f} | {lo} | "
           f"{100 * o['gap']:+.2f} % |")

@@ -95,7 +95,7 @@ def main():
                     car, c, speed=speed, road=road))
             lim = performance_limit(P, nmeas, ncon, objective="h2", constraints=lims,
                                     margin=c.margin, orders=(1,))
-            row(f"{'h2' if sf else 'h2-of'} ({label})", d.extra["h2_norm"], td, lim)
+            row(f"{'h2' if sf else 'h2-of'} ({label})", d.details.h2_norm, td, lim)
 
 
 if __name__ == "__main__":

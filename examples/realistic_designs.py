@@ -30,7 +30,7 @@ for d in (ideal, real, robust):
     ex = stochastic.comfort_value(d.closed_loop, axes, "D", motion, t, noise=n)
     print(f"{d.method:7s} a_v {ex['a_v']:.3f} m/s² ({ex['a_v'] / passive['a_v']:.2f}× passive), "
           f"controller {d.controller.nstates} states, {d.info.family}")
-print("robust:", robust.extra["certificate"]["status"])
+print("robust:", robust.details.certificate["status"])
 if len(sys.argv) > 1:
     from ridebands.files import prepare_out, save_figure
 

@@ -503,7 +503,7 @@ def test_hinf_of_with_the_documented_ideal_actuator_designs_and_verifies():
     cl = lft(P, d.controller, nmeas, ncon)
     nobj = len(performance_outputs(car))
     g = hinf_norm(cl[:nobj, :])
-    assert g == pytest.approx(d.extra["gamma_verified"], rel=1e-6)
+    assert g == pytest.approx(d.details.gamma_verified, rel=1e-6)
     assert np.max(np.linalg.eigvals(np.asarray(cl.A)).real) < 0
 
 

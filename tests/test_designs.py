@@ -58,7 +58,7 @@ def test_closed_loop_agrees_with_the_algebra():
 
 def test_lqr_equals_control_lqr_and_cuts_wk_rms_by_40_percent(paper_check):
     d = design_lqr(CAR, check=paper_check)
-    assert d.extra["lqr_relative_difference"] < 1e-3
+    assert d.details.lqr_relative_difference < 1e-3
     m = rb.ConstantAcceleration(2.0)
     t = np.linspace(0, 14, 351)
     aw_p = stochastic.weighted_rms(PASSIVE, "z_c_ddot", "Wk", "C", m, t)["overall"]
@@ -159,7 +159,7 @@ def test_a_broken_limit_tightens_the_bounds():
     r = rb.simulate(first.closed_loop, sc.time_grid(), sc.wheel_inputs())
     assert np.abs(r.outputs[list(r.output_labels).index("defl")]).max() > 0.02
     d = design_ffhinf(car, c, band_hz=(1.0, 3.0), check=sc.check())
-    assert d.extra["energy_tightened"] == 1 and d.extra["energy"] == pytest.approx(0.01 / 0.6)
+    assert d.details.energy_tightened == 1 and d.details.energy == pytest.approx(0.01 / 0.6)
     assert d.verified["stroke_peak_m"] <= 0.02 and d.bound > first.bound
     seen = []
 
@@ -205,7 +205,7 @@ def test_infeasible_and_bad_bands():
 @pytest.mark.slow
 def test_scheduled_bank_runs_as_ltv(paper_check):
     d = design_scheduled(CAR, speeds=(7.0, 17.5, 28.0), check=paper_check)
-    gains = np.asarray(d.extra["gains"])
+    gains = np.asarray(d.details.gains)
     assert gains.shape == (3, 2, 8)
     np.testing.assert_allclose(d.gain(7.0), gains[0])
     np.testing.assert_allclose(d.gain(0.0), gains[0])  # held below the lowest
@@ -267,7 +267,7 @@ def test_ef_hinf_reaches_the_tire_hop_invariant_point(car):
     floor = math.sqrt(car.k_t * car.m_u) / car.m_s
     d = design_hinf(car)
     assert floor * (1 - 1e-6) <= d.verified["hinf"] <= 1.01 * floor
-    fams = d.extra["families"]
+    fams = d.details.families
     assert d.verified["hinf"] == min(f["gamma_verified"] for f in fams.values())
     # the closed loop's response at the tire-hop frequency is the passive car's
     f_hop = math.sqrt(car.k_t / car.m_u) / (2 * math.pi)
@@ -330,10 +330,10 @@ def test_ff_hinf_keeps_the_better_of_the_dilated_and_youla_families():
     car = rb.QuarterCar(m_s=360.0, c_s=1100.0)
     chk = Scenario(vehicle=car, duration=6.0, seed=4).check()
     d = design_ffhinf(car, band_hz=(1.0, 3.0), check=chk, family="best")
-    fams = d.extra["families"]
+    fams = d.details.families
     assert d.verified["band_peak"] <= fams["dilated"]["gamma_verified"] * (1 + 1e-9)
-    assert d.extra["family"] == min(fams, key=lambda f: fams[f]["gamma_verified"])
-    if d.extra["family"] == "youla":
+    assert d.details.family == min(fams, key=lambda f: fams[f]["gamma_verified"])
+    if d.details.family == "youla":
         K = d.controller
         assert d.K is None and K.nstates == fams["youla"]["controller_order"] > 0
         G = rb.vehicle_model(car, actuators=True, road_input="velocity")
@@ -350,3 +350,44 @@ def test_ff_hinf_keeps_the_better_of_the_dilated_and_youla_families():
         assert d.closed_loop.output_labels[-1] == "u" and i == 0
         assert max(d.verified["gramian_bound_ratio"].values()) <= 1 + 1e-5
     assert d.verified["time_domain"] == chk.label
+
+
+def test_the_per_method_results_are_typed_fields():
+    """#23: ``Design.details`` is a frozen dataclass per method family; ``to_dict()`` gives
+    the keys of ``ridebands design --json``; ``extra`` (the old string-keyed dict) still reads
+    the same values, with a DeprecationWarning; the details survive pickling (worker
+    processes, the cache)."""
+    import dataclasses
+    import pickle
+
+    from ridebands.synthesis.details import HinfDetails, LQRDetails
+
+    car = rb.QuarterCar()
+    d = design_lqr(car, lqr_weights={"stroke": 2.0})
+    assert isinstance(d.details, LQRDetails)
+    assert d.details.lqr_weights["stroke"] == 2.0 and d.details.energy_tightened == 0
+    # the gain is the Riccati one: the typed figure is the relative difference to control.lqr
+    P = suspension_plant(car)
+    w = d.details.lqr_weights
+    scale = np.array([1.0, w["stroke"], w["load"], w["force"]])[:, None]
+    C1, D12 = np.asarray(P.C) * scale, (np.asarray(P.D) * scale)[:, -1:]
+    K_lqr, _, _ = control.lqr(P.A, np.asarray(P.B)[:, -1:], C1.T @ C1, D12.T @ D12, C1.T @ D12)
+    rel = np.linalg.norm(d.K + K_lqr) / np.linalg.norm(K_lqr)
+    assert d.details.lqr_relative_difference == pytest.approx(rel, rel=1e-3, abs=1e-9)
+    j = d.to_dict()
+    assert j["weights"] == w and j["h2_norm"] == d.details.h2_norm and "lqr_weights" not in j
+    assert json.loads(json.dumps(j))["energy"] == d.details.energy
+    with pytest.warns(DeprecationWarning, match="details"):
+        old = d.extra
+    assert old["weights"] == w and old["lqr_relative_difference"] == rel
+    with pytest.raises(TypeError):
+        old["h2_norm"] = 0.0  # read-only
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        d.details.h2_norm = 0.0
+    assert pickle.loads(pickle.dumps(d)).details == d.details
+    h = design_hinf(car)
+    assert isinstance(h.details, HinfDetails) and h.details.family in h.details.families
+    assert h.details.gamma_verified == pytest.approx(h.details.families[h.details.family]
+                                                     ["gamma_verified"], rel=1e-6)
+    with pytest.raises(rb.errors.ParameterTypeError, match="details"):
+        dataclasses.replace(d, details={"weights": w})

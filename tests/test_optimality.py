@@ -34,7 +34,7 @@ def test_lqr_is_at_its_riccati_optimum_checked_by_scipy():
     car = rb.HalfCar(m_c=720.0, c_f=900.0)
     d = design_lqr(car)
     o = design_optimality(d)
-    P, _ = _weighted_plant(car, Constraints(), d.extra["weights"])
+    P, _ = _weighted_plant(car, Constraints(), d.details.lqr_weights)
     A, B = np.asarray(P.A), np.asarray(P.B)
     nu = 2
     B1, B2 = B[:, :-nu], B[:, -nu:]
@@ -50,9 +50,9 @@ def test_a_design_off_the_optimum_is_reported_as_such():
     the check is not vacuous."""
     car = rb.QuarterCar()
     d = design_lqr(car)
-    P, _ = _weighted_plant(car, Constraints(), d.extra["weights"])
+    P, _ = _weighted_plant(car, Constraints(), d.details.lqr_weights)
     _, _, opt, _ = h2syn(P, 0, 1, state_feedback=True)
-    d.extra["h2_norm"] = 1.05 * opt  # as if the design were 5 % worse
+    d.details = d.details.replace(h2_norm=1.05 * opt)  # as if the design were 5 % worse
     o = design_optimality(d)
     assert o["gap"] == pytest.approx(0.05, abs=1e-3) and o["limit_lower"] == pytest.approx(opt)
 

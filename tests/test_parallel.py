@@ -59,8 +59,8 @@ def test_bank_on_processes_equals_the_sequential_bank(monkeypatch):
     par = design_scheduled(car, speeds=speeds)
     monkeypatch.setenv("RIDEBANDS_WORKERS", "1")
     seq = design_scheduled(car, speeds=speeds)
-    assert par.extra["bands"] == seq.extra["bands"]
-    np.testing.assert_array_equal(par.extra["gains"], seq.extra["gains"])
+    assert par.details.bands == seq.details.bands
+    np.testing.assert_array_equal(par.details.gains, seq.details.gains)
     assert par.bound == seq.bound
     assert os.environ["RIDEBANDS_WORKERS"] == "1"
 
@@ -108,7 +108,7 @@ def test_workers_are_used_in_a_clean_process():
         par = design_scheduled(car, speeds=(8.0, 16.0, 26.0))
         os.environ["RIDEBANDS_WORKERS"] = "1"
         seq = design_scheduled(car, speeds=(8.0, 16.0, 26.0))
-        assert np.array_equal(par.extra["gains"], seq.extra["gains"])
+        assert np.array_equal(par.details.gains, seq.details.gains)
         print("ok", len(set(pids)))
     """)
     if os.cpu_count() < 2 or not sys.platform.startswith("linux"):

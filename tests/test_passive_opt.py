@@ -25,10 +25,10 @@ def test_the_tuned_damper_is_the_scan_minimum_on_a_quarter_car():
     factors = np.exp(np.linspace(np.log(0.2), np.log(5.0), 83))
     scan = [_a_v(car.replace(c_s=car.c_s * f), motion, "D", t) for f in factors]
     best = factors[int(np.argmin(scan))]
-    assert d.extra["factors"]["c_s"] == pytest.approx(best, rel=0.05)
-    assert d.extra["a_v"] <= min(scan) * (1 + 1e-3)
-    assert d.extra["a_v"] < d.extra["a_v_start"]
-    assert d.vehicle.c_s == pytest.approx(car.c_s * d.extra["factors"]["c_s"])
+    assert d.details.factors["c_s"] == pytest.approx(best, rel=0.05)
+    assert d.details.a_v <= min(scan) * (1 + 1e-3)
+    assert d.details.a_v < d.details.a_v_start
+    assert d.vehicle.c_s == pytest.approx(car.c_s * d.details.factors["c_s"])
     # the closed loop is the tuned car: same transfer as its model, no force
     G = rb.vehicle_model(d.vehicle, road_input="velocity")
     s = 2j * np.pi * 1.3
@@ -57,9 +57,9 @@ def test_the_tuned_half_car_holds_its_limits_on_a_non_default_case():
     r0 = rb.simulate(rb.vehicle_model(car, road_input="velocity"), chk.timepts, chk.inputs)
     stroke0 = max(np.abs(r0.outputs[lab.index(k)]).max() for k in ("defl_f", "defl_r"))
     if stroke0 <= 0.03:  # the starting car holds the limit: the tuned one is better
-        assert d.extra["a_v"] < d.extra["a_v_start"]
+        assert d.details.a_v < d.details.a_v_start
     else:  # it breaks it: stiffer dampers bring the car inside, at a price in a_v
-        assert sum(d.extra["factors"].values()) > 2.0
+        assert sum(d.details.factors.values()) > 2.0
     # a small step from the optimum along each factor breaks a limit or raises a_v
     t = np.linspace(0.0, 6.0, 36)
     a_opt = _a_v(d.vehicle, sc.motion, sc.road, t)

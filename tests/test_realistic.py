@@ -173,7 +173,7 @@ def test_h2_design_is_optimal_against_lqr_on_its_objective(car):
     lqr = rb.synthesis.design_lqr(car, c)
     P, _, ncon, _ = rl.comfort_plant(car, c, actuator=rl.Actuator(math.inf), speed=v,
                                      road="C", state_feedback=True,
-                                     comfort_weights=rl.ComfortWeights(**h2.extra["weights"]))
+                                     comfort_weights=h2.details.comfort_weights)
     n = P.nstates
     Kx = np.hstack([np.asarray(lqr.controller.D), np.zeros((ncon, n - 4))])
     A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
@@ -185,7 +185,7 @@ def test_h2_design_is_optimal_against_lqr_on_its_objective(car):
     lqr_lim = max(h2_norm(cl, outputs=[o]) for o in lims)
     assert max(v["ratio"] for v in h2.info.limits.values()) <= 1 + 1e-5
     # the LQR is either worse on the objective or outside the H2 limits the design keeps
-    assert h2.extra["h2_norm"] <= h2_norm(cl, outputs=z) * (1 + 1e-9) or lqr_lim > 1
+    assert h2.details.h2_norm <= h2_norm(cl, outputs=z) * (1 + 1e-9) or lqr_lim > 1
     a_h2 = _stationary_comfort(h2.closed_loop, car, "C", v)
     passive = _stationary_comfort(rb.vehicle_model(car, road_input="velocity"), car, "C", v)
     assert a_h2 < 0.8 * passive
@@ -196,11 +196,11 @@ def test_h2_of_reports_the_norm_it_achieves():
     car = rb.HalfCar(a=0.9, b=1.1)
     d = rl.design_h2_of(car, speed=15.0, road="C", actuator=rl.Actuator(40.0))
     P, nmeas, ncon, _ = rl.comfort_plant(car, speed=15.0, road="C", actuator=rl.Actuator(40.0),
-                                         comfort_weights=rl.ComfortWeights(**d.extra["weights"]))
+                                         comfort_weights=d.details.comfort_weights)
     cl = lft(P, d.controller, nmeas, ncon)
     z = [i for i, o in enumerate(cl.output_labels) if not o.startswith("lim_")]
     norm = h2_norm(control.ss(cl.A, cl.B, np.asarray(cl.C)[z], np.asarray(cl.D)[z]))
-    assert norm == pytest.approx(d.extra["h2_norm"], rel=1e-6)
+    assert norm == pytest.approx(d.details.h2_norm, rel=1e-6)
     assert np.linalg.eigvals(np.asarray(d.closed_loop.A)).real.max() < 0
 
 
@@ -253,12 +253,12 @@ def test_robust_design_verifies_every_vertex_of_a_non_default_car():
     car = QC2.replace(c_t=0.0)
     pl = rl.Payload(mass=0.3)
     d = rl.design_robust(car, payload=pl, speed=15.0)
-    ratios = sorted(v["mass_ratio"] for v in d.extra["vertices"])
+    ratios = sorted(v["mass_ratio"] for v in d.details.vertices)
     assert ratios == pytest.approx([0.7, 1.3])
     for v in pl.vehicles(car):
         loop = rl.output_feedback_loop(v, d.controller, rl.Actuator(), rl.Sensors())
         assert np.linalg.eigvals(np.asarray(loop.A)).real.max() < 0
-    assert d.extra["certificate"]["certified"]
+    assert d.details.certificate["certified"]
 
 
 def test_payload_vertices_scale_mass_and_inertia():

@@ -201,7 +201,7 @@ def test_toml_weights_reach_the_cli_design_and_a_sweep_case_alike(tmp_path, made
         assert _gains_equal(K_sweep, ref[method].controller), method
         # and the weight matters: the default weights give another controller
         assert not _gains_equal(K_cli, default[method].controller), method
-    assert ref["lqr"].extra["weights"]["stroke"] == 4.0
+    assert ref["lqr"].details.lqr_weights["stroke"] == 4.0
 
 
 @pytest.mark.parametrize("text, key", [

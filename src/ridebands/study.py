@@ -1137,16 +1137,17 @@ def robust_note(d) -> str:
     (then robustness costs nothing), or what it broke at a payload vertex."""
     if d is None:
         return ""
-    if d.extra.get("designed_for") == "nominal car" and not d.extra.get("weights_tightened"):
+    x = d.details
+    if x.designed_for == "nominal car" and not x.weights_tightened:
         return ("the nominal h2-of controller is already robust (certified stable over the "
                 "payload interval and within every limit at every vertex): robustness costs "
                 "nothing here")
-    why = d.extra.get("tightened_because") or []
+    why = x.tightened_because or []
     first = why[0].split(" — ")[0] if why else "its worst-vertex objective is not the lowest"
     return (f"the nominal h2-of controller is not robust here ({first}); kept: the LQG of the "
-            f"{d.extra.get('designed_for')}"
-            + (f", after raising the broken limit's weight {d.extra['weights_tightened']} "
-               "times by 25 %" if d.extra.get("weights_tightened") else ""))
+            f"{x.designed_for}"
+            + (f", after raising the broken limit's weight {x.weights_tightened} "
+               "times by 25 %" if x.weights_tightened else ""))
 
 
 def _broken_limits(metrics: dict, car, c) -> dict:

@@ -13,7 +13,8 @@ The engine (plant-agnostic, python-control's conventions):
 Its first client, the vehicle family: :func:`suspension_plant` and :class:`Constraints`, the
 designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
 :func:`design_scheduled`, and the tuned passive baseline :func:`design_passive_opt`, each
-a verified :class:`Design`; :func:`design` dispatches by name through the method registry
+a verified :class:`Design` (its per-method results typed, :class:`DesignDetails`,
+:mod:`~ridebands.synthesis.details`); :func:`design` dispatches by name through the method registry
 (:data:`REGISTRY`, :mod:`~ridebands.synthesis.methods`) on a :class:`DesignContext`;
 :func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
 
@@ -40,6 +41,7 @@ from .designs import (
     design_lqr,
     state_feedback_loop,
 )
+from .details import DesignDetails
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .limits import PerformanceLimit, optimality, performance_limit
 from .methods import IDEAL_METHODS, METHODS, REGISTRY, Method, design, method_options
@@ -73,6 +75,7 @@ __all__ = [
     "DEFAULT_LQR_WEIGHTS",
     "Design",
     "DesignContext",
+    "DesignDetails",
     "IDEAL_METHODS",
     "METHODS",
     "Method",

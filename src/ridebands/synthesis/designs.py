@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import ClassVar
@@ -32,6 +33,7 @@ from ..checks import check_band, renamed
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import HalfCar, VehicleParameters, vehicle_model
 from .controller import lti_statistics, signals
+from .details import DesignDetails, HinfDetails, LQRDetails, _json
 from .engine import SynthesisInfo, h2syn, hinfsyn
 from .plants import (
     Constraints,
@@ -76,8 +78,10 @@ class Design:
     verification : Verification
         Figures of :func:`ridebands.synthesis.verify_design` (``verified``: the same as a
         read-only mapping, for one release).
-    extra : dict
-        Method-specific data (the bank of a scheduled design, the weights …).
+    details : DesignDetails
+        What the method adds, typed (:mod:`ridebands.synthesis.details`: the weights, the
+        verified γ, the bank of a scheduled design …; ``extra``: the same as a read-only
+        string-keyed mapping, deprecated).
 
     Examples
     --------
@@ -95,7 +99,7 @@ class Design:
     band_hz: tuple | None
     info: SynthesisInfo | dict
     verification: Verification = field(default_factory=Verification)
-    extra: dict = field(default_factory=dict)
+    details: DesignDetails = field(default_factory=DesignDetails)
 
     #: the controller interface (:mod:`ridebands.synthesis.controller`)
     time_invariant: ClassVar[bool] = True
@@ -106,6 +110,9 @@ class Design:
         if not isinstance(self.verification, Verification):
             raise ParameterTypeError("verification", self.verification,
                                      "a ridebands.synthesis.verify.Verification")
+        if not isinstance(self.details, DesignDetails):
+            raise ParameterTypeError("details", self.details,
+                                     "a ridebands.synthesis.details.DesignDetails")
 
     @property
     def name(self) -> str:
@@ -167,6 +174,14 @@ class Design:
         return MappingProxyType(self.verification.to_dict())
 
     @property
+    def extra(self):
+        """Deprecated: :attr:`details` as the read-only string-keyed mapping of earlier
+        versions (``DesignDetails.legacy()``), kept for one release."""
+        warnings.warn("Design.extra is deprecated: use the typed fields of Design.details "
+                      f"({type(self.details).__name__})", DeprecationWarning, stacklevel=2)
+        return MappingProxyType(self.details.legacy())
+
+    @property
     def K(self) -> np.ndarray | None:
         """The gain matrix of a static state-feedback design (rows: forces, columns: states),
         None for a dynamic controller."""
@@ -217,7 +232,7 @@ class Design:
              "synthesis": _json(info)}
         if self.K is not None:
             d.update({"states": self.states, "inputs": self.inputs, "K": self.K.tolist()})
-        d.update({k: _json(v) for k, v in self.extra.items()})
+        d.update(self.details.to_dict())
         return d
 
     def export(self, path, *, fs: float | None = None, method: str = "tustin") -> dict:
@@ -236,20 +251,6 @@ class Design:
         from .export import export_controller
 
         return export_controller(self, path, fs=fs, method=method)
-
-
-def _json(v):
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, dict):
-        return {str(k): _json(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_json(x) for x in v]
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
 
 
 @renamed(car="vehicle")
@@ -354,8 +355,8 @@ def _youla_family(method, car, c, band, report_band, check, central=None):
             "full_order": lim.controller.nstates}
     cl = state_feedback_loop(car, K, name=method)
     return finish_design(method, car, c, K, cl, value, report_band, info, check,
-                         {"gamma_verified": value, "family": "youla",
-                          "controller_order": K.nstates})
+                         HinfDetails(gamma_verified=value, family="youla",
+                                     controller_order=K.nstates))
 
 
 def _vehicle(vehicle) -> VehicleParameters:
@@ -392,14 +393,15 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
     >>> import types
     >>> from ridebands.errors import LimitViolation
     >>> from ridebands.synthesis.plants import Constraints
+    >>> from ridebands.synthesis.details import HinfDetails
     >>> seen = []
     >>> def once(c):
     ...     seen.append(c.energy)
     ...     if len(seen) == 1:
     ...         raise LimitViolation("too much stroke", broken={"stroke": 0.1})
-    ...     return types.SimpleNamespace(extra={})
+    ...     return types.SimpleNamespace(details=HinfDetails())
     >>> d = with_tightening(once, Constraints(), check=object())
-    >>> d.extra["energy_tightened"], round(seen[1] / seen[0], 3)
+    >>> d.details.energy_tightened, round(seen[1] / seen[0], 3)
     (1, 1.667)
     """
     energy = constraints.energy
@@ -409,8 +411,7 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
         c = dataclasses.replace(constraints, energy=energy)
         try:
             d = design_once(c)
-            d.extra["energy"] = energy
-            d.extra["energy_tightened"] = attempt
+            d.details = d.details.replace(energy=energy, energy_tightened=attempt)
             return d
         except LimitViolation as e:
             last = e
@@ -430,21 +431,22 @@ def with_tightening(design_once, constraints: Constraints, check, attempts: int 
                          last.broken, last.peaks, design=last.design)
 
 
-def _finish(method, car, c, K, info, band, check, bound, extra=None):
+def _finish(method, car, c, K, info, band, check, bound, details):
     cl = state_feedback_loop(car, K, name=method)
-    return finish_design(method, car, c, K, cl, bound, band, info, check, extra)
+    return finish_design(method, car, c, K, cl, bound, band, info, check, details)
 
 
-def finish_design(method, car, c, K, cl, bound, band, info, check, extra=None) -> Design:
+def finish_design(method, car, c, K, cl, bound, band, info, check,
+                  details: DesignDetails) -> Design:
     """The :class:`Design` of a closed loop, verified on ``check``; a broken limit raises the
     :class:`LimitViolation` with the design (its peaks in ``verification``)."""
     try:
         verification = verify_design(cl, car, c, band_hz=band, check=check)
     except LimitViolation as e:
         broken = Verification.of_violation(e, check)
-        design = Design(method, car, K, cl, bound, band, info, broken, dict(extra or {}))
+        design = Design(method, car, K, cl, bound, band, info, broken, details)
         raise LimitViolation(str(e), e.broken, e.peaks, design=design) from None
-    return Design(method, car, K, cl, bound, band, info, verification, dict(extra or {}))
+    return Design(method, car, K, cl, bound, band, info, verification, details)
 
 
 def _lqr_weight_table(weights: dict | None) -> dict:
@@ -497,7 +499,7 @@ def design_lqr(vehicle: VehicleParameters | None = None, constraints: Constraint
     --------
     >>> import ridebands as rb
     >>> d = design_lqr(rb.HalfCar())
-    >>> d.info.family, d.extra["lqr_relative_difference"] < 1e-3   # the engine's Riccati path
+    >>> d.info.family, d.details.lqr_relative_difference < 1e-3   # the engine's Riccati path
     ('riccati', True)
     """
     vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
@@ -518,7 +520,7 @@ def design_lqr(vehicle: VehicleParameters | None = None, constraints: Constraint
             raise DesignError(f"the H2 LMI gain differs from control.lqr by {rel:.2e} "
                               "(relative): the solver result is not trustworthy")
         return _finish("lqr", vehicle, cc, K, info, band, check, info.certificate,
-                       {"weights": w, "lqr_relative_difference": rel, "h2_norm": norm})
+                       LQRDetails(lqr_weights=w, lqr_relative_difference=rel, h2_norm=norm))
 
     return with_tightening(once, c, check)
 
@@ -548,13 +550,13 @@ def _sf_hinf(method, car, c, band, report_band, check, search, time_scale,
                                 state_feedback=True, margin=c.margin, family=family,
                                 time_scale=time_scale, name=f"K_{method}", **opts)
     return _finish(method, car, c, K, info, report_band, check, info.certificate,
-                   {"gamma_verified": gamma, "family": family})
+                   HinfDetails(gamma_verified=gamma, family=family))
 
 
 def _best_of_families(method, car, c, check, families, key="hinf"):
     """Design with each LMI family (``families``: name → ``once(constraints, family)``) and
     keep the one with the lowest verified H∞ norm among those within the limits; the others'
-    verified γ (or why they failed) are kept in ``extra["families"]``. A family that fails
+    verified γ (or why they failed) are kept in ``details.families``. A family that fails
     is not hidden: if every one fails, the first family's error is raised."""
     results, errors = {}, {}
     for fam, once in families.items():
@@ -566,10 +568,10 @@ def _best_of_families(method, car, c, check, families, key="hinf"):
         raise next(iter(errors.values()))
     best = min(results, key=lambda f: getattr(results[f].verification, key))
     d = results[best]
-    d.extra["families"] = {
+    d.details = d.details.replace(families={
         **{f: {"gamma_verified": float(getattr(r.verification, key)), "bound": float(r.bound)}
            for f, r in results.items()},
-        **{f: {"error": str(e)} for f, e in errors.items()}}
+        **{f: {"error": str(e)} for f, e in errors.items()}})
     return d
 
 
@@ -580,7 +582,7 @@ def design_hinf(vehicle: VehicleParameters | None = None, constraints: Constrain
     """Entire-frequency H∞ state feedback (road velocity → z̈) with the hard limits.
 
     Both LMI families are solved and the design with the lower verified norm within the
-    limits is returned (``extra["family"]``; ``extra["families"]`` has both): on the default
+    limits is returned (``details.family``; ``details.families`` has both): on the default
     quarter car the classic family reaches the tire-hop invariant point √(k_t·m_u)/m_s
     (γ = 3.4894, the floor no controller passes) where the dilated one stops at 7.5, its
     shared slack tying the limits to the objective's normalisation; on the half car the
@@ -640,7 +642,7 @@ def design_ffhinf(vehicle: VehicleParameters | None = None, constraints: Constra
         "dilated" (default): the static gain of the dilated LMIs. "best": also the
         Youla-parametrization design under the same limits with that gain as its central
         element (a dynamic state feedback, reduced by balanced truncation), the lower
-        verified band peak kept (``extra["family"]``, both in ``extra["families"]``). Not
+        verified band peak kept (``details.family``, both in ``details.families``). Not
         the default: the Youla loop repeats the car's modes almost exactly (eigenvector
         condition ~1e10 on the paper case), which the study's exact statistics (PEM, modal)
         refuse.
@@ -669,15 +671,16 @@ def design_ffhinf(vehicle: VehicleParameters | None = None, constraints: Constra
         youla = with_tightening(lambda cc: _youla_family("ffhinf", vehicle, cc, band, band, check,
                                                          central=dilated.controller), c, check)
     except (DesignError, ParameterError, np.linalg.LinAlgError) as e:
-        dilated.extra["family"] = "dilated"
-        dilated.extra["families"] = {"dilated": {"gamma_verified":
-                                                 float(dilated.verification.band_peak)},
-                                     "youla": {"error": str(e)}}
+        dilated.details = dilated.details.replace(
+            family="dilated",
+            families={"dilated": {"gamma_verified": float(dilated.verification.band_peak)},
+                      "youla": {"error": str(e)}})
         return dilated
     best = youla if youla.verification.band_peak < dilated.verification.band_peak \
         else dilated
-    best.extra["family"] = "youla" if best is youla else "dilated"
-    best.extra["families"] = {f: {"gamma_verified": float(d.verification.band_peak),
-                                  "controller_order": d.controller.nstates}
-                              for f, d in (("dilated", dilated), ("youla", youla))}
+    best.details = best.details.replace(
+        family="youla" if best is youla else "dilated",
+        families={f: {"gamma_verified": float(d.verification.band_peak),
+                      "controller_order": d.controller.nstates}
+                  for f, d in (("dilated", dilated), ("youla", youla))})
     return best

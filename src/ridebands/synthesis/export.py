@@ -80,14 +80,10 @@ def loop_plant(design) -> control.StateSpace:
     car = design.vehicle
     ins = list(K.input_labels)
     if all(s.endswith("_m") for s in ins):  # output feedback: the physical plant
-        from ..vehicles.hardware import Actuator, Sensors, physical_plant
+        from ..vehicles.hardware import physical_plant
 
-        ex = design.extra
-        act = Actuator(**ex["actuator"]) if isinstance(ex.get("actuator"), dict) else \
-            ex.get("actuator")
-        sen = Sensors(**ex["sensors"]) if isinstance(ex.get("sensors"), dict) else \
-            ex.get("sensors")
-        P = physical_plant(car, act, sen)
+        P = physical_plant(car, getattr(design.details, "actuator", None),
+                           getattr(design.details, "sensors", None))
         return P[[P.output_labels.index(s) for s in ins],
                  [P.input_labels.index(u) for u in K.output_labels]]
     G = vehicle_model(car, actuators=True, road_input="velocity")

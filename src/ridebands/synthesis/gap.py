@@ -84,17 +84,18 @@ def design_optimality(design: Design, constraints: Constraints | None = None, *,
     if not isinstance(design, Design):
         raise ParameterError("design", design, "a ridebands.synthesis.Design")
     c = Constraints() if constraints is None else constraints
-    if "energy" in design.extra:  # the limits as the design met them (a broken limit in the
-        # time domain tightens the energy bound: the same limits are the tightened ones)
-        c = dataclasses.replace(c, energy=design.extra["energy"])
+    x = design.details
+    if getattr(x, "energy", None) is not None:  # the limits as the design met them (a broken
+        # limit in the time domain tightens the energy bound: the same limits are the tightened)
+        c = dataclasses.replace(c, energy=x.energy)
     m, car = design.method, design.vehicle
     if m not in BOUNDED_METHODS:
         return {"objective": None, "reason": _REASONS.get(m, "no single LTI objective")}
     nu = len(control_inputs(car))
     kw = {"margin": c.margin, "orders": tuple(orders), "lower": lower}
     if m == "lqr":
-        P, _ = _weighted_plant(car, c, design.extra["weights"])
-        args = (P, 0, nu, "h2", list(P.output_labels), (), None, design.extra["h2_norm"])
+        P, _ = _weighted_plant(car, c, x.lqr_weights)
+        args = (P, 0, nu, "h2", list(P.output_labels), (), None, x.h2_norm)
     elif m in ("hinf", "ffhinf"):
         P = _suspension_plant(car, c)
         args = (P, 0, nu, "hinf", performance_outputs(car)[:1], c.limits(limit_outputs(car)),
@@ -103,24 +104,22 @@ def design_optimality(design: Design, constraints: Constraints | None = None, *,
     else:
         from . import realistic as rl
 
-        wts = rl.ComfortWeights(**design.extra["weights"])
-        speed = design.extra["design_speed"]
+        wts, speed = x.comfort_weights, x.design_speed
         if m == "h2":
             P, _, ncon, limits = rl.comfort_plant(car, c, actuator=rl.Actuator(math.inf),
                                                   comfort_weights=wts, speed=speed, road=road,
                                                   state_feedback=True)
-            args = (P, 0, ncon, "h2", None, limits, None, design.extra["h2_norm"])
+            args = (P, 0, ncon, "h2", None, limits, None, x.h2_norm)
         else:
-            act = rl.Actuator.from_dict(design.extra["actuator"])
-            sen = rl.Sensors.from_dict(design.extra["sensors"])
-            P, nmeas, ncon, limits = rl.comfort_plant(car, c, actuator=act, sensors=sen,
+            P, nmeas, ncon, limits = rl.comfort_plant(car, c, actuator=x.actuator,
+                                                      sensors=x.sensors,
                                                       comfort_weights=wts, speed=speed,
                                                       road=road)
             if np.any(np.asarray(P.D)[-nmeas:, -ncon:]):
-                return {"objective": "h2", "value": design.extra["h2_norm"],
+                return {"objective": "h2", "value": x.h2_norm,
                         "reason": "the plant has D22 ≠ 0 (an ideal actuator seen by the "
                                   "accelerometers): not bounded in this version"}
-            args = (P, nmeas, ncon, "h2", None, limits, None, design.extra["h2_norm"])
+            args = (P, nmeas, ncon, "h2", None, limits, None, x.h2_norm)
     P, nmeas, ncon, objective, outputs, limits, band, value = args
     if objective == "h2" and lower:
         # the Riccati (or Lagrangian) optimum first: a design that reaches it is optimal,

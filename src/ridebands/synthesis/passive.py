@@ -28,6 +28,7 @@ from ..checks import check_positive, renamed
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import FullCar, HalfCar, QuarterCar, VehicleParameters, vehicle_model
 from .designs import Design, _constraints, _vehicle
+from .details import PassiveOptDetails
 from .plants import Constraints, control_inputs
 from .verify import TimeDomainCheck, Verification, time_domain_peaks, verify_design
 
@@ -111,17 +112,17 @@ def design_passive_opt(vehicle: VehicleParameters | None = None,
     Returns
     -------
     Design
-        ``vehicle`` is the tuned car, ``bound`` its exact a_v, m/s²; ``extra``:
-        ``parameters`` (name → value), ``factors`` (× the starting car), ``a_v`` and
-        ``a_v_start`` (exact, over the run),
-        ``evaluations``.
+        ``vehicle`` is the tuned car, ``bound`` its exact a_v, m/s²; ``details``
+        (:class:`~ridebands.synthesis.details.PassiveOptDetails`): ``parameters`` (name →
+        value), ``factors`` (× the starting car), ``a_v`` and ``a_v_start`` (exact, over the
+        run), ``evaluations``.
 
     Examples
     --------
     >>> import ridebands as rb
     >>> d = design_passive_opt(rb.QuarterCar(), motion=rb.ConstantSpeed(20.0),
     ...                        max_evaluations=20)
-    >>> bool(d.extra["a_v"] <= d.extra["a_v_start"])
+    >>> bool(d.details.a_v <= d.details.a_v_start)
     True
     """
     from scipy.optimize import minimize
@@ -201,18 +202,19 @@ def design_passive_opt(vehicle: VehicleParameters | None = None,
             f"search budget used ({len(seen)} exact a_v evaluations; Nelder–Mead: "
             f"{res.message.rstrip('.').lower()})",
             "time_s": math.nan, "evaluations": len(seen)}
-    extra = {
-        "parameters": {n: float(getattr(best, n)) for n in names},
-        "factors": {n: float(math.exp(v)) for n, v in zip(names, x, strict=True)},
-        "a_v": a_best, "a_v_start": a_v(vehicle, t_final),
-        "evaluations": len(seen), "springs_tuned": springs}
+    details = PassiveOptDetails(
+        parameters={n: float(getattr(best, n)) for n in names},
+        factors={n: float(math.exp(v)) for n, v in zip(names, x, strict=True)},
+        a_v=a_best, a_v_start=a_v(vehicle, t_final), evaluations=len(seen),
+        springs_tuned=springs)
     try:
         verification = verify_design(cl, best, c, band_hz=report_band_hz, check=check)
     except LimitViolation as e:
         broken = Verification.of_violation(e, check)
         raise LimitViolation(str(e), e.broken, e.peaks, design=Design(
-            "passive-opt", best, K, cl, a_best, report_band_hz, info, broken, extra)) from None
-    return Design("passive-opt", best, K, cl, a_best, report_band_hz, info, verification, extra)
+            "passive-opt", best, K, cl, a_best, report_band_hz, info, broken, details)) from None
+    return Design("passive-opt", best, K, cl, a_best, report_band_hz, info, verification,
+                  details)
 
 
 def _response(v, check) -> dict:

@@ -58,6 +58,7 @@ from .comfort_plants import (
     road_velocity_density,
 )
 from .designs import Design, _check, _constraints, _vehicle, finish_design
+from .details import H2Details, HinfDetails, RobustDetails
 from .engine import h2syn, hinfsyn, lft
 from .plants import Constraints, performance_outputs
 from .robustness import payload_stability, quadratic_stability
@@ -83,9 +84,8 @@ def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int 
     for attempt in range(attempts):
         try:
             d = once(wts)
-            d.extra["weights"] = wts.to_dict()
-            d.extra["weights_tightened"] = attempt
-            d.extra["tightened_because"] = why
+            d.details = d.details.replace(comfort_weights=wts, weights_tightened=attempt,
+                                          tightened_because=why)
             return d
         except LimitViolation as e:
             last = e
@@ -98,8 +98,9 @@ def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int 
                        for k, (v, lim) in last.broken.items())
     how = "doubling" if factor == 2.0 else f"multiplying by {factor:g}"
     design = getattr(last, "design", None)
-    if design is not None:  # the weights it was made with (its limit of performance)
-        design.extra.setdefault("weights", wts.to_dict())
+    if design is not None and design.details.comfort_weights is None:
+        # the weights it was made with (its limit of performance)
+        design.details = design.details.replace(comfort_weights=wts)
     raise LimitViolation(f"{last} — after {how} the weights of the broken limits "
                          f"{attempts - 1} times; relax {limits} or choose another design",
                          last.broken, last.peaks, design=design)
@@ -118,10 +119,6 @@ def _noisy_check(check: TimeDomainCheck | None, channels: dict):
     noise = SensorNoise(channels, float(t[-1]), 1.0 / float(t[1] - t[0]),
                         seed=have.seed if have is not None else 0, t0=float(t[0]))
     return TimeDomainCheck(check.inputs.with_noise(noise), t, check.label)
-
-
-def _finish_loop(method, vehicle, c, controller, cl, bound, band, info, check, extra):
-    return finish_design(method, vehicle, c, controller, cl, bound, band, info, check, extra)
 
 
 def _options(actuator, sensors, weights, speed):
@@ -177,8 +174,8 @@ def design_h2(vehicle: VehicleParameters | None = None, constraints: Constraints
                                   margin=c.margin, name="K_h2")
         K = _sf_comfort_controller(P, Kx, vehicle)
         cl = _sf_comfort_loop(vehicle, K, "h2")
-        return _finish_loop("h2", vehicle, c, K, cl, norm, band, info, check,
-                            {"design_speed": speed, "h2_norm": norm})
+        return finish_design("h2", vehicle, c, K, cl, norm, band, info, check,
+                             H2Details(design_speed=speed, h2_norm=norm))
 
     return _with_weight_tightening(once, comfort_weights, check)
 
@@ -308,9 +305,9 @@ def _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method, ltr=0
 def _h2_of_once(car, c, actuator, sensors, wts, speed, road, band, check, method):
     K, norm, info = _h2_of_controller(car, c, actuator, sensors, wts, speed, road, method)
     cl = output_feedback_loop(car, K, actuator, sensors, method)
-    return _finish_loop(method, car, c, K, cl, norm, band, info, check,
-                        {"design_speed": speed, "h2_norm": norm,
-                         "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
+    return finish_design(method, car, c, K, cl, norm, band, info, check,
+                         H2Details(design_speed=speed, h2_norm=norm, actuator=actuator,
+                                   sensors=sensors))
 
 
 def _comfort_norm(v, K, c, actuator, sensors, wts, speed, road):
@@ -385,9 +382,9 @@ def design_hinf_of(vehicle: VehicleParameters | None = None,
                                     name=f"K_{method}")
         K = _unshift(K, D22)
         cl = output_feedback_loop(vehicle, K, actuator, sensors, method)
-        return _finish_loop(method, vehicle, cc, K, cl, info.certificate, rep, info, check,
-                            {"gamma_verified": gamma, "design_speed": speed,
-                             "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
+        return finish_design(method, vehicle, cc, K, cl, info.certificate, rep, info, check,
+                             HinfDetails(gamma_verified=gamma, design_speed=speed,
+                                         actuator=actuator, sensors=sensors))
 
     from .designs import with_tightening
 
@@ -424,15 +421,15 @@ def design_robust(vehicle: VehicleParameters | None = None,
     Returns
     -------
     Design
-        ``extra["vertices"]``: per vertex, its sprung mass and verified figures;
-        ``extra["certificate"]``: how robustness was established;
-        ``extra["candidates"]``: what each candidate gave.
+        ``details`` (:class:`~ridebands.synthesis.details.RobustDetails`): ``vertices``, per
+        vertex its sprung mass and verified figures; ``certificate``, how robustness was
+        established; ``candidates``, what each candidate gave.
 
     Examples
     --------
     >>> import ridebands as rb
     >>> d = design_robust(rb.QuarterCar())
-    >>> d.extra["certificate"]["kind"], len(d.extra["vertices"])
+    >>> d.details.certificate["kind"], len(d.details.vertices)
     ('guardian map (exact over the payload interval)', 2)
     """
     vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
@@ -503,15 +500,13 @@ def design_robust(vehicle: VehicleParameters | None = None,
         worst, label, K, norm, info, cert, vrows = best
         _say(progress, f"robust: the LQG of the {label} kept ({'; '.join(tried)})")
         cl = output_feedback_loop(vehicle, K, actuator, sensors, "robust")
-        d = _finish_loop("robust", vehicle, c, K, cl, norm, band, info, check,
-                         {"design_speed": speed, "h2_norm": norm, "worst_vertex_h2": worst,
-                          "designed_for": label, "candidates": tried,
-                          "actuator": actuator.to_dict(), "sensors": sensors.to_dict()})
-        d.extra["vertices"] = vrows
-        d.extra["certificate"] = {"kind": "guardian map (exact over the payload interval)",
-                                  **cert}
-        d.extra["payload"] = payload.to_dict()
-        return d
+        return finish_design(
+            "robust", vehicle, c, K, cl, norm, band, info, check,
+            RobustDetails(design_speed=speed, h2_norm=norm, worst_vertex_h2=worst,
+                          designed_for=label, candidates=tried, actuator=actuator,
+                          sensors=sensors, vertices=vrows, payload=payload,
+                          certificate={"kind": "guardian map (exact over the payload "
+                                               "interval)", **cert}))
 
     # a broken limit at a vertex raises its family's weight by 25 % a round (doubling
     # overshoots: on the paper case it made every LQG but the LTR ones unstable at a vertex)

@@ -25,6 +25,7 @@ from ..timefreq import band_at_speed
 from ..vehicles import VehicleParameters, vehicle_model
 from .controller import check_runs, ensemble_statistics
 from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
+from .details import ScheduledDetails
 from .plants import Constraints, control_inputs, performance_outputs, road_velocity_inputs
 from .verify import TimeDomainCheck, Verification, check_limits
 
@@ -37,7 +38,7 @@ class ScheduledDesign(Design):
     """A bank of FF-H∞ gains K_i at speeds v_i; :meth:`gain` interpolates (module docstring).
 
     ``K`` and ``closed_loop`` are those of the gain at the reference speed
-    (``extra["reference_speed"]``, the mean speed of the checked case). As a
+    (``details.reference_speed``, the mean speed of the checked case). As a
     :class:`~ridebands.synthesis.controller.Controller` it is time-varying: ``simulate`` runs
     the LTV loop (:func:`scheduled_response`), ``statistics`` are a Monte Carlo;
     :meth:`frozen_loop` is the LTI loop of the gain at one speed.
@@ -46,9 +47,9 @@ class ScheduledDesign(Design):
     ----------
     method, vehicle, controller, closed_loop, bound, band_hz, info, verification : \
             as :class:`ridebands.synthesis.Design`
-    extra : dict
-        ``speeds`` (m/s) and ``gains`` (len speeds, nu, nx) of the bank, the reference speed
-        and the per-speed bounds.
+    details : ScheduledDetails
+        ``speeds`` (m/s), ``bands`` and ``gains`` (len speeds, nu, nx) of the bank, the
+        reference speed.
     time_invariant, structure, statistics_method : \
             the controller interface: False, "a speed-scheduled bank", "montecarlo"
 
@@ -131,8 +132,8 @@ class ScheduledDesign(Design):
         """
         if v is None:
             return self.K
-        speeds = np.asarray(self.extra["speeds"], dtype=float)
-        bank = np.asarray(self.extra["gains"], dtype=float)
+        speeds = np.asarray(self.details.speeds, dtype=float)
+        bank = np.asarray(self.details.gains, dtype=float)
         vv = np.clip(np.atleast_1d(np.asarray(v, dtype=float)), speeds[0], speeds[-1])
         i = np.clip(np.searchsorted(speeds, vv, side="right") - 1, 0, speeds.size - 2)
         a = ((vv - speeds[i]) / (speeds[i + 1] - speeds[i]))[:, None, None]
@@ -142,9 +143,9 @@ class ScheduledDesign(Design):
     def to_dict(self) -> dict:
         """The JSON interface, with the bank."""
         d = super().to_dict()
-        d["speeds"] = list(self.extra["speeds"])
-        d["bands_hz"] = [list(b) for b in self.extra["bands"]]
-        d["gains"] = np.asarray(self.extra["gains"]).tolist()
+        d["speeds"] = list(self.details.speeds)
+        d["bands_hz"] = [list(b) for b in self.details.bands]
+        d["gains"] = np.asarray(self.details.gains).tolist()
         return d
 
 
@@ -218,10 +219,10 @@ def design_scheduled(vehicle: VehicleParameters | None = None,
     else:
         ref_v = float(np.mean(speeds))
         v_range = (float(speeds[0]), float(speeds[-1]))
-    extra = {"speeds": speeds.tolist(), "bands": bands, "gains": np.array(gains),
-             "reference_speed": ref_v}
+    details = ScheduledDetails(speeds=speeds.tolist(), bands=bands, gains=np.array(gains),
+                               reference_speed=ref_v)
     tmp = ScheduledDesign("scheduled", vehicle, designs[0].controller, designs[0].closed_loop,
-                          0.0, None, {}, extra=extra)  # the bank, for its gains
+                          0.0, None, {}, details=details)  # the bank, for its gains
     K_ref = tmp.gain(ref_v)
     verification = _verify_scheduled(vehicle, c, tmp, v_range, check)
     import control
@@ -232,7 +233,7 @@ def design_scheduled(vehicle: VehicleParameters | None = None,
     info = {"name": "CLARABEL", "status": _worst(statuses), "statuses": statuses,
             "time_s": elapsed, "designs": len(cache)}
     return ScheduledDesign("scheduled", vehicle, Kss, cl, max(d.bound for d in designs), None,
-                           info, verification, extra)
+                           info, verification, details)
 
 
 def _band_design(args):
