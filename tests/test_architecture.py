@@ -4,6 +4,9 @@
 import ast
 import pathlib
 
+import numpy as np
+import pytest
+
 import ridebands as rb
 
 SRC = pathlib.Path(rb.__file__).parent
@@ -142,3 +145,59 @@ def test_every_command_is_parse_one_call_write_in_15_lines():
     assert not long, long
     assert sum(1 for n in tree.body if isinstance(n, ast.FunctionDef)
                and n.name.startswith("cmd_")) >= 9
+
+
+def test_one_plotting_rule():
+    """#23, python-control's rule: every public ``plot_*`` of plotting.py takes ``ax`` as a
+    keyword-only argument (and draws on the caller's axes); no other module makes a figure
+    (``plt.figure``, ``plt.subplots``, ``Figure(…)``, ``fig.subplots``, ``add_subplot``,
+    ``add_axes``, ``twinx``) — the result methods, the sweep and the report delegate."""
+    import inspect
+
+    import matplotlib.pyplot as plt
+
+    from ridebands import plotting
+
+    public = [n for n in dir(plotting) if n.startswith("plot_")]
+    assert len(public) >= 17, public
+    for name in public:
+        p = inspect.signature(getattr(plotting, name)).parameters.get("ax")
+        assert p is not None and p.kind is p.KEYWORD_ONLY and p.default is None, name
+        assert name in plotting.__all__, name
+    # each draws on the caller's axes: no new figure (plot_poles and plot_band, one panel)
+    fig, ax = plt.subplots()
+    n = len(plt.get_fignums())
+    out = plotting.plot_poles({"passive": np.array([-1 + 6j, -1 - 6j])}, ax=ax)
+    assert out == (fig, ax) and len(plt.get_fignums()) == n and ax.get_xlabel()
+    with pytest.raises(rb.errors.ParameterError, match="ax"):
+        plotting.plot_body_response(None, outputs=("a", "b"), ax=ax)  # 2 panels, 1 axes
+    plt.close("all")
+
+    bad = [f"{path.relative_to(SRC)}:{line} {name}" for path in sorted(SRC.rglob("*.py"))
+           if path != SRC / "plotting.py" for line, name in _figure_makers(path.read_text())]
+    assert not bad, bad
+
+
+_MAKERS = {"figure", "subplots", "Figure", "subplot_mosaic", "add_subplot", "add_axes",
+           "twinx", "twiny", "add_gridspec"}
+
+
+def _figure_makers(text: str):
+    """(line, name) of every call in ``text`` that makes a figure or axes."""
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", None)
+            if name in _MAKERS:
+                yield node.lineno, name
+
+
+def test_the_plotting_rule_check_can_fail():
+    """The figure scan sees a figure made outside plotting.py (it is not vacuous), and sees
+    the ones plotting.py makes."""
+    found = list(_figure_makers((SRC / "sweep.py").read_text()
+                                + "\ndef _bad():\n    import matplotlib.pyplot as plt\n"
+                                  "    return plt.subplots()\n"))
+    assert [n for _, n in found] == ["subplots"]
+    assert {n for _, n in _figure_makers((SRC / "plotting.py").read_text())} >= {
+        "figure", "subplots", "add_subplot", "twinx"}

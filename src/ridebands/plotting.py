@@ -1,23 +1,34 @@
-"""matplotlib figures (layer 5). Every function takes an optional ``fig``, returns the figure
-objects, never calls ``show()`` and works under the Agg backend."""
+"""matplotlib figures (layer 5): the one module that makes them.
+
+One rule for every plot function (python-control's): ``plot_x(data, …, *, ax=None)`` draws
+``data`` on the caller's axes ``ax`` — one ``Axes``, or an array of the plot's panels in its
+shape — or, when ``ax`` is None, on a new figure; it returns ``(figure, axes)``, never calls
+``show()`` and works under the Agg backend. Result objects' ``plot`` methods delegate here;
+file names live in each result's ``write()``. ``fig=`` (draw into a figure) is deprecated:
+pass its axes as ``ax``."""
 
 from __future__ import annotations
 
 import matplotlib
 
 matplotlib.use("Agg", force=False)
+import math  # noqa: E402
+import warnings  # noqa: E402
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
 from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
 
+from .errors import ParameterError, ParameterTypeError  # noqa: E402
 from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
 
 __all__ = ["plot_road", "plot_wheel_inputs", "plot_body_response", "plot_beam_validation",
            "plot_rms", "plot_tf_surface", "plot_dfd", "plot_design_bode", "plot_metrics",
            "plot_spectrogram_pair", "design_color", "metric_label", "plot_poles",
-           "plot_transmissibility"]
+           "plot_transmissibility", "plot_time_frequency", "plot_band", "plot_heatmap",
+           "plot_nonlinear_events", "plot_preview", "warm_up_text"]
 
 #: rcParams of the report's figures: titles at a fixed height above the axes (no top tick
 #: labels here to clear; matplotlib otherwise measures every axis' ticks at each draw to place
@@ -98,18 +109,65 @@ _LABELS = {
 }
 
 
-def _figure(fig, nrows: int, figsize, margins: dict | None = None):
-    """A figure of ``nrows`` axes: laid out by the constrained layout engine, or, with
-    ``margins`` (inches, :func:`_adjust`), by fixed margins set once — the report's figures:
-    the layout engine measures every tick label of every axis at every draw."""
-    if fig is None:
-        fig = plt.figure(figsize=figsize, constrained_layout=margins is None)
-        axes = fig.subplots(nrows, 1)
-        if margins is not None:
-            _adjust(fig, nrows, 1, **margins)
-    else:
-        axes = fig.subplots(nrows, 1)
-    return fig, np.atleast_1d(axes)
+def _axes(ax, fig, shape, figsize, margins: dict | None = None, *, own_layout=None,
+          projection=None, **subplots):
+    """The figure and the axes (an array of ``shape``) a plot draws on, and whether the
+    figure is its own.
+
+    ``ax`` given: the caller's axes (one ``Axes`` for a one-panel plot, else any nesting of
+    as many as ``shape`` has panels), their figure left as the caller laid it out. Else a new
+    figure of ``figsize`` laid out by the constrained layout engine, or, with ``margins``
+    (inches, :func:`_adjust`), by fixed margins set once — the report's figures: the layout
+    engine measures every tick label of every axis at every draw. ``own_layout`` (a callable
+    ``fig -> axes``) builds the panels of a new figure itself. ``fig`` (deprecated) draws the
+    panels into an existing figure with ``fig.subplots``."""
+    shape = tuple(shape)
+    n = math.prod(shape)
+    if fig is not None:
+        warnings.warn("fig= is deprecated: pass the figure's axes as ax= "
+                      "(e.g. ax=fig.subplots(...))", DeprecationWarning, stacklevel=3)
+        if ax is not None:
+            raise ParameterError("fig", "a figure", "None when ax is given")
+        if projection is not None:
+            return fig, np.array([fig.add_subplot(projection=projection)]), False
+        if own_layout is not None:
+            return fig, np.asarray(own_layout(fig), dtype=object).reshape(shape), False
+        axes = fig.subplots(*shape, squeeze=False, **subplots) if len(shape) == 2 else \
+            np.atleast_1d(fig.subplots(shape[0], 1, **subplots))
+        return fig, np.asarray(axes, dtype=object).reshape(shape), False
+    if ax is None:
+        fig = plt.figure(figsize=figsize, constrained_layout=margins is None
+                         and own_layout is None)
+        if own_layout is not None:
+            axes = own_layout(fig)
+        elif projection is not None:
+            axes = np.array([fig.add_subplot(projection=projection)])
+        else:
+            axes = fig.subplots(*shape, squeeze=False, **subplots) if len(shape) == 2 else \
+                np.atleast_1d(fig.subplots(shape[0], 1, **subplots))
+            if margins is not None:
+                _adjust(fig, *(shape if len(shape) == 2 else (shape[0], 1)), **margins)
+        return fig, np.asarray(axes, dtype=object).reshape(shape), True
+    flat = np.asarray(ax, dtype=object).ravel()
+    if flat.size != n:
+        raise ParameterError("ax", f"{flat.size} axes", f"{n} matplotlib Axes "
+                             f"({' × '.join(map(str, shape))}, the plot's panels)")
+    for a in flat:
+        if not isinstance(a, matplotlib.axes.Axes):
+            raise ParameterTypeError("ax", a, "matplotlib Axes")
+        if projection is not None and a.name != projection:
+            raise ParameterError("ax", f"{a.name} axes", f"{projection} axes "
+                                 f"(fig.add_subplot(projection={projection!r}))")
+    return flat[0].figure, flat.reshape(shape), False
+
+
+def warm_up_text() -> None:
+    """Load the fonts and the mathtext parser once (a figure drawn and closed): the report
+    calls it before it forks its figure workers, so that each does not load them again."""
+    fig = plt.figure(figsize=(1, 1))
+    fig.text(0.5, 0.5, r"a $\ddot z_c$ (m/s²)")
+    fig.canvas.draw()
+    plt.close(fig)
 
 
 def _adjust(fig, nrows: int, ncols: int, *, left=0.8, right=0.2, top=0.4, bottom=0.55,
@@ -176,13 +234,13 @@ def _responses(systems: dict, outputs, inputs, f) -> dict:
     return out
 
 
-def plot_road(profile: RoadProfile, x_range=None, fig=None):
+def plot_road(profile: RoadProfile, x_range=None, *, ax=None, fig=None):
     """Paper Fig. 6: (a) Welch PSD of the profile against the ISO 8608 line, (b) the profile.
 
     Parameters
     ----------
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     profile : RoadProfile
         One realisation.
     x_range : (float, float), optional
@@ -197,7 +255,7 @@ def plot_road(profile: RoadProfile, x_range=None, fig=None):
     ('log', 'distance x (m)')
     >>> plt.close(fig)
     """
-    fig, (ax1, ax2) = _figure(fig, 2, (7, 6.5))
+    fig, (ax1, ax2), _ = _axes(ax, fig, (2,), (7, 6.5))
     dx = 0.02
     x = np.arange(max(profile.x_start, 0.0), profile.x_end, dx)
     q = profile.height(x)
@@ -220,7 +278,7 @@ def plot_road(profile: RoadProfile, x_range=None, fig=None):
     return fig, (ax1, ax2)
 
 
-def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
+def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, *, ax=None, fig=None):
     """Paper Fig. 7: the wheel inputs against time (speed on a second axis).
 
     Parameters
@@ -233,7 +291,8 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
         Wheel names.
     speed : array_like, optional
         Speed at t, m/s.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -244,7 +303,7 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
     2
     >>> plt.close(fig)
     """
-    fig, (ax,) = _figure(fig, 1, (8, 3.8))
+    fig, (ax,), _ = _axes(ax, fig, (1,), (8, 3.8))
     q = np.atleast_2d(np.asarray(q))
     for i, (row, name) in enumerate(zip(q, names, strict=False)):
         ax.plot(t, 1e3 * row, lw=0.8, alpha=1.0 if i == 0 else 0.8, label=name or "wheel")
@@ -258,7 +317,8 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, fig=None):
     return fig, ax
 
 
-def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None, fig=None):
+def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None, *,
+                       ax=None, fig=None):
     """Paper Fig. 8: body and pitch accelerations of a ``TimeResponseData`` against time.
 
     Parameters
@@ -267,7 +327,8 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
     outputs : sequence of str
     speed : array_like, optional
         Speed at the response's times, m/s.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -281,7 +342,7 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
     2
     >>> plt.close(fig)
     """
-    fig, axes = _figure(fig, len(outputs), (8, 2.6 * len(outputs)))
+    fig, axes, _ = _axes(ax, fig, (len(outputs),), (8, 2.6 * len(outputs)))
     labels = list(response.output_labels)
     for ax, name in zip(axes, outputs, strict=True):
         title, unit = _LABELS.get(name, (name, ""))
@@ -304,7 +365,8 @@ _METHOD_STYLE = {
 }
 
 
-def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig=None):
+def plot_beam_validation(validation, load_hz: float, full=None, window=None, *, ax=None,
+                         fig=None):
     """Paper Figs. 4–5: the cantilever response at the response point by every method against
     the analytic solution, (a) over ``full`` = (t0, t1) s and (b) zoomed to ``window``.
 
@@ -316,8 +378,8 @@ def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig
         Which load case, Hz.
     full, window : (float, float), optional
         Time ranges of panels (a) and (b), s.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -331,7 +393,7 @@ def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig
     """
     r = validation.responses[load_hz]
     t = r["t"]
-    fig, (ax1, ax2, ax3) = _figure(fig, 3, (8, 9))
+    fig, (ax1, ax2, ax3), _ = _axes(ax, fig, (3,), (8, 9))
     full = full or (t[0], t[-1])
     window = window or (0.45 * t[-1], 0.5 * t[-1])
     dt = t[1] - t[0]
@@ -356,15 +418,16 @@ def plot_beam_validation(validation, load_hz: float, full=None, window=None, fig
     return fig, (ax1, ax2, ax3)
 
 
-def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=None):
+def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", *, ax=None,
+             fig=None):
     """Paper Fig. 9: RMS of the outputs against time (or speed) for several cases.
 
     Parameters
     ----------
     outputs : list of str
         Output names, one panel each.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     results : dict
         Label (e.g. the acceleration) → :class:`ridebands.stochastic.RMSResult`.
     x : {"time", "speed"}
@@ -380,8 +443,8 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
     'time t (s)'
     >>> plt.close(fig)
     """
-    fig, axes = _figure(fig, len(outputs), (7.5, 3.2 * len(outputs)),
-                        margins=dict(left=0.85, right=0.2, top=0.35, bottom=0.55, hgap=0.75))
+    fig, axes, _ = _axes(ax, fig, (len(outputs),), (7.5, 3.2 * len(outputs)),
+                         margins=dict(left=0.85, right=0.2, top=0.35, bottom=0.55, hgap=0.75))
     for ax, name in zip(axes, outputs, strict=True):
         title, unit = _LABELS.get(name, (name, ""))
         for i, (label, r) in enumerate(results.items()):
@@ -398,7 +461,7 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", fig=N
     return fig, axes
 
 
-def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None):
+def plot_tf_surface(tfr, fmax: float = 20.0, *, ax=None, fig=None, title: str | None = None):
     """Paper Fig. 10(a): the time–frequency power as a 3-D surface (dB).
 
     Parameters
@@ -407,8 +470,8 @@ def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None)
         The (weighted) time–frequency power.
     fmax : float
         Highest frequency shown, Hz.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     title : str, optional
 
     Examples
@@ -421,9 +484,7 @@ def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None)
     '3d'
     >>> plt.close(fig)
     """
-    if fig is None:
-        fig = plt.figure(figsize=(8, 5.5), constrained_layout=True)
-    ax = fig.add_subplot(projection="3d")
+    fig, (ax,), _ = _axes(ax, fig, (1,), (8, 5.5), projection="3d")
     sel = tfr.f <= fmax
     step_t = max(1, tfr.t.size // 150)
     step_f = max(1, int(sel.sum()) // 150)
@@ -438,7 +499,7 @@ def plot_tf_surface(tfr, fmax: float = 20.0, fig=None, title: str | None = None)
     return fig, ax
 
 
-def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None,
+def plot_dfd(tfr, band, fmax: float = 20.0, *, ax=None, fig=None, title: str | None = None,
              unit: str = "(m/s²)²/Hz"):
     """Paper Fig. 10 as a heat map with the tracked band (top) and the peak-frequency trend
     with the speed (bottom).
@@ -451,8 +512,8 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None,
         Highest frequency shown, Hz.
     band : DynamicBand
         The tracked band drawn on the map.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     title : str, optional
     unit : str
         Unit of the PSD, the reference of its dB on the colourbar.
@@ -467,26 +528,25 @@ def plot_dfd(tfr, band, fmax: float = 20.0, fig=None, title: str | None = None,
     'frequency f (Hz)'
     >>> plt.close(fig)
     """
-    own = fig is None
-    fig, (ax1, ax2) = _figure(fig, 2, (8, 7), margins=dict(left=0.8, right=1.0, top=0.35,
-                                                           bottom=0.55, hgap=0.75))
+    fig, (ax1, ax2), own = _axes(ax, fig, (2,), (8, 7), margins=dict(
+        left=0.8, right=1.0, top=0.35, bottom=0.55, hgap=0.75))
     box = ax1.get_position()
-    tfr.plot(ax=ax1, band=band, fmax=fmax)
-    for ax in fig.axes:  # the colourbar's dB with its reference
-        if ax.get_ylabel() == "PSD (dB)":
-            ax.set_ylabel(f"PSD, dB re 1 {unit}")
+    plot_time_frequency(tfr, ax=ax1, band=band, fmax=fmax)
+    for a in fig.axes:  # the colourbar's dB with its reference
+        if a.get_ylabel() == "PSD (dB)":
+            a.set_ylabel(f"PSD, dB re 1 {unit}")
             if own:  # the map as wide as the trend below, its colourbar in the right margin
                 w = fig.get_size_inches()[0]
                 ax1.set_position(box)
-                ax.set_position((box.x1 + 0.1 / w, box.y0, 0.14 / w, box.height))
+                a.set_position((box.x1 + 0.1 / w, box.y0, 0.14 / w, box.height))
     ax1.set_title(title or "Time–frequency spectrum and dynamic frequency domain")
-    band.plot(ax=ax2)
+    plot_band(band, ax=ax2)
     ax2.set_xlim(ax1.get_xlim())
     return fig, (ax1, ax2)
 
 
 def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax: float = 30.0,
-                     fig=None, title: str | None = None, outputs=None, inputs=None,
+                     *, ax=None, fig=None, title: str | None = None, outputs=None, inputs=None,
                      phase: bool = True):
     """Bode plots of the body accelerations per road velocity for the passive car and each
     design, with the design band shaded: one panel per (output, input) for up to two road
@@ -503,7 +563,8 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
         Band shaded, Hz.
     fmin, fmax : float
         Frequency range, Hz.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     title : str, optional
     outputs : list of str, optional
         Outputs (default: the passive car's accelerations).
@@ -531,32 +592,38 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     cols = len(ins) if len(ins) <= 2 else 1
     phase = phase and (cols > 1 or len(ins) == 1)  # σ̄ over several inputs has no phase
     rows = len(outs) * (2 if phase else 1)
-    own = fig is None
-    if own:
-        fig = plt.figure(figsize=(5 * cols + 0.5, (2.9 + 1.5 * phase) * len(outs) + 0.4))
-    # a gain and its phase close together, an empty row (room for the next title) between
-    # the pairs
     per = 2 if phase else 1
-    heights = []
-    for i in range(len(outs)):
-        heights += ([0.55] if i else []) + ([3.0, 1.6] if phase else [3.0])
-    w_in, h_in = fig.get_size_inches()
-    top, bottom = (0.75 if title else 0.35), 0.5
-    gs = fig.add_gridspec(len(heights), cols, height_ratios=heights,
-                          hspace=0.12 * len(heights) / sum(heights), wspace=0.8 / (
-                              (w_in - 1.0 - 0.8 * (cols - 1)) / cols),
-                          left=0.85 / w_in, right=1 - 0.15 / w_in, top=1 - top / h_in,
-                          bottom=bottom / h_in)
-    axes = np.empty((rows, cols), dtype=object)
-    for i in range(len(outs)):
-        for p in range(per):
-            for j in range(cols):
-                axes[i * per + p, j] = fig.add_subplot(
-                    gs[i * (per + 1) + p, j], sharex=None if axes[0, 0] is None else axes[0, 0])
-    for ax in axes[:-1].ravel():
-        ax.tick_params(labelbottom=False)
+
+    def layout(fig):
+        # a gain and its phase close together, an empty row (room for the next title)
+        # between the pairs
+        heights = []
+        for i in range(len(outs)):
+            heights += ([0.55] if i else []) + ([3.0, 1.6] if phase else [3.0])
+        w_in, h_in = fig.get_size_inches()
+        top, bottom = (0.75 if title else 0.35), 0.5
+        gs = fig.add_gridspec(len(heights), cols, height_ratios=heights,
+                              hspace=0.12 * len(heights) / sum(heights), wspace=0.8 / (
+                                  (w_in - 1.0 - 0.8 * (cols - 1)) / cols),
+                              left=0.85 / w_in, right=1 - 0.15 / w_in, top=1 - top / h_in,
+                              bottom=bottom / h_in)
+        axes = np.empty((rows, cols), dtype=object)
+        for i in range(len(outs)):
+            for p in range(per):
+                for j in range(cols):
+                    axes[i * per + p, j] = fig.add_subplot(
+                        gs[i * (per + 1) + p, j],
+                        sharex=None if axes[0, 0] is None else axes[0, 0])
+        for a in axes[:-1].ravel():
+            a.tick_params(labelbottom=False)
+        return axes
+
+    fig, axes, own = _axes(ax, fig, (rows, cols),
+                           (5 * cols + 0.5, (2.9 + 1.5 * phase) * len(outs) + 0.4),
+                           own_layout=layout, sharex=True)
     f = np.geomspace(fmin, fmax, 400)
-    axes[0, 0].set_xlim(fmin, fmax)
+    for a in (axes[:1, :1] if own else axes).ravel():  # the caller's axes may not share x
+        a.set_xlim(fmin, fmax)
     x_minor = _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # shared by every panel (sharex)
     systems = {"passive": passive, **designs}
     resp = _responses(systems, outs, ins, f) if cols > 1 or len(ins) == 1 else None
@@ -587,17 +654,20 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
                 pa = axes[i * 2 + 1, j]
                 pa.set(ylabel="phase (°)")
                 _grid(pa, x_minor)
-    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # again: each loglog call resets them
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency (Hz)")
+    for a in (axes[:1, :1] if own else axes).ravel():
+        _log_ticks(a.xaxis, fmin, fmax)  # again: each loglog call resets them
+    for a in axes[-1]:
+        a.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
-    if title:
+    if title and own:
         fig.suptitle(title)
+    elif title:
+        axes[0, 0].set_title(f"{title}\n{axes[0, 0].get_title()}")
     return fig, axes
 
 
 def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
-                          fmax: float = 30.0, fig=None, title: str | None = None):
+                          fmax: float = 30.0, *, ax=None, fig=None, title: str | None = None):
     """Transmissibilities of the suspension strokes and the dynamic tire loads: the gain of
     each wheel's stroke and tire load per the road velocity under that wheel, for the passive
     car and each design (the strokes above the tire loads, two wheels a row), from the
@@ -613,7 +683,8 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
         Band shaded, Hz.
     fmin, fmax : float
         Frequency range, Hz.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     title : str, optional
         Default: "Suspension strokes and dynamic tire loads per the road velocity under the
         same wheel".
@@ -636,15 +707,13 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
     n = len(wheels)
     cols, per = min(n, 2), -(-n // 2)  # two wheels a row: the full car's left and right
     rows = 2 * per
-    own = fig is None
-    if own:
-        fig = plt.figure(figsize=(max(4.6 * cols + 0.6, 8.0), 3.2 * rows + 0.4 * bool(title)))
-    axes = np.atleast_2d(fig.subplots(rows, cols, sharex=True, squeeze=False))
-    if own:
-        _adjust(fig, rows, cols, left=0.85, right=0.15, top=0.75 if title else 0.35,
-                bottom=0.5, hgap=0.5, wgap=0.8)
+    fig, axes, own = _axes(ax, fig, (rows, cols), (max(4.6 * cols + 0.6, 8.0),
+                                                   3.2 * rows + 0.4 * bool(title)),
+                           margins=dict(left=0.85, right=0.15, top=0.75 if title else 0.35,
+                                        bottom=0.5, hgap=0.5, wgap=0.8), sharex=True)
     f = np.geomspace(fmin, fmax, 400)
-    axes[0, 0].set_xlim(fmin, fmax)
+    for a in (axes[:1, :1] if own else axes).ravel():  # the caller's axes may not share x
+        a.set_xlim(fmin, fmax)
     x_minor = _log_ticks(axes[0, 0].xaxis, fmin, fmax)
     systems = {"passive": passive, **designs}
     resp = _responses(systems, strokes + tires, ins, f)
@@ -664,16 +733,19 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
             wheel = _INPUT_LABELS.get(ins[j], ins[j]).removesuffix("road velocity").strip()
             name = "suspension stroke" if kind == "stroke" else "dynamic tire load"
             ax.set(title=f"{(wheel + ' ') if wheel else ''}{name}", ylabel=f"gain {unit}")
-    _log_ticks(axes[0, 0].xaxis, fmin, fmax)  # again: each loglog call resets them
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency (Hz)")
+    for a in (axes[:1, :1] if own else axes).ravel():
+        _log_ticks(a.xaxis, fmin, fmax)  # again: each loglog call resets them
+    for a in axes[-1]:
+        a.set_xlabel("frequency (Hz)")
     axes[0, 0].legend(fontsize=8)
-    if title:
+    if title and own:
         fig.suptitle(title)
+    elif title:
+        axes[0, 0].set_title(f"{title}\n{axes[0, 0].get_title()}")
     return fig, axes
 
 
-def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None):
+def plot_metrics(metrics: dict, keys=None, *, ax=None, fig=None, limits: dict | None = None):
     """Bar chart of each controller's metrics relative to the passive car (passive = 1), with
     the limits as red lines and a red ✕ over a bar that breaks one.
 
@@ -683,7 +755,8 @@ def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None)
         Controller → metrics (``"passive"`` included).
     keys : list of str, optional
         Metrics shown (default: the comfort values, the peaks and the in-band peak).
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
     limits : dict, optional
         Metric → its limit in the metric's own unit (strokes, tire-load ratio, force).
 
@@ -702,8 +775,8 @@ def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None)
                                 *sorted(k for k in base if k.startswith("stroke_peak")),
                                 "tire_load_ratio_peak", "force_peak_n", "band_peak")
                     if base.get(k)]
-    fig, (ax,) = _figure(fig, 1, (10, 4.4), margins=dict(left=0.8, right=0.2, top=0.35,
-                                                         bottom=1.25))
+    fig, (ax,), _ = _axes(ax, fig, (1,), (10, 4.4), margins=dict(left=0.8, right=0.2,
+                                                                 top=0.35, bottom=1.25))
     names = [n for n in metrics if n != "passive"]
     x = np.arange(len(keys))
     width = 0.8 / max(1, len(names))
@@ -736,7 +809,7 @@ def plot_metrics(metrics: dict, keys=None, fig=None, limits: dict | None = None)
 
 
 def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "active"),
-                          fmax: float = 20.0, fig=None):
+                          fmax: float = 20.0, *, ax=None, fig=None):
     """Two Wk-weighted spectrograms side by side, each with its tracked DFD band.
 
     Parameters
@@ -749,8 +822,8 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
         Panel titles.
     fmax : float
         Highest frequency shown, Hz.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -763,11 +836,9 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
     2
     >>> plt.close(fig)
     """
-    own = fig is None
-    fig = plt.figure(figsize=(12, 4.2)) if own else fig
-    axes = fig.subplots(1, 2, sharey=True)
-    if own:
-        _adjust(fig, 1, 2, left=0.75, right=1.25, top=0.35, bottom=0.55, wgap=0.3)
+    fig, axes, own = _axes(ax, fig, (1, 2), (12, 4.2), margins=dict(
+        left=0.75, right=1.25, top=0.35, bottom=0.55, wgap=0.3), sharey=True)
+    axes = axes[0]
     vmax = max(tfr_a.power.max(), tfr_b.power.max())
     for ax, tfr, band, label in zip(axes, (tfr_a, tfr_b), (band_a, band_b), labels,
                                     strict=True):
@@ -793,7 +864,7 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
     return fig, axes
 
 
-def plot_preview(responses: dict, vehicle, fs: float, fig=None):
+def plot_preview(responses: dict, vehicle, fs: float, *, ax=None, fig=None):
     """Running RMS (1 s, ISO 2631-1) of the preview loops against a reference: body
     acceleration (Wk), pitch (We × 0.40; not for a quarter car) and the rear tire load /
     static load (the worst rear wheel; the one wheel of a quarter car).
@@ -806,7 +877,8 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     vehicle : QuarterCar, HalfCar or FullCar
     fs : float
         Sampling rate, Hz.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -825,7 +897,7 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     rear = [i for i, lag in enumerate(wheels.lags) if lag == max(wheels.lags)]
     tires = [("tire_" + wheels.names[i]) if wheels.names[i] else "tire" for i in rear]
     loads = [vehicle.static_tire_loads[i] for i in rear]
-    fig, axes = _figure(fig, 2 if quarter else 3, (9, 5.5 if quarter else 7.5))
+    fig, axes, _ = _axes(ax, fig, (2 if quarter else 3,), (9, 5.5 if quarter else 7.5))
     for i, (label, y) in enumerate(responses.items()):
         t = y["t"]
         sigs = [comfort.weight(y["z_s_ddot" if quarter else "z_c_ddot"], fs, "Wk")]
@@ -847,7 +919,7 @@ def plot_preview(responses: dict, vehicle, fs: float, fig=None):
     return fig, axes
 
 
-def plot_poles(poles: dict, fig=None):
+def plot_poles(poles: dict, *, ax=None, fig=None):
     """Pole map of the passive car and each closed loop: real part (1/s) against the damped
     frequency Im λ / 2π (Hz), with lines of constant damping ratio.
 
@@ -855,7 +927,8 @@ def plot_poles(poles: dict, fig=None):
     ----------
     poles : dict
         Label → complex poles (1/s); ``"passive"`` is drawn as black crosses.
-    fig : matplotlib Figure, optional
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
 
     Examples
     --------
@@ -865,8 +938,8 @@ def plot_poles(poles: dict, fig=None):
     'real part Re λ (1/s)'
     >>> plt.close(fig)
     """
-    fig, (ax,) = _figure(fig, 1, (8, 4.6), margins=dict(left=0.8, right=0.2, top=0.35,
-                                                        bottom=0.55))
+    fig, (ax,), _ = _axes(ax, fig, (1,), (8, 4.6), margins=dict(left=0.8, right=0.2, top=0.35,
+                                                                bottom=0.55))
     fmax = 0.0
     for i, (label, p) in enumerate(poles.items()):
         p = np.asarray(p, dtype=complex)
@@ -889,4 +962,215 @@ def plot_poles(poles: dict, fig=None):
            title="Closed-loop poles against the passive car (upper half plane)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=3)
+    return fig, ax
+
+
+def plot_time_frequency(tfr, *, band=None, fmax: float | None = None, db: bool = True,
+                        ax=None):
+    """Heat map of a time–frequency power over (t, f), optionally with a tracked band drawn
+    on it (``TimeFrequency.plot``).
+
+    Parameters
+    ----------
+    tfr : TimeFrequency
+    band : DynamicBand, optional
+        Drawn over the map.
+    fmax : float, optional
+        Highest frequency shown, Hz.
+    db : bool
+        Power in dB.
+    ax : matplotlib Axes, optional
+        Draw on these axes (a new figure by default).
+
+    Returns
+    -------
+    (Figure, Axes)
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> from ridebands.timefreq import spectrogram
+    >>> fig, ax = plot_time_frequency(spectrogram(np.ones(4000), 1000.0), fmax=50.0)
+    >>> ax.get_ylabel(), bool(ax.get_ylim()[1] <= 50.0 + 1.0)
+    ('frequency f (Hz)', True)
+    >>> plt.close(fig)
+    """
+    fig, (ax,), _ = _axes(ax, None, (1,), (8, 4.5))
+    sel = tfr.f <= (fmax if fmax is not None else tfr.f[-1])
+    P = tfr.power[sel]
+    Z = 10 * np.log10(np.maximum(P, P.max() * 1e-6)) if db else P
+    mesh = ax.pcolormesh(tfr.t, tfr.f[sel], Z, shading="auto", cmap="viridis")
+    ax.figure.colorbar(mesh, ax=ax, label="PSD (dB)" if db else "PSD")
+    if band is not None:
+        ax.plot(band.t, band.f_peak, "r-", lw=1.5, label="ridge (f_peak)")
+        ax.plot(band.t, band.f_lo, "w--", lw=1.0, label="band edges")
+        ax.plot(band.t, band.f_hi, "w--", lw=1.0)
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set(xlabel="time t (s)", ylabel="frequency f (Hz)")
+    return fig, ax
+
+
+def plot_band(band, *, speed: bool = True, ax=None):
+    """The peak-frequency trend of a dynamic band with the band shaded, and the speed on a
+    second axis when known (``DynamicBand.plot``).
+
+    Parameters
+    ----------
+    band : DynamicBand
+    speed : bool
+        The speed on a second axis, when the band knows it.
+    ax : matplotlib Axes, optional
+        Draw on these axes (a new figure by default).
+
+    Returns
+    -------
+    (Figure, Axes)
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, numpy as np
+    >>> from ridebands.timefreq import spectrogram, track_band
+    >>> x = np.sin(2 * np.pi * 8.0 * np.arange(0, 4, 1e-3))
+    >>> fig, ax = plot_band(track_band(spectrogram(x, 1000.0), weighting=None))
+    >>> ax.get_ylabel()
+    'frequency (Hz)'
+    >>> plt.close(fig)
+    """
+    fig, (ax,), _ = _axes(ax, None, (1,), (8, 3.8))
+    ax.fill_between(band.t, band.f_lo, band.f_hi, color="C0", alpha=0.25, lw=0,
+                    label=f"band ({band.rule})")
+    ax.plot(band.t, band.f_peak, "C0-", lw=1.5, label="f_peak")
+    s = band.summary()
+    ax.axhspan(s["f_lo"], s["f_hi"], color="C3", alpha=0.08, lw=0,
+               label=f"summary {s['f_lo']:.2f}–{s['f_hi']:.2f} Hz")
+    ax.set(xlabel="time t (s)", ylabel="frequency (Hz)",
+           title="Dynamic frequency domain" + (f" ({band.weighting}-weighted)"
+                                               if band.weighting else ""))
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    if speed and band.speed is not None:
+        ax2 = ax.twinx()
+        ax2.plot(band.t, 3.6 * band.speed, "k:", lw=1)
+        ax2.set_ylabel("speed (km/h)")
+    return fig, ax
+
+
+def plot_heatmap(rows: list, grid: dict, metric: str = "a_w", *, ax=None):
+    """Heat maps of a sweep's ``metric`` over the first two numeric grid keys, one panel per
+    combination of the other keys (controller, road class, …), three panels a row.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Result rows (:func:`ridebands.sweep.read_results`).
+    grid : dict
+        The sweep's grid.
+    metric : str
+        Column shown.
+    ax : array of matplotlib Axes, optional
+        (rows, columns) of panels: as many as the combinations, up to three a row.
+
+    Returns
+    -------
+    (Figure, ndarray of Axes)
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> rows = [{"status": "ok", "vehicle.k_s": k, "vehicle.c_s": c, "a_w": k * 1e-5 + c * 1e-4}
+    ...         for k in (15000.0, 20000.0) for c in (1000.0, 1500.0)]
+    >>> fig, axes = plot_heatmap(rows, {"vehicle.k_s": [15000.0, 20000.0],
+    ...                                 "vehicle.c_s": [1000.0, 1500.0]})
+    >>> axes.shape, axes[0, 0].texts[0].get_text()   # (k_s, c_s) = (15000, 1000)
+    ((1, 1), '0.250')
+    >>> plt.close(fig)
+    """
+    import itertools
+
+    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
+                                                 not isinstance(x, bool) for x in v)]
+    if len(numeric) < 2:
+        raise ParameterError("grid", list(grid), "two numeric keys for a heat map")
+    kx, ky = numeric[:2]
+    others = [k for k in grid if k not in (kx, ky)]
+    facets = list(itertools.product(*(grid[k] for k in others))) or [()]
+    n = len(facets)
+    cols = min(n, 3)
+    rws = math.ceil(n / cols)
+    fig, axes, own = _axes(ax, None, (rws, cols), (4.6 * cols, 3.8 * rws))
+    xs, ys = sorted(grid[kx]), sorted(grid[ky])
+    vals = [float(r[metric]) for r in rows if r.get("status") == "ok" and r.get(metric)]
+    vmin, vmax = (min(vals), max(vals)) if vals else (0, 1)
+    for i, facet in enumerate(facets):
+        a = axes[i // cols, i % cols]
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if r.get("status") != "ok" or any(str(r[k]) != str(v) for k, v in
+                                              zip(others, facet, strict=True)):
+                continue
+            Z[ys.index(float(r[ky])), xs.index(float(r[kx]))] = float(r[metric])
+        im = a.imshow(Z, origin="lower", aspect="auto", cmap="viridis_r", vmin=vmin, vmax=vmax)
+        for (yi, xi), z in np.ndenumerate(Z):
+            if np.isfinite(z):  # dark text on the light (low) end of viridis_r
+                light = (z - vmin) / max(vmax - vmin, 1e-300) < 0.5
+                a.text(xi, yi, f"{z:.3f}", ha="center", va="center", fontsize=8,
+                       color="k" if light else "w")
+        a.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        a.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        a.set(xlabel=kx, ylabel=ky, title=", ".join(f"{k}={v}" for k, v in
+                                                     zip(others, facet, strict=True)) or metric)
+    for j in range(n, rws * cols):
+        axes[j // cols, j % cols].axis("off")
+    fig.colorbar(im, ax=list(axes.ravel()), label=metric)
+    return fig, axes
+
+
+def plot_nonlinear_events(nonlinear: dict, *, ax=None):
+    """Bars of the event probabilities of every nonlinear loop (wheel lift-off with its 95 %
+    band, bump-stop contact, saturation and the time fraction saturated).
+
+    Parameters
+    ----------
+    nonlinear : dict
+        Loop → its Monte Carlo summary (``*_probability``, ``saturation_fraction``,
+        ``lift_off_probability_band``), None for a loop not checked.
+    ax : matplotlib Axes, optional
+        Draw on these axes (a new figure by default).
+
+    Returns
+    -------
+    (Figure, Axes)
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> e = {"lift_off_probability": 0.2, "lift_off_probability_band": (0.1, 0.3),
+    ...      "bump_stop_probability": 0.0, "saturation_probability": 0.5,
+    ...      "saturation_fraction": 0.01}
+    >>> fig, ax = plot_nonlinear_events({"lqr": e, "h2": None})
+    >>> len(ax.patches), [t.get_text() for t in ax.get_xticklabels()]
+    (4, ['lqr'])
+    >>> plt.close(fig)
+    """
+    names = [k for k, v in nonlinear.items() if v]
+    keys = [("lift_off_probability", "wheel lift-off"),
+            ("bump_stop_probability", "bump-stop contact"),
+            ("saturation_probability", "saturated command"),
+            ("saturation_fraction", "time fraction saturated")]
+    fig, (ax,), _ = _axes(ax, None, (1,), (max(6.0, 1.1 * len(names) + 2), 3.8),
+                          margins=dict(left=0.8, right=0.2, top=0.35, bottom=1.0))
+    x = np.arange(len(names))
+    w = 0.8 / len(keys)
+    for i, (k, label) in enumerate(keys):
+        ax.bar(x + (i - 1.5) * w, [nonlinear[n][k] for n in names], w, label=label)
+    lo = np.array([nonlinear[n]["lift_off_probability_band"][0] for n in names])
+    hi = np.array([nonlinear[n]["lift_off_probability_band"][1] for n in names])
+    p = np.array([nonlinear[n]["lift_off_probability"] for n in names])
+    ax.errorbar(x - 1.5 * w, p, yerr=[p - lo, hi - p], fmt="none", ecolor="k", capsize=3)
+    ax.set_xticks(x, names, rotation=20, ha="right")
+    ax.set_ylim(0, 1.3)
+    ax.set_yticks(np.linspace(0, 1, 6))
+    ax.set_ylabel("probability over the run")
+    ax.set_title("Events of the nonlinear loops (Monte Carlo; lift-off with its 95 % band)")
+    ax.legend(fontsize=8, ncol=4, loc="upper center")
     return fig, ax

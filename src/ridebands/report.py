@@ -91,7 +91,7 @@ def conclusions(result: StudyResult) -> list[str]:
     if "passive-opt" in m:
         po = result.designs.get("passive-opt")
         tuned = ", ".join(f"{n} {v:.0f} ({f:.2f}×)" for (n, v), f in zip(
-            po.extra["parameters"].items(), po.extra["factors"].values(), strict=True)) \
+            po.details.parameters.items(), po.details.factors.values(), strict=True)) \
             if po is not None else ""
         out.append(f"Against the best passive suspension within the same limits (passive-opt: "
                    f"{tuned}; a_v {m['passive-opt']['a_v']:.3f} m/s², "
@@ -261,37 +261,6 @@ run with at least one command clipped.</p>
 <table><tr><th>controller</th><th>a_v (m/s²)</th><th>a_v linear (m/s²)</th>
 <th>a_w (m/s²)</th><th>wheel lift-off</th><th>bump-stop contact</th><th>saturation</th>
 <th>time saturated</th><th>tire-load ratio peak</th></tr>{''.join(rows)}</table>"""
-
-
-def _nonlinear_figure(nonlinear: dict):
-    """Bars of the event probabilities of every loop."""
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    names = [k for k, v in nonlinear.items() if v]
-    keys = [("lift_off_probability", "wheel lift-off"),
-            ("bump_stop_probability", "bump-stop contact"),
-            ("saturation_probability", "saturated command"),
-            ("saturation_fraction", "time fraction saturated")]
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(names) + 2), 3.8))
-    w_in = fig.get_size_inches()[0]
-    fig.subplots_adjust(left=0.8 / w_in, right=1 - 0.2 / w_in, top=1 - 0.35 / 3.8,
-                        bottom=1.0 / 3.8)
-    x = np.arange(len(names))
-    w = 0.8 / len(keys)
-    for i, (k, label) in enumerate(keys):
-        ax.bar(x + (i - 1.5) * w, [nonlinear[n][k] for n in names], w, label=label)
-    lo = np.array([nonlinear[n]["lift_off_probability_band"][0] for n in names])
-    hi = np.array([nonlinear[n]["lift_off_probability_band"][1] for n in names])
-    p = np.array([nonlinear[n]["lift_off_probability"] for n in names])
-    ax.errorbar(x - 1.5 * w, p, yerr=[p - lo, hi - p], fmt="none", ecolor="k", capsize=3)
-    ax.set_xticks(x, names, rotation=20, ha="right")
-    ax.set_ylim(0, 1.3)
-    ax.set_yticks(np.linspace(0, 1, 6))
-    ax.set_ylabel("probability over the run")
-    ax.set_title("Events of the nonlinear loops (Monte Carlo; lift-off with its 95 % band)")
-    ax.legend(fontsize=8, ncol=4, loc="upper center")
-    return fig
 
 
 #: each method in one line: objective; measurements; actuator (the controller's order is
@@ -939,7 +908,8 @@ def _figure_jobs(result: StudyResult) -> list:
                      "constant damping ratios", lambda: plotting.plot_poles(poles)[0]))
     if any(result.nonlinear.values()):
         jobs.append(("nonlinear", "Event probabilities of the nonlinear loops (wheel lift-off, "
-                     "bump stop, saturation)", lambda: _nonlinear_figure(result.nonlinear)))
+                     "bump stop, saturation)",
+                     lambda: plotting.plot_nonlinear_events(result.nonlinear)[0]))
     return jobs
 
 
@@ -1007,10 +977,7 @@ def _draw_figures(result: StudyResult, folder: Path, cache=None) -> dict:
             return out
     workers = None if _core_free() else 1
     if workers_available(len(jobs), workers) > 1:  # fonts and the mathtext parser loaded
-        fig = plt.figure(figsize=(1, 1))  # once, here, not in each worker
-        fig.text(0.5, 0.5, r"a $\ddot z_c$ (m/s²)")
-        fig.canvas.draw()
-        plt.close(fig)
+        plotting.warm_up_text()  # once, here, not in each worker
 
     def draw(stem, make):
         # no cyclic garbage collection while drawing: matplotlib's many small objects set it

@@ -215,7 +215,8 @@ class RMSResult:
         return d
 
     def plot(self, outputs=None, x: str = "time", ax=None):
-        """RMS against time or speed (one panel per output), with the band if any.
+        """RMS against time or speed (one panel per output), with the band if any
+        (:func:`ridebands.plotting.plot_rms`).
 
         Parameters
         ----------
@@ -227,23 +228,11 @@ class RMSResult:
         -------
         list of matplotlib Axes
         """
-        import matplotlib.pyplot as plt
+        from .plotting import plot_rms
 
         check_choice("x", x, ("time", "speed"))
         names = list(self.rms) if outputs is None else list(outputs)
-        if ax is None:
-            _, ax = plt.subplots(len(names), 1, figsize=(7, 2.6 * len(names)), squeeze=False,
-                                 constrained_layout=True)
-            ax = ax[:, 0]
-        xs = self.t if x == "time" else self.speed
-        for a, k in zip(ax, names, strict=True):
-            a.plot(xs, self.rms[k], lw=1.4, label=f"{self.method} ({self.delay})")
-            if k in self.lower:
-                a.fill_between(xs, self.lower[k], self.upper[k], alpha=0.25, lw=0)
-            a.set(xlabel="time t (s)" if x == "time" else "speed v (m/s)", ylabel=f"RMS {k}")
-            a.grid(True, alpha=0.3)
-        ax[0].legend(fontsize=8)
-        return list(ax)
+        return list(plot_rms({f"{self.method} ({self.delay})": self}, names, x=x, ax=ax)[1])
 
 
 # -- the spatial frequency grid -------------------------------------------------------------

@@ -577,72 +577,20 @@ def write_heatmap(path, out, metric: str = "a_v") -> list[Path]:
     return [path]
 
 
-def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", fig=None):
-    """Heat maps of ``metric`` over the first two numeric grid keys, one panel per combination
-    of the other keys (controller, road class, …).
-
-    Parameters
-    ----------
-    rows : list of dict
-        Result rows (:func:`read_results`).
-    grid : dict
-        The sweep's grid.
-    metric : str
-        Column shown.
-    fig : matplotlib Figure, optional
-        Draw into this figure (a new one by default).
+def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", *, ax=None):
+    """Heat maps of a sweep's ``metric``: :func:`ridebands.plotting.plot_heatmap` (where the
+    figure is made; here for the sweep's users).
 
     Examples
     --------
     >>> import matplotlib.pyplot as plt
-    >>> rows = [{"status": "ok", "vehicle.k_s": k, "vehicle.c_s": c, "a_w": k * 1e-5 + c * 1e-4}
-    ...         for k in (15000.0, 20000.0) for c in (1000.0, 1500.0)]
-    >>> fig, axes = plot_heatmap(rows, {"vehicle.k_s": [15000.0, 20000.0],
-    ...                                 "vehicle.c_s": [1000.0, 1500.0]})
-    >>> len(fig.axes) >= 1
-    True
+    >>> rows = [{"status": "ok", "a": a, "b": b, "a_w": a + b} for a in (1.0, 2.0)
+    ...         for b in (3.0, 4.0)]
+    >>> fig, axes = plot_heatmap(rows, {"a": [1.0, 2.0], "b": [3.0, 4.0]})
+    >>> axes.shape
+    (1, 1)
     >>> plt.close(fig)
     """
-    import matplotlib.pyplot as plt
-    import numpy as np
+    from .plotting import plot_heatmap as plot
 
-    numeric = [k for k, v in grid.items() if all(isinstance(x, int | float) and
-                                                 not isinstance(x, bool) for x in v)]
-    if len(numeric) < 2:
-        raise ParameterError("grid", list(grid), "two numeric keys for a heat map")
-    kx, ky = numeric[:2]
-    others = [k for k in grid if k not in (kx, ky)]
-    facets = list(itertools.product(*(grid[k] for k in others))) or [()]
-    n = len(facets)
-    cols = min(n, 3)
-    rws = math.ceil(n / cols)
-    if fig is None:
-        fig, axes = plt.subplots(rws, cols, figsize=(4.6 * cols, 3.8 * rws), squeeze=False,
-                                 constrained_layout=True)
-    else:
-        axes = np.atleast_2d(fig.subplots(rws, cols, squeeze=False))
-    xs, ys = sorted(grid[kx]), sorted(grid[ky])
-    vals = [float(r[metric]) for r in rows if r.get("status") == "ok" and r.get(metric)]
-    vmin, vmax = (min(vals), max(vals)) if vals else (0, 1)
-    for i, facet in enumerate(facets):
-        ax = axes[i // cols, i % cols]
-        Z = np.full((len(ys), len(xs)), np.nan)
-        for r in rows:
-            if r.get("status") != "ok" or any(str(r[k]) != str(v) for k, v in
-                                              zip(others, facet, strict=True)):
-                continue
-            Z[ys.index(float(r[ky])), xs.index(float(r[kx]))] = float(r[metric])
-        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis_r", vmin=vmin, vmax=vmax)
-        for (yi, xi), z in np.ndenumerate(Z):
-            if np.isfinite(z):  # dark text on the light (low) end of viridis_r
-                light = (z - vmin) / max(vmax - vmin, 1e-300) < 0.5
-                ax.text(xi, yi, f"{z:.3f}", ha="center", va="center", fontsize=8,
-                        color="k" if light else "w")
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
-        ax.set(xlabel=kx, ylabel=ky, title=", ".join(f"{k}={v}" for k, v in
-                                                      zip(others, facet, strict=True)) or metric)
-    for j in range(n, rws * cols):
-        axes[j // cols, j % cols].axis("off")
-    fig.colorbar(im, ax=axes, label=metric)
-    return fig, axes
+    return plot(rows, grid, metric, ax=ax)

@@ -73,7 +73,8 @@ class TimeFrequency:
 
     def plot(self, ax=None, band: DynamicBand | None = None, fmax: float | None = None,
              db: bool = True):
-        """Heat map of the power over (t, f), optionally with a tracked band drawn on it.
+        """Heat map of the power over (t, f), optionally with a tracked band drawn on it
+        (:func:`ridebands.plotting.plot_time_frequency`).
 
         Parameters
         ----------
@@ -86,22 +87,9 @@ class TimeFrequency:
         db : bool
             Power in dB.
         """
-        import matplotlib.pyplot as plt
+        from .plotting import plot_time_frequency
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-        sel = self.f <= (fmax if fmax is not None else self.f[-1])
-        P = self.power[sel]
-        Z = 10 * np.log10(np.maximum(P, P.max() * 1e-6)) if db else P
-        mesh = ax.pcolormesh(self.t, self.f[sel], Z, shading="auto", cmap="viridis")
-        ax.figure.colorbar(mesh, ax=ax, label="PSD (dB)" if db else "PSD")
-        if band is not None:
-            ax.plot(band.t, band.f_peak, "r-", lw=1.5, label="ridge (f_peak)")
-            ax.plot(band.t, band.f_lo, "w--", lw=1.0, label="band edges")
-            ax.plot(band.t, band.f_hi, "w--", lw=1.0)
-            ax.legend(loc="upper right", fontsize=8)
-        ax.set(xlabel="time t (s)", ylabel="frequency f (Hz)")
-        return ax
+        return plot_time_frequency(self, band=band, fmax=fmax, db=db, ax=ax)[1]
 
 
 @dataclass
@@ -173,7 +161,8 @@ class DynamicBand:
                 "f_lo": clean(self.f_lo), "f_hi": clean(self.f_hi), "summary": self.summary()}
 
     def plot(self, ax=None, speed: bool = True):
-        """The peak-frequency trend with the band shaded (and the speed on a second axis).
+        """The peak-frequency trend with the band shaded (and the speed on a second axis;
+        :func:`ridebands.plotting.plot_band`).
 
         Parameters
         ----------
@@ -182,26 +171,9 @@ class DynamicBand:
         speed : bool
             The speed on a second axis, when known.
         """
-        import matplotlib.pyplot as plt
+        from .plotting import plot_band
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
-        ax.fill_between(self.t, self.f_lo, self.f_hi, color="C0", alpha=0.25, lw=0,
-                        label=f"band ({self.rule})")
-        ax.plot(self.t, self.f_peak, "C0-", lw=1.5, label="f_peak")
-        s = self.summary()
-        ax.axhspan(s["f_lo"], s["f_hi"], color="C3", alpha=0.08, lw=0,
-                   label=f"summary {s['f_lo']:.2f}–{s['f_hi']:.2f} Hz")
-        ax.set(xlabel="time t (s)", ylabel="frequency (Hz)",
-               title="Dynamic frequency domain" + (f" ({self.weighting}-weighted)"
-                                                   if self.weighting else ""))
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
-        if speed and self.speed is not None:
-            ax2 = ax.twinx()
-            ax2.plot(self.t, 3.6 * self.speed, "k:", lw=1)
-            ax2.set_ylabel("speed (km/h)")
-        return ax
+        return plot_band(self, speed=speed, ax=ax)[1]
 
 
 def _weighted_median(x, w) -> float:
