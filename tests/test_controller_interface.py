@@ -10,11 +10,11 @@ import pytest
 
 import ridebands as rb
 from ridebands import comfort, stochastic
-from ridebands.errors import DesignError, ParameterTypeError
+from ridebands.errors import ParameterError, ParameterTypeError
 from ridebands.synthesis import design, design_lqr, design_scheduled
 from ridebands.synthesis.controller import Controller, LTILoop, lti_statistics
 from ridebands.synthesis.plants import performance_outputs
-from ridebands.synthesis.preview import PreviewBank, design_preview_bank
+from ridebands.synthesis.preview_bank import PreviewBank, design_preview_bank
 
 SRC = pathlib.Path(rb.__file__).parent
 
@@ -92,7 +92,7 @@ def test_preview_bank_simulate_without_taps_is_the_lqr_design_simulate():
     b = design_preview_bank(car, speeds=[10.0], dx=0.1)
     assert isinstance(b, PreviewBank) and isinstance(b, Controller)
     assert (b.name, b.time_invariant, b.verification, b.statistics_method) == \
-        ("preview", False, None, None)
+        ("preview", False, None, "montecarlo")
     ref = PreviewBank([type(b[0])(**{**b[0].__dict__, "Kp": np.zeros_like(b[0].Kp),
                                      "Kx": np.asarray(lqr.controller.D)})])
     inputs = rb.WheelInputs(rb.RoadProfile.iso8608("D", x_end=40.0, seed=3),
@@ -108,8 +108,48 @@ def test_preview_bank_simulate_without_taps_is_the_lqr_design_simulate():
     # the wrong speed history is seen: the same bank at another constant speed is far off
     other = ref.simulate(rb.WheelInputs(inputs.profile, rb.ConstantSpeed(6.0), car), t)
     assert np.max(np.abs(other["z_c_ddot"] - zi)[late]) / np.max(np.abs(zi)) > 10 * err
-    with pytest.raises(DesignError):
-        b.statistics(rb.Scenario())
+    with pytest.raises(ParameterError, match="vehicle"):
+        b.statistics(rb.Scenario(vehicle=rb.QuarterCar()))
+    with pytest.raises(ParameterTypeError):
+        b.statistics(rb.Scenario(), t)
+    with pytest.raises(ParameterError, match="delay"):
+        b.statistics(rb.Scenario(delay="pade"))
+
+
+def test_preview_bank_monte_carlo_against_the_pem():
+    """PreviewBank.statistics (#23: exact statistics through the one interface, a Monte
+    Carlo for a time-varying loop) against an independent computation: with its gains set
+    to zero the preview loop is the passive car, whose RMS(t) the PEM gives exactly (frequency
+    domain, no simulation). The Monte Carlo of 200 road realisations through
+    simulate_preview holds the PEM inside its own 99 % χ² band (at most 5 % of the times
+    outside once the start has decayed) and its a_v is the PEM's within 2 %. The bank with
+    its gains is seen: its band leaves the passive car's PEM on most times, below it."""
+    import dataclasses
+
+    car = rb.HalfCar()
+    b = design_preview_bank(car, speeds=[4.0, 10.0], dx=0.1)
+    zero = PreviewBank([dataclasses.replace(d, Kx=np.zeros_like(d.Kx), Kp=np.zeros_like(d.Kp))
+                        for d in b])
+    sc = rb.Scenario(vehicle=car, motion=rb.ConstantAcceleration(a=2.0, v0=3.0),
+                     duration=3.0, fs=1000.0)
+    t = sc.time_grid()
+    idx = np.arange(0, t.size, 50)
+    late = t[idx] > 0.5
+    pem, pem_ex = lti_statistics(sc.model(road_input="velocity"), sc, t[idx])
+    perf = performance_outputs(car)
+
+    def inside(mc):
+        return {k: float(np.mean(((pem.rms[k] >= mc.lower[k][idx])
+                                  & (pem.rms[k] <= mc.upper[k][idx]))[late])) for k in perf}
+
+    mc, mc_ex = zero.statistics(sc, n_runs=200)
+    assert mc.method == "montecarlo" and mc.info["n_runs"] == 200
+    assert min(inside(mc).values()) >= 0.95, inside(mc)
+    assert mc_ex["a_v"] == pytest.approx(pem_ex["a_v"], rel=0.02)
+    act, act_ex = b.statistics(sc, n_runs=50)
+    assert inside(act)["z_c_ddot"] <= 0.5
+    assert np.mean(act.upper["z_c_ddot"][idx][late] < pem.rms["z_c_ddot"][late]) >= 0.5
+    assert act_ex["a_v"] < 0.95 * pem_ex["a_v"]
 
 
 def test_the_passive_loop_is_a_controller_with_the_pem_statistics():
@@ -126,13 +166,14 @@ def test_the_passive_loop_is_a_controller_with_the_pem_statistics():
 
 def test_study_runs_every_family_through_the_interface():
     """A study with a design, a scheduled bank and the preview: the controllers' entries come
-    from the interface (the bank's statistics a Monte Carlo with its band, the preview's
-    limits judged on the realisation, no statistics for it)."""
+    from the interface (the preview's limits judged on the realisation, its statistics a
+    Monte Carlo with its band, as a scheduled bank's)."""
     sc = rb.Scenario(duration=2.0, controllers={"methods": ["passive", "lqr"],
                                                 "band": [1.0, 3.0]})
     r = rb.run_study(sc, methods=["lqr", "preview"], realism=False)
     assert set(r.controllers) == {"lqr", "preview"} and set(r.designs) == {"lqr"}
-    assert r.metrics["preview"]["a_v_exact"] is None
+    assert r.rms["preview"].method == "montecarlo" and r.rms["preview"].lower
+    assert 0 < r.metrics["preview"]["a_v_exact"] < r.metrics["lqr"]["a_v_exact"] * 1.2
     assert r.metrics["lqr"]["a_v_exact"] == pytest.approx(
         lti_statistics(r.designs["lqr"].closed_loop, sc)[1]["a_v"], rel=1e-12)
 

@@ -262,7 +262,9 @@ def test_preview_in_the_study_on_a_non_default_case():
     r = rb.run_study(sc)
     m = r.metrics["preview"]
     assert r.status["preview"]["status"] in ("ok", "breaks limits")
-    assert m["a_v_exact"] is None and m["a_v"] > 0
+    # its statistics a Monte Carlo over the scenario's road (#23), below the passive car's
+    assert 0 < m["a_v_exact"] < r.metrics["passive"]["a_v_exact"] and m["a_v"] > 0
+    assert r.rms["preview"].method == "montecarlo"
     # the rear axle is where wheelbase preview pays
     assert m["stroke_peak_r_m"] < r.metrics["lqr"]["stroke_peak_r_m"]
     # one measure for the best bound when a row has no exact value; neither is buildable

@@ -773,7 +773,7 @@ def preview_for(scenario: Scenario, *, lookahead: float = 0.0, n_speeds: int = 8
     from .checks import check_int
     from .synthesis import design_lqr
     from .synthesis.plants import control_inputs
-    from .synthesis.preview import design_preview_bank, simulate_preview
+    from .synthesis.preview_bank import design_preview_bank, simulate_preview
 
     sc = _check_scenario(scenario)
     n = check_int("n_speeds", n_speeds, minimum=1)

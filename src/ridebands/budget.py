@@ -56,6 +56,11 @@ SIM_BYTES_PER_SAMPLE = 200.0
 ROAD_S_PER_M = 1.0e-4
 ROAD_BYTES_PER_M = 4000.0
 PEM_S_PER_SAMPLE = 1.1e-4
+#: a preview bank's Monte Carlo run (the study's statistics of ``preview``): seconds per
+#: sample and tap (the taps read from the road profile) and per sample (the step) — measured
+#: on the paper case (14001 samples, 112 taps: 0.75 s a run, load 4.5 on 2 shared cores)
+PREVIEW_S_PER_TAP_SAMPLE = 3.3e-7
+PREVIEW_S_PER_SAMPLE = 2.1e-5
 #: the beam validation (ridebands.beam.validate): seconds per time step and (degree of
 #: freedom)^1.5 (``python benchmarks/bench_estimate.py``)
 BEAM_S_PER_DOF_STEP = 3.0e-7
@@ -252,6 +257,11 @@ def estimate(command: str, sc, **options) -> Estimate:
         _simulation(e, sc, runs=len(methods) + 1, label="loops",
                     extra_states=sc.model().nstates)
         _pem(e, sc, len(methods) + 1, "statistics (PEM)")
+        if "preview" in methods:  # a Monte Carlo of n_runs road realisations
+            _, samples, _, tracks = _sizes(sc)
+            taps = tracks * round(sc.vehicle.wheelbase / 0.025)
+            e.add("preview statistics (Monte Carlo)", int(options.get("n_runs", 100)) * samples
+                  * (taps * PREVIEW_S_PER_TAP_SAMPLE + PREVIEW_S_PER_SAMPLE))
         realistic = [m for m in methods if m in ("h2-of", "robust", "hinf-of", "ffhinf-of")]
         if realistic:  # four stages each a comfort H2 design (the robust one is the study's),
             # each judged by its PEM statistics

@@ -211,7 +211,7 @@ class StudyResult:
         if not ok:
             return None
         # one measure for all: the exact a_v where every candidate has it, else the
-        # realisation's (a preview loop is judged in the time domain only)
+        # realisation's (a loop without ensemble statistics is judged on it only)
         key = "a_v_exact" if all(v.get("a_v_exact") is not None for v in ok.values()) \
             else "a_v"
         return min(ok, key=lambda k: ok[k][key])

@@ -28,10 +28,11 @@ the guardian map) and :func:`quadratic_stability`.
 
 Preview (:mod:`~ridebands.synthesis.preview`): :func:`design_preview` (wheelbase and
 look-ahead preview by the discrete Riccati equation on a distance-sampled delay line),
-:func:`design_preview_bank`, :func:`simulate_preview` (exact τ(t) or a constant τ).
+:func:`design_preview_bank` and :func:`simulate_preview` (exact τ(t) or a constant τ) in
+:mod:`~ridebands.synthesis.preview_bank`, with the bank's Monte Carlo statistics.
 """
 
-from . import norms, preview, realistic, riccati
+from . import norms, preview, preview_bank, realistic, riccati
 from .context import DesignContext
 from .designs import (
     DEFAULT_LQR_WEIGHTS,
@@ -48,7 +49,8 @@ from .methods import IDEAL_METHODS, METHODS, REGISTRY, Method, design, method_op
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .passive import design_passive_opt
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
-from .preview import PreviewDesign, design_preview, design_preview_bank, simulate_preview
+from .preview import PreviewDesign, design_preview
+from .preview_bank import PreviewBank, design_preview_bank, simulate_preview
 from .realistic import (
     Actuator,
     ComfortWeights,
@@ -82,6 +84,7 @@ __all__ = [
     "OutputLimit",
     "Payload",
     "PerformanceLimit",
+    "PreviewBank",
     "PreviewDesign",
     "REGISTRY",
     "ScheduledDesign",
@@ -120,6 +123,7 @@ __all__ = [
     "performance_outputs",
     "physical_plant",
     "preview",
+    "preview_bank",
     "quadratic_stability",
     "realistic",
     "riccati",

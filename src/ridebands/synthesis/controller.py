@@ -1,7 +1,7 @@
 """The one controller interface (layer 6): what a study, a sweep and the report ask of a
 controller, whatever its structure — a time-invariant :class:`~ridebands.synthesis.Design`,
 a speed-scheduled :class:`~ridebands.synthesis.ScheduledDesign`, the preview bank
-(:class:`~ridebands.synthesis.preview.PreviewBank`) or a bare LTI loop such as the passive
+(:class:`~ridebands.synthesis.preview_bank.PreviewBank`) or a bare LTI loop such as the passive
 car (:class:`LTILoop`).
 
 Members of :class:`Controller`:

@@ -30,7 +30,7 @@ from .context import DesignContext
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
 from .passive import design_passive_opt
 from .plants import Constraints
-from .preview import design_preview_bank
+from .preview_bank import design_preview_bank
 from .realistic import design_h2, design_h2_of, design_hinf_of, design_robust
 from .scheduled import ScheduledDesign, design_scheduled
 
