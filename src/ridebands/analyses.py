@@ -69,8 +69,8 @@ class SimulationSummary:
     --------
     >>> from ridebands.scenario import Scenario
     >>> s = simulation_summary(Scenario(duration=2.0))
-    >>> s.to_dict()["n_samples"], sorted(s.plot())[0]
-    (2001, 'fig6_road.png')
+    >>> s.to_dict()["n_samples"], sorted(s.plot())
+    (2001, ['body_response', 'road', 'wheel_inputs'])
     """
 
     scenario: Scenario
@@ -101,7 +101,8 @@ class SimulationSummary:
                 *(f"  {k:12s} rms {d['rms'][k]:.4g}  peak {d['peak'][k]:.4g}" for k in d["rms"])]
 
     def plot(self) -> dict:
-        """Paper Figs. 6–8: file name → matplotlib Figure."""
+        """Paper Figs. 6–8: "road", "wheel_inputs", "body_response" → matplotlib Figure
+        (:meth:`write` names their files)."""
         from . import plotting
 
         sc = self.scenario
@@ -109,12 +110,12 @@ class SimulationSummary:
         v = sc.motion.v(self.t)
         perf = performance_outputs(sc.vehicle)[:2]
         return {
-            "fig6_road.png": plotting.plot_road(self.inputs.profile.realisation(0),
+            "road": plotting.plot_road(self.inputs.profile.realisation(0),
                                                 x_range=(0, float(sc.motion.s(sc.duration))))[0],
-            "fig7_wheel_inputs.png": plotting.plot_wheel_inputs(self.t, q,
+            "wheel_inputs": plotting.plot_wheel_inputs(self.t, q,
                                                                 self.inputs.wheels.names,
                                                                 speed=v)[0],
-            "fig8_body_response.png": plotting.plot_body_response(self.response, perf,
+            "body_response": plotting.plot_body_response(self.response, perf,
                                                                   speed=v)[0],
         }
 
@@ -143,8 +144,10 @@ class SimulationSummary:
                                                               range(len(qn))),
                         *(f"{y[i, k]:.8g}" for i in range(len(labels)))])
         paths = [write_text(out / "response.csv", buf.getvalue())]
+        files = {"road": "fig6_road.png", "wheel_inputs": "fig7_wheel_inputs.png",
+                 "body_response": "fig8_body_response.png"}
         for name, fig in self.plot().items():
-            paths.append(save_figure(fig, out / name))
+            paths.append(save_figure(fig, out / files[name]))
             plt.close(fig)
         return paths
 
@@ -225,10 +228,11 @@ class RMSCases:
                 f"{k} {100 * row[k]:+.1f} %" for k in self.outputs) for row in self.pade_rows]
 
     def plot(self) -> dict:
-        """Fig. 9 against time and against speed: file name → Figure."""
+        """Fig. 9 against time and against speed: "time", "speed" → Figure (:meth:`write`
+        names their files)."""
         from . import plotting
 
-        return {f"fig9_rms_{x}.png": plotting.plot_rms(self.results, self.outputs, x=x)[0]
+        return {x: plotting.plot_rms(self.results, self.outputs, x=x)[0]
                 for x in ("time", "speed")}
 
     def write(self, out) -> list[Path]:
@@ -244,8 +248,8 @@ class RMSCases:
 
         out = prepare_out(out)
         paths = []
-        for name, fig in self.plot().items():
-            paths.append(save_figure(fig, out / name))
+        for x, fig in self.plot().items():
+            paths.append(save_figure(fig, out / f"fig9_rms_{x}.png"))
             plt.close(fig)
         lines = ["accel_mps2,speed_mps," + ",".join(f"pade_error_{k}" for k in self.outputs)]
         lines += [f"{r['accel']:g},{r['speed']:g}," + ",".join(f"{r[k]:.4f}" for k in
@@ -376,7 +380,7 @@ class DFDAnalysis:
     >>> from ridebands.scenario import Scenario
     >>> a = dfd_analysis(Scenario(), source="epsd")
     >>> sorted(a.plot())
-    ['fig10a_surface.png', 'fig10b_dfd.png']
+    ['dfd', 'surface']
     """
 
     source: str
@@ -398,16 +402,15 @@ class DFDAnalysis:
                 f"{self.wall_time_s:.2f} s"]
 
     def plot(self) -> dict:
-        """Fig. 10 (surface and heat map with the band): file name → Figure."""
+        """Fig. 10, the surface and the heat map with the band: "surface", "dfd" → Figure
+        (:meth:`write` names their files)."""
         from . import plotting
 
         w = None if self.weighting == "none" else self.weighting
         wt = self.tfr.weighted(w)
         label = f"{self.weighting}-weighted body acceleration ({self.source})"
-        return {"fig10a_surface.png": plotting.plot_tf_surface(wt, fmax=self.fmax,
-                                                               title=label)[0],
-                "fig10b_dfd.png": plotting.plot_dfd(wt, self.band, fmax=self.fmax,
-                                                    title=label)[0]}
+        return {"surface": plotting.plot_tf_surface(wt, fmax=self.fmax, title=label)[0],
+                "dfd": plotting.plot_dfd(wt, self.band, fmax=self.fmax, title=label)[0]}
 
     def write(self, out) -> list[Path]:
         """The figures and ``dfd.csv`` into ``out``.
@@ -422,8 +425,9 @@ class DFDAnalysis:
 
         out = prepare_out(out)
         paths = []
+        files = {"surface": "fig10a_surface.png", "dfd": "fig10b_dfd.png"}
         for name, fig in self.plot().items():
-            paths.append(save_figure(fig, out / name))
+            paths.append(save_figure(fig, out / files[name]))
             plt.close(fig)
         d = self.band.to_dict(max_points=10**9)
         sp = self.band.speed if self.band.speed is not None else np.full(len(d["t"]), np.nan)
