@@ -189,3 +189,27 @@ def test_a_registered_method_is_dispatched_and_a_duplicate_refused(monkeypatch):
         methods.register_method(Method("zero", design_zero, ()))
     with pytest.raises(rb.ParameterError, match="context"):
         Method("bad", design_zero, (), {"check": "check"})
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_each_method_returns_what_it_declares_with_its_typed_details(name):
+    """#23: a method's result is the type the registry declares and its per-method results
+    the declared frozen dataclass (``Design.details``), filled (``to_dict()`` not empty and
+    part of the design's JSON); the preview bank declares none."""
+    from ridebands.synthesis.details import DesignDetails
+
+    entry = REGISTRY[name]
+    sc = rb.Scenario(vehicle=rb.QuarterCar() if name != "preview" else rb.HalfCar(),
+                     duration=2.0)
+    opts = {"speeds": [10.0, 20.0]} if name in ("scheduled", "preview") else {}
+    if name == "passive-opt":
+        opts["max_evaluations"] = 8
+    d = design(name, sc.design_context(band_hz=(1.0, 3.0), check=None), **opts)
+    assert isinstance(d, entry.returns)
+    if entry.details is None:
+        assert name == "preview" and not hasattr(d, "details")
+        return
+    assert issubclass(entry.details, DesignDetails) and type(d.details) is entry.details
+    filled = d.details.to_dict()
+    j = d.to_dict()
+    assert filled and all(j[k] == v for k, v in filled.items()), name  # the JSON has each

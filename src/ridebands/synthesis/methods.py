@@ -28,9 +28,17 @@ from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import VehicleParameters
 from .context import DesignContext
 from .designs import Design, design_ffhinf, design_hinf, design_lqr
+from .details import (
+    H2Details,
+    HinfDetails,
+    LQRDetails,
+    PassiveOptDetails,
+    RobustDetails,
+    ScheduledDetails,
+)
 from .passive import design_passive_opt
 from .plants import Constraints
-from .preview_bank import design_preview_bank
+from .preview_bank import PreviewBank, design_preview_bank
 from .realistic import design_h2, design_h2_of, design_hinf_of, design_robust
 from .scheduled import ScheduledDesign, design_scheduled
 
@@ -56,8 +64,10 @@ class Method:
         The keyword of ``function`` the context's band goes to (None: the method takes no
         band).
     returns : type
-        What ``function`` returns (``Design``, ``ScheduledDesign`` or ``list``: the preview
-        bank).
+        What ``function`` returns (``Design``, ``ScheduledDesign`` or ``PreviewBank``).
+    details : type or None
+        The type of the design's typed per-method results (``Design.details``,
+        :mod:`ridebands.synthesis.details`); None for the preview bank (a list of designs).
     buildable : bool
         Built as designed (measured outputs, the scenario's actuator) rather than an ideal
         bound.
@@ -80,6 +90,7 @@ class Method:
     context: Mapping = field(default_factory=dict)
     band: str | None = None
     returns: type = Design
+    details: type | None = None
     buildable: bool = False
     fixed: Mapping = field(default_factory=dict)
     not_taken: tuple = ()
@@ -178,42 +189,45 @@ for _m in (
            ("road", "motion", "check", "delay", "springs", "bounds", "timepts",
             "max_evaluations"),
            {"road": "road", "motion": "motion", "check": "check", "delay": "delay"},
-           band="report_band_hz", buildable=True,
+           band="report_band_hz", buildable=True, details=PassiveOptDetails,
            summary="the passive car's dampers tuned to the lowest exact a_v within the limits"),
     Method("lqr", design_lqr, ("lqr_weights", "check"),
            {"lqr_weights": "lqr_weights", "check": "check"}, band="report_band_hz",
-           summary="LQR/H2 state feedback of the weighted outputs"),
+           details=LQRDetails, summary="LQR/H2 state feedback of the weighted outputs"),
     Method("hinf", design_hinf, ("check", "search"), {"check": "check"},
-           band="report_band_hz",
+           band="report_band_hz", details=HinfDetails,
            summary="entire-band H∞ state feedback with the limits"),
     Method("ffhinf", design_ffhinf, ("check", "search", "family"), {"check": "check"},
-           band="band_hz", summary="finite-frequency H∞ state feedback on the band"),
+           band="band_hz", details=HinfDetails,
+           summary="finite-frequency H∞ state feedback on the band"),
     Method("scheduled", design_scheduled, ("road", "speeds", "check", "search", "progress"),
            {"road": "road", "check": "check"}, returns=ScheduledDesign,
+           details=ScheduledDetails,
            summary="FF-H∞ gains scheduled by speed, each on the band tracked there"),
     Method("h2", design_h2, ("comfort_weights", "check", "speed", "road"), _COMFORT,
-           band="report_band_hz", summary="comfort H2 state feedback, ideal actuator, no noise"),
+           band="report_band_hz", details=H2Details,
+           summary="comfort H2 state feedback, ideal actuator, no noise"),
     Method("h2-of", design_h2_of,
            ("actuator", "sensors", "comfort_weights", "check", "speed", "road"),
-           _REAL, band="report_band_hz", buildable=True,
+           _REAL, band="report_band_hz", buildable=True, details=H2Details,
            summary="comfort H2 output feedback from the sensors, with the actuator"),
     Method("hinf-of", design_hinf_of,
            ("actuator", "sensors", "comfort_weights", "check", "speed", "road"), _REAL,
            band="report_band_hz", buildable=True, fixed={"band_hz": None},
-           summary="output-feedback H∞ on the body accelerations"),
+           details=HinfDetails, summary="output-feedback H∞ on the body accelerations"),
     Method("ffhinf-of", design_hinf_of,
            ("actuator", "sensors", "comfort_weights", "check", "speed", "road"), _REAL,
            band="band_hz", buildable=True, not_taken=("report_band_hz",),
-           summary="output-feedback H∞ weighted on the band"),
+           details=HinfDetails, summary="output-feedback H∞ weighted on the band"),
     Method("robust", design_robust,
            ("payload", "actuator", "sensors", "comfort_weights", "check", "speed", "road",
             "progress"),
            {"payload": "payload", **_REAL}, band="report_band_hz", buildable=True,
-           summary="comfort H2 output feedback robust over the payload"),
+           details=RobustDetails, summary="comfort H2 output feedback robust over the payload"),
     Method("preview", design_preview_bank,
            ("speeds", "lookahead", "dx", "lqr_weights", "road", "lookahead_noise"),
            {"speeds": _preview_speeds, "lqr_weights": "lqr_weights", "road": "road"},
-           returns=list,
+           returns=PreviewBank,
            summary="wheelbase (and look-ahead) preview LQ, a bank over the run's speeds"),
 ):
     register_method(_m)
