@@ -382,6 +382,8 @@ def test_the_per_method_results_are_typed_fields():
     assert old["weights"] == w and old["lqr_relative_difference"] == rel
     with pytest.raises(TypeError):
         old["h2_norm"] = 0.0  # read-only
+    with pytest.warns(DeprecationWarning, match="LQRDetails"):
+        assert d.details["h2_norm"] == d.details.h2_norm and "energy" in d.details
     with pytest.raises(dataclasses.FrozenInstanceError):
         d.details.h2_norm = 0.0
     assert pickle.loads(pickle.dumps(d)).details == d.details
