@@ -13,7 +13,8 @@ The engine (plant-agnostic, python-control's conventions):
 Its first client, the vehicle family: :func:`suspension_plant` and :class:`Constraints`, the
 designs :func:`design_lqr`, :func:`design_hinf`, :func:`design_ffhinf`,
 :func:`design_scheduled`, and the tuned passive baseline :func:`design_passive_opt`, each
-a verified :class:`Design`; :func:`design` dispatches by name through the method registry
+a verified :class:`Design` (its per-method results typed, :class:`DesignDetails`,
+:mod:`~ridebands.synthesis.details`); :func:`design` dispatches by name through the method registry
 (:data:`REGISTRY`, :mod:`~ridebands.synthesis.methods`) on a :class:`DesignContext`;
 :func:`verify_design` checks a closed loop on the caller's :class:`TimeDomainCheck`.
 
@@ -27,10 +28,11 @@ the guardian map) and :func:`quadratic_stability`.
 
 Preview (:mod:`~ridebands.synthesis.preview`): :func:`design_preview` (wheelbase and
 look-ahead preview by the discrete Riccati equation on a distance-sampled delay line),
-:func:`design_preview_bank`, :func:`simulate_preview` (exact τ(t) or a constant τ).
+:func:`design_preview_bank` and :func:`simulate_preview` (exact τ(t) or a constant τ) in
+:mod:`~ridebands.synthesis.preview_bank`, with the bank's Monte Carlo statistics.
 """
 
-from . import norms, preview, realistic, riccati
+from . import norms, preview, preview_bank, realistic, riccati
 from .context import DesignContext
 from .designs import (
     DEFAULT_LQR_WEIGHTS,
@@ -40,13 +42,15 @@ from .designs import (
     design_lqr,
     state_feedback_loop,
 )
+from .details import DesignDetails
 from .engine import OutputLimit, SynthesisInfo, h2syn, hinfsyn, lft
 from .limits import PerformanceLimit, optimality, performance_limit
 from .methods import IDEAL_METHODS, METHODS, REGISTRY, Method, design, method_options
 from .norms import band_peak, h2_norm, hinf_norm, peak_gains
 from .passive import design_passive_opt
 from .plants import Constraints, limit_outputs, performance_outputs, suspension_plant
-from .preview import PreviewDesign, design_preview, design_preview_bank, simulate_preview
+from .preview import PreviewDesign, design_preview
+from .preview_bank import PreviewBank, design_preview_bank, simulate_preview
 from .realistic import (
     Actuator,
     ComfortWeights,
@@ -73,12 +77,14 @@ __all__ = [
     "DEFAULT_LQR_WEIGHTS",
     "Design",
     "DesignContext",
+    "DesignDetails",
     "IDEAL_METHODS",
     "METHODS",
     "Method",
     "OutputLimit",
     "Payload",
     "PerformanceLimit",
+    "PreviewBank",
     "PreviewDesign",
     "REGISTRY",
     "ScheduledDesign",
@@ -117,6 +123,7 @@ __all__ = [
     "performance_outputs",
     "physical_plant",
     "preview",
+    "preview_bank",
     "quadratic_stability",
     "realistic",
     "riccati",
