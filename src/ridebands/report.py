@@ -93,7 +93,9 @@ def conclusions(result: StudyResult) -> list[str]:
         tuned = ", ".join(f"{n} {v:.0f} ({f:.2f}×)" for (n, v), f in zip(
             po.details.parameters.items(), po.details.factors.values(), strict=True)) \
             if po is not None else ""
-        out.append(f"Against the best passive suspension within the same limits (passive-opt: "
+        within = ("within the same limits" if result.status["passive-opt"]["status"] == "ok"
+                  else "the search found (it breaks the limits on this scenario)")
+        out.append(f"Against the best passive suspension {within} (passive-opt: "
                    f"{tuned}; a_v {m['passive-opt']['a_v']:.3f} m/s², "
                    f"{100 * (m['passive-opt']['a_v'] / p['a_v'] - 1):+.0f} % on the scenario's "
                    "car): " + ", ".join(
@@ -192,8 +194,9 @@ def _realism_table(rows) -> str:
     notes = "".join(f"<p>{html.escape(r['stage'])}: {html.escape(r['note'])}.</p>"
                     for r in rows if r.get("note"))
     notes += "".join(f"<p class='warn'>{html.escape(r['stage'])} ({html.escape(r['method'])}):"
-                     f" {html.escape(r['status'])} — {html.escape(r.get('message') or '')}; "
-                     "its cells show “–” where no verified design was left to measure.</p>"
+                     f" {html.escape(r['status'])} — {html.escape(r.get('message') or '')}"
+                     + ("; its cells show “–”: no design was left to measure." if
+                        r.get("a_v") is None else "; the row measures that design.") + "</p>"
                      for r in rows if r["status"] != "ok")
     notes += "".join(f"<p>{html.escape(c)}</p>" for c in _realism_comments(rows))
     return f"""<h2>The cost of realism</h2>
