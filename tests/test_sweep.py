@@ -8,8 +8,10 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
+import ridebands as rb
 from ridebands import sweep
 from ridebands.cli import main
 from ridebands.errors import ConfigError, ParameterError
@@ -69,6 +71,28 @@ def test_expand_and_case_function(sweep_file):
     # the case equals the study's metrics for the same scenario (one code path)
     bad = sweep.run_case(base, {"vehicle.k_f": -1.0})
     assert bad["status"] == "error" and "vehicle.k_f" in bad["error"]
+
+
+def test_an_output_feedback_case_equals_the_study_with_the_noise_share():
+    """A sweep row of h2-of gives the study's exact comfort values for the same scenario
+    (before, the sweep left the sensor noise's share out and used other times); the noise
+    share itself checked by stochastic.comfort_value with and without the noise inputs."""
+    from ridebands.study import run_study
+
+    base = {"vehicle": {"kind": "quarter", "m_s": 380.0}, "road": {"class": "D", "seed": 4},
+            "simulation": {"duration": 3.0}, "sensors": {"body_accel": 0.05}}
+    row = sweep.run_case(base, {"controller": "h2-of"})
+    sc = rb.Scenario.from_dict(base)
+    r = run_study(sc, methods=["h2-of"], realism=False)
+    assert row["a_w_exact"] == pytest.approx(r.metrics["h2-of"]["a_w_exact"], rel=1e-9)
+    loop = r.designs["h2-of"].closed_loop
+    t = np.linspace(0.0, 3.0, 151)
+    axes = rb.comfort.seat_axes(sc.vehicle)
+    quiet = rb.stochastic.comfort_value(loop, axes, sc.road, sc.motion, t)
+    noisy = rb.stochastic.comfort_value(loop, axes, sc.road, sc.motion, t,
+                                        noise={"n_acc": 0.05, "n_defl": 0.0005})
+    assert noisy["a_v"] > quiet["a_v"] * 1.001  # the share is measurable here
+    assert row["a_w_exact"] == pytest.approx(noisy["z_s_ddot"], rel=2e-2)
 
 
 def test_threads_and_resume(sweep_file, tmp_path):

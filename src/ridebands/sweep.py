@@ -28,8 +28,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .errors import ConfigError, ParameterError, RidebandsError
 from .files import exclusive_lock, prepare_out, write_text
 from .scenario import CONTROLLER_METHODS, Scenario
@@ -170,13 +168,11 @@ def run_case(base: dict, params: dict) -> dict:
 
 
 def _metrics(base: dict, params: dict) -> dict:
-    from . import stochastic
-    from .comfort import seat_axes
     from .errors import LimitViolation
     from .simulation import simulate
     from .study import controller_metrics
     from .synthesis import METHODS, design
-    from .synthesis.controller import signals
+    from .synthesis.controller import lti_statistics, signals
     from .synthesis.norms import band_peak, hinf_norm
     from .synthesis.plants import performance_outputs, road_velocity_inputs
     from .synthesis.verify import deflate_kinematic
@@ -201,8 +197,8 @@ def _metrics(base: dict, params: dict) -> dict:
     if controller == "passive":
         pd = deflate_kinematic(passive)
         w = road_velocity_inputs(car)
-        sys_, peak, hinf = passive, band_peak(pd, band, inputs=w, outputs=perf[:1])[0], \
-            hinf_norm(pd, inputs=w, outputs=perf[:1])
+        peak = band_peak(pd, band, inputs=w, outputs=perf[:1])[0]
+        hinf = hinf_norm(pd, inputs=w, outputs=perf[:1])
         dsg = None
     else:
         try:
@@ -212,19 +208,19 @@ def _metrics(base: dict, params: dict) -> dict:
                 raise
             dsg = e.design
             extra = {"status": "breaks limits", "error": str(e)[:500]}
-        sys_, peak, hinf = dsg.closed_loop, dsg.verification.band_peak, \
-            dsg.verification.hinf
+        peak, hinf = dsg.verification.band_peak, dsg.verification.hinf
     t = sc.time_grid()
     # the design through the controller interface (ridebands.synthesis.controller): its
     # loop on the case's realisation, and the exact comfort values where it is one LTI loop
     # (a time-varying design's would be a Monte Carlo: not part of a sweep's row)
     y = signals(simulate(passive, t, check.inputs, gl3_form="product", check_rate=False)) \
         if dsg is None else dsg.simulate(check.inputs, t)
+    # the study's exact values on the study's times, with the sensor noise's share
     exact = None
-    if dsg is None or dsg.time_invariant:
-        t_rms = np.linspace(0.0, sc.duration, max(3, int(round(sc.duration / 0.05)) + 1))
-        exact = stochastic.comfort_value(sys_, seat_axes(car), sc.road, sc.motion, t_rms,
-                                         delay=sc.delay)
+    if dsg is None:
+        exact = lti_statistics(passive, sc)[1]
+    elif dsg.time_invariant:
+        exact = dsg.statistics(sc)[1]
     m = controller_metrics(t, y, car, band_peak_value=peak, hinf_value=hinf, exact=exact)
     return {**m, **extra}
 
