@@ -401,7 +401,7 @@ def design_robust(vehicle: VehicleParameters | None = None,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
                   comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                   check: TimeDomainCheck | None = None, speed: float = 20.0, road="C",
-                  progress=None) -> Design:
+                  refine: bool = False, progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
     1/m and the two vertices, and with loop transfer recovery the nominal car (four levels)
@@ -419,6 +419,15 @@ def design_robust(vehicle: VehicleParameters | None = None,
     check : TimeDomainCheck, optional
     speed : float
     road : str or ISORoad
+    refine : bool
+        Then optimise a controller of the LQG's order directly over the two vertices
+        (:func:`~ridebands.synthesis.vertex_refine.refine_controller`, warm-started from the
+        nominal car's LQG): the worst vertex's stationary a_v at the design speed against its
+        passive car, every limit row's H2 value at every vertex within a bound (0.95,
+        lowered by 5 % for a family the time-domain check finds broken); kept when it is
+        certified over the interval, holds every limit at every vertex and beats the LQG
+        kept on that a_v (``extra["refinement"]`` says what it gave). Some 10–20 s on the
+        half car.
     progress : callable, optional
 
     Returns
@@ -441,6 +450,8 @@ def design_robust(vehicle: VehicleParameters | None = None,
     payload = Payload() if payload is None else payload
     if not isinstance(payload, Payload):
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
+    if not isinstance(refine, bool):
+        raise ParameterTypeError("refine", refine, "True or False")
     check = _noisy_check(check, sensors.channels(vehicle))
     verts = payload.vehicles(vehicle)
 
@@ -515,7 +526,147 @@ def design_robust(vehicle: VehicleParameters | None = None,
 
     # a broken limit at a vertex raises its family's weight by 25 % a round (doubling
     # overshoots: on the paper case it made every LQG but the LTR ones unstable at a vertex)
-    return _with_weight_tightening(once, comfort_weights, check, attempts=6, factor=1.25)
+    d = _with_weight_tightening(once, comfort_weights, check, attempts=6, factor=1.25)
+    if not refine:
+        return d
+    return _refined(d, vehicle, verts, payload, c, actuator, sensors, comfort_weights, speed,
+                    road, band, check, progress)
+
+
+_FAMILY = {"stroke": "stroke", "tire_load_ratio": "load", "force": "force"}
+_PEAK = {"stroke": ("stroke_peak_m", "stroke"), "load": ("tire_load_ratio_peak", "tire_load_ratio"),
+         "force": ("force_peak_n", "force")}
+_MAXITER = 200  #: SLSQP iterations of a refinement round
+
+
+def _limit_bounds(K, prob, v, c, band, check, margin, tightened, actuator, sensors):
+    """The refinement's bounds on one vertex's limit rows (H2 norms). Without a check, the
+    design's own H2 limit 1; with one, margin × limit / κ, κ = K's peak / K's largest H2
+    value of the family (the peak taken as proportional to the H2 value), and never below
+    K's own value where K holds that limit (a start that holds the limits stays feasible),
+    unless the family is ``tightened`` (a refinement broke it)."""
+    vals = prob.values(*(np.asarray(x, dtype=float) for x in (K.A, K.B, K.C)), c.margin)[0]
+    h2 = dict(zip(prob.limit_names, np.sqrt(vals[1:]), strict=True))
+    if check is None:
+        return dict.fromkeys(h2, 1.0)
+    loop = output_feedback_loop(v, K, actuator, sensors, "bounds")
+    try:
+        peaks = verify_design(loop, v, c, band_hz=band, check=check).to_dict()
+    except LimitViolation as e:
+        peaks = e.peaks
+    out = {}
+    for fam, (key, lim) in _PEAK.items():
+        names = [n for n in h2 if n.startswith(f"lim_{fam}")]
+        top, ratio = max(h2[n] for n in names), peaks[key] / getattr(c, lim)
+        bound = margin[fam] * top / ratio
+        floor = ratio <= 1 and fam not in tightened
+        out.update(dict.fromkeys(names, max(bound, top) if floor else bound))
+    return out
+
+
+def _stationary_av(K, verts, actuator, sensors, road, speed, passive=None):
+    """Each vertex's ISO a_v with controller K (sensor noise included) over its passive car's,
+    stationary at the design speed (exact by PEM over 20 s from rest)."""
+    from ..comfort import seat_axes
+    from ..motion import ConstantSpeed
+    from ..stochastic import comfort_value
+    from ..vehicles import vehicle_model
+
+    t, motion = np.linspace(0.0, 20.0, 11), ConstantSpeed(speed)
+    axes = seat_axes(verts[0])
+    if passive is None:
+        passive = [comfort_value(vehicle_model(v, road_input="velocity"), axes, road, motion,
+                                 t)["a_v"] for v in verts]
+    out = []
+    for v, p in zip(verts, passive, strict=True):
+        loop = output_feedback_loop(v, K, actuator, sensors, "stationary")
+        noise = {f"n_{s}": a for s, a in sensors.channels(v).items()
+                 if f"n_{s}" in loop.input_labels}
+        out.append(comfort_value(loop, axes, road, motion, t, noise=noise)["a_v"] / p)
+    return out, passive
+
+
+def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road, band, check,
+             progress):
+    """``refine=True``: the fixed-order controller optimised over the vertices from the
+    nominal LQG; the better of it and the LQG design ``d`` on the vertices' stationary a_v."""
+    from .vertex_refine import refine_controller, vertex_problem
+
+    av = dataclasses.replace(wts, pitch=1.0, roll=1.0)  # the seat rows with the ISO factors
+    plants = [_plant_of(v, c, actuator, sensors, av, speed, road) for v in verts]
+    nmeas, ncon = plants[0][1], plants[0][2]
+    obj = [f"{o}_w" for o in performance_outputs(vehicle)]
+    lim_names = [o for o in plants[0][0].output_labels if o.startswith("lim_")]
+    K0, _, _ = _h2_of_controller(vehicle, c, actuator, sensors, wts, speed, road, "robust",
+                                 riccati="only")
+    ratio0, passive = _stationary_av(K0, verts, actuator, sensors, road, speed)
+    probs = []
+    for (P, *_), r in zip(plants, ratio0, strict=True):
+        p = vertex_problem(P, nmeas, ncon, obj, lim_names)
+        p.scale = p.values(*(np.asarray(x, dtype=float) for x in (K0.A, K0.B, K0.C)),
+                           c.margin)[0][0] / r ** 2  # J/scale = the stationary a_v ratio²
+        probs.append(p)
+    models = [(np.asarray(P.A, float), np.asarray(P.B, float)[:, -ncon:],
+               np.asarray(P.C, float)[-nmeas:]) for P, *_ in plants]
+    inv = [1.0 / _mass_ratio(v, vehicle) for v in verts]
+    theta = (inv[0] - 1.0) / (inv[0] - inv[1])  # the nominal car's place between the vertices
+    # each vertex's bounds from K0's time-domain peaks against its H2 values (peak / H2 per
+    # limit family), with a 2 % margin; a family still broken has its margin raised by 3 %
+    margin = {"stroke": 0.98, "load": 0.98, "force": 0.98}
+    note, rounds, tightened = "not run", [], set()
+    for _ in range(3):
+        bounds = [_limit_bounds(K0, p, v, c, band, check, margin, tightened, actuator, sensors)
+                  for p, v in zip(probs, verts, strict=True)]
+        Kr, info = refine_controller(K0, probs, models, theta, bounds, c.margin, _MAXITER)
+        rounds.append({**info, "margins": dict(margin)})
+        if Kr is None:
+            note = "no point within the bounds met"
+            break
+        cert = payload_stability(vehicle, Kr, actuator, sensors, payload, c.margin)
+        if not cert["certified"]:
+            note = f"not certified over the interval: {cert['status']}"
+            break
+        rows, broken = _vertex_rows(vehicle, Kr, verts, actuator, sensors, c, band, check)
+        if broken is None:
+            note = None
+            break
+        note = f"certified, but {broken}"
+        for k in broken.broken:
+            margin[_FAMILY[k]] *= 0.97
+            tightened.add(_FAMILY[k])
+    lqg, _ = _stationary_av(d.controller, verts, actuator, sensors, road, speed, passive)
+    summary = {"lqg_worst_stationary_av": max(lqg), "rounds": rounds}
+    if note is None:
+        ref, _ = _stationary_av(Kr, verts, actuator, sensors, road, speed, passive)
+        summary["worst_stationary_av"] = max(ref)
+        if max(ref) >= max(lqg):
+            note = f"worst-vertex a_v {max(ref):.4g}, not better than the LQG's {max(lqg):.4g}"
+        else:
+            note = None
+    summary["kept"] = note is None
+    summary["note"] = note or "kept"
+    if note is not None:
+        d.extra["refinement"] = summary
+        _say(progress, f"robust: the refinement is not kept ({note})")
+        return d
+    norms = [_comfort_norm(v, Kr, c, actuator, sensors, wts, speed, road)
+             for v in [vehicle, *verts]]
+    cl = output_feedback_loop(vehicle, Kr, actuator, sensors, "robust")
+    label = "fixed-order refinement over the vertices of the nominal car's LQG"
+    out = _finish_loop("robust", vehicle, c, Kr, cl, norms[0], band, d.info, check,
+                       {**d.extra, "h2_norm": norms[0], "worst_vertex_h2": max(norms),
+                        "designed_for": label,
+                        "candidates": [*d.extra["candidates"],
+                                       f"{label}: certified and within the limits, "
+                                       f"worst-vertex stationary a_v {max(ref):.4g} × passive "
+                                       f"(the LQG kept: {max(lqg):.4g})"]})
+    out.extra["vertices"] = rows
+    out.extra["certificate"] = {"kind": "guardian map (exact over the payload interval)",
+                                **cert}
+    out.extra["refinement"] = summary
+    _say(progress, f"robust: {label} kept (worst-vertex a_v {max(ref):.4g} against "
+                   f"{max(lqg):.4g})")
+    return out
 
 
 def _vertex_rows(car, K, verts, actuator, sensors, c, band, check):
