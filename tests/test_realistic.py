@@ -438,3 +438,146 @@ def test_riccati_route_survives_a_pencil_its_balancing_cannot_reorder():
     cl = rl.lft(P, K, nmeas, ncon)
     z = [o for o in cl.output_labels if not o.startswith("lim_")]
     assert h2_norm(cl, outputs=z) == pytest.approx(norm, rel=1e-6)
+
+
+# -- the robust design's refinement over the vertices (#28) ----------------------------------
+
+def test_vertex_problem_norms_and_gradients_against_independent_ones():
+    """vertex_refine's H2 values (one Schur form, Bartels–Stewart) against python-control's
+    H2 norm of the loop built by lft, and its gradients against central differences."""
+    from ridebands.synthesis.plants import Constraints
+    from ridebands.synthesis.vertex_refine import vertex_problem
+
+    c = Constraints()
+    P, nmeas, ncon, _ = rl._plant_of(QC, c, rl.Actuator(), rl.Sensors(), rl.ComfortWeights(),
+                                     20.0, "C")
+    z = [o for o in P.output_labels[:P.noutputs - nmeas] if not o.startswith("lim_")]
+    lims = [o for o in P.output_labels if o.startswith("lim_")]
+    prob = vertex_problem(P, nmeas, ncon, z, lims)
+    K = rl.design_h2_of(QC).controller
+    Ak, Bk, Ck = (np.asarray(x, dtype=float) for x in (K.A, K.B, K.C))
+    vals, grads = prob.values(Ak, Bk, Ck, 0.0, grad=True)
+    cl = lft(P, K, nmeas, ncon)
+    for name, v in zip([z, *[[n] for n in lims]], vals, strict=True):
+        sub = control.ss(cl.A, cl.B, np.asarray(cl.C)[[cl.output_labels.index(o) for o in name]],
+                         np.asarray(cl.D)[[cl.output_labels.index(o) for o in name]])
+        assert math.sqrt(v) == pytest.approx(control.norm(sub, 2), rel=1e-6)
+    rng = np.random.default_rng(1)
+
+    def check_gradient(pr, k, j, h):
+        v, g = pr.values(Ak, Bk, Ck, 0.0, grad=True)
+        M = (Ak, Bk, Ck)[j]
+        D = rng.standard_normal(M.shape) * np.abs(M)  # relative: Ak's entries reach 5e7
+        args = [Ak, Bk, Ck]
+        args[j] = M + h * D
+        up = pr.values(*args, 0.0)[0][k]
+        args[j] = M - h * D
+        down = pr.values(*args, 0.0)[0][k]
+        return np.sum(g[k][j] * D), (up - down) / (2 * h), v[k]
+
+    heavy = rl._plant_of(QC.replace(m_s=1.2 * QC.m_s), c, rl.Actuator(), rl.Sensors(),
+                         rl.ComfortWeights(), 20.0, "C")[0]
+    # (central differences of a relative step: the best step's error is ~1e-5 here)
+    for j in range(3):  # a limit row of the design car
+        g, fd, _ = check_gradient(prob, 2, j, 1e-4)
+        assert g == pytest.approx(fd, rel=2e-4)
+        # at its own optimum (h2-of is the LQG of this objective) the objective is stationary
+        g, _, v = check_gradient(prob, 0, j, 1e-4)
+        assert abs(g) < 1e-4 * v
+    # the objective of a heavier car, where the controller is not optimal
+    g, fd, _ = check_gradient(vertex_problem(heavy, nmeas, ncon, z, lims), 0, 0, 1e-5)
+    assert g == pytest.approx(fd, rel=2e-3) and abs(g) > 1e-3
+    # an unstable loop is refused (None), not given a meaningless Lyapunov value
+    assert prob.values(Ak + 1e3 * np.eye(Ak.shape[0]), Bk, Ck, 0.0) is None
+
+
+@pytest.fixture(scope="module")
+def refined_robust():
+    """A non-default quarter car on class D (seed 3), ±20 % payload, with the time-domain
+    check: the LQG robust design and the refined one."""
+    sc = rb.Scenario(vehicle=QC2.replace(c_t=0.0), road_class="D", seed=3, duration=3.0)
+    kw = {"payload": sc.payload, "actuator": sc.actuator, "sensors": sc.sensors,
+          "check": sc.check(), "speed": sc.design_speed, "road": sc.road}
+    lqg = rl.design_robust(sc.vehicle, sc.constraints, **kw)
+    ref = rl.design_robust(sc.vehicle, sc.constraints, refine=True, **kw)
+    return sc, lqg, ref
+
+
+def test_robust_refinement_verifies_at_every_vertex_and_is_never_worse_than_the_lqg(
+        refined_robust):
+    """The refined controller: stable over the payload interval by a 41-point eigenvalue
+    sweep (not the guardian map), its comfort norm at every vertex as python-control computes
+    it, the limits held at both vertices in the time domain, and its worst-vertex stationary
+    a_v (PEM, noise included) not above the best LQG candidate's."""
+    from ridebands.synthesis.verify import verify_design
+
+    sc, lqg, ref = refined_robust
+    car, c = sc.vehicle, sc.constraints
+    r = ref.extra["refinement"]
+    assert r["kept"] and ref.extra["designed_for"].startswith("fixed-order refinement")
+    assert ref.controller.nstates == lqg.controller.nstates  # the same order
+    for s in np.linspace(0.8, 1.2, 41):
+        loop = rl.output_feedback_loop(car.replace(m_s=s * car.m_s), ref.controller,
+                                       sc.actuator, sc.sensors)
+        assert np.linalg.eigvals(np.asarray(loop.A)).real.max() < -c.margin
+    norms = []
+    for v in [car, *sc.payload.vehicles(car)]:
+        P, nmeas, ncon, _ = rl._plant_of(v, c, sc.actuator, sc.sensors, rl.ComfortWeights(),
+                                         sc.design_speed, sc.road)
+        cl = lft(P, ref.controller, nmeas, ncon)
+        rows = [i for i, o in enumerate(cl.output_labels) if not o.startswith("lim_")]
+        norms.append(control.norm(control.ss(cl.A, cl.B, np.asarray(cl.C)[rows],
+                                             np.asarray(cl.D)[rows]), 2))
+    assert ref.extra["worst_vertex_h2"] == pytest.approx(max(norms), rel=1e-6)
+    noisy = rl._noisy_check(sc.check(), sc.sensors.channels(car))
+    for v, row in zip(sc.payload.vehicles(car), ref.extra["vertices"], strict=True):
+        loop = rl.output_feedback_loop(v, ref.controller, sc.actuator, sc.sensors)
+        f = verify_design(loop, v, c, check=noisy)  # raises on a broken limit
+        assert f.tire_load_ratio_peak <= c.tire_load_ratio and f.stroke_peak_m <= c.stroke
+        assert f.force_peak_n <= c.force
+        assert row["tire_load_ratio_peak"] == pytest.approx(f.tire_load_ratio_peak, rel=1e-9)
+    axes, t = rb.comfort.seat_axes(car), np.linspace(0.0, 20.0, 11)
+    motion = rb.ConstantSpeed(sc.design_speed)
+
+    def worst(K):
+        out = []
+        for v in sc.payload.vehicles(car):
+            loop = rl.output_feedback_loop(v, K, sc.actuator, sc.sensors)
+            noise = {f"n_{k}": a for k, a in sc.sensors.channels(v).items()}
+            a = stochastic.comfort_value(loop, axes, sc.road, motion, t, noise=noise)["a_v"]
+            p = stochastic.comfort_value(rb.vehicle_model(v, road_input="velocity"), axes,
+                                         sc.road, motion, t)["a_v"]
+            out.append(a / p)
+        return max(out)
+
+    assert worst(ref.controller) <= worst(lqg.controller)
+    assert worst(ref.controller) == pytest.approx(r["worst_stationary_av"], rel=1e-9)
+    assert r["lqg_worst_stationary_av"] == pytest.approx(worst(lqg.controller), rel=1e-9)
+
+
+def test_robust_refine_is_a_bool():
+    with pytest.raises(ParameterTypeError, match="refine"):
+        rl.design_robust(QC, refine="yes")
+
+
+@pytest.mark.slow
+def test_robust_refinement_reaches_the_paper_case_target():
+    """#28's figure: on the paper case the refined robust controller's worst payload vertex
+    is at most 0.60× its passive car in the study's exact a_v over the run (PEM, sensor noise
+    included), every limit held at both vertices, certified over the interval."""
+    sc = rb.Scenario()
+    d = rb.synthesis.design("robust", sc.vehicle, sc.constraints, check=sc.check(),
+                            refine=True, **sc.design_options("robust"))
+    assert d.extra["certificate"]["certified"]
+    axes, t = rb.comfort.seat_axes(sc.vehicle), np.linspace(0.0, sc.duration, 701)
+    ratios = []
+    for v in sc.payload.vehicles(sc.vehicle):
+        loop = rl.output_feedback_loop(v, d.controller, sc.actuator, sc.sensors)
+        noise = {f"n_{k}": a for k, a in sc.sensors.channels(v).items()}
+        a = stochastic.comfort_value(loop, axes, sc.road, sc.motion, t, delay=sc.delay,
+                                     noise=noise)["a_v"]
+        p = stochastic.comfort_value(rb.vehicle_model(v, road_input="velocity"), axes,
+                                     sc.road, sc.motion, t, delay=sc.delay)["a_v"]
+        ratios.append(a / p)
+    assert max(ratios) <= 0.60
+    assert all(row["tire_load_ratio_peak"] <= 1.0 for row in d.extra["vertices"])

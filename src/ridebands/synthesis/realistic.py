@@ -536,7 +536,7 @@ def design_robust(vehicle: VehicleParameters | None = None,
 _FAMILY = {"stroke": "stroke", "tire_load_ratio": "load", "force": "force"}
 _PEAK = {"stroke": ("stroke_peak_m", "stroke"), "load": ("tire_load_ratio_peak", "tire_load_ratio"),
          "force": ("force_peak_n", "force")}
-_MAXITER = 200  #: SLSQP iterations of a refinement round
+_MAXITER = 200  #: trust-constr iterations of a refinement round (300 gained nothing more)
 
 
 def _limit_bounds(K, prob, v, c, band, check, margin, tightened, actuator, sensors):
@@ -617,7 +617,10 @@ def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road,
     for _ in range(3):
         bounds = [_limit_bounds(K0, p, v, c, band, check, margin, tightened, actuator, sensors)
                   for p, v in zip(probs, verts, strict=True)]
-        Kr, info = refine_controller(K0, probs, models, theta, bounds, c.margin, _MAXITER)
+        # the vertices' loops kept 10 % beyond the margin: the optimum pushes an eigenvalue
+        # of a vertex onto its bound, and the guardian map then finds the margin reached
+        Kr, info = refine_controller(K0, probs, models, theta, bounds, 1.1 * c.margin,
+                                     _MAXITER)
         rounds.append({**info, "margins": dict(margin)})
         if Kr is None:
             note = "no point within the bounds met"

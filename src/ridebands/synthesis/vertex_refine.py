@@ -10,17 +10,18 @@ regulator gains), its other points are not LQG. The problem is
 
 every J an H2 norm squared (one Lyapunov equation per plant for the Gramian, one per row
 group for its adjoint, all on one real Schur form, the gradients in closed form), solved by
-scipy's SLSQP. Each gain is scaled by its own size and the epigraph variable t by a few % of
-its start, so that SLSQP's first steps (identity Hessian) stay where the loops are stable;
-unscaled, or on the raw (Ak, Bk, Ck) whose entries span 1e-3…1e7, they left that region and
-SLSQP stopped ("singular matrix E"). A point where a loop is unstable breaks every
-constraint. Nothing here certifies robustness between the plants: the caller
-does (the guardian map), and verifies the limits in the time domain.
+scipy's trust-constr. Each gain is scaled by its own size and the epigraph variable t by a
+few % of its start. A point where a loop is unstable breaks every constraint and the trust
+region shrinks; SLSQP, whose line search accepts a step after a few halvings, ended on such
+points two runs in three on the paper case ("singular matrix E"), and the raw (Ak, Bk, Ck),
+whose entries span 1e-3…1e7, did not move at all. Nothing here certifies robustness between
+the plants: the caller does (the guardian map), and verifies the limits in the time domain.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import control
@@ -29,6 +30,9 @@ import scipy.linalg as sla
 import scipy.optimize as so
 
 __all__ = ["VertexProblem", "vertex_problem", "refine_controller"]
+
+_RADIUS = 0.05  #: trust-constr's first trust radius (0.01 and 0.1 ended higher, 200 iterations)
+_UNSTABLE = 1.0  #: each constraint's value at a point where a loop is unstable (negated)
 
 
 @dataclass
@@ -167,8 +171,8 @@ def refine_controller(K0: control.StateSpace, vertices: list, models: tuple, the
 
     def cons(x):
         r = evaluate(x)
-        if any(e is None for e in r):  # outside the stable region: every constraint broken
-            return -np.ones(m)
+        if any(e is None for e in r):  # outside the stable region: every constraint broken,
+            return np.full(m, -_UNSTABLE)  # the trust region then shrinks
         out = []
         for v, (vals, _), lv in zip(vertices, r, lims, strict=True):
             out.append(t0 + ts * x[-1] - vals[0] / v.scale)
@@ -193,9 +197,14 @@ def refine_controller(K0: control.StateSpace, vertices: list, models: tuple, the
     def callback(*_):
         history.append(float(np.sqrt(best[0])))
 
-    res = so.minimize(lambda x: x[-1], x0, jac=lambda x: np.eye(1, x.size, x.size - 1)[0],
-                      method="SLSQP", constraints=[{"type": "ineq", "fun": cons, "jac": jac}],
-                      options={"maxiter": maxiter, "ftol": 1e-10}, callback=callback)
+    with warnings.catch_warnings():  # trust-constr's quasi-Newton notes on a linear objective
+        warnings.simplefilter("ignore")
+        res = so.minimize(lambda x: x[-1], x0, jac=lambda x: np.eye(1, x.size, x.size - 1)[0],
+                          hess=lambda x: np.zeros((x.size, x.size)), method="trust-constr",
+                          constraints=[so.NonlinearConstraint(cons, 0.0, np.inf, jac=jac,
+                                                              hess=so.BFGS())],
+                          options={"maxiter": maxiter, "initial_tr_radius": _RADIUS},
+                          callback=callback)
     info = {"worst_before": float(np.sqrt(t0 / 1.001)), "iterations": int(res.nit),
             "history": history[::10],
             "status": str(res.message), "time_s": time.perf_counter() - t_start}
