@@ -581,3 +581,10 @@ def test_robust_refinement_reaches_the_paper_case_target():
         ratios.append(a / p)
     assert max(ratios) <= 0.60
     assert all(row["tire_load_ratio_peak"] <= 1.0 for row in d.extra["vertices"])
+
+
+def test_robust_refine_rotations_needs_refine_and_a_known_choice():
+    with pytest.raises(ParameterTypeError, match="refine_rotations"):
+        rl.design_robust(QC, refine_rotations="lqg")
+    with pytest.raises(ParameterError, match="refine_rotations"):
+        rl.design_robust(QC, refine=True, refine_rotations="pitch")

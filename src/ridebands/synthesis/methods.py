@@ -207,7 +207,7 @@ for _m in (
            summary="output-feedback H∞ weighted on the band"),
     Method("robust", design_robust,
            ("payload", "actuator", "sensors", "comfort_weights", "check", "speed", "road",
-            "refine", "progress"),
+            "refine", "refine_rotations", "progress"),
            {"payload": "payload", **_REAL}, band="report_band_hz", buildable=True,
            summary="comfort H2 output feedback robust over the payload"),
     Method("preview", design_preview_bank,

@@ -28,7 +28,10 @@ A broken limit in the time-domain check on the caller's case doubles the weight 
   iteration (a common Lyapunov matrix) took 455 s on the half car and ended in a solver
   failure, and a common quadratic Lyapunov function (:func:`quadratic_stability`) was not
   found for loops the guardian map certifies: both are conservative where the exact test
-  is not.
+  is not. ``refine=True`` then optimises a controller of the same order directly over the
+  vertices (:mod:`~ridebands.synthesis.vertex_refine`), kept when it is certified, holds the
+  limits and beats the LQG on the vertices' a_v (paper case: 0.571× against 0.677× at the
+  worst vertex).
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_band, renamed
+from ..checks import check_band, check_choice, renamed
 from ..errors import DesignError, LimitViolation, ParameterTypeError
 from ..excitation import SensorNoise
 from ..parallel import map_processes
@@ -62,6 +65,13 @@ from .engine import h2syn, hinfsyn, lft
 from .plants import Constraints, performance_outputs
 from .robustness import payload_stability, quadratic_stability
 from .verify import TimeDomainCheck, verify_design
+from .vertex_refine import (
+    MAXITER,
+    limit_bounds,
+    refine_controller,
+    stationary_av,
+    vertex_problem,
+)
 
 __all__ = ["Actuator", "Sensors", "Payload", "ComfortWeights", "physical_plant",
            "comfort_plant", "hinf_plant", "band_weight", "output_feedback_loop",
@@ -401,7 +411,8 @@ def design_robust(vehicle: VehicleParameters | None = None,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
                   comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                   check: TimeDomainCheck | None = None, speed: float = 20.0, road="C",
-                  refine: bool = False, progress=None) -> Design:
+                  refine: bool = False, refine_rotations: str | None = None,
+                  progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
     1/m and the two vertices, and with loop transfer recovery the nominal car (four levels)
@@ -428,6 +439,10 @@ def design_robust(vehicle: VehicleParameters | None = None,
         certified over the interval, holds every limit at every vertex and beats the LQG
         kept on that a_v (``extra["refinement"]`` says what it gave). Some 10–20 s on the
         half car.
+    refine_rotations : {"free", "lqg"}, optional
+        With ``refine``: the body's pitch (and roll) enter only through a_v (``"free"``, the
+        default: ISO 2631-1 weighs them by 0.40 and 0.63, and the a_v optimum may trade them
+        for heave), or each stays at every vertex within the LQG kept's H2 value (``"lqg"``).
     progress : callable, optional
 
     Returns
@@ -452,6 +467,10 @@ def design_robust(vehicle: VehicleParameters | None = None,
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
     if not isinstance(refine, bool):
         raise ParameterTypeError("refine", refine, "True or False")
+    if refine_rotations is not None and not refine:
+        raise ParameterTypeError("refine_rotations", refine_rotations,
+                                 "None without refine=True (only the refinement uses it)")
+    rotations = check_choice("refine_rotations", refine_rotations or "free", ("free", "lqg"))
     check = _noisy_check(check, sensors.channels(vehicle))
     verts = payload.vehicles(vehicle)
 
@@ -530,76 +549,26 @@ def design_robust(vehicle: VehicleParameters | None = None,
     if not refine:
         return d
     return _refined(d, vehicle, verts, payload, c, actuator, sensors, comfort_weights, speed,
-                    road, band, check, progress)
+                    road, band, check, rotations, progress)
 
 
 _FAMILY = {"stroke": "stroke", "tire_load_ratio": "load", "force": "force"}
-_PEAK = {"stroke": ("stroke_peak_m", "stroke"), "load": ("tire_load_ratio_peak", "tire_load_ratio"),
-         "force": ("force_peak_n", "force")}
-_MAXITER = 200  #: trust-constr iterations of a refinement round (300 gained nothing more)
-
-
-def _limit_bounds(K, prob, v, c, band, check, margin, tightened, actuator, sensors):
-    """The refinement's bounds on one vertex's limit rows (H2 norms). Without a check, the
-    design's own H2 limit 1; with one, margin × limit / κ, κ = K's peak / K's largest H2
-    value of the family (the peak taken as proportional to the H2 value), and never below
-    K's own value where K holds that limit (a start that holds the limits stays feasible),
-    unless the family is ``tightened`` (a refinement broke it)."""
-    vals = prob.values(*(np.asarray(x, dtype=float) for x in (K.A, K.B, K.C)), c.margin)[0]
-    h2 = dict(zip(prob.limit_names, np.sqrt(vals[1:]), strict=True))
-    if check is None:
-        return dict.fromkeys(h2, 1.0)
-    loop = output_feedback_loop(v, K, actuator, sensors, "bounds")
-    try:
-        peaks = verify_design(loop, v, c, band_hz=band, check=check).to_dict()
-    except LimitViolation as e:
-        peaks = e.peaks
-    out = {}
-    for fam, (key, lim) in _PEAK.items():
-        names = [n for n in h2 if n.startswith(f"lim_{fam}")]
-        top, ratio = max(h2[n] for n in names), peaks[key] / getattr(c, lim)
-        bound = margin[fam] * top / ratio
-        floor = ratio <= 1 and fam not in tightened
-        out.update(dict.fromkeys(names, max(bound, top) if floor else bound))
-    return out
-
-
-def _stationary_av(K, verts, actuator, sensors, road, speed, passive=None):
-    """Each vertex's ISO a_v with controller K (sensor noise included) over its passive car's,
-    stationary at the design speed (exact by PEM over 20 s from rest)."""
-    from ..comfort import seat_axes
-    from ..motion import ConstantSpeed
-    from ..stochastic import comfort_value
-    from ..vehicles import vehicle_model
-
-    t, motion = np.linspace(0.0, 20.0, 11), ConstantSpeed(speed)
-    axes = seat_axes(verts[0])
-    if passive is None:
-        passive = [comfort_value(vehicle_model(v, road_input="velocity"), axes, road, motion,
-                                 t)["a_v"] for v in verts]
-    out = []
-    for v, p in zip(verts, passive, strict=True):
-        loop = output_feedback_loop(v, K, actuator, sensors, "stationary")
-        noise = {f"n_{s}": a for s, a in sensors.channels(v).items()
-                 if f"n_{s}" in loop.input_labels}
-        out.append(comfort_value(loop, axes, road, motion, t, noise=noise)["a_v"] / p)
-    return out, passive
-
-
 def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road, band, check,
-             progress):
+             rotations, progress):
     """``refine=True``: the fixed-order controller optimised over the vertices from the
     nominal LQG; the better of it and the LQG design ``d`` on the vertices' stationary a_v."""
-    from .vertex_refine import refine_controller, vertex_problem
-
     av = dataclasses.replace(wts, pitch=1.0, roll=1.0)  # the seat rows with the ISO factors
     plants = [_plant_of(v, c, actuator, sensors, av, speed, road) for v in verts]
     nmeas, ncon = plants[0][1], plants[0][2]
     obj = [f"{o}_w" for o in performance_outputs(vehicle)]
-    lim_names = [o for o in plants[0][0].output_labels if o.startswith("lim_")]
+    # rotations="lqg": the body's rotations are limits too, at every vertex no worse than the
+    # LQG kept (the a_v optimum alone trades pitch for heave on the paper case: pitch 0.84×
+    # passive against the LQG's 0.43×, a_v 0.571× against 0.605× with the rotations held)
+    turns = obj[1:] if rotations == "lqg" else []
+    lim_names = [o for o in plants[0][0].output_labels if o.startswith("lim_")] + turns
     K0, _, _ = _h2_of_controller(vehicle, c, actuator, sensors, wts, speed, road, "robust",
                                  riccati="only")
-    ratio0, passive = _stationary_av(K0, verts, actuator, sensors, road, speed)
+    ratio0, passive = stationary_av(K0, verts, actuator, sensors, road, speed)
     probs = []
     for (P, *_), r in zip(plants, ratio0, strict=True):
         p = vertex_problem(P, nmeas, ncon, obj, lim_names)
@@ -614,13 +583,17 @@ def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road,
     # limit family), with a 2 % margin; a family still broken has its margin raised by 3 %
     margin = {"stroke": 0.98, "load": 0.98, "force": 0.98}
     note, rounds, tightened = "not run", [], set()
+    kept = [dict(zip(p.limit_names, np.sqrt(p.values(*(np.asarray(x, dtype=float) for x in (
+        d.controller.A, d.controller.B, d.controller.C)), 0.0)[0][1:]), strict=True))
+        for p in probs]
     for _ in range(3):
-        bounds = [_limit_bounds(K0, p, v, c, band, check, margin, tightened, actuator, sensors)
-                  for p, v in zip(probs, verts, strict=True)]
+        bounds = [{**limit_bounds(K0, p, v, c, band, check, margin, tightened, actuator,
+                                  sensors), **{n: k[n] for n in turns}}
+                  for p, v, k in zip(probs, verts, kept, strict=True)]
         # the vertices' loops kept 10 % beyond the margin: the optimum pushes an eigenvalue
         # of a vertex onto its bound, and the guardian map then finds the margin reached
         Kr, info = refine_controller(K0, probs, models, theta, bounds, 1.1 * c.margin,
-                                     _MAXITER)
+                                     MAXITER)
         rounds.append({**info, "margins": dict(margin)})
         if Kr is None:
             note = "no point within the bounds met"
@@ -637,10 +610,10 @@ def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road,
         for k in broken.broken:
             margin[_FAMILY[k]] *= 0.97
             tightened.add(_FAMILY[k])
-    lqg, _ = _stationary_av(d.controller, verts, actuator, sensors, road, speed, passive)
-    summary = {"lqg_worst_stationary_av": max(lqg), "rounds": rounds}
+    lqg, _ = stationary_av(d.controller, verts, actuator, sensors, road, speed, passive)
+    summary = {"lqg_worst_stationary_av": max(lqg), "rounds": rounds, "rotations": rotations}
     if note is None:
-        ref, _ = _stationary_av(Kr, verts, actuator, sensors, road, speed, passive)
+        ref, _ = stationary_av(Kr, verts, actuator, sensors, road, speed, passive)
         summary["worst_stationary_av"] = max(ref)
         if max(ref) >= max(lqg):
             note = f"worst-vertex a_v {max(ref):.4g}, not better than the LQG's {max(lqg):.4g}"

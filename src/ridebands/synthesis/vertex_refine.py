@@ -13,7 +13,7 @@ group for its adjoint, all on one real Schur form, the gradients in closed form)
 scipy's trust-constr. Each gain is scaled by its own size and the epigraph variable t by a
 few % of its start. A point where a loop is unstable breaks every constraint and the trust
 region shrinks; SLSQP, whose line search accepts a step after a few halvings, ended on such
-points two runs in three on the paper case ("singular matrix E"), and the raw (Ak, Bk, Ck),
+points in two of three variants on the paper case ("singular matrix E"); the raw (Ak, Bk, Ck),
 whose entries span 1e-3…1e7, did not move at all. Nothing here certifies robustness between
 the plants: the caller does (the guardian map), and verifies the limits in the time domain.
 """
@@ -29,7 +29,16 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.optimize as so
 
-__all__ = ["VertexProblem", "vertex_problem", "refine_controller"]
+from ..comfort import seat_axes
+from ..errors import LimitViolation
+from ..motion import ConstantSpeed
+from ..stochastic import comfort_value
+from ..vehicles import vehicle_model
+from .comfort_plants import output_feedback_loop
+from .verify import verify_design
+
+__all__ = ["VertexProblem", "vertex_problem", "refine_controller", "stationary_av",
+           "limit_bounds"]
 
 _RADIUS = 0.05  #: trust-constr's first trust radius (0.01 and 0.1 ended higher, 200 iterations)
 _UNSTABLE = 1.0  #: each constraint's value at a point where a loop is unstable (negated)
@@ -214,3 +223,52 @@ def refine_controller(K0: control.StateSpace, vertices: list, models: tuple, the
     K = control.ss(a, b, cc, np.zeros((nu, ny)), inputs=list(K0.input_labels),
                    outputs=list(K0.output_labels), name=K0.name)
     return K, {**info, "worst": float(np.sqrt(best[0])), "theta": th}
+
+
+#: limit family → (its peak in a Verification, its Constraints field)
+_PEAK = {"stroke": ("stroke_peak_m", "stroke"),
+         "load": ("tire_load_ratio_peak", "tire_load_ratio"), "force": ("force_peak_n", "force")}
+MAXITER = 200  #: trust-constr iterations of a refinement round (300 gained nothing more)
+
+
+def limit_bounds(K, prob, v, c, band, check, margin, tightened, actuator, sensors):
+    """The refinement's bounds on one vertex's limit rows (H2 norms). Without a check, the
+    design's own H2 limit 1; with one, margin × limit / κ, κ = K's peak / K's largest H2
+    value of the family (the peak taken as proportional to the H2 value), and never below
+    K's own value where K holds that limit (a start that holds the limits stays feasible),
+    unless the family is ``tightened`` (a refinement broke it)."""
+    vals = prob.values(*(np.asarray(x, dtype=float) for x in (K.A, K.B, K.C)), c.margin)[0]
+    h2 = dict(zip(prob.limit_names, np.sqrt(vals[1:]), strict=True))
+    if check is None:
+        return dict.fromkeys(h2, 1.0)
+    loop = output_feedback_loop(v, K, actuator, sensors, "bounds")
+    try:
+        peaks = verify_design(loop, v, c, band_hz=band, check=check).to_dict()
+    except LimitViolation as e:
+        peaks = e.peaks
+    out = {}  # (rows of other names, e.g. the body's rotations, are the caller's to bound)
+    for fam, (key, lim) in _PEAK.items():
+        names = [n for n in h2 if n.startswith(f"lim_{fam}")]
+        top, ratio = max(h2[n] for n in names), peaks[key] / getattr(c, lim)
+        bound = margin[fam] * top / ratio
+        floor = ratio <= 1 and fam not in tightened
+        out.update(dict.fromkeys(names, max(bound, top) if floor else bound))
+    return out
+
+
+def stationary_av(K, verts, actuator, sensors, road, speed, passive=None):
+    """Each vertex's ISO a_v with controller K (sensor noise included) over its passive car's
+    at the design speed: exact by PEM over 20 s from rest (the start's transient included),
+    → (ratios, the passive cars' a_v)."""
+    t, motion = np.linspace(0.0, 20.0, 11), ConstantSpeed(speed)
+    axes = seat_axes(verts[0])
+    if passive is None:
+        passive = [comfort_value(vehicle_model(v, road_input="velocity"), axes, road, motion,
+                                 t)["a_v"] for v in verts]
+    out = []
+    for v, p in zip(verts, passive, strict=True):
+        loop = output_feedback_loop(v, K, actuator, sensors, "stationary")
+        noise = {f"n_{s}": a for s, a in sensors.channels(v).items()
+                 if f"n_{s}" in loop.input_labels}
+        out.append(comfort_value(loop, axes, road, motion, t, noise=noise)["a_v"] / p)
+    return out, passive
