@@ -617,25 +617,27 @@ def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road,
         summary["worst_stationary_av"] = max(ref)
         if max(ref) >= max(lqg):
             note = f"worst-vertex a_v {max(ref):.4g}, not better than the LQG's {max(lqg):.4g}"
-        else:
-            note = None
+    label = "fixed-order refinement over the vertices of the nominal car's LQG"
+    if note is None:
+        norms = [_comfort_norm(v, Kr, c, actuator, sensors, wts, speed, road)
+                 for v in [vehicle, *verts]]
+        cl = output_feedback_loop(vehicle, Kr, actuator, sensors, "robust")
+        try:
+            out = _finish_loop("robust", vehicle, c, Kr, cl, norms[0], band, d.info, check,
+                               {**d.extra, "h2_norm": norms[0], "worst_vertex_h2": max(norms),
+                                "designed_for": label,
+                                "candidates": [*d.extra["candidates"],
+                                               f"{label}: certified and within the limits, "
+                                               f"worst-vertex stationary a_v {max(ref):.4g} × "
+                                               f"passive (the LQG kept: {max(lqg):.4g})"]})
+        except LimitViolation as e:
+            note = f"the nominal car breaks a limit ({e})"
     summary["kept"] = note is None
     summary["note"] = note or "kept"
     if note is not None:
         d.extra["refinement"] = summary
         _say(progress, f"robust: the refinement is not kept ({note})")
         return d
-    norms = [_comfort_norm(v, Kr, c, actuator, sensors, wts, speed, road)
-             for v in [vehicle, *verts]]
-    cl = output_feedback_loop(vehicle, Kr, actuator, sensors, "robust")
-    label = "fixed-order refinement over the vertices of the nominal car's LQG"
-    out = _finish_loop("robust", vehicle, c, Kr, cl, norms[0], band, d.info, check,
-                       {**d.extra, "h2_norm": norms[0], "worst_vertex_h2": max(norms),
-                        "designed_for": label,
-                        "candidates": [*d.extra["candidates"],
-                                       f"{label}: certified and within the limits, "
-                                       f"worst-vertex stationary a_v {max(ref):.4g} × passive "
-                                       f"(the LQG kept: {max(lqg):.4g})"]})
     out.extra["vertices"] = rows
     out.extra["certificate"] = {"kind": "guardian map (exact over the payload interval)",
                                 **cert}
