@@ -224,6 +224,9 @@ class RobustDetails(DesignDetails):
         How robustness was established.
     payload : Payload
     comfort_weights, weights_tightened, tightened_because : as :class:`H2Details`
+    refinement : dict or None
+        With ``refine=True``: what the fixed-order refinement over the vertices gave (its
+        rounds, the worst-vertex stationary a_v against the LQG's, whether it was kept).
     """
 
     _keys: ClassVar[dict] = {"comfort_weights": "weights"}
@@ -240,6 +243,7 @@ class RobustDetails(DesignDetails):
     comfort_weights: Any = None
     weights_tightened: int | None = None
     tightened_because: list | None = None
+    refinement: dict | None = None
 
 
 @dataclass(frozen=True, eq=False)

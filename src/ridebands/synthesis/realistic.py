@@ -28,7 +28,10 @@ A broken limit in the time-domain check on the caller's case doubles the weight 
   iteration (a common Lyapunov matrix) took 455 s on the half car and ended in a solver
   failure, and a common quadratic Lyapunov function (:func:`quadratic_stability`) was not
   found for loops the guardian map certifies: both are conservative where the exact test
-  is not.
+  is not. ``refine=True`` then optimises a controller of the same order directly over the
+  vertices (:mod:`~ridebands.synthesis.vertex_refine`), kept when it is certified, holds the
+  limits and beats the LQG on the vertices' a_v (paper case: 0.571× against 0.677× at the
+  worst vertex).
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_band, renamed
+from ..checks import check_band, check_choice, renamed
 from ..errors import DesignError, LimitViolation, ParameterTypeError
 from ..excitation import SensorNoise
 from ..parallel import map_processes
@@ -63,6 +66,13 @@ from .engine import h2syn, hinfsyn, lft
 from .plants import Constraints, performance_outputs
 from .robustness import payload_stability, quadratic_stability
 from .verify import TimeDomainCheck, verify_design
+from .vertex_refine import (
+    MAXITER,
+    limit_bounds,
+    refine_controller,
+    stationary_av,
+    vertex_problem,
+)
 
 __all__ = ["Actuator", "Sensors", "Payload", "ComfortWeights", "physical_plant",
            "comfort_plant", "hinf_plant", "band_weight", "output_feedback_loop",
@@ -398,6 +408,7 @@ def design_robust(vehicle: VehicleParameters | None = None,
                   actuator: Actuator | None = None, sensors: Sensors | None = None,
                   comfort_weights: ComfortWeights | None = None, report_band_hz=(4.0, 7.0),
                   check: TimeDomainCheck | None = None, speed: float = 20.0, road="C",
+                  refine: bool = False, refine_rotations: str | None = None,
                   progress=None) -> Design:
     """``robust``: the comfort H2 output feedback made robust over the payload interval
     (module docstring): of the LQG controllers of the nominal car, the interval's centre in
@@ -416,6 +427,19 @@ def design_robust(vehicle: VehicleParameters | None = None,
     check : TimeDomainCheck, optional
     speed : float
     road : str or ISORoad
+    refine : bool
+        Then optimise a controller of the LQG's order directly over the two vertices
+        (:func:`~ridebands.synthesis.vertex_refine.refine_controller`, warm-started from the
+        nominal car's LQG): the worst vertex's stationary a_v at the design speed against its
+        passive car, every limit row's H2 value at every vertex within a bound (0.95,
+        lowered by 5 % for a family the time-domain check finds broken); kept when it is
+        certified over the interval, holds every limit at every vertex and beats the LQG
+        kept on that a_v (``details.refinement`` says what it gave). Some 10–20 s on the
+        half car.
+    refine_rotations : {"free", "lqg"}, optional
+        With ``refine``: the body's pitch (and roll) enter only through a_v (``"free"``, the
+        default: ISO 2631-1 weighs them by 0.40 and 0.63, and the a_v optimum may trade them
+        for heave), or each stays at every vertex within the LQG kept's H2 value (``"lqg"``).
     progress : callable, optional
 
     Returns
@@ -438,6 +462,12 @@ def design_robust(vehicle: VehicleParameters | None = None,
     payload = Payload() if payload is None else payload
     if not isinstance(payload, Payload):
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
+    if not isinstance(refine, bool):
+        raise ParameterTypeError("refine", refine, "True or False")
+    if refine_rotations is not None and not refine:
+        raise ParameterTypeError("refine_rotations", refine_rotations,
+                                 "None without refine=True (only the refinement uses it)")
+    rotations = check_choice("refine_rotations", refine_rotations or "free", ("free", "lqg"))
     check = _noisy_check(check, sensors.channels(vehicle))
     verts = payload.vehicles(vehicle)
 
@@ -510,7 +540,106 @@ def design_robust(vehicle: VehicleParameters | None = None,
 
     # a broken limit at a vertex raises its family's weight by 25 % a round (doubling
     # overshoots: on the paper case it made every LQG but the LTR ones unstable at a vertex)
-    return _with_weight_tightening(once, comfort_weights, check, attempts=6, factor=1.25)
+    d = _with_weight_tightening(once, comfort_weights, check, attempts=6, factor=1.25)
+    if not refine:
+        return d
+    return _refined(d, vehicle, verts, payload, c, actuator, sensors, comfort_weights, speed,
+                    road, band, check, rotations, progress)
+
+
+_FAMILY = {"stroke": "stroke", "tire_load_ratio": "load", "force": "force"}
+def _refined(d, vehicle, verts, payload, c, actuator, sensors, wts, speed, road, band, check,
+             rotations, progress):
+    """``refine=True``: the fixed-order controller optimised over the vertices from the
+    nominal LQG; the better of it and the LQG design ``d`` on the vertices' stationary a_v."""
+    av = dataclasses.replace(wts, pitch=1.0, roll=1.0)  # the seat rows with the ISO factors
+    plants = [_plant_of(v, c, actuator, sensors, av, speed, road) for v in verts]
+    nmeas, ncon = plants[0][1], plants[0][2]
+    obj = [f"{o}_w" for o in performance_outputs(vehicle)]
+    # rotations="lqg": the body's rotations are limits too, at every vertex no worse than the
+    # LQG kept (the a_v optimum alone trades pitch for heave on the paper case: pitch 0.84×
+    # passive against the LQG's 0.43×, a_v 0.571× against 0.605× with the rotations held)
+    turns = obj[1:] if rotations == "lqg" else []
+    lim_names = [o for o in plants[0][0].output_labels if o.startswith("lim_")] + turns
+    K0, _, _ = _h2_of_controller(vehicle, c, actuator, sensors, wts, speed, road, "robust",
+                                 riccati="only")
+    ratio0, passive = stationary_av(K0, verts, actuator, sensors, road, speed)
+    probs = []
+    for (P, *_), r in zip(plants, ratio0, strict=True):
+        p = vertex_problem(P, nmeas, ncon, obj, lim_names)
+        p.scale = p.values(*(np.asarray(x, dtype=float) for x in (K0.A, K0.B, K0.C)),
+                           c.margin)[0][0] / r ** 2  # J/scale = the stationary a_v ratio²
+        probs.append(p)
+    models = [(np.asarray(P.A, float), np.asarray(P.B, float)[:, -ncon:],
+               np.asarray(P.C, float)[-nmeas:]) for P, *_ in plants]
+    inv = [1.0 / _mass_ratio(v, vehicle) for v in verts]
+    theta = (inv[0] - 1.0) / (inv[0] - inv[1])  # the nominal car's place between the vertices
+    # each vertex's bounds from K0's time-domain peaks against its H2 values (peak / H2 per
+    # limit family), with a 2 % margin; a family still broken has its margin raised by 3 %
+    margin = {"stroke": 0.98, "load": 0.98, "force": 0.98}
+    note, rounds, tightened = "not run", [], set()
+    kept = [dict(zip(p.limit_names, np.sqrt(p.values(*(np.asarray(x, dtype=float) for x in (
+        d.controller.A, d.controller.B, d.controller.C)), 0.0)[0][1:]), strict=True))
+        for p in probs]
+    for _ in range(3):
+        bounds = [{**limit_bounds(K0, p, v, c, band, check, margin, tightened, actuator,
+                                  sensors), **{n: k[n] for n in turns}}
+                  for p, v, k in zip(probs, verts, kept, strict=True)]
+        # the vertices' loops kept 10 % beyond the margin: the optimum pushes an eigenvalue
+        # of a vertex onto its bound, and the guardian map then finds the margin reached
+        Kr, info = refine_controller(K0, probs, models, theta, bounds, 1.1 * c.margin,
+                                     MAXITER)
+        rounds.append({**info, "margins": dict(margin)})
+        if Kr is None:
+            note = "no point within the bounds met"
+            break
+        cert = payload_stability(vehicle, Kr, actuator, sensors, payload, c.margin)
+        if not cert["certified"]:
+            note = f"not certified over the interval: {cert['status']}"
+            break
+        rows, broken = _vertex_rows(vehicle, Kr, verts, actuator, sensors, c, band, check)
+        if broken is None:
+            note = None
+            break
+        note = f"certified, but {broken}"
+        for k in broken.broken:
+            margin[_FAMILY[k]] *= 0.97
+            tightened.add(_FAMILY[k])
+    lqg, _ = stationary_av(d.controller, verts, actuator, sensors, road, speed, passive)
+    summary = {"lqg_worst_stationary_av": max(lqg), "rounds": rounds, "rotations": rotations}
+    if note is None:
+        ref, _ = stationary_av(Kr, verts, actuator, sensors, road, speed, passive)
+        summary["worst_stationary_av"] = max(ref)
+        if max(ref) >= max(lqg):
+            note = f"worst-vertex a_v {max(ref):.4g}, not better than the LQG's {max(lqg):.4g}"
+    label = "fixed-order refinement over the vertices of the nominal car's LQG"
+    if note is None:
+        norms = [_comfort_norm(v, Kr, c, actuator, sensors, wts, speed, road)
+                 for v in [vehicle, *verts]]
+        cl = output_feedback_loop(vehicle, Kr, actuator, sensors, "robust")
+        try:
+            out = finish_design(
+                "robust", vehicle, c, Kr, cl, norms[0], band, d.info, check,
+                d.details.replace(
+                    h2_norm=norms[0], worst_vertex_h2=max(norms), designed_for=label,
+                    candidates=[*d.details.candidates,
+                                f"{label}: certified and within the limits, worst-vertex "
+                                f"stationary a_v {max(ref):.4g} × passive (the LQG kept: "
+                                f"{max(lqg):.4g})"],
+                    vertices=rows, refinement=summary,
+                    certificate={"kind": "guardian map (exact over the payload interval)",
+                                 **cert}))
+        except LimitViolation as e:
+            note = f"the nominal car breaks a limit ({e})"
+    summary["kept"] = note is None
+    summary["note"] = note or "kept"
+    if note is not None:
+        d.details = d.details.replace(refinement=summary)
+        _say(progress, f"robust: the refinement is not kept ({note})")
+        return d
+    _say(progress, f"robust: {label} kept (worst-vertex a_v {max(ref):.4g} against "
+                   f"{max(lqg):.4g})")
+    return out
 
 
 def _vertex_rows(car, K, verts, actuator, sensors, c, band, check):
