@@ -40,7 +40,8 @@ band = [1.0, 6.0]
     assert sc.vehicle.m_c == 700.0 and sc.road_class == "B" and sc.seed == 3
     assert isinstance(sc.motion, SpeedTable) and sc.delay == "pade"
     assert sc.constraints == rb.synthesis.Constraints(stroke=0.1)
-    assert sc.controllers == {"methods": ["passive", "lqr"], "band": [1.0, 6.0]}
+    assert sc.controllers == {"methods": ["passive", "lqr"], "band": [1.0, 6.0],
+                              "robust_refine": False}
 
 
 @pytest.mark.parametrize("text,key", [
@@ -233,3 +234,22 @@ def test_weights_round_trip_and_default_to_the_designs_defaults():
     w = Scenario.from_dict({"weights": {"comfort": {"pitch": 2.5}}})
     assert Scenario.from_dict(w.to_dict()) == w
     assert w.design_context(band_hz=(4.0, 7.0)).comfort_weights.pitch == 2.5
+
+
+def test_robust_refine_goes_from_the_table_to_the_design(tmp_path):
+    """``[controllers] robust_refine = true`` reaches design_robust(refine=True) through the
+    design context, on a non-default quarter car (the refinement's record is in the details);
+    not a bool is refused with the field's name; left out, the LQG design is not refined."""
+    from ridebands.synthesis import design
+
+    base = {"vehicle": {"kind": "quarter", "m_s": 360.0}, "road": {"class": "B", "seed": 2},
+            "simulation": {"duration": 2.0}}
+    on = Scenario.from_dict({**base, "controllers": {"robust_refine": True}})
+    assert on.design_context().robust_refine and on.to_dict()["controllers"]["robust_refine"]
+    d = design("robust", on.design_context())
+    assert d.details.refinement is not None and "kept" in d.details.refinement
+    off = Scenario.from_dict(base)
+    assert "robust_refine" not in off.to_dict()["controllers"]
+    assert design("robust", off.design_context()).details.refinement is None
+    with pytest.raises(ConfigError, match="controllers.robust_refine"):
+        Scenario.from_dict({**base, "controllers": {"robust_refine": "yes"}})

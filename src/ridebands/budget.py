@@ -80,6 +80,11 @@ DESIGN_S = {
              "preview": 0.0},
 }
 
+#: seconds of robust's fixed-order refinement over the payload vertices (``refine=True``;
+#: ``python benchmarks/bench_robust_fixed_order.py``: 5.5 s on the half car at load 5, the
+#: full car 75 s; the quarter car's a fraction of the half car's)
+REFINE_S = {"quarter": 2.0, "half": 6.0, "full": 75.0}
+
 
 @dataclass
 class Estimate:
@@ -254,6 +259,8 @@ def estimate(command: str, sc, **options) -> Estimate:
             _pem(e, sc, 1, "auto band (PEM)")
         for m in methods:
             e.add("designs", DESIGN_S[sc.vehicle.kind].get(m, 0.0))
+        if "robust" in methods and sc.controllers["robust_refine"]:
+            e.add("robust refinement", REFINE_S[sc.vehicle.kind])
         _simulation(e, sc, runs=len(methods) + 1, label="loops",
                     extra_states=sc.model().nstates)
         _pem(e, sc, len(methods) + 1, "statistics (PEM)")

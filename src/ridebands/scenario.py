@@ -345,9 +345,10 @@ class Scenario:
     constraints : Constraints
         Hard limits of the active designs.
     controllers : dict
-        ``methods`` (list; default :data:`DEFAULT_METHODS`) and ``band`` ("auto": the
+        ``methods`` (list; default :data:`DEFAULT_METHODS`), ``band`` ("auto": the
         tracked DFD band of the passive car on this scenario, everywhere it is used; or
-        [f1, f2] Hz).
+        [f1, f2] Hz) and ``robust_refine`` (bool, default false: ``robust``'s fixed-order
+        refinement over the payload vertices, ``design_robust(refine=True)``).
     actuator : Actuator
         The realistic designs' actuators (``[actuator]``: bandwidth, delay).
     sensors : Sensors
@@ -543,7 +544,9 @@ class Scenario:
             "simulation": {"duration": self.duration, "fs": self.fs, "delay": self.delay},
             "constraints": self.constraints.to_dict(),
             "controllers": {"methods": list(self.controllers["methods"]),
-                            "band": self.controllers["band"]},
+                            "band": self.controllers["band"],
+                            **({"robust_refine": True} if self.controllers["robust_refine"]
+                               else {})},
             "actuator": {k: (v if not (isinstance(v, float) and math.isinf(v)) else "ideal")
                          for k, v in self.actuator.to_dict().items()},
             "sensors": self.sensors.to_dict(),
@@ -692,6 +695,7 @@ class Scenario:
                              payload=self.payload, speed=self.design_speed, motion=self.motion,
                              delay=self.delay, lqr_weights=dict(self.lqr_weights),
                              comfort_weights=self.comfort_weights,
+                             robust_refine=self.controllers["robust_refine"],
                              speed_range=(max(float(v.min()), 1.0), max(float(v.max()), 1.0)))
 
     def design_options(self, method: str) -> dict:
@@ -737,7 +741,7 @@ def _tracked_band(sc: Scenario) -> tuple[float, float]:
 
 
 def _controllers(c) -> dict:
-    check_keys("controllers", c, ("methods", "band"))
+    check_keys("controllers", c, ("methods", "band", "robust_refine"))
     methods = c.get("methods", list(CONTROLLER_METHODS))
     if not isinstance(methods, list) or not methods:
         raise ConfigError("controllers.methods", methods, "a non-empty list")
@@ -758,4 +762,7 @@ def _controllers(c) -> dict:
             raise ConfigError("controllers.band", band,
                               "'auto' or [f1, f2] with 0 < f1 < f2 <= 50 Hz")
         band = [float(band[0]), float(band[1])]
-    return {"methods": list(methods), "band": band}
+    refine = c.get("robust_refine", False)
+    if not isinstance(refine, bool):
+        raise ConfigError("controllers.robust_refine", refine, "true or false")
+    return {"methods": list(methods), "band": band, "robust_refine": refine}

@@ -58,6 +58,9 @@ class DesignContext:
     comfort_weights : ComfortWeights, optional
         Weights of the comfort designs (``h2``, ``h2-of``, ``hinf-of``, ``ffhinf-of``,
         ``robust``).
+    robust_refine : bool
+        ``robust``'s ``refine`` (``[controllers] robust_refine``): the fixed-order controller
+        optimised over the payload vertices beside the LQG candidates.
 
     Examples
     --------
@@ -81,6 +84,7 @@ class DesignContext:
     speed_range: tuple | None = None
     lqr_weights: dict | None = None
     comfort_weights: object = None
+    robust_refine: bool = False
 
     def __post_init__(self):
         vehicle = HalfCar() if self.vehicle is None else self.vehicle
@@ -97,6 +101,8 @@ class DesignContext:
                 raise ParameterTypeError(name, getattr(self, name), what)
         if self.check is not None and not isinstance(self.check, TimeDomainCheck):
             raise ParameterTypeError("check", self.check, "a ridebands.synthesis.TimeDomainCheck")
+        if not isinstance(self.robust_refine, bool):
+            raise ParameterTypeError("robust_refine", self.robust_refine, "True or False")
         if self.comfort_weights is not None and not isinstance(self.comfort_weights,
                                                                 ComfortWeights):
             raise ParameterTypeError("comfort_weights", self.comfort_weights,
