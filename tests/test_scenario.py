@@ -250,6 +250,9 @@ def test_robust_refine_goes_from_the_table_to_the_design(tmp_path):
     assert d.details.refinement is not None and "kept" in d.details.refinement
     off = Scenario.from_dict(base)
     assert "robust_refine" not in off.to_dict()["controllers"]
+    # a [controllers] table without methods keeps the default methods (it gave all twelve)
+    assert on.controllers["methods"] == off.controllers["methods"] == list(
+        rb.scenario.DEFAULT_METHODS)
     assert design("robust", off.design_context()).details.refinement is None
     with pytest.raises(ConfigError, match="controllers.robust_refine"):
         Scenario.from_dict({**base, "controllers": {"robust_refine": "yes"}})

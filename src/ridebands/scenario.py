@@ -742,7 +742,7 @@ def _tracked_band(sc: Scenario) -> tuple[float, float]:
 
 def _controllers(c) -> dict:
     check_keys("controllers", c, ("methods", "band", "robust_refine"))
-    methods = c.get("methods", list(CONTROLLER_METHODS))
+    methods = c.get("methods", list(DEFAULT_METHODS))
     if not isinstance(methods, list) or not methods:
         raise ConfigError("controllers.methods", methods, "a non-empty list")
     seen = set()
