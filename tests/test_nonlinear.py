@@ -252,20 +252,84 @@ def test_lift_off_instant_and_free_flight_are_analytic():
     assert lift[0] < 1e-5 and lift[1] < lift[0] / 2
     # the flight from the located instant: 3e-5 at 1 ms, second order in the step
     assert errs[0] < 1e-4 and errs[1] < errs[0] / 3
+    # order=4: the instant located on the cubic of the tire load (4.7e-9 s at 1 ms), the
+    # flight to 1e-10
+    t = np.arange(0, 0.2 + 1e-9, 1e-3)
+    r = rb.simulate_nonlinear(car, t, np.full((1, t.size), V), initial_state=None,
+                              return_states=True, order=4,
+                              elements=rb.Nonlinearities(tire_contact=rb.TireContact()))
+    assert abs(r.events["lift_off_time"][0] - t_lift) < 2e-8
+    k = int(np.ceil(t_lift / 1e-3)) + 5
+    exact = np.array([lin(s - t_lift, A_free, b_free, x_lift) for s in t[k:k + 20]])
+    assert _rel(r.states[:, k:k + 20].T, exact) < 1e-9
 
 
 def test_semi_active_half_car_with_contact_loss_matches_solve_ivp():
     """A cosine bump 8 cm high at 20 m/s lifts both wheels of the semi-active half car
     (15 Hz valves); against solve_ivp (DOP853, rtol 1e-9, events) the states agree to
-    6e-4 at 1 kHz — the second-order error of the forces taken linear over a step."""
+    5.6e-4 at 1 kHz with the default order 2 (the forces linear over a step) and to 4.4e-6
+    with order=4 (their Hermite cubics) — the issue's 1e-5 at the Monte Carlo's step."""
     car = rb.HalfCar()
     t = np.arange(0, 0.3 + 1e-9, 1e-3)
     U = bump_road(t, car)
     nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
-    r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl, return_states=True)
     X = reference(car, t, U, SoftSkyhook(car), SEMI)
+    r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl, return_states=True)
     assert r.events["lift_off"] and np.all(np.isfinite(r.events["lift_off_time"]))
     assert _rel(r.states.T, X) < 1e-3
+    r4 = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl,
+                               return_states=True, order=4)
+    assert _rel(r4.states.T, X) < 1e-5
+    # the same wheels leave the road at the same instants (to 1e-6 s)
+    assert np.max(np.abs(r4.events["lift_off_time"] - r.events["lift_off_time"])) < 1e-4
+    assert r4.events["airborne_fraction"] == pytest.approx(r.events["airborne_fraction"],
+                                                           abs=2e-2)
+
+
+@pytest.mark.parametrize("valve_hz", [15.0, math.inf])
+def test_order_4_converges_at_fourth_order_with_contact_loss(valve_hz):
+    """order=4 against solve_ivp (DOP853, rtol 1e-9, events) on the bump that lifts both
+    wheels: the error falls about 16x per halving of the step (3.9 and 3.6 measured)."""
+    car = rb.HalfCar()
+    semi = rb.SemiActiveDamper(0.2, 3.0, valve_hz=valve_hz)
+    nl = rb.Nonlinearities(damper=semi, tire_contact=rb.TireContact())
+    errs = []
+    for dt in (1e-3, 5e-4, 2.5e-4):
+        t = np.arange(0, 0.3 + 1e-9, dt)
+        U = bump_road(t, car)
+        r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl,
+                                  return_states=True, order=4)
+        assert r.events["lift_off"]
+        errs.append(_rel(r.states.T, reference(car, t, U, SoftSkyhook(car), semi)))
+    assert errs[0] < 1e-5, errs
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 3.3), orders
+
+
+def test_order_4_inactive_equals_simulate_and_the_bump_stop_matches_radau():
+    car = rb.HalfCar()
+    t = np.arange(0, 2.0 + 1e-9, 1e-3)
+    w = rb.wheel_inputs(rb.RoadProfile.iso8608("D", 60.0, seed=4), rb.ConstantSpeed(20.0),
+                        car)
+    lin = rb.simulate(rb.half_car_model(car, road_input="velocity"), t, w)
+    assert _rel(rb.simulate_nonlinear(car, t, w, order=4).outputs.T, lin.outputs.T) < 1e-10
+    q = rb.QuarterCar()
+    bs = rb.BumpStop(3e5, 0.02, 0.03)
+    errs = []
+    for dt in (1e-3, 5e-4):
+        t = np.arange(0, 0.4 + 1e-9, dt)
+        s = (t - 0.05) / 0.04
+        U = np.where((s > 0) & (s < 1), 0.08 * np.pi / 0.04 * np.sin(2 * np.pi * s), 0.0)[None]
+        r = rb.simulate_nonlinear(q, t, U, elements=rb.Nonlinearities(bump_stop=bs),
+                                  return_states=True, order=4)
+        assert r.events["bump_stop"]
+        errs.append(_rel(r.states.T, reference(q, t, U, contact=False, bump=bs,
+                                               method="Radau", rtol=1e-10)))
+    # 2e-4 with order 2 (test above: 5e-4 allowed); the stop's kinks located on the cubic of
+    # the deflection keep the fourth order: 1.3e-8 at 1 kHz
+    assert errs[0] < 1e-7 and errs[1] < errs[0] / 8, errs
+    with pytest.raises(ParameterError, match="order"):
+        rb.simulate_nonlinear(q, t, U, order=3)
 
 
 @pytest.mark.slow

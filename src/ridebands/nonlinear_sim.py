@@ -10,7 +10,11 @@ pull when the contact force would be negative. Those forces are linear over each
 their values at its ends (a predictor step with them held, one corrector: second order in the
 step), and where a bump-stop or contact switch happens inside a step its instant is located
 (linear interpolation of the switching function) and the force's kink there integrated exactly
-(the ramp kernel of the step's remainder, by its series). The law is sampled once per step
+(the ramp kernel of the step's remainder, by its series). With ``order=4`` each force is
+instead the cubic Hermite interpolant of its values and rates at the step's ends (the rates
+from the car's equations, the valve's exact ċ; kernels of ``ptim.hermite_kernels``), predicted
+from the past step and corrected once, and a switch is located on the cubic of its switching
+function, the force beyond it integrated exactly: fourth order. The law is sampled once per step
 (a digital controller at the simulation rate): it sees the states at t_k, and its command is
 held over the step; a semi-active damper's coefficient follows the held command through the
 exact first-order valve lag.
@@ -34,6 +38,7 @@ import math
 
 import control
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from . import ptim
 from .checks import (
@@ -258,7 +263,8 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
                        elements: Nonlinearities | None = None, n_runs: int | None = None,
                        outputs=None, initial_state="equilibrium", method: str = "auto",
                        events: bool = True, return_states: bool = False,
-                       chunk: int | None = None, first: int = 0) -> control.TimeResponseData:
+                       chunk: int | None = None, first: int = 0,
+                       order: int = 2) -> control.TimeResponseData:
     """Simulate a car with nonlinear elements and a control law (see the module docstring).
 
     Parameters
@@ -302,6 +308,14 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
         Realisations integrated together (default: as many as fit in about 600 MB).
     first : int
         Index of the first realisation of a ``RandomInputs`` road (default 0).
+    order : {2, 4}
+        The element forces over a step: ``2`` (default) linear between their values at its
+        ends (one corrector pass; second order, the faster loop), ``4`` their cubic Hermite
+        interpolant from the values and rates at both ends (a predictor from the past step,
+        one corrector pass; a switch located on the switching function's cubic and the
+        force's pieces integrated exactly): fourth order for a symmetric damper, about
+        1.4× the time of ``2``. On the semi-active half car with contact loss of
+        docs/nonlinear.md, 5.6e-4 (order 2) against 4.4e-6 (order 4) of solve_ivp at 1 kHz.
 
     Returns
     -------
@@ -338,6 +352,13 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
     check_choice("method", method, ("auto", "gl3", "linear"))
     events = check_bool("events", events)
     return_states = check_bool("return_states", return_states)
+    order = check_choice("order", order, (2, 4))
+    n_corr = 1  # one corrector pass (PECE): the fourth order needs it, a second gains ~8x
+    if order == 4 and elements.contact and np.any(vehicle.mechanics().Ct) and (
+            isinstance(inputs, WheelInputs) and method != "linear"):
+        raise ParameterError("method", method, "'linear' with order=4 and a damped tire in "
+                             "contact (the contact force's rate needs the road's "
+                             "acceleration, known only for a road linear over each step)")
     t, dt = _check_times(timepts)
     nc = NonlinearCar(vehicle, elements)
     check_sampling_rate(vehicle_model(vehicle, road_input="velocity"), 1.0 / dt)
@@ -412,7 +433,7 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
           "saturated": np.zeros(n_runs, bool), "airborne_fraction": np.zeros(n_runs),
           "bump_fraction": np.zeros(n_runs), "saturation_fraction": np.zeros(n_runs),
           "lift_off_time": np.full((n_runs, c), np.nan)}
-    kern = _Kernels(nc, dt, method)
+    kern = _Kernels(nc, dt, method, order)
     for j0 in range(0, n_runs, chunk):
         k = min(chunk, n_runs - j0)
         sl = slice(j0, j0 + k)
@@ -427,8 +448,12 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
             x0 = _equilibrium(nc.A, nc.Br, u[:, :, 0])
         else:
             x0 = np.zeros((k, n))
-        _run(nc, kern, law, kind, t, dt, u, ug, x0, names, all_names, Y[:, sl],
-             None if X is None else X[:, sl], {key: v[sl] for key, v in ev.items()}, events)
+        # one BLAS thread: the loop's products are small, and a second thread on a busy
+        # core made them up to 15x slower (order 4 on a loaded machine)
+        with threadpool_limits(1, user_api="blas"):
+            _run(nc, kern, law, kind, t, dt, u, ug, x0, names, all_names, Y[:, sl],
+                 None if X is None else X[:, sl], {key: v[sl] for key, v in ev.items()},
+                 events, n_corr)
     if single:
         Yo, Xo = Y[:, 0], (None if X is None else X[:, 0])
     else:  # the ensemble handed over without a copy when there are no states
@@ -453,8 +478,11 @@ class _Kernels:
         old_name("car", "vehicle")
         return self.vehicle
 
-    def __init__(self, nc: NonlinearCar, dt: float, method: str):
+    def __init__(self, nc: NonlinearCar, dt: float, method: str, order: int = 2):
         A = nc.A
+        self.order, self.A, self.Bf = order, A, nc.Bf
+        if order == 4:
+            self.KH = ptim.hermite_kernels(A, nc.Bf, dt)[1]
         if method == "gl3":
             self.T, K = ptim.gl3_kernels(A, nc.Br, dt)
             self.K = [np.asarray(Ki) for Ki in K]
@@ -506,12 +534,15 @@ def _any_corner(a):
 
 
 def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, all_names, Y,
-         X, ev, events):
+         X, ev, events, n_corr=1):
     """The batched loop over time. Every array is corner- (or state-) major, (·, R)."""
     el = nc.elements
     R, c, S1 = u.shape
     S = S1 - 1
     WxT = np.ascontiguousarray(nc.Wx.T)
+    ord4 = kern.order == 4
+    if ord4:  # the signals carry dt·(the part of their rates from the state) as well
+        WxT = np.vstack([WxT, dt * (WxT[:3 * c] @ nc.A)])
     n = kern.T.shape[0]
     # the state and the signals sig = Wxᵀ·x advanced together: z = [x; sig]
     TW, GsW, G1W = (np.vstack([M, WxT @ M]) for M in (kern.T, kern.Gs, kern.G1))
@@ -557,11 +588,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     f_zero = np.zeros((2 * c, R))
     n_air, n_bump, n_sat = np.zeros(R), np.zeros(R), np.zeros(R)
 
-    def forces(sig, qd, cf, af):
+    def forces(sig, qd, cf, af, out=None):
         """Element forces f = [u; w] (2c, R) from the signals sig = Wxᵀ·x."""
         if not any_force:
-            return f_zero
-        f = np.empty((2 * c, R))
+            return f_zero if sig.shape[1] == R else np.zeros((2 * c, sig.shape[1]))
+        f = np.empty((2 * c, sig.shape[1])) if out is None else out
         fu = f[:c]
         if damper is not None:
             v = sig[:c]
@@ -598,6 +629,100 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     sw_gain = np.array(([1.0] * c if contact else [])
                        + ([-bump.stiffness] * c + [bump.stiffness] * c if bump is not None
                           else []))
+
+    # the fourth-order step: every element force taken as the cubic Hermite interpolant of
+    # its values and rates at the step's ends (integrated exactly), a kink located on the
+    # cubic of its switching function
+    if ord4:
+        KH = kern.KH
+        KW01, KW23 = (np.vstack([M, WxT @ M]) for M in (np.hstack([KH[0], KH[1]]),
+                                                         np.hstack([KH[2], KH[3]])))
+        # the predictor of the end's values and rates [f1; dt·ḟ1] from the start's and the
+        # past step's (Taylor from the start, the 2nd and 3rd derivatives of the past step's
+        # cubic), folded into the kernels: KP·[start; past start; past end]
+        I2, O2 = np.eye(2 * c), np.zeros((2 * c, 2 * c))
+        PA = np.block([[I2, I2], [O2, I2]])
+        PB = np.block([[5 * I2, 2 * I2], [12 * I2, 5 * I2]])
+        PC = np.block([[-5 * I2, 3 * I2], [-12 * I2, 7 * I2]])
+        KP = KW23 @ np.hstack([PA, PB, PC])
+        Hbuf = np.zeros((12 * c, R))  # [f0; dt·ḟ0] of this step, of the past one, its end
+        FD0, FD1 = Hbuf[:4 * c], np.empty((4 * c, R))
+        W3 = WxT[:3 * c]
+        Dyr, Dyf = dt * (W3 @ nc.Br), dt * (W3 @ nc.Bf)
+        adt = (2 * math.pi * damper.valve_hz * dt if damper is not None and alpha > 0.0
+               else 0.0)
+        hist, redo = False, None
+
+        def rates(sig, qd, dqd, cfv, tgt, out):
+            """dt·ḟ of the element forces into out[2c:] (out (4c, ·), f in out[:2c]);
+            returns dt·ẏ of sig[:3c] (v, L_x, d)."""
+            f, D = out[:2 * c], out[2 * c:]
+            yd = sig[5 * c:8 * c] + Dyr @ qd
+            yd += Dyf @ f
+            if damper is not None:
+                v = sig[:c]
+                mult = 1.0 if ratio == 1.0 else np.where(v < 0, ratio, 1.0)
+                np.multiply(c_nom - (cfv if ratio == 1.0 else cfv * mult), yd[:c], out=D[:c])
+                if adt:  # −dt·ċ·v, ċ = −a·(c − c_command)
+                    D[:c] += (adt * mult if ratio != 1.0 else adt) * (cfv - tgt) * v
+            else:
+                D[:c] = 0.0
+            if bump is not None:
+                d = sig[2 * c:3 * c]
+                D[:c] -= bump.stiffness * yd[2 * c:3 * c] * ((d > bump.rebound)
+                                                            | (d < -bump.compression))
+            if contact:
+                Ld = yd[c:2 * c] - Ct * dqd if tire_damped else yd[c:2 * c]
+                np.multiply(Ld, f[c:] > 0, out=D[c:])
+            else:
+                D[c:] = 0.0
+            return yd
+
+        def sw_rate(yd, dqd):
+            """dt·ṡ of the switching functions (the rows of ``switches``)."""
+            parts = []
+            if contact:
+                parts.append(yd[c:2 * c] - Ct * dqd if tire_damped else yd[c:2 * c])
+            if bump is not None:
+                parts += [yd[2 * c:3 * c], -yd[2 * c:3 * c]]
+            return np.vstack(parts)
+
+        def _events4(flip, s0, Ds0, xn, base, qd1, cn, tgt, af, dqd, ev, tk):
+            """The runs with a switch inside the step, again: the switching function's cubic
+            (its values and rates dt·ṡ at both ends) gives the instant θ; the force's part
+            beyond θ, integrated exactly (the kernels of the step's remainder), replaces
+            its Hermite cubic; three passes re-evaluate the end."""
+            runs = np.nonzero(flip.any(axis=0))[0]
+
+            def sub(a):
+                return a[:, runs] if isinstance(a, np.ndarray) and a.shape[-1] == R else a
+
+            x1, b, q1, cn_s, tg_s, af_s, dq_s = (sub(a) for a in (xn, base, qd1, cn, tgt,
+                                                                   af, dqd))
+            s0s, D0s = s0[:, runs], Ds0[:, runs]
+            on0 = s0s > 0
+            fd = np.empty((4 * c, runs.size))
+            for _ in range(3):
+                sig1 = WxT @ x1
+                forces(sig1, q1, cn_s, af_s, out=fd[:2 * c])
+                yd1 = rates(sig1, q1, dq_s, cn_s, tg_s, fd)
+                s1, Ds1 = switches(sig1, q1), sw_rate(yd1, dq_s)
+                x2 = b[:n] + KW23[:n] @ fd
+                jj, rr = np.nonzero(on0 != (s1 > 0))
+                if jj.size:
+                    theta, dx = _kink4(kern, dt, s0s[jj, rr], D0s[jj, rr], s1[jj, rr],
+                                       Ds1[jj, rr], sw_cols[jj], sw_gain[jj], on0[jj, rr])
+                    np.add.at(x2.T, rr, dx)
+                x1 = x2
+            xn[:, runs] = x1
+            if contact and jj.size:
+                lift = (~on0[jj, rr]) & (sw_cols[jj] >= c)
+                if lift.any():
+                    r_, c_ = runs[rr[lift]], sw_cols[jj[lift]] - c
+                    cur = ev["lift_off_time"][r_, c_]
+                    ev["lift_off_time"][r_, c_] = np.where(np.isnan(cur),
+                                                           tk + theta[lift] * dt, cur)
+            return runs
 
     # outputs: the selected rows of the car's (from the states and forces kept over a block of
     # steps, one product per block), then the extras (per step)
@@ -709,6 +834,55 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         p = P[:, k % block]
         qd1 = qd_cm[:, k + 1]
         f0 = f_pre if same_start else forces(sig, qd, cf, aforce)
+        if ord4:
+            dqd = qd1 - qd if tire_damped else None
+            tgt_k = tgt if kind == "damper" else None
+            if same_start:
+                FD0[:2 * c] = f_pre
+            else:
+                forces(sig, qd, cf, aforce, out=FD0[:2 * c])
+            yd0 = rates(sig, qd, dqd, cf, tgt_k, FD0)
+            base = TW @ x
+            base += p
+            if any_force:
+                base += KW01 @ FD0
+                z = base + KP @ Hbuf  # the predicted end
+                for _ in range(n_corr if hist else n_corr + 2):
+                    forces(z[n:], qd1, c_next, aforce, out=FD1[:2 * c])
+                    rates(z[n:], qd1, dqd, c_next, tgt_k, FD1)
+                    z = base + KW23 @ FD1
+                if redo is not None:  # after a switch the past step is a poor predictor
+                    zr, br = z[:, redo], base[:, redo]
+                    sub = [a[:, redo] if isinstance(a, np.ndarray) and a.shape[-1] == R
+                           else a for a in (qd1, dqd, c_next, tgt_k, aforce)]
+                    fd = np.empty((4 * c, redo.size))
+                    for _ in range(2):
+                        forces(zr[n:], sub[0], sub[2], sub[4], out=fd[:2 * c])
+                        rates(zr[n:], sub[0], sub[1], sub[2], sub[3], fd)
+                        zr = br + KW23 @ fd
+                    z[:, redo], FD1[:, redo] = zr, fd
+                    redo = None
+                Hbuf[4 * c:8 * c] = FD0
+                Hbuf[8 * c:] = FD1
+                hist = True
+            else:
+                z = base
+            xn, sig = z[:n], z[n:]
+            if s_now is not None:
+                s_new = switches(sig, qd1)
+                pos_new = s_new > 0
+                flip = pos_now != pos_new
+                if flip.any():
+                    xn = xn.copy()
+                    redo = _events4(flip, s_now, sw_rate(yd0, dqd), xn, base, qd1, c_next,
+                                    tgt_k, aforce, dqd, ev, t[k])
+                    sig = WxT @ xn
+                    s_new = switches(sig, qd1)
+                    pos_new = s_new > 0
+                s_now, pos_now = s_new, pos_new
+            x = xn
+            cf = c_next
+            continue
         # predictor with the forces of the step's start held, corrector with them linear
         zp = TW @ x
         zp += p
@@ -751,6 +925,45 @@ def _command(cmd, R, c):
     if not np.all(np.isfinite(cmd)):
         raise SimulationError("law", "a non-finite command", "finite commands")
     return cmd
+
+
+def _kink4(kern, dt, a0, d0, a1, d1, cols, gain, on0):
+    """For switches inside a step (arrays (k,) of the switching function's values a and
+    rates d = dt·ṡ at both ends): the instant θ (in steps) where its cubic Hermite interpolant
+    crosses zero, and the state's correction (k, n) that replaces the element force's Hermite
+    cubic (built from g·max(s, 0) at the ends) by g·max(s(σ), 0) integrated exactly."""
+    m0, m1 = a0, d0
+    m2 = -3 * a0 - 2 * d0 + 3 * a1 - d1
+    m3 = 2 * a0 + d0 - 2 * a1 + d1
+    lo, hi = np.zeros_like(a0), np.ones_like(a0)
+    th = np.clip(a0 / (a0 - a1), 0.0, 1.0)
+    for _ in range(12):  # Newton in the bracket, bisection where it leaves it
+        val = m0 + th * (m1 + th * (m2 + th * m3))
+        der = m1 + th * (2 * m2 + 3 * th * m3)
+        same = (val > 0) == on0
+        lo, hi = np.where(same, th, lo), np.where(same, hi, th)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nt = th - val / der
+        bad = ~((nt > lo) & (nt < hi))
+        th = np.where(bad, 0.5 * (lo + hi), nt)
+    th = np.clip(th, 1e-12, 1 - 1e-12)
+    be = 1.0 - th
+    q = [m0 + th * (m1 + th * (m2 + th * m3)), be * (m1 + th * (2 * m2 + 3 * th * m3)),
+         be ** 2 * (m2 + 3 * th * m3), be ** 3 * m3]  # the cubic in λ on σ = θ + (1 − θ)·λ
+    n = kern.A.shape[0]
+    k = a0.size
+    Mx = np.zeros((k, n + 4, n + 4))
+    tau = (be * dt)[:, None, None]
+    Mx[:, :n, :n] = kern.A[None] * tau
+    Mx[:, :n, n] = kern.Bf[:, cols].T * tau[:, :, 0]
+    for j in range(3):
+        Mx[:, n + j, n + j + 1] = 1.0
+    E = ptim.expm_2n(Mx, 1.0)
+    part = sum(q[j][:, None] * (math.factorial(j) * E[:, :n, n + j]) for j in range(4))
+    KH = kern.KH
+    bulk = KH[2][:, cols].T * a1[:, None] + KH[3][:, cols].T * d1[:, None]
+    sgn = np.where(on0, -1.0, 1.0) * gain
+    return th, sgn[:, None] * (part - bulk)
 
 
 def _events(kern, dt, flip, s0, s1, sp, cols, gain, xn, switches, ev, tk, c, contact):

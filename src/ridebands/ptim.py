@@ -36,6 +36,7 @@ __all__ = [
     "gauss_times",
     "gl3_kernels",
     "linear_kernels",
+    "hermite_kernels",
     "Recurrence",
     "lti_gl3",
     "lti_linear",
@@ -226,6 +227,57 @@ def linear_kernels(H, B, dt: float, N: int | None = None
     G1 = E[..., :n, n + m:]
     G0 = E[..., :n, n:n + m] - G1
     return T, G0, G1
+
+
+def hermite_kernels(H, B, dt: float, N: int | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """T and the kernels of a load given by its values and rates at both ends of the step:
+    x_{k+1} = T·x_k + K_0·u_k + K_1·Δt·u̇_k + K_2·u_{k+1} + K_3·Δt·u̇_{k+1}, the load taken as
+    its cubic Hermite interpolant over the step and integrated exactly (O(Δt⁵) a step for a
+    smooth load).
+
+    Parameters
+    ----------
+    H : ndarray (..., n, n)
+        System matrix, 1/s.
+    B : ndarray (..., n, m)
+        Input matrix.
+    dt : float
+        Step, s.
+    N : int, optional
+        Squarings of the 2^N algorithm.
+
+    Returns
+    -------
+    T : ndarray (..., n, n)
+    K : ndarray (..., 4, n, m)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> H, B = np.array([[-1.0]]), np.array([[1.0]])
+    >>> T, K = hermite_kernels(H, B, 0.1)
+    >>> _, G0, G1 = linear_kernels(H, B, 0.1)
+    >>> bool(np.allclose(K[0] + K[2], G0 + G1, rtol=1e-14))  # a constant load
+    True
+    """
+    H = np.asarray(H, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = H.shape[-1], B.shape[-1]
+    lead = np.broadcast_shapes(H.shape[:-2], B.shape[:-2])
+    # expm of [[HΔt, BΔt, 0, 0, 0], [0, 0, I, 0, 0], [0, 0, 0, I, 0], [0, 0, 0, 0, I], 0]:
+    # its top row holds Φ_j = ∫_0^Δt e^{H(Δt−s)}·B·σ^j/j! ds, σ = s/Δt, j = 0 … 3
+    Mx = np.zeros(lead + (n + 4 * m, n + 4 * m))
+    Mx[..., :n, :n] = H * dt
+    Mx[..., :n, n:n + m] = B * dt
+    for j in range(3):
+        Mx[..., n + j * m:n + (j + 1) * m, n + (j + 1) * m:n + (j + 2) * m] = np.eye(m)
+    E = expm_2n(Mx, 1.0, N)
+    M0, M1, M2, M3 = (E[..., :n, n + j * m:n + (j + 1) * m] * math.factorial(j)
+                      for j in range(4))
+    # the Hermite basis 1 − 3σ² + 2σ³, σ − 2σ² + σ³, 3σ² − 2σ³, σ³ − σ²
+    K = [M0 - 3 * M2 + 2 * M3, M1 - 2 * M2 + M3, 3 * M2 - 2 * M3, M3 - M2]
+    return E[..., :n, :n], np.stack(K, axis=-3)
 
 
 class Recurrence:
