@@ -21,7 +21,7 @@ import numpy as np
 
 import ridebands as rb
 from ridebands import semiactive as sa
-from ridebands.nonlinear_stats import nonlinear_statistics, tune_law
+from ridebands.nonlinear_stats import nonlinear_statistics, probability_band, tune_law
 
 
 def timing(car, n, label, chunk=None):
@@ -37,19 +37,25 @@ def timing(car, n, label, chunk=None):
     nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0, valve_hz=15.0),
                            tire_contact=rb.TireContact())
     law = sa.Skyhook(car, mode="linear", c_sky=3.0)
-    t0 = time.perf_counter()
-    r = rb.simulate_nonlinear(car, t, road, n_runs=n, law=law, elements=nl, outputs=outs,
-                              chunk=chunk)
-    t_nl = time.perf_counter() - t0
+    t_nl = {}
+    for order in (2, 4):
+        t0 = time.perf_counter()
+        r = rb.simulate_nonlinear(car, t, road, n_runs=n, law=law, elements=nl, outputs=outs,
+                                  chunk=chunk, order=order)
+        t_nl[order] = time.perf_counter() - t0
     print(f"{label}: {n} runs, linear simulate_ensemble {t_lin:.1f} s, simulate_nonlinear "
-          f"{t_nl:.1f} s: ratio {t_nl / t_lin:.2f} (lift-off in {r.events['lift_off'].mean():.0%}"
-          " of the runs)", flush=True)
+          f"order 2 (default) {t_nl[2]:.1f} s: ratio {t_nl[2] / t_lin:.2f}; order 4 "
+          f"{t_nl[4]:.1f} s: ratio {t_nl[4] / t_lin:.2f} (lift-off in "
+          f"{r.events['lift_off'].mean():.0%} of the runs)", flush=True)
     return t_lin, t_nl
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--tune-runs", type=int, default=20)
+    ap.add_argument("--exceedance", type=float, default=0.05,
+                    help="the share of runs allowed to break a limit")
     ap.add_argument("--timing-runs", type=int, default=1000)
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-timing", action="store_true")
@@ -73,45 +79,58 @@ def main():
     nl = rb.Nonlinearities(damper=semi, tire_contact=contact)
     N = a.runs
 
-    def stats(law, el, n=N, roads=road, tt=t):
+    def full(law, el, n=N, roads=road, tt=t):
         try:
-            return nonlinear_statistics(car, tt, roads, n_runs=n, law=law,
-                                        elements=el).summary()
+            return nonlinear_statistics(car, tt, roads, n_runs=n, law=law, elements=el)
         except rb.SimulationError as e:
             print(f"| (diverged: {e}) |", flush=True)
             return None
 
-    def within(s):  # a run's expected peaks (the mean over the runs), as the study's check
-        return (s["stroke_peak_mean_m"] <= lim.stroke
-                and s["tire_load_ratio_peak_mean"] <= lim.tire_load_ratio)
+    def stats(law, el, n=N, roads=road, tt=t):
+        st = full(law, el, n, roads, tt)
+        return None if st is None else st.summary()
 
-    def tuned(make, bounds):
+    def exceed(st):  # the share of runs that broke a limit, and its 95 % band
+        k = st.exceeding(lim.stroke, lim.tire_load_ratio)
+        return float(k.mean()), probability_band(int(k.sum()), st.n_runs)
+
+    def tuned(make, bounds, x0):
         t0 = time.perf_counter()
-        r = tune_law(make, bounds, car, t, road, n_runs=8, elements=nl, maxiter=10,
-                     stroke=lim.stroke, tire_load_ratio=lim.tire_load_ratio)
-        print(f"  tuned {r['gains']} in {r['evaluations']} trials ({time.perf_counter() - t0:.0f}"
-              f" s), a_v on the 8 tuning roads {r['value']:.4f}", flush=True)
+        r = tune_law(make, bounds, car, t, road, n_runs=a.tune_runs, elements=nl, maxiter=24,
+                     stroke=lim.stroke, tire_load_ratio=lim.tire_load_ratio,
+                     exceedance=a.exceedance, x0=x0)
+        print(f"  tuned {r['gains']} in {r['evaluations']} trials "
+              f"({time.perf_counter() - t0:.0f} s), on the {a.tune_runs} tuning roads a_v "
+              f"{r['value']:.4f}, runs beyond a limit {r['summary']['limit_exceedance']:.0%} "
+              f"(feasible: {r['feasible']})", flush=True)
         return r["gains"]
 
-    print("\npaper case: tuning on 8 fixed realisations (penalty beyond the limits)", flush=True)
-    g_sky = {"c_sky": a.c_sky} if a.c_sky else tuned(
-        lambda c_sky: sa.Skyhook(car, mode="linear", c_sky=c_sky), {"c_sky": (1.0, 8.0)})
-    g_mix = {"alpha": a.alpha} if a.alpha else tuned(
-        lambda alpha: sa.MixedSHADD(car, alpha=alpha), {"alpha": (3.0, 40.0)})
-    designs = {}
-    for m in ("lqr", "h2-of"):
-        designs[m] = rb.synthesis.design(m, car, lim, road=sc.road, speed=sc.design_speed,
-                                         actuator=sc.actuator, sensors=sc.sensors)
+    print(f"\npaper case: tuning on {a.tune_runs} fixed realisations (within the limits: at "
+          f"most {a.exceedance:.0%} of the runs break the stroke or tire-load limit)",
+          flush=True)
+    g_sky = {"c_sky": a.c_sky, "c_min": 0.4} if a.c_sky else tuned(
+        lambda c_sky, c_min: sa.Skyhook(car, mode="linear", c_sky=c_sky, c_min=c_min),
+        {"c_sky": (0.8, 6.0), "c_min": (0.2, 0.8)}, {"c_sky": 1.8, "c_min": 0.35})
+    g_mix = {"alpha": a.alpha, "c_min": 0.3} if a.alpha else tuned(
+        lambda alpha, c_min: sa.MixedSHADD(car, alpha=alpha, c_min=c_min),
+        {"alpha": (3.0, 40.0), "c_min": (0.2, 0.8)}, {"alpha": 5.0, "c_min": 0.3})
+    designs = {m: rb.synthesis.design(m, sc.design_context()) for m in ("lqr", "h2-of")}
     laws = {
         "skyhook (two-state)": sa.Skyhook(car),
-        f"skyhook (linear, c_sky {g_sky['c_sky']:.2f})": sa.Skyhook(car, mode="linear", **g_sky),
+        "skyhook (linear, c_sky 1.79: the mean-peak tuning)": sa.Skyhook(car, mode="linear",
+                                                                          c_sky=1.79),
+        f"skyhook (linear, c_sky {g_sky['c_sky']:.2f}, floor c_min {g_sky['c_min']:.2f})":
+            sa.Skyhook(car, mode="linear", **g_sky),
         "groundhook": sa.Groundhook(car),
         "add": sa.ADD(car),
-        f"mixed-sh-add (alpha {g_mix['alpha']:.1f} rad/s)": sa.MixedSHADD(car, **g_mix),
+        f"mixed-sh-add (alpha {g_mix['alpha']:.1f} rad/s, c_min {g_mix['c_min']:.2f})":
+            sa.MixedSHADD(car, **g_mix),
         "clipped-lqr": sa.make_law("clipped-lqr", car, design=designs["lqr"]),
         "clipped-h2-of": sa.make_law("clipped-h2-of", car, design=designs["h2-of"]),
     }
-    p = stats(None, rb.Nonlinearities(tire_contact=contact))
+    pst = full(None, rb.Nonlinearities(tire_contact=contact))
+    p = pst.summary()
+    allowed = max(a.exceedance, exceed(pst)[0])
     axes = rb.comfort.seat_axes(car)
     pem_p = rb.stochastic.comfort_value(sc.model(road_input="velocity"), axes, sc.road,
                                         sc.motion, np.linspace(0, sc.duration, 701))
@@ -120,70 +139,110 @@ def main():
     pem_a = rb.stochastic.comfort_value(d.closed_loop, axes, sc.road, sc.motion,
                                         np.linspace(0, sc.duration, 701), noise=noise)
     red_a = 1 - pem_a["a_v"] / pem_p["a_v"]
-    print(f"\npaper case, {N} realisations (same roads for every law); passive a_v "
-          f"{p['a_v']:.4f} (PEM of the linear car {pem_p['a_v']:.4f}); active h2-of a_v "
-          f"{pem_a['a_v']:.4f} by PEM: {red_a:.1%} lower than passive")
+    print(f"\npaper case, {N} realisations (same roads for every law; the tuning's are the "
+          f"first {a.tune_runs}); passive a_v {p['a_v']:.4f} (PEM of the linear car "
+          f"{pem_p['a_v']:.4f}); active h2-of a_v {pem_a['a_v']:.4f} by PEM: {red_a:.1%} lower "
+          f"than passive. Within the limits: at most {allowed:.0%} of the runs (the larger of "
+          f"{a.exceedance:.0%} and the passive car's share) break the stroke limit "
+          f"{lim.stroke} m or the tire-load ratio {lim.tire_load_ratio:g} (a wheel off the "
+          "road included)")
     print("| law | a_v | vs passive | share of h2-of's reduction | stroke peak (m), mean "
-          "/ max over runs | tire-load ratio peak, mean / max | lift-off | within limits |")
-    print("|---|---|---|---|---|---|---|---|")
-    print(f"| passive | {p['a_v']:.4f} | 1 | — | {p['stroke_peak_mean_m']:.4f} / "
-          f"{p['stroke_peak_m']:.4f} | {p['tire_load_ratio_peak_mean']:.3f} / "
-          f"{p['tire_load_ratio_peak']:.3f} | {p['lift_off_probability']:.0%} | "
-          f"{'yes' if within(p) else 'no'} |")
-    best = None
-    for name, law in laws.items():
-        s = stats(law, nl)
-        if s is None:
-            continue
+          "/ max over runs | tire-load ratio peak, mean / max | lift-off | runs beyond a "
+          "limit (95 % band) | within limits | (mean peaks within) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+
+    def row(name, st):
+        s = st.summary()
+        share, (lo, hi) = exceed(st)
+        ok = share <= allowed + 1e-12
+        old = (s["stroke_peak_mean_m"] <= lim.stroke
+               and s["tire_load_ratio_peak_mean"] <= lim.tire_load_ratio)
         red = 1 - s["a_v"] / p["a_v"]
-        ok = within(s)
         print(f"| {name} | {s['a_v']:.4f} | {s['a_v'] / p['a_v']:.3f} | {red / red_a:.0%} | "
               f"{s['stroke_peak_mean_m']:.4f} / {s['stroke_peak_m']:.4f} | "
               f"{s['tire_load_ratio_peak_mean']:.3f} / {s['tire_load_ratio_peak']:.3f} | "
-              f"{s['lift_off_probability']:.0%} | {'yes' if ok else 'no'} |", flush=True)
+              f"{s['lift_off_probability']:.0%} | {share:.0%} ({lo:.0%}–{hi:.0%}) | "
+              f"{'yes' if ok else 'no'} | {'yes' if old else 'no'} |", flush=True)
+        return ok, old, s
+
+    row("passive", pst)
+    best = best_old = None
+    for name, law in laws.items():
+        st = full(law, nl)
+        if st is None:
+            continue
+        ok, old, s = row(name, st)
         if ok and (best is None or s["a_v"] < best[1]["a_v"]):
-            best = (name, s, law)
-    if best is None:
-        best = min(((k, stats(v, nl), v) for k, v in list(laws.items())[:2]),
-                   key=lambda e: e[1]["a_v"])
-        print("no law is within the limits; the best skyhook instead")
-    name, s, law = best
-    print(f"\nbest within the limits: {name}, a_v {1 - s['a_v'] / p['a_v']:.1%} lower than "
-          f"passive ({(1 - s['a_v'] / p['a_v']) / red_a:.0%} of h2-of's reduction); tire-load "
-          f"price {s['tire_load_ratio_peak_mean'] / p['tire_load_ratio_peak_mean']:.2f}× "
-          f"passive's peak, stroke {s['stroke_peak_mean_m'] / p['stroke_peak_mean_m']:.2f}×")
-    # relax one constraint at a time (the best skyhook gains)
-    c_sky = g_sky["c_sky"]
+            best = (name, s)
+        if old and (best_old is None or s["a_v"] < best_old[1]["a_v"]):
+            best_old = (name, s)
+    for label, b in (("within the limits", best), ("by the mean peaks (the former criterion)",
+                                                  best_old)):
+        if b is None:
+            print(f"\nno law is {label}")
+            continue
+        name, s = b
+        tl = s["tire_load_ratio_peak_mean"] / p["tire_load_ratio_peak_mean"]
+        sp = s["stroke_peak_mean_m"] / p["stroke_peak_mean_m"]
+        print(f"\nbest {label}: {name}, a_v {1 - s['a_v'] / p['a_v']:.1%} lower than "
+              f"passive ({(1 - s['a_v'] / p['a_v']) / red_a:.0%} of h2-of's reduction); "
+              f"tire-load price {tl:.2f}× passive's peak, stroke {sp:.2f}×", flush=True)
+
+    # which constraint binds: the linear skyhook (c_sky, floor c_min on a grid), the best
+    # within the limits, with one constraint relaxed at a time
     cn = rb.nonlinear.corner_damping(car)
 
-    class IdealSky:  # the passive damper cancelled: the whole damper force is −c_sky·ż_s
+    class IdealSky:  # dissipativity relaxed: an ideal actuator, −c_sky·ż_s and a floor damper
         kind = "force"
 
-        def __call__(self, t_, sg):
-            return -c_sky * cn * sg.body_vel + cn * sg.rel_vel
+        def __init__(self, c_sky, c_min):
+            self.c_sky, self.c_min = c_sky, c_min
+
+        def __call__(self, t_, sg):  # the passive damper cancelled, c_min·c_passive left
+            return -self.c_sky * cn * sg.body_vel + (1.0 - self.c_min) * cn * sg.rel_vel
+
+    def damper(c_min=0.2, c_max=3.0, valve=15.0):
+        return rb.Nonlinearities(damper=rb.SemiActiveDamper(c_min, c_max, valve_hz=valve),
+                                 tire_contact=contact)
 
     relax = {
-        "dissipativity (an ideal force actuator: damper force −c_sky·ż_s)":
-            (IdealSky(), rb.Nonlinearities(tire_contact=contact)),
-        "c_max 3 → 10": (sa.Skyhook(car, mode="linear", c_sky=c_sky, c_max=10.0),
-                         rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 10.0, valve_hz=15.0),
-                                           tire_contact=contact)),
-        "c_min 0.2 → 0": (sa.Skyhook(car, mode="linear", c_sky=c_sky, c_min=0.0),
-                          rb.Nonlinearities(damper=rb.SemiActiveDamper(0.0, 3.0, valve_hz=15.0),
-                                            tire_contact=contact)),
-        "valve lag 15 Hz → none": (sa.Skyhook(car, mode="linear", c_sky=c_sky),
-                                   rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0),
-                                                     tire_contact=contact)),
+        "none": lambda g, f: (sa.Skyhook(car, mode="linear", c_sky=g, c_min=f), nl, allowed),
+        "the limits' criterion (mean peaks)":
+            lambda g, f: (sa.Skyhook(car, mode="linear", c_sky=g, c_min=f), nl, None),
+        "valve lag 15 Hz → none":
+            lambda g, f: (sa.Skyhook(car, mode="linear", c_sky=g, c_min=f),
+                          damper(valve=np.inf), allowed),
+        "c_max 3 → 10": lambda g, f: (sa.Skyhook(car, mode="linear", c_sky=g, c_min=f,
+                                                 c_max=10.0), damper(c_max=10.0), allowed),
+        "dissipativity (an ideal actuator: −c_sky·ż_s, a floor damper c_min)":
+            lambda g, f: (IdealSky(g, f), rb.Nonlinearities(tire_contact=contact), allowed),
     }
-    print(f"\nlinear skyhook (c_sky {c_sky:.2f}), one constraint relaxed at a time:")
-    print("| relaxed | a_v | vs passive | stroke peak (m) | tire-load ratio peak |")
-    print("|---|---|---|---|---|")
-    for nm, (lw, el) in relax.items():
-        s2 = stats(lw, el)
-        if s2 is not None:
-            print(f"| {nm} | {s2['a_v']:.4f} | {s2['a_v'] / p['a_v']:.3f} | "
-                  f"{s2['stroke_peak_mean_m']:.4f} | {s2['tire_load_ratio_peak_mean']:.3f} |",
-                  flush=True)
+    print(f"\nlinear skyhook, best on a grid (c_sky 1, 1.8, 3; floor c_min 0.2, 0.3, 0.4, 0.5) "
+          f"within the limits, one constraint relaxed at a time ({N} runs):")
+    print("| relaxed | c_sky, c_min | a_v | vs passive | runs beyond a limit | lift-off |")
+    print("|---|---|---|---|---|---|")
+    for nm, mk in relax.items():
+        found = None
+        for f in (0.2, 0.3, 0.4, 0.5):
+            for g in (1.0, 1.8, 3.0):
+                lw, el, allow = mk(g, f)
+                st = full(lw, el)
+                if st is None:
+                    continue
+                s2 = st.summary()
+                if allow is None:
+                    ok = (s2["stroke_peak_mean_m"] <= lim.stroke
+                          and s2["tire_load_ratio_peak_mean"] <= lim.tire_load_ratio)
+                else:
+                    ok = exceed(st)[0] <= allow + 1e-12
+                if ok and (found is None or s2["a_v"] < found[2]["a_v"]):
+                    found = (g, f, s2, exceed(st)[0])
+        if found is None:
+            print(f"| {nm} | none within | — | — | — | — |", flush=True)
+            continue
+        g, f, s2, share = found
+        print(f"| {nm} | {g:g}, {f:g} | {s2['a_v']:.4f} | {s2['a_v'] / p['a_v']:.3f} | "
+              f"{share:.0%} | {s2['lift_off_probability']:.0%} |", flush=True)
 
     # class E at 20 m/s
     scE = rb.Scenario(road_class="E", motion=rb.ConstantSpeed(20.0), duration=10.0)

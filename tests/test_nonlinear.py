@@ -533,6 +533,53 @@ def test_class_e_lift_off_probability_and_band():
     assert lin.peaks["tire_load_ratio_peak"] > 1.0
 
 
+def test_exceedance_counts_the_runs_beyond_a_limit():
+    """The share of runs that broke a limit, recomputed from the raw outputs and events of
+    the same Monte Carlo: a run's peak stroke above the limit, its peak tire-load ratio at
+    or above the limit, or a wheel off the road."""
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 1e-3)
+    road = rb.RandomInputs("E", rb.ConstantSpeed(25.0), car, seed=4)
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    law = semiactive.Skyhook(car, mode="linear", c_sky=2.0)
+    s = nonlinear_statistics(car, t, road, n_runs=8, law=law, elements=nl)
+    r = rb.simulate_nonlinear(car, t, road, n_runs=8, law=law, elements=nl,
+                              outputs=["defl", "tire"])
+    stroke = np.max(np.abs(r.y[0]), axis=1)
+    ratio = np.max(np.abs(r.y[1]), axis=1) / car.static_tire_loads[0]
+    lim = float(np.median(stroke))
+    assert s.exceedance(stroke=lim) == pytest.approx(np.mean(stroke > lim))
+    both = (stroke > lim) | (ratio >= 0.9) | r.events["lift_off"]
+    assert s.exceedance(lim, 0.9) == pytest.approx(np.mean(both))
+    assert 0 < s.exceedance(tire_load_ratio=1.0) == pytest.approx(np.mean(r.events["lift_off"]))
+    assert s.exceedance() == 0.0
+
+
+def test_tuning_judges_the_share_of_runs_beyond_a_limit():
+    """On these four roads one run's peak stroke stays above 0.3 m at every sky gain, the
+    others below: with a 0.3 m limit the tuning is feasible when a quarter of the runs may
+    break it and not when a fifth may; a limit no run reaches leaves the optimum unchanged."""
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 2e-3)
+    road = rb.RandomInputs("D", rb.ConstantSpeed(20.0), car, seed=2)
+    nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0))
+
+    def make(c_sky):
+        return semiactive.Skyhook(car, mode="linear", c_sky=c_sky)
+
+    kw = {"n_runs": 4, "elements": nl, "maxiter": 8}
+    free = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, **kw)
+    st = nonlinear_statistics(car, t, road, n_runs=4, law=make(**free["gains"]), elements=nl)
+    peaks = np.sort(st.run_peaks["stroke_m"])
+    assert peaks[-1] > 0.3 > peaks[-2]
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=0.3, exceedance=0.25, **kw)
+    assert r["feasible"] and r["summary"]["limit_exceedance"] == 0.25
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=0.3, exceedance=0.2, **kw)
+    assert not r["feasible"] and r["summary"]["limit_exceedance"] == 0.25
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=1.0, exceedance=0.0, **kw)
+    assert r["feasible"] and r["gains"] == free["gains"]
+
+
 def test_probability_band_is_clopper_pearson():
     import scipy.stats
 
@@ -599,6 +646,13 @@ def test_study_nonlinear_check_and_semi_active_rows():
     for m in ("passive", "lqr", "skyhook", "clipped-lqr"):
         assert keys <= set(d[m]["nonlinear"]), m
     assert d["skyhook"]["a_v_exact"] == d["skyhook"]["nonlinear"]["a_v"]
+    # a semi-active row is within the limits only when few enough of the Monte Carlo's runs
+    # break one (at most [nonlinear] exceedance, or the passive car's share)
+    nl_sky = d["skyhook"]["nonlinear"]
+    assert nl_sky["limit_exceedance_allowed"] == max(0.05,
+                                                     d["passive"]["nonlinear"]["limit_exceedance"])
+    assert (nl_sky["limit_exceedance"] > nl_sky["limit_exceedance_allowed"]) == (
+        "limit_exceedance" in (d["skyhook"].get("broken") or {}))
     assert d["lqr"]["nonlinear"]["a_v_linear"] == d["lqr"]["a_v_exact"]
     ref = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
                                elements=sc.nonlinear.elements())

@@ -79,6 +79,10 @@ class NonlinearStatistics:
     n_runs, confidence : int, float
     info : dict
         The road seed.
+    run_peaks : dict
+        Per run (arrays (n_runs,)): ``stroke_m`` (the run's peak stroke) and
+        ``tire_load_ratio`` (its peak abs(dynamic tire load) / static load; 1 when a wheel
+        left the road) — what :meth:`exceedance` judges.
 
     Examples
     --------
@@ -101,6 +105,52 @@ class NonlinearStatistics:
     n_runs: int
     confidence: float
     info: dict = field(default_factory=dict)
+    run_peaks: dict = field(default_factory=dict)
+
+    def exceeding(self, stroke: float | None = None,
+                  tire_load_ratio: float | None = None) -> np.ndarray:
+        """Per run (bool (n_runs,)): whether the run broke a limit — its peak stroke above
+        ``stroke``, its peak tire-load ratio at or above ``tire_load_ratio``, or (given a
+        tire-load limit) a wheel that left the road.
+
+        Parameters
+        ----------
+        stroke : float, optional
+            Stroke limit, m.
+        tire_load_ratio : float, optional
+            Limit of abs(dynamic tire load) / static load (1: the wheel keeps the road).
+        """
+        out = np.zeros(self.n_runs, bool)
+        if stroke is not None:
+            out |= self.run_peaks["stroke_m"] > stroke
+        if tire_load_ratio is not None:
+            out |= self.run_peaks["tire_load_ratio"] >= tire_load_ratio
+            out |= np.asarray(self.events["lift_off"], bool)
+        return out
+
+    def exceedance(self, stroke: float | None = None,
+                   tire_load_ratio: float | None = None) -> float:
+        """The share of runs that broke a limit (:meth:`exceeding`): the probability over the
+        run that the stroke or the tire-load limit is exceeded (docs/nonlinear.md, "Within
+        the limits").
+
+        Parameters
+        ----------
+        stroke, tire_load_ratio : float, optional
+            As :meth:`exceeding`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import ridebands as rb
+        >>> car = rb.QuarterCar()
+        >>> road = rb.RandomInputs("F", rb.ConstantSpeed(25.0), car, seed=1)
+        >>> s = nonlinear_statistics(car, np.arange(0, 1.0, 1e-3), road, n_runs=4,
+        ...                          elements=rb.Nonlinearities(tire_contact=rb.TireContact()))
+        >>> s.exceedance(tire_load_ratio=1.0) == s.probability("lift_off")
+        True
+        """
+        return float(np.mean(self.exceeding(stroke, tire_load_ratio)))
 
     def probability(self, event: str) -> float:
         """The share of runs with ``event``.
@@ -231,17 +281,25 @@ def nonlinear_statistics(vehicle, timepts, road: RandomInputs, *, n_runs: int, l
              "tire_load_ratio_peak": float(ratio.max()),
              "tire_load_ratio_peak_mean": float(ratio.mean())}
     return NonlinearStatistics(t, rms, lower, upper, cvals, peaks, events, n_runs, confidence,
-                               info={"seed": road.seed})
+                               info={"seed": road.seed},
+                               run_peaks={"stroke_m": stroke, "tire_load_ratio": ratio})
 
 
 @renamed(car="vehicle")
 def tune_law(make, bounds: dict, vehicle, timepts, road: RandomInputs, *, n_runs: int = 8,
              elements=None, objective: str = "a_v", stroke: float | None = None,
-             tire_load_ratio: float | None = None, x0: dict | None = None,
-             maxiter: int = 40) -> dict:
+             tire_load_ratio: float | None = None, exceedance: float = 0.05,
+             x0: dict | None = None, maxiter: int = 40) -> dict:
     """Tune a law's gains for a comfort objective on a fixed set of realisations, within
     the limits (a penalty beyond them), by ``scipy.optimize`` (bounded scalar search for one
     gain, Nelder–Mead on the bounds' log scale for several).
+
+    Within the limits means: the share of the runs that break a limit (a run's peak stroke
+    above ``stroke``, its peak tire-load ratio at or above ``tire_load_ratio``, a wheel
+    that leaves the road: :meth:`NonlinearStatistics.exceedance`) is at most
+    ``exceedance``; and the (1 − exceedance)-quantile over the runs of
+    max(peak stroke / stroke, peak ratio / tire_load_ratio) below 1 (the same criterion,
+    continuous in the gains, for the search).
 
     Parameters
     ----------
@@ -254,10 +312,13 @@ def tune_law(make, bounds: dict, vehicle, timepts, road: RandomInputs, *, n_runs
     n_runs : int
     objective : {"a_v", "a_w", "vdv"}
     stroke : float, optional
-        Stroke limit, m: a run's peak stroke (the mean over the runs) must stay below (the
-        largest over all runs grows with their number).
+        Stroke limit, m.
     tire_load_ratio : float, optional
-        Limit of a run's peak dynamic tire load / static load (mean over the runs).
+        Limit of a run's peak abs(dynamic tire load) / static load (1: the wheels keep the
+        road).
+    exceedance : float
+        The largest share of runs allowed to break a limit (default 0.05; 0: none of the
+        tuning's runs may).
     x0 : dict, optional
         Start (default: the geometric mean of the bounds).
     maxiter : int
@@ -265,8 +326,9 @@ def tune_law(make, bounds: dict, vehicle, timepts, road: RandomInputs, *, n_runs
     Returns
     -------
     dict
-        ``gains``, ``value`` (the objective), ``summary`` (the statistics' summary),
-        ``evaluations``, ``feasible``.
+        ``gains``, ``value`` (the objective), ``summary`` (the statistics' summary, with
+        ``limit_exceedance``: the share of the runs that broke a limit), ``evaluations``,
+        ``feasible``.
 
     Examples
     --------
@@ -292,19 +354,28 @@ def tune_law(make, bounds: dict, vehicle, timepts, road: RandomInputs, *, n_runs
     hi = np.array([float(bounds[k][1]) for k in names])
     if not (np.all(lo > 0) and np.all(hi > lo)):
         raise ParameterError("bounds", bounds, "0 < low < high for every gain")
+    p_ok = check_real("exceedance", exceedance, minimum=0.0, maximum=1.0)
     evals = []
 
     def run(g):
         gains = dict(zip(names, (float(v) for v in g), strict=True))
-        s = nonlinear_statistics(vehicle, timepts, road, n_runs=n_runs, law=make(**gains),
-                                 elements=elements).summary()
-        pen = 0.0  # on the mean over the runs of each run's peak (a run's expected peak)
-        if stroke is not None and s["stroke_peak_mean_m"] > stroke:
-            pen += 10.0 * (s["stroke_peak_mean_m"] / stroke - 1.0)
-        if tire_load_ratio is not None and s["tire_load_ratio_peak_mean"] > tire_load_ratio:
-            pen += 10.0 * (s["tire_load_ratio_peak_mean"] / tire_load_ratio - 1.0)
+        st = nonlinear_statistics(vehicle, timepts, road, n_runs=n_runs, law=make(**gains),
+                                  elements=elements)
+        s = st.summary()
+        share = st.exceedance(stroke, tire_load_ratio)
+        s["limit_exceedance"] = share
+        pen = 10.0 * max(0.0, share - p_ok)
+        worst = np.zeros(st.n_runs)
+        if stroke is not None:
+            worst = np.maximum(worst, st.run_peaks["stroke_m"] / stroke)
+        if tire_load_ratio is not None:
+            worst = np.maximum(worst, st.run_peaks["tire_load_ratio"] / tire_load_ratio)
+        q = float(np.quantile(worst, 1.0 - p_ok, method="lower"))
+        if q >= 1.0:  # the share's search surface is flat between runs: this one is not
+            pen += 10.0 * (q - 1.0) + 1e-3
+        feasible = share <= p_ok + 1e-12
         val = s[objective] * (1.0 + pen)
-        evals.append((gains, val, s, pen == 0.0))
+        evals.append((gains, val, s, feasible))
         return val
 
     if len(names) == 1:

@@ -116,6 +116,11 @@ class NonlinearTable:
         limit, no rate limit).
     n_runs : int
         Realisations of the check's Monte Carlo (default 20).
+    exceedance : float
+        The largest share of the Monte Carlo's runs a semi-active law may break a limit in
+        (its peak stroke above the stroke limit, its peak tire-load ratio at or above the
+        limit, a wheel off the road) and still be within the limits; raised to the passive
+        car's share when that is larger (default 0.05).
     check : bool
         Run the study's nonlinear check for every loop (default False: it runs only when the
         study has a semi-active method; a Monte Carlo per loop costs seconds to minutes).
@@ -135,6 +140,7 @@ class NonlinearTable:
     rate_max: float = math.inf
     n_runs: int = 20
     check: bool = False
+    exceedance: float = 0.05
 
     @classmethod
     def from_dict(cls, data) -> NonlinearTable:
@@ -161,6 +167,11 @@ class NonlinearTable:
             if isinstance(n, bool) or not isinstance(n, int) or n < 2:
                 raise ConfigError("nonlinear.n_runs", n, "an integer >= 2")
             kw["n_runs"] = n
+        if "exceedance" in data:
+            p = data["exceedance"]
+            if isinstance(p, bool) or not isinstance(p, int | float) or not 0 <= p < 1:
+                raise ConfigError("nonlinear.exceedance", p, "a probability in [0, 1)")
+            kw["exceedance"] = float(p)
         return cls(**kw)
 
     def elements(self, damper: SemiActiveDamper | None = None, *, force_max=None,

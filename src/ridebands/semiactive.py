@@ -104,11 +104,14 @@ class Skyhook(_DamperLaw):
     vehicle : QuarterCar, HalfCar or FullCar, optional
         Default: the paper's half car. Needed for the corners' passive damping.
     mode : {"two-state", "linear"}
-        Two-state on/off, or the linear approximation c = c_sky·ż_s/v.
+        Two-state on/off, or the linear approximation c = max(c_min, c_sky·ż_s/v) (a request
+        above the damper's c_max is clipped by the damper and counts as saturated).
     c_sky : float
         Sky damping of the linear mode, × the passive damping (default 2).
     c_min, c_max : float
-        The two states (× the passive damping; the damper's range by default 0.2 and 3).
+        The two states (× the passive damping; the damper's range by default 0.2 and 3);
+        c_min is the linear mode's floor too (above the damper's: more damping of the wheel
+        hop, fewer lift-offs).
 
     Examples
     --------
@@ -135,7 +138,8 @@ class Skyhook(_DamperLaw):
     def __call__(self, t, s):
         if self.mode == "two-state":
             return self._two_state(s.body_vel * s.rel_vel > 0, s.rel_vel)
-        return self.c_sky * self.c_nom * _ratio(s.body_vel * s.rel_vel, s.rel_vel ** 2)
+        return np.maximum(self.c_sky * self.c_nom * _ratio(s.body_vel * s.rel_vel,
+                                                           s.rel_vel ** 2), self.lo)
 
 
 class Groundhook(_DamperLaw):

@@ -1206,7 +1206,7 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
     """
     from . import semiactive, synthesis
     from .nonlinear_sim import simulate_nonlinear
-    from .nonlinear_stats import nonlinear_statistics
+    from .nonlinear_stats import nonlinear_statistics, probability_band
 
     car, nlt, sat = sc.vehicle, sc.nonlinear, sc.semiactive
     damper = sat.damper
@@ -1246,10 +1246,19 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
             status[m] = {"status": "failed", "message": str(e)}
             continue
         loops[m] = (law, nlt.elements(damper))
+    cons = sc.constraints
+    allowed = nlt.exceedance  # raised to the passive car's share below (passive runs first)
     for m, (law, el) in loops.items():
         try:
-            s = nonlinear_statistics(car, t, road, n_runs=nlt.n_runs, law=law,
-                                     elements=el).summary()
+            st = nonlinear_statistics(car, t, road, n_runs=nlt.n_runs, law=law, elements=el)
+            s = st.summary()
+            s["limit_exceedance"] = st.exceedance(cons.stroke, cons.tire_load_ratio)
+            s["limit_exceedance_band"] = list(probability_band(
+                int(np.sum(st.exceeding(cons.stroke, cons.tire_load_ratio))), st.n_runs,
+                st.confidence))
+            if m == "passive":
+                allowed = max(allowed, s["limit_exceedance"])
+            s["limit_exceedance_allowed"] = allowed
         except SimulationError as e:  # e.g. a clipped unstable controller that diverges
             out[m] = None
             if m not in metrics:
@@ -1272,6 +1281,8 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
         metrics[m] = controller_metrics(t, y, car, exact=ex)
         responses[m] = y
         broken = _broken_limits(metrics[m], car, sc.constraints)
+        if s["limit_exceedance"] > allowed + 1e-12:  # judged over the Monte Carlo's runs
+            broken["limit_exceedance"] = (s["limit_exceedance"], allowed)
         status[m] = {"status": "ok", "message": ""} if not broken else {
             "status": "breaks limits", "message": "on this scenario: " + ", ".join(
                 f"{k} {v:.3g} > {lim:g}" for k, (v, lim) in broken.items()),
