@@ -236,7 +236,7 @@ def _nonlinear_table(nonlinear: dict) -> str:
     rows = []
     for name, s in nonlinear.items():
         if s is None:
-            rows.append(f"<tr><th>{html.escape(name)}</th><td colspan=8>not run: no linear "
+            rows.append(f"<tr><th>{html.escape(name)}</th><td colspan=9>not run: no linear "
                         "controller (scheduled, preview), or the loop diverged (its status)"
                         "</td></tr>")
             continue
@@ -247,7 +247,7 @@ def _nonlinear_table(nonlinear: dict) -> str:
             f"<td>{s['lift_off_probability']:.0%} ({lo:.0%}–{hi:.0%})</td>"
             f"<td>{s['bump_stop_probability']:.0%}</td><td>{s['saturation_probability']:.0%}"
             f"</td><td>{s['saturation_fraction']:.1%}</td>"
-            f"<td>{_fmt(s['tire_load_ratio_peak'])}</td></tr>")
+            f"<td>{_fmt(s['tire_load_ratio_peak'])}</td><td>{_exceed_cell(s)}</td></tr>")
     if not rows:
         return ""
     first = next((s for s in nonlinear.values() if s), {})
@@ -257,10 +257,22 @@ def _nonlinear_table(nonlinear: dict) -> str:
 a Monte Carlo of {first.get('n_runs', 0)} road realisations by
 <code>simulate_nonlinear</code>, beside the linear prediction (PEM). Probabilities are over the
 run, with their 95 % Clopper–Pearson band for lift-off; the time fraction is the share of the
-run with at least one command clipped.</p>
+run with at least one command clipped. "Runs beyond a limit": the share of the runs whose
+peak stroke or peak tire-load ratio broke its limit or that lifted a wheel; a semi-active law is
+within the limits when it is at most the allowed share (the larger of
+<code>[nonlinear] exceedance</code> and the passive car's).</p>
 <table><tr><th>controller</th><th>a_v (m/s²)</th><th>a_v linear (m/s²)</th>
 <th>a_w (m/s²)</th><th>wheel lift-off</th><th>bump-stop contact</th><th>saturation</th>
-<th>time saturated</th><th>tire-load ratio peak</th></tr>{''.join(rows)}</table>"""
+<th>time saturated</th><th>tire-load ratio peak</th><th>runs beyond a limit (allowed)</th>
+</tr>{''.join(rows)}</table>"""
+
+
+def _exceed_cell(s: dict) -> str:
+    if s.get("limit_exceedance") is None:
+        return "—"
+    lo, hi = s["limit_exceedance_band"]
+    return (f"{s['limit_exceedance']:.0%} ({lo:.0%}–{hi:.0%}; allowed "
+            f"{s['limit_exceedance_allowed']:.0%})")
 
 
 def _nonlinear_figure(nonlinear: dict):
