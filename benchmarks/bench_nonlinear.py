@@ -4,14 +4,18 @@ paper case's semi-active laws against passive and the active ``h2-of``.
     python benchmarks/bench_nonlinear.py [--runs 100] [--timing-runs 1000] [--skip-full]
 
 Prints (1) the time of 1000 nonlinear realisations of the paper case (half car, 14 s at
-1 kHz, semi-active dampers with 15 Hz valves and tire contact) beside 1000 linear ones
-(``simulate_ensemble``) in the same process, and the full car's; (2) on the paper case, a_v
-of every law (a Monte Carlo of ``--runs`` realisations, the same roads for every law) against
-passive, their stroke and tire-load peaks (the limits: stroke 0.08 m, tire-load ratio 1),
-the gains tuned on 8 fixed realisations, the active ``h2-of``'s reduction (exact, PEM), and
-for the best law the constraint that binds (each relaxed alone: dissipativity, c_max, valve
-lag); (3) class E at 20 m/s: the probability of a wheel lift-off over the run for the passive
-car and each law, beside the linear passive car's tire-load ratio.
+1 kHz, semi-active dampers with 15 Hz valves and tire contact; ``order=2`` and ``order=4``)
+beside 1000 linear ones (``simulate_ensemble``) in the same process, and the full car's;
+(2) on the paper case, a_v of every law (a Monte Carlo of ``--runs`` realisations, the same
+roads for every law) against passive, their stroke and tire-load peaks and the share of runs
+beyond a limit (stroke 0.08 m, tire-load ratio 1, a wheel off the road): within the limits
+when at most ``--exceedance`` (5 %) of the runs are, or the passive car's share; the gains
+(skyhook: c_sky and its floor c_min; mixed: alpha and c_min) tuned on ``--tune-runs`` fixed
+realisations of another seed, none of which may break a limit; the active ``h2-of``'s
+reduction (exact, PEM); and for the linear skyhook the constraint that binds (each relaxed
+alone: the criterion, the valve lag, c_max, dissipativity); (3) class E at 20 m/s: the
+probability of a wheel lift-off over the run for the passive car and each law, beside the
+linear passive car's tire-load ratio.
 """
 
 import argparse
@@ -56,6 +60,8 @@ def main():
     ap.add_argument("--tune-runs", type=int, default=20)
     ap.add_argument("--exceedance", type=float, default=0.05,
                     help="the share of runs allowed to break a limit")
+    ap.add_argument("--tune-exceedance", type=float, default=0.0,
+                    help="the same on the tuning's roads")
     ap.add_argument("--timing-runs", type=int, default=1000)
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-timing", action="store_true")
@@ -96,17 +102,20 @@ def main():
 
     def tuned(make, bounds, x0):
         t0 = time.perf_counter()
-        r = tune_law(make, bounds, car, t, road, n_runs=a.tune_runs, elements=nl, maxiter=24,
-                     stroke=lim.stroke, tire_load_ratio=lim.tire_load_ratio,
-                     exceedance=a.exceedance, x0=x0)
+        r = tune_law(make, bounds, car, t, tune_road, n_runs=a.tune_runs, elements=nl,
+                     maxiter=24, stroke=lim.stroke, tire_load_ratio=lim.tire_load_ratio,
+                     exceedance=a.tune_exceedance, x0=x0)
         print(f"  tuned {r['gains']} in {r['evaluations']} trials "
               f"({time.perf_counter() - t0:.0f} s), on the {a.tune_runs} tuning roads a_v "
               f"{r['value']:.4f}, runs beyond a limit {r['summary']['limit_exceedance']:.0%} "
               f"(feasible: {r['feasible']})", flush=True)
         return r["gains"]
 
-    print(f"\npaper case: tuning on {a.tune_runs} fixed realisations (within the limits: at "
-          f"most {a.exceedance:.0%} of the runs break the stroke or tire-load limit)",
+    # the tuning's roads are others than the evaluation's (another seed), and on them no
+    # more than --tune-exceedance of the runs may break a limit (a margin below --exceedance)
+    tune_road = sc.random_inputs(road.seed + 1)
+    print(f"\npaper case: tuning on {a.tune_runs} fixed realisations of another seed (at most "
+          f"{a.tune_exceedance:.0%} of them may break the stroke or tire-load limit)",
           flush=True)
     g_sky = {"c_sky": a.c_sky, "c_min": 0.4} if a.c_sky else tuned(
         lambda c_sky, c_min: sa.Skyhook(car, mode="linear", c_sky=c_sky, c_min=c_min),
@@ -139,8 +148,8 @@ def main():
     pem_a = rb.stochastic.comfort_value(d.closed_loop, axes, sc.road, sc.motion,
                                         np.linspace(0, sc.duration, 701), noise=noise)
     red_a = 1 - pem_a["a_v"] / pem_p["a_v"]
-    print(f"\npaper case, {N} realisations (same roads for every law; the tuning's are the "
-          f"first {a.tune_runs}); passive a_v {p['a_v']:.4f} (PEM of the linear car "
+    print(f"\npaper case, {N} realisations (same roads for every law, not the tuning's); "
+          f"passive a_v {p['a_v']:.4f} (PEM of the linear car "
           f"{pem_p['a_v']:.4f}); active h2-of a_v {pem_a['a_v']:.4f} by PEM: {red_a:.1%} lower "
           f"than passive. Within the limits: at most {allowed:.0%} of the runs (the larger of "
           f"{a.exceedance:.0%} and the passive car's share) break the stroke limit "
