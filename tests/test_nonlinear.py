@@ -392,6 +392,15 @@ def test_semi_active_laws_are_dissipative_and_within_range(name):
     assert not r.events["saturated"]  # two-state laws ask for c_min or c_max only
 
 
+def test_linear_skyhook_floor():
+    """The linear skyhook asks for c_sky·ż_s/v, never less than its floor c_min."""
+    car = rb.QuarterCar()
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel, s.rel_vel = np.array([[1.0], [0.1], [-1.0]]), np.array([[0.5], [1.0], [1.0]])
+    got = semiactive.Skyhook(car, mode="linear", c_sky=2.0, c_min=0.4)(0.0, s).ravel()
+    assert got.tolist() == pytest.approx([4.0 * car.c_s, 0.4 * car.c_s, 0.4 * car.c_s])
+
+
 def test_two_state_skyhook_commands_its_rule():
     car = rb.QuarterCar()
     law = semiactive.Skyhook(car)
@@ -622,6 +631,14 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     assert again.semiactive == sc.semiactive and again.nonlinear == sc.nonlinear
     with pytest.raises(rb.ConfigError, match="semiactive.cmax"):
         rb.Scenario.from_dict({"semiactive": {"cmax": 3.0}})
+    sc_f = rb.Scenario.from_dict({"semiactive": {"c_sky": 1.7, "floor": 0.33},
+                                  "nonlinear": {"exceedance": 0.1}})
+    assert sc_f.semiactive.floor == 0.33 and sc_f.nonlinear.exceedance == 0.1
+    assert rb.Scenario.from_dict(sc_f.to_dict()).semiactive == sc_f.semiactive
+    with pytest.raises(rb.ConfigError, match="semiactive.floor"):
+        rb.Scenario.from_dict({"semiactive": {"floor": 5.0}})
+    with pytest.raises(rb.ConfigError, match="nonlinear.exceedance"):
+        rb.Scenario.from_dict({"nonlinear": {"exceedance": 1.5}})
     with pytest.raises(rb.ConfigError, match="nonlinear.tire_contact"):
         rb.Scenario.from_dict({"nonlinear": {"tire_contact": "yes"}})
     with pytest.raises(rb.ConfigError, match="controllers.methods"):

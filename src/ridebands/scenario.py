@@ -72,6 +72,10 @@ class SemiActiveTable:
         Sky gain of ``skyhook`` (the linear skyhook), × the passive damping (default 3).
     alpha : float
         Crossover of ``mixed-sh-add``, rad/s (default 2π·1.5).
+    floor : float, optional
+        The lowest coefficient ``skyhook`` asks for, × the passive damping (default: the
+        damper's c_min); a floor above c_min keeps the wheel hop damped — on the paper case
+        c_sky 1.69 with floor 0.33 is the best skyhook within the limits (docs/nonlinear.md).
 
     Examples
     --------
@@ -82,21 +86,32 @@ class SemiActiveTable:
     damper: SemiActiveDamper = field(default_factory=lambda: SemiActiveDamper(valve_hz=15.0))
     c_sky: float = 3.0
     alpha: float = 2 * math.pi * 1.5
+    floor: float | None = None
 
     @classmethod
     def from_dict(cls, data) -> SemiActiveTable:
         """From the parsed table (unknown keys are errors)."""
-        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha")
+        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha", "floor")
         check_keys("semiactive", data, keys)
         d = {k: data[k] for k in ("c_min", "c_max", "valve_hz", "compression_ratio")
              if k in data}
         damper = SemiActiveDamper.from_dict({"valve_hz": 15.0, **d})
         kw = {k: _number(f"semiactive.{k}", data[k]) for k in ("c_sky", "alpha") if k in data}
+        if "floor" in data:
+            f = _number("semiactive.floor", data["floor"], allow_zero=True)
+            if not damper.c_min <= f <= damper.c_max:
+                raise ConfigError("semiactive.floor", data["floor"],
+                                  f"a number in [c_min, c_max] = [{damper.c_min:g}, "
+                                  f"{damper.c_max:g}]")
+            kw["floor"] = f
         return cls(damper, **kw)
 
     def to_dict(self) -> dict:
         """The table, JSON- and TOML-ready."""
-        return {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
+        out = {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
+        if self.floor is not None:
+            out["floor"] = self.floor
+        return out
 
 
 @dataclass(frozen=True)

@@ -1228,8 +1228,9 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
                                                               active=True))
         except ParameterTypeError:
             out[m] = None  # a scheduled or preview loop: no linear controller to run
+    floor = damper.c_min if sat.floor is None else sat.floor
     semi = {"skyhook": lambda: semiactive.Skyhook(car, mode="linear", c_sky=sat.c_sky,
-                                                  c_min=damper.c_min, c_max=damper.c_max),
+                                                  c_min=floor, c_max=damper.c_max),
             "groundhook": lambda: semiactive.Groundhook(car, c_min=damper.c_min,
                                                         c_max=damper.c_max),
             "add": lambda: semiactive.ADD(car, c_min=damper.c_min, c_max=damper.c_max),
