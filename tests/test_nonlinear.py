@@ -252,20 +252,84 @@ def test_lift_off_instant_and_free_flight_are_analytic():
     assert lift[0] < 1e-5 and lift[1] < lift[0] / 2
     # the flight from the located instant: 3e-5 at 1 ms, second order in the step
     assert errs[0] < 1e-4 and errs[1] < errs[0] / 3
+    # order=4: the instant located on the cubic of the tire load (4.7e-9 s at 1 ms), the
+    # flight to 1e-10
+    t = np.arange(0, 0.2 + 1e-9, 1e-3)
+    r = rb.simulate_nonlinear(car, t, np.full((1, t.size), V), initial_state=None,
+                              return_states=True, order=4,
+                              elements=rb.Nonlinearities(tire_contact=rb.TireContact()))
+    assert abs(r.events["lift_off_time"][0] - t_lift) < 2e-8
+    k = int(np.ceil(t_lift / 1e-3)) + 5
+    exact = np.array([lin(s - t_lift, A_free, b_free, x_lift) for s in t[k:k + 20]])
+    assert _rel(r.states[:, k:k + 20].T, exact) < 1e-9
 
 
 def test_semi_active_half_car_with_contact_loss_matches_solve_ivp():
     """A cosine bump 8 cm high at 20 m/s lifts both wheels of the semi-active half car
     (15 Hz valves); against solve_ivp (DOP853, rtol 1e-9, events) the states agree to
-    6e-4 at 1 kHz — the second-order error of the forces taken linear over a step."""
+    5.6e-4 at 1 kHz with the default order 2 (the forces linear over a step) and to 4.4e-6
+    with order=4 (their Hermite cubics) — the issue's 1e-5 at the Monte Carlo's step."""
     car = rb.HalfCar()
     t = np.arange(0, 0.3 + 1e-9, 1e-3)
     U = bump_road(t, car)
     nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
-    r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl, return_states=True)
     X = reference(car, t, U, SoftSkyhook(car), SEMI)
+    r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl, return_states=True)
     assert r.events["lift_off"] and np.all(np.isfinite(r.events["lift_off_time"]))
     assert _rel(r.states.T, X) < 1e-3
+    r4 = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl,
+                               return_states=True, order=4)
+    assert _rel(r4.states.T, X) < 1e-5
+    # the same wheels leave the road at the same instants (to 1e-6 s)
+    assert np.max(np.abs(r4.events["lift_off_time"] - r.events["lift_off_time"])) < 1e-4
+    assert r4.events["airborne_fraction"] == pytest.approx(r.events["airborne_fraction"],
+                                                           abs=2e-2)
+
+
+@pytest.mark.parametrize("valve_hz", [15.0, math.inf])
+def test_order_4_converges_at_fourth_order_with_contact_loss(valve_hz):
+    """order=4 against solve_ivp (DOP853, rtol 1e-9, events) on the bump that lifts both
+    wheels: the error falls about 16x per halving of the step (3.9 and 3.6 measured)."""
+    car = rb.HalfCar()
+    semi = rb.SemiActiveDamper(0.2, 3.0, valve_hz=valve_hz)
+    nl = rb.Nonlinearities(damper=semi, tire_contact=rb.TireContact())
+    errs = []
+    for dt in (1e-3, 5e-4, 2.5e-4):
+        t = np.arange(0, 0.3 + 1e-9, dt)
+        U = bump_road(t, car)
+        r = rb.simulate_nonlinear(car, t, U, law=SoftSkyhook(car), elements=nl,
+                                  return_states=True, order=4)
+        assert r.events["lift_off"]
+        errs.append(_rel(r.states.T, reference(car, t, U, SoftSkyhook(car), semi)))
+    assert errs[0] < 1e-5, errs
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 3.3), orders
+
+
+def test_order_4_inactive_equals_simulate_and_the_bump_stop_matches_radau():
+    car = rb.HalfCar()
+    t = np.arange(0, 2.0 + 1e-9, 1e-3)
+    w = rb.wheel_inputs(rb.RoadProfile.iso8608("D", 60.0, seed=4), rb.ConstantSpeed(20.0),
+                        car)
+    lin = rb.simulate(rb.half_car_model(car, road_input="velocity"), t, w)
+    assert _rel(rb.simulate_nonlinear(car, t, w, order=4).outputs.T, lin.outputs.T) < 1e-10
+    q = rb.QuarterCar()
+    bs = rb.BumpStop(3e5, 0.02, 0.03)
+    errs = []
+    for dt in (1e-3, 5e-4):
+        t = np.arange(0, 0.4 + 1e-9, dt)
+        s = (t - 0.05) / 0.04
+        U = np.where((s > 0) & (s < 1), 0.08 * np.pi / 0.04 * np.sin(2 * np.pi * s), 0.0)[None]
+        r = rb.simulate_nonlinear(q, t, U, elements=rb.Nonlinearities(bump_stop=bs),
+                                  return_states=True, order=4)
+        assert r.events["bump_stop"]
+        errs.append(_rel(r.states.T, reference(q, t, U, contact=False, bump=bs,
+                                               method="Radau", rtol=1e-10)))
+    # 2e-4 with order 2 (test above: 5e-4 allowed); the stop's kinks located on the cubic of
+    # the deflection keep the fourth order: 1.3e-8 at 1 kHz
+    assert errs[0] < 1e-7 and errs[1] < errs[0] / 8, errs
+    with pytest.raises(ParameterError, match="order"):
+        rb.simulate_nonlinear(q, t, U, order=3)
 
 
 @pytest.mark.slow
@@ -326,6 +390,15 @@ def test_semi_active_laws_are_dissipative_and_within_range(name):
     lo, hi = SEMI.limits(car)
     assert np.all(C >= lo[:, None] - 1e-9) and np.all(C <= hi[:, None] + 1e-9)
     assert not r.events["saturated"]  # two-state laws ask for c_min or c_max only
+
+
+def test_linear_skyhook_floor():
+    """The linear skyhook asks for c_sky·ż_s/v, never less than its floor c_min."""
+    car = rb.QuarterCar()
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel, s.rel_vel = np.array([[1.0], [0.1], [-1.0]]), np.array([[0.5], [1.0], [1.0]])
+    got = semiactive.Skyhook(car, mode="linear", c_sky=2.0, c_min=0.4)(0.0, s).ravel()
+    assert got.tolist() == pytest.approx([4.0 * car.c_s, 0.4 * car.c_s, 0.4 * car.c_s])
 
 
 def test_two_state_skyhook_commands_its_rule():
@@ -469,6 +542,53 @@ def test_class_e_lift_off_probability_and_band():
     assert lin.peaks["tire_load_ratio_peak"] > 1.0
 
 
+def test_exceedance_counts_the_runs_beyond_a_limit():
+    """The share of runs that broke a limit, recomputed from the raw outputs and events of
+    the same Monte Carlo: a run's peak stroke above the limit, its peak tire-load ratio at
+    or above the limit, or a wheel off the road."""
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 1e-3)
+    road = rb.RandomInputs("E", rb.ConstantSpeed(25.0), car, seed=4)
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    law = semiactive.Skyhook(car, mode="linear", c_sky=2.0)
+    s = nonlinear_statistics(car, t, road, n_runs=8, law=law, elements=nl)
+    r = rb.simulate_nonlinear(car, t, road, n_runs=8, law=law, elements=nl,
+                              outputs=["defl", "tire"])
+    stroke = np.max(np.abs(r.y[0]), axis=1)
+    ratio = np.max(np.abs(r.y[1]), axis=1) / car.static_tire_loads[0]
+    lim = float(np.median(stroke))
+    assert s.exceedance(stroke=lim) == pytest.approx(np.mean(stroke > lim))
+    both = (stroke > lim) | (ratio >= 0.9) | r.events["lift_off"]
+    assert s.exceedance(lim, 0.9) == pytest.approx(np.mean(both))
+    assert 0 < s.exceedance(tire_load_ratio=1.0) == pytest.approx(np.mean(r.events["lift_off"]))
+    assert s.exceedance() == 0.0
+
+
+def test_tuning_judges_the_share_of_runs_beyond_a_limit():
+    """On these four roads one run's peak stroke stays above 0.3 m at every sky gain, the
+    others below: with a 0.3 m limit the tuning is feasible when a quarter of the runs may
+    break it and not when a fifth may; a limit no run reaches leaves the optimum unchanged."""
+    car = rb.QuarterCar()
+    t = np.arange(0, 2.0, 2e-3)
+    road = rb.RandomInputs("D", rb.ConstantSpeed(20.0), car, seed=2)
+    nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0))
+
+    def make(c_sky):
+        return semiactive.Skyhook(car, mode="linear", c_sky=c_sky)
+
+    kw = {"n_runs": 4, "elements": nl, "maxiter": 8}
+    free = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, **kw)
+    st = nonlinear_statistics(car, t, road, n_runs=4, law=make(**free["gains"]), elements=nl)
+    peaks = np.sort(st.run_peaks["stroke_m"])
+    assert peaks[-1] > 0.3 > peaks[-2]
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=0.3, exceedance=0.25, **kw)
+    assert r["feasible"] and r["summary"]["limit_exceedance"] == 0.25
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=0.3, exceedance=0.2, **kw)
+    assert not r["feasible"] and r["summary"]["limit_exceedance"] == 0.25
+    r = tune_law(make, {"c_sky": (0.3, 10.0)}, car, t, road, stroke=1.0, exceedance=0.0, **kw)
+    assert r["feasible"] and r["gains"] == free["gains"]
+
+
 def test_probability_band_is_clopper_pearson():
     import scipy.stats
 
@@ -511,6 +631,14 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     assert again.semiactive == sc.semiactive and again.nonlinear == sc.nonlinear
     with pytest.raises(rb.ConfigError, match="semiactive.cmax"):
         rb.Scenario.from_dict({"semiactive": {"cmax": 3.0}})
+    sc_f = rb.Scenario.from_dict({"semiactive": {"c_sky": 1.7, "floor": 0.33},
+                                  "nonlinear": {"exceedance": 0.1}})
+    assert sc_f.semiactive.floor == 0.33 and sc_f.nonlinear.exceedance == 0.1
+    assert rb.Scenario.from_dict(sc_f.to_dict()).semiactive == sc_f.semiactive
+    with pytest.raises(rb.ConfigError, match="semiactive.floor"):
+        rb.Scenario.from_dict({"semiactive": {"floor": 5.0}})
+    with pytest.raises(rb.ConfigError, match="nonlinear.exceedance"):
+        rb.Scenario.from_dict({"nonlinear": {"exceedance": 1.5}})
     with pytest.raises(rb.ConfigError, match="nonlinear.tire_contact"):
         rb.Scenario.from_dict({"nonlinear": {"tire_contact": "yes"}})
     with pytest.raises(rb.ConfigError, match="controllers.methods"):
@@ -535,6 +663,13 @@ def test_study_nonlinear_check_and_semi_active_rows():
     for m in ("passive", "lqr", "skyhook", "clipped-lqr"):
         assert keys <= set(d[m]["nonlinear"]), m
     assert d["skyhook"]["a_v_exact"] == d["skyhook"]["nonlinear"]["a_v"]
+    # a semi-active row is within the limits only when few enough of the Monte Carlo's runs
+    # break one (at most [nonlinear] exceedance, or the passive car's share)
+    nl_sky = d["skyhook"]["nonlinear"]
+    assert nl_sky["limit_exceedance_allowed"] == max(0.05,
+                                                     d["passive"]["nonlinear"]["limit_exceedance"])
+    assert (nl_sky["limit_exceedance"] > nl_sky["limit_exceedance_allowed"]) == (
+        "limit_exceedance" in (d["skyhook"].get("broken") or {}))
     assert d["lqr"]["nonlinear"]["a_v_linear"] == d["lqr"]["a_v_exact"]
     ref = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
                                elements=sc.nonlinear.elements())

@@ -72,6 +72,10 @@ class SemiActiveTable:
         Sky gain of ``skyhook`` (the linear skyhook), × the passive damping (default 3).
     alpha : float
         Crossover of ``mixed-sh-add``, rad/s (default 2π·1.5).
+    floor : float, optional
+        The lowest coefficient ``skyhook`` asks for, × the passive damping (default: the
+        damper's c_min); a floor above c_min keeps the wheel hop damped — on the paper case
+        c_sky 1.69 with floor 0.33 is the best skyhook within the limits (docs/nonlinear.md).
 
     Examples
     --------
@@ -82,21 +86,32 @@ class SemiActiveTable:
     damper: SemiActiveDamper = field(default_factory=lambda: SemiActiveDamper(valve_hz=15.0))
     c_sky: float = 3.0
     alpha: float = 2 * math.pi * 1.5
+    floor: float | None = None
 
     @classmethod
     def from_dict(cls, data) -> SemiActiveTable:
         """From the parsed table (unknown keys are errors)."""
-        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha")
+        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha", "floor")
         check_keys("semiactive", data, keys)
         d = {k: data[k] for k in ("c_min", "c_max", "valve_hz", "compression_ratio")
              if k in data}
         damper = SemiActiveDamper.from_dict({"valve_hz": 15.0, **d})
         kw = {k: _number(f"semiactive.{k}", data[k]) for k in ("c_sky", "alpha") if k in data}
+        if "floor" in data:
+            f = _number("semiactive.floor", data["floor"], allow_zero=True)
+            if not damper.c_min <= f <= damper.c_max:
+                raise ConfigError("semiactive.floor", data["floor"],
+                                  f"a number in [c_min, c_max] = [{damper.c_min:g}, "
+                                  f"{damper.c_max:g}]")
+            kw["floor"] = f
         return cls(damper, **kw)
 
     def to_dict(self) -> dict:
         """The table, JSON- and TOML-ready."""
-        return {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
+        out = {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
+        if self.floor is not None:
+            out["floor"] = self.floor
+        return out
 
 
 @dataclass(frozen=True)
@@ -116,6 +131,11 @@ class NonlinearTable:
         limit, no rate limit).
     n_runs : int
         Realisations of the check's Monte Carlo (default 20).
+    exceedance : float
+        The largest share of the Monte Carlo's runs a semi-active law may break a limit in
+        (its peak stroke above the stroke limit, its peak tire-load ratio at or above the
+        limit, a wheel off the road) and still be within the limits; raised to the passive
+        car's share when that is larger (default 0.05).
     check : bool
         Run the study's nonlinear check for every loop (default False: it runs only when the
         study has a semi-active method; a Monte Carlo per loop costs seconds to minutes).
@@ -135,6 +155,7 @@ class NonlinearTable:
     rate_max: float = math.inf
     n_runs: int = 20
     check: bool = False
+    exceedance: float = 0.05
 
     @classmethod
     def from_dict(cls, data) -> NonlinearTable:
@@ -161,6 +182,11 @@ class NonlinearTable:
             if isinstance(n, bool) or not isinstance(n, int) or n < 2:
                 raise ConfigError("nonlinear.n_runs", n, "an integer >= 2")
             kw["n_runs"] = n
+        if "exceedance" in data:
+            p = data["exceedance"]
+            if isinstance(p, bool) or not isinstance(p, int | float) or not 0 <= p < 1:
+                raise ConfigError("nonlinear.exceedance", p, "a probability in [0, 1)")
+            kw["exceedance"] = float(p)
         return cls(**kw)
 
     def elements(self, damper: SemiActiveDamper | None = None, *, force_max=None,
