@@ -2,6 +2,7 @@
 every public function and class has a docstring with an Examples section, every parameter of
 a public function or method is documented, and every Examples section runs (doctest)."""
 
+import dataclasses
 import doctest
 import importlib
 import inspect
@@ -68,7 +69,8 @@ def test_public_objects_have_numpydoc_with_examples(module, name):
         # a class documents its constructor's parameters in the class docstring
         init_params = [p for p in _params(obj.__init__) if p != "kwargs"] \
             if "__init__" in obj.__dict__ else []
-        dataclass_fields = list(getattr(obj, "__dataclass_fields__", {}))
+        dataclass_fields = [f.name for f in dataclasses.fields(obj)] \
+            if dataclasses.is_dataclass(obj) else []  # ClassVars are no parameters
         want = set(init_params or dataclass_fields)
         have = _documented(doc) | {name.strip() for names in re.findall(
             r"^(\w[\w, ]*?) :", doc, re.M) for name in names.split(",")}

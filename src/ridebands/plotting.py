@@ -163,7 +163,16 @@ def _axes(ax, fig, shape, figsize, margins: dict | None = None, *, own_layout=No
 
 def warm_up_text() -> None:
     """Load the fonts and the mathtext parser once (a figure drawn and closed): the report
-    calls it before it forks its figure workers, so that each does not load them again."""
+    calls it before it forks its figure workers, so that each does not load them again.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> before = len(plt.get_fignums())
+    >>> warm_up_text()
+    >>> len(plt.get_fignums()) == before   # nothing left open
+    True
+    """
     fig = plt.figure(figsize=(1, 1))
     fig.text(0.5, 0.5, r"a $\ddot z_c$ (m/s²)")
     fig.canvas.draw()
@@ -241,6 +250,8 @@ def plot_road(profile: RoadProfile, x_range=None, *, ax=None, fig=None):
     ----------
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     profile : RoadProfile
         One realisation.
     x_range : (float, float), optional
@@ -293,6 +304,8 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, *, ax=None, fig
         Speed at t, m/s.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------
@@ -329,6 +342,8 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
         Speed at the response's times, m/s.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------
@@ -380,6 +395,8 @@ def plot_beam_validation(validation, load_hz: float, full=None, window=None, *, 
         Time ranges of panels (a) and (b), s.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------
@@ -428,6 +445,8 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", *, ax
         Output names, one panel each.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     results : dict
         Label (e.g. the acceleration) → :class:`ridebands.stochastic.RMSResult`.
     x : {"time", "speed"}
@@ -472,6 +491,8 @@ def plot_tf_surface(tfr, fmax: float = 20.0, *, ax=None, fig=None, title: str | 
         Highest frequency shown, Hz.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     title : str, optional
 
     Examples
@@ -514,6 +535,8 @@ def plot_dfd(tfr, band, fmax: float = 20.0, *, ax=None, fig=None, title: str | N
         The tracked band drawn on the map.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     title : str, optional
     unit : str
         Unit of the PSD, the reference of its dB on the colourbar.
@@ -565,6 +588,8 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
         Frequency range, Hz.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     title : str, optional
     outputs : list of str, optional
         Outputs (default: the passive car's accelerations).
@@ -685,6 +710,8 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
         Frequency range, Hz.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     title : str, optional
         Default: "Suspension strokes and dynamic tire loads per the road velocity under the
         same wheel".
@@ -757,6 +784,8 @@ def plot_metrics(metrics: dict, keys=None, *, ax=None, fig=None, limits: dict | 
         Metrics shown (default: the comfort values, the peaks and the in-band peak).
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
     limits : dict, optional
         Metric → its limit in the metric's own unit (strokes, tire-load ratio, force).
 
@@ -824,6 +853,8 @@ def plot_spectrogram_pair(tfr_a, band_a, tfr_b, band_b, labels=("passive", "acti
         Highest frequency shown, Hz.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------
@@ -879,6 +910,8 @@ def plot_preview(responses: dict, vehicle, fs: float, *, ax=None, fig=None):
         Sampling rate, Hz.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------
@@ -929,6 +962,8 @@ def plot_poles(poles: dict, *, ax=None, fig=None):
         Label → complex poles (1/s); ``"passive"`` is drawn as black crosses.
     ax : matplotlib Axes or array of them, optional
         The panels to draw on (a new figure by default).
+    fig : matplotlib Figure, optional
+        Deprecated (pass ``ax``): a figure to draw the panels into.
 
     Examples
     --------

@@ -577,6 +577,17 @@ def plot_heatmap(rows: list[dict], grid: dict, metric: str = "a_w", *, ax=None):
     """Heat maps of a sweep's ``metric``: :func:`ridebands.plotting.plot_heatmap` (where the
     figure is made; here for the sweep's users).
 
+    Parameters
+    ----------
+    rows : list of dict
+        The sweep's rows (:func:`read_results`).
+    grid : dict
+        The swept keys → their values.
+    metric : str
+        The column shown.
+    ax : matplotlib Axes or array of them, optional
+        The panels to draw on (a new figure by default).
+
     Examples
     --------
     >>> import matplotlib.pyplot as plt

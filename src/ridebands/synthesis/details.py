@@ -64,7 +64,13 @@ class DesignDetails:
     _keys: ClassVar[dict] = {}
 
     def replace(self, **changes) -> DesignDetails:
-        """A copy with ``changes`` (``dataclasses.replace``)."""
+        """A copy with some fields changed (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            Field = value.
+        """
         return dataclasses.replace(self, **changes)
 
     def _items(self):
@@ -94,7 +100,15 @@ class DesignDetails:
         return self.legacy()[key]
 
     def get(self, key: str, default=None) -> Any:
-        """Deprecated: ``getattr(details, field, default)``."""
+        """Deprecated: ``getattr(details, field, default)``.
+
+        Parameters
+        ----------
+        key : str
+            The old string key.
+        default : optional
+            What a key that is not set gives.
+        """
         self._warn()
         return self.legacy().get(key, default)
 
@@ -132,6 +146,13 @@ class LQRDetails(DesignDetails):
     energy, energy_tightened : float, int
         The energy of the energy-to-peak bounds the design met, and how many times it was
         tightened after a broken limit in the time domain.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = rb.synthesis.design("lqr", rb.QuarterCar())
+    >>> type(d.details).__name__, sorted(d.details.to_dict())[:2]
+    ('LQRDetails', ['energy', 'energy_tightened'])
     """
 
     _keys: ClassVar[dict] = {"lqr_weights": "weights"}
@@ -162,6 +183,11 @@ class HinfDetails(DesignDetails):
         As :class:`LQRDetails`.
     families : dict
         Family → its verified γ and bound (or its error), for the designs that tried several.
+
+    Examples
+    --------
+    >>> HinfDetails(gamma_verified=3.49, family="classic").to_dict()
+    {'gamma_verified': 3.49, 'family': 'classic'}
     """
 
     gamma_verified: float | None = None
@@ -193,6 +219,13 @@ class H2Details(DesignDetails):
         How many times the broken limits' weights were raised.
     tightened_because : list of str
         The violations that raised them.
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> d = rb.synthesis.design("h2", rb.QuarterCar())
+    >>> d.details.design_speed, d.details.weights_tightened
+    (20.0, 0)
     """
 
     _keys: ClassVar[dict] = {"comfort_weights": "weights"}
@@ -227,6 +260,11 @@ class RobustDetails(DesignDetails):
     refinement : dict or None
         With ``refine=True``: what the fixed-order refinement over the vertices gave (its
         rounds, the worst-vertex stationary a_v against the LQG's, whether it was kept).
+
+    Examples
+    --------
+    >>> RobustDetails(designed_for="nominal car", worst_vertex_h2=0.61).to_dict()
+    {'worst_vertex_h2': 0.61, 'designed_for': 'nominal car'}
     """
 
     _keys: ClassVar[dict] = {"comfort_weights": "weights"}
@@ -260,6 +298,11 @@ class ScheduledDetails(DesignDetails):
         (len speeds, nu, nx): the gain of each speed.
     reference_speed : float
         Speed of ``K`` and ``closed_loop`` (the checked case's mean), m/s.
+
+    Examples
+    --------
+    >>> ScheduledDetails(speeds=[5.0, 20.0], reference_speed=12.0).to_dict()
+    {'speeds': [5.0, 20.0], 'reference_speed': 12.0}
     """
 
     speeds: list | None = None
@@ -283,6 +326,11 @@ class PassiveOptDetails(DesignDetails):
     evaluations : int
         Exact a_v evaluations of the search.
     springs_tuned : bool
+
+    Examples
+    --------
+    >>> PassiveOptDetails(factors={"c_f": 1.2}, evaluations=40).to_dict()
+    {'factors': {'c_f': 1.2}, 'evaluations': 40}
     """
 
     parameters: dict | None = None

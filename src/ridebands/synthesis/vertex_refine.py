@@ -37,8 +37,7 @@ from ..vehicles import vehicle_model
 from .comfort_plants import output_feedback_loop
 from .verify import verify_design
 
-__all__ = ["VertexProblem", "vertex_problem", "refine_controller", "stationary_av",
-           "limit_bounds"]
+__all__: list[str] = []  # internal: design_robust(refine=True) is the public door
 
 _RADIUS = 0.05  #: trust-constr's first trust radius (0.01 and 0.1 ended higher, 200 iterations)
 _UNSTABLE = 1.0  #: each constraint's value at a point where a loop is unstable (negated)
