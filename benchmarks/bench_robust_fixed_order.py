@@ -23,7 +23,7 @@ from ridebands.synthesis.verify import verify_design
 
 sc = rb.Scenario()
 chk = sc.check()
-opts = sc.design_options("robust")
+opts = {k: v for k, v in sc.design_options("robust").items() if k != "refine"}
 axes = comfort.seat_axes(sc.vehicle)
 t = np.linspace(0.0, sc.duration, 701)
 noisy = rl._noisy_check(chk, sc.sensors.channels(sc.vehicle))

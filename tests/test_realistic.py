@@ -599,8 +599,7 @@ def test_robust_refinement_reaches_the_paper_case_target():
     is at most 0.60× its passive car in the study's exact a_v over the run (PEM, sensor noise
     included), every limit held at both vertices, certified over the interval."""
     sc = rb.Scenario()
-    d = rb.synthesis.design("robust", sc.vehicle, sc.constraints, check=sc.check(),
-                            refine=True, **sc.design_options("robust"))
+    d = rb.synthesis.design("robust", sc.design_context(), refine=True)
     assert d.details.certificate["certified"]
     axes, t = rb.comfort.seat_axes(sc.vehicle), np.linspace(0.0, sc.duration, 701)
     ratios = []
