@@ -501,11 +501,13 @@ class _LazySignals(Signals):
     The loop keeps every array corner-major, (c, R), so that an operation on one signal runs
     over contiguous memory; a law sees their transposes, (R, c), as documented."""
 
-    def __init__(self, nc, t, xT, sigT, qdT, fT):
+    def __init__(self, nc, t, xT, sigT, qdT, fT, ivel=None):
         c = nc.nc
+        ivel = 3 * c if ivel is None else ivel
         self.t, self.x, self.state_labels, self.corners = t, xT.T, nc.state_labels, nc.corners
         self.rel_vel, self.defl = sigT[:c].T, sigT[2 * c:3 * c].T
-        self.body_vel, self.wheel_vel = sigT[3 * c:4 * c].T, sigT[4 * c:5 * c].T
+        self.body_vel = sigT[ivel:ivel + c].T
+        self.wheel_vel = sigT[ivel + c:ivel + 2 * c].T
         self.tire_defl = xT[c:2 * c].T
         self._nc, self._xT, self._sigT, self._qdT, self._fT, self._acc = (nc, xT, sigT, qdT,
                                                                          fT, None)
@@ -541,8 +543,13 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     S = S1 - 1
     WxT = np.ascontiguousarray(nc.Wx.T)
     ord4 = kern.order == 4
-    if ord4:  # the signals carry dt·(the part of their rates from the state) as well
-        WxT = np.vstack([WxT, dt * (WxT[:3 * c] @ nc.A)])
+    ivel = 3 * c  # the rows of the body's and the wheel's velocities in sig
+    if ord4:  # the signals carry dt·(the part of their rates from the state and the road) as
+        # well, beside the three they are the rates of: [v, L_x, d, dt·(v̇, L̇_x, ḋ), body and
+        # wheel velocities]; the road's part (Dyr·q̇) comes with the step's particular solution
+        WxT = np.vstack([WxT[:3 * c], dt * (WxT[:3 * c] @ nc.A), WxT[3 * c:]])
+        ivel = 6 * c
+        Dyr = dt * (WxT[:3 * c] @ nc.Br)
     n = kern.T.shape[0]
     # the state and the signals sig = Wxᵀ·x advanced together: z = [x; sig]
     TW, GsW, G1W = (np.vstack([M, WxT @ M]) for M in (kern.T, kern.Gs, kern.G1))
@@ -572,6 +579,13 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         else:
             P = G0rW @ qd_flat[:, k0 * R:k1 * R] + G1rW @ qd_flat[:, (k0 + 1) * R:(k1 + 1) * R]
         return P.reshape(-1, k1 - k0, R)
+
+    def sig_of(x, qd):
+        """The signals of states x (n, ·) with the road velocities qd (c, ·)."""
+        sig = WxT @ x
+        if ord4:
+            sig[3 * c:6 * c] += Dyr @ qd
+        return sig
 
     qd_cm = np.ascontiguousarray(np.transpose(u, (1, 2, 0)))  # (c, S + 1, R)
     qd_flat = qd_cm.reshape(c, -1)
@@ -637,28 +651,60 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         KH = kern.KH
         KW01, KW23 = (np.vstack([M, WxT @ M]) for M in (np.hstack([KH[0], KH[1]]),
                                                          np.hstack([KH[2], KH[3]])))
-        # the predictor of the end's values and rates [f1; dt·ḟ1] from the start's and the
-        # past step's (Taylor from the start, the 2nd and 3rd derivatives of the past step's
-        # cubic), folded into the kernels: KP·[start; past start; past end]
-        I2, O2 = np.eye(2 * c), np.zeros((2 * c, 2 * c))
-        PA = np.block([[I2, I2], [O2, I2]])
-        PB = np.block([[5 * I2, 2 * I2], [12 * I2, 5 * I2]])
-        PC = np.block([[-5 * I2, 3 * I2], [-12 * I2, 7 * I2]])
-        KP = KW23 @ np.hstack([PA, PB, PC])
-        Hbuf = np.zeros((12 * c, R))  # [f0; dt·ḟ0] of this step, of the past one, its end
-        FD0, FD1 = Hbuf[:4 * c], np.empty((4 * c, R))
-        W3 = WxT[:3 * c]
-        Dyr, Dyf = dt * (W3 @ nc.Br), dt * (W3 @ nc.Bf)
+        # the step's start part and the road's in one product: [T, K0, K1, road]·[x; f0;
+        # dt·ḟ0; road] (the road's velocities at the step's ends, or at its Gauss points and
+        # end; the road's part of the rates at the end, Dyr·q̇1, folded in)
+        Dpad = np.zeros((TW.shape[0], c))
+        Dpad[n + 3 * c:n + 6 * c] = Dyr
+        road_cols = (KW + [Dpad] if kern.method == "gl3" else [G0rW, G1rW + Dpad])
+        TK01 = np.hstack([TW, KW01] + road_cols)
+        # [x; f0; dt·ḟ0; road] (zero forces without elements)
+        XF = np.zeros((n + 4 * c + len(road_cols) * c, R))
+        XFr = XF[n + 4 * c:].reshape(len(road_cols), c, R)
+        FD0, FD1 = XF[n:n + 4 * c], np.empty((4 * c, R))
+        # the predicted end needs the rows the forces and their rates read: sig[:6c]
+        KW23p = np.ascontiguousarray(KW23[n:n + 6 * c])
+        # [f; dt·ḟ] of the past step's start and end (the predictor's history)
+        Hp0, Hp1 = np.zeros((4 * c, R)), np.zeros((4 * c, R))
+        FD1p, T1, T2 = np.empty((4 * c, R)), np.empty((2 * c, R)), np.empty((2 * c, R))
+        Z = np.empty((n + WxT.shape[0], R))
+        Dyf = dt * (WxT[:3 * c] @ nc.Bf)
+
+        def predict():
+            """[f1; dt·ḟ1] of the step's end, predicted (into FD1p): Taylor from the start
+            with the 2nd and 3rd derivatives of the past step's cubic,
+            f1 = f0 + d0 + 5·(fp0 − fp1) + 2·dp0 + 3·dp1, d1 = d0 + 12·(fp0 − fp1) + 5·dp0
+            + 7·dp1 (d = dt·ḟ; p0, p1 the past step's start and end)."""
+            f0, d0 = FD0[:2 * c], FD0[2 * c:]
+            fo, do = FD1p[:2 * c], FD1p[2 * c:]
+            if not hist:
+                np.add(f0, d0, out=fo)
+                do[...] = d0
+                return
+            np.subtract(Hp0[:2 * c], Hp1[:2 * c], out=T1)
+            np.multiply(T1, 5.0, out=fo)
+            fo += f0
+            fo += d0
+            np.multiply(Hp0[2 * c:], 2.0, out=T2)
+            fo += T2
+            np.multiply(Hp1[2 * c:], 3.0, out=T2)
+            fo += T2
+            np.multiply(T1, 12.0, out=do)
+            do += d0
+            np.multiply(Hp0[2 * c:], 5.0, out=T2)
+            do += T2
+            np.multiply(Hp1[2 * c:], 7.0, out=T2)
+            do += T2
         adt = (2 * math.pi * damper.valve_hz * dt if damper is not None and alpha > 0.0
                else 0.0)
         hist, redo = False, None
 
-        def rates(sig, qd, dqd, cfv, tgt, out):
+        def rates(sig, dqd, cfv, tgt, out):
             """dt·ḟ of the element forces into out[2c:] (out (4c, ·), f in out[:2c]);
             returns dt·ẏ of sig[:3c] (v, L_x, d)."""
             f, D = out[:2 * c], out[2 * c:]
-            yd = sig[5 * c:8 * c] + Dyr @ qd
-            yd += Dyf @ f
+            yd = Dyf @ f
+            yd += sig[3 * c:6 * c]
             if damper is not None:
                 v = sig[:c]
                 mult = 1.0 if ratio == 1.0 else np.where(v < 0, ratio, 1.0)
@@ -703,9 +749,9 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             on0 = s0s > 0
             fd = np.empty((4 * c, runs.size))
             for _ in range(3):
-                sig1 = WxT @ x1
+                sig1 = sig_of(x1, q1)
                 forces(sig1, q1, cn_s, af_s, out=fd[:2 * c])
-                yd1 = rates(sig1, q1, dq_s, cn_s, tg_s, fd)
+                yd1 = rates(sig1, dq_s, cn_s, tg_s, fd)
                 s1, Ds1 = switches(sig1, q1), sw_rate(yd1, dq_s)
                 x2 = b[:n] + KW23[:n] @ fd
                 jj, rr = np.nonzero(on0 != (s1 > 0))
@@ -766,7 +812,12 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             X[:, :, k] = x
 
     first_cmd = True
-    sig = WxT @ x
+    # order 4 takes the start's rates from the past step's corrector (PEC) but for
+    # the first step, after a switch and where the law moves the forces
+    reuse, pec = False, ord4 and any_force
+    reuse_next = pec
+    yd_end = tgt_prev = dqd_prev = None
+    sig = sig_of(x, qd_cm[:, 0])
     s_now = switches(sig, qd_cm[:, 0]) if events else None
     pos_now = None if s_now is None else s_now > 0
     if damper is not None:
@@ -774,14 +825,17 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     P = None
     for k in range(S + 1):
         if k % block == 0 and k < S:
-            P = particular(k, min(S, k + block))
+            if not ord4:  # (order 4: the road is in the step's product)
+                P = particular(k, min(S, k + block))
             if not np.all(np.isfinite(x)):
                 raise SimulationError("law", f"a loop that diverged before t = {t[k]:g} s",
                                       "a law that keeps the loop stable (a dynamic controller "
                                       "that is unstable by itself diverges once its force is "
                                       "clipped)")
         qd = qd_cm[:, k]
-        f_pre = forces(sig, qd, cf, aforce)
+        f_pre = forces(sig, qd, cf, aforce, out=FD0[:2 * c] if ord4 else None)
+        if reuse:  # order 4: the start's rates those of the past step's corrector
+            FD0[2 * c:] = FD1[2 * c:]
         store(k, x, sig, qd, f_pre, cf)
         if contact:  # the contact rows of the switching functions are the forces' signs
             air = _any_corner(f_pre[c:] > 0 if pos_now is None else pos_now[:c])
@@ -798,7 +852,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         c_next = cf
         same_start = True  # the forces at the step's start are f_pre unless the law moved them
         if kind is not None:
-            cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre))
+            cmd = law(t[k], _LazySignals(nc, t[k], x, sig, qd, f_pre, ivel))
             if not isinstance(cmd, np.ndarray) or cmd.shape != (R, c):
                 cmd = _command(cmd, R, c)
             cmd = cmd.T
@@ -831,40 +885,61 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             if sat is not None:
                 ev["saturated"] |= sat
                 n_sat += sat
-        p = P[:, k % block]
         qd1 = qd_cm[:, k + 1]
-        f0 = f_pre if same_start else forces(sig, qd, cf, aforce)
         if ord4:
             dqd = qd1 - qd if tire_damped else None
             tgt_k = tgt if kind == "damper" else None
-            if same_start:
-                FD0[:2 * c] = f_pre
-            else:
+            if not same_start:
                 forces(sig, qd, cf, aforce, out=FD0[:2 * c])
-            yd0 = rates(sig, qd, dqd, cf, tgt_k, FD0)
-            base = TW @ x
-            base += p
+            if reuse and same_start:
+                # the rates jump where the held command and the road's slope do
+                yd0 = yd_end
+                if adt:
+                    v = sig[:c]
+                    dlt = (tgt_prev - tgt_k) * v
+                    if ratio != 1.0:
+                        dlt *= np.where(v < 0, ratio, 1.0)
+                    dlt *= adt
+                    FD0[2 * c:3 * c] += dlt
+                if contact and tire_damped:
+                    FD0[3 * c:] -= Ct * (dqd - dqd_prev) * (FD0[c:2 * c] > 0)
+            else:
+                yd0 = rates(sig, dqd, cf, tgt_k, FD0)
+            tgt_prev, dqd_prev = tgt_k, dqd
+            XF[:n] = x
+            if kern.method == "gl3":
+                XFr[:3] = np.transpose(ug[:, :, k, :], (2, 1, 0))
+                XFr[3] = qd1
+            else:
+                XFr[0], XFr[1] = qd, qd1
+            base = TK01 @ XF
             if any_force:
-                base += KW01 @ FD0
-                z = base + KP @ Hbuf  # the predicted end
-                for _ in range(n_corr if hist else n_corr + 2):
-                    forces(z[n:], qd1, c_next, aforce, out=FD1[:2 * c])
-                    rates(z[n:], qd1, dqd, c_next, tgt_k, FD1)
-                    z = base + KW23 @ FD1
+                predict()  # the end predicted, its signals the forces read
+                zp = KW23p @ FD1p
+                zp += base[n:n + 6 * c]
+                for i in range(n_corr if hist else n_corr + 2):
+                    zs = zp if i == 0 else Z[n:]
+                    forces(zs, qd1, c_next, aforce, out=FD1[:2 * c])
+                    yd_end = rates(zs, dqd, c_next, tgt_k, FD1)
+                    np.matmul(KW23, FD1, out=Z)
+                    Z += base
                 if redo is not None:  # after a switch the past step is a poor predictor
-                    zr, br = z[:, redo], base[:, redo]
+                    zr, br = Z[:, redo], base[:, redo]
                     sub = [a[:, redo] if isinstance(a, np.ndarray) and a.shape[-1] == R
                            else a for a in (qd1, dqd, c_next, tgt_k, aforce)]
                     fd = np.empty((4 * c, redo.size))
                     for _ in range(2):
                         forces(zr[n:], sub[0], sub[2], sub[4], out=fd[:2 * c])
-                        rates(zr[n:], sub[0], sub[1], sub[2], sub[3], fd)
+                        rates(zr[n:], sub[1], sub[2], sub[3], fd)
                         zr = br + KW23 @ fd
-                    z[:, redo], FD1[:, redo] = zr, fd
+                    Z[:, redo], FD1[:, redo] = zr, fd
                     redo = None
-                Hbuf[4 * c:8 * c] = FD0
-                Hbuf[8 * c:] = FD1
+                    reuse_next = False
+                Hp0[...] = FD0
+                Hp1[...] = FD1
                 hist = True
+                z = Z
+                reuse_next = reuse_next and same_start
             else:
                 z = base
             xn, sig = z[:n], z[n:]
@@ -873,17 +948,21 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                 pos_new = s_new > 0
                 flip = pos_now != pos_new
                 if flip.any():
+                    reuse_next = False
                     xn = xn.copy()
                     redo = _events4(flip, s_now, sw_rate(yd0, dqd), xn, base, qd1, c_next,
                                     tgt_k, aforce, dqd, ev, t[k])
-                    sig = WxT @ xn
+                    sig = sig_of(xn, qd1)
                     s_new = switches(sig, qd1)
                     pos_new = s_new > 0
                 s_now, pos_now = s_new, pos_new
             x = xn
             cf = c_next
+            reuse, reuse_next = reuse_next, pec
             continue
         # predictor with the forces of the step's start held, corrector with them linear
+        f0 = f_pre if same_start else forces(sig, qd, cf, aforce)
+        p = P[:, k % block]
         zp = TW @ x
         zp += p
         if any_force:
