@@ -667,7 +667,8 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         # [f; dt·ḟ] of the past step's start and end (the predictor's history)
         Hp0, Hp1 = np.zeros((4 * c, R)), np.zeros((4 * c, R))
         FD1p, T1, T2 = np.empty((4 * c, R)), np.empty((2 * c, R)), np.empty((2 * c, R))
-        Z = np.empty((n + WxT.shape[0], R))
+        Z, Bz = np.empty((n + WxT.shape[0], R)), np.empty((n + WxT.shape[0], R))
+        Zp = np.empty((6 * c, R))
         Dyf = dt * (WxT[:3 * c] @ nc.Bf)
 
         def predict():
@@ -676,11 +677,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
             f1 = f0 + d0 + 5·(fp0 − fp1) + 2·dp0 + 3·dp1, d1 = d0 + 12·(fp0 − fp1) + 5·dp0
             + 7·dp1 (d = dt·ḟ; p0, p1 the past step's start and end)."""
             f0, d0 = FD0[:2 * c], FD0[2 * c:]
-            fo, do = FD1p[:2 * c], FD1p[2 * c:]
             if not hist:
-                np.add(f0, d0, out=fo)
-                do[...] = d0
+                np.add(f0, d0, out=FD1p[:2 * c])
+                FD1p[2 * c:] = d0
                 return
+            fo, do = FD1p[:2 * c], FD1p[2 * c:]
             np.subtract(Hp0[:2 * c], Hp1[:2 * c], out=T1)
             np.multiply(T1, 5.0, out=fo)
             fo += f0
@@ -912,10 +913,10 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                 XFr[3] = qd1
             else:
                 XFr[0], XFr[1] = qd, qd1
-            base = TK01 @ XF
+            base = np.matmul(TK01, XF, out=Bz)
             if any_force:
                 predict()  # the end predicted, its signals the forces read
-                zp = KW23p @ FD1p
+                zp = np.matmul(KW23p, FD1p, out=Zp)
                 zp += base[n:n + 6 * c]
                 for i in range(n_corr if hist else n_corr + 2):
                     zs = zp if i == 0 else Z[n:]
