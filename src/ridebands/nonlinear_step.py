@@ -132,8 +132,9 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     f_zero = np.zeros((2 * c, R))
     n_air, n_bump, n_sat = np.zeros(R), np.zeros(R), np.zeros(R)
 
-    def forces(sig, qd, cf, af, out=None):
-        """Element forces f = [u; w] (2c, R) from the signals sig = Wxᵀ·x."""
+    def forces(sig, qd, cf, af, out=None, s_contact=None):
+        """Element forces f = [u; w] (2c, R) from the signals sig = Wxᵀ·x (the contact's
+        switching functions ``s_contact`` when they are known: w = max(s, 0))."""
         if not any_force:
             return f_zero if sig.shape[1] == R else np.zeros((2 * c, sig.shape[1]))
         f = np.empty((2 * c, sig.shape[1])) if out is None else out
@@ -149,9 +150,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         if kind == "force":
             fu += af
         if contact:
-            L = sig[c:2 * c] - Ct * qd if tire_damped else sig[c:2 * c]
-            np.subtract(L, static, out=f[c:])
-            np.maximum(f[c:], 0.0, out=f[c:])
+            if s_contact is None:
+                L = sig[c:2 * c] - Ct * qd if tire_damped else sig[c:2 * c]
+                np.subtract(L, static, out=f[c:])
+                s_contact = f[c:]
+            np.maximum(s_contact, 0.0, out=f[c:])
         else:
             f[c:] = 0.0
         return f
@@ -248,7 +251,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                 d = sig[2 * c:3 * c]
                 D[:c] -= bump.stiffness * yd[2 * c:3 * c] * ((d > bump.rebound)
                                                             | (d < -bump.compression))
-            if contact:
+            if contact and f[c:].any():  # (no wheel off the road: no contact force)
                 Ld = yd[c:2 * c] - Ct * dqd if tire_damped else yd[c:2 * c]
                 np.multiply(Ld, f[c:] > 0, out=D[c:])
             else:
@@ -364,7 +367,8 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                                       "that is unstable by itself diverges once its force is "
                                       "clipped)")
         qd = qd_cm[:, k]
-        f_pre = forces(sig, qd, cf, aforce, out=FD0[:2 * c] if ord4 else None)
+        f_pre = forces(sig, qd, cf, aforce, out=FD0[:2 * c] if ord4 else None,
+                       s_contact=s_now[:c] if contact and s_now is not None else None)
         if reuse:  # order 4: the start's rates those of the past step's corrector
             FD0[2 * c:] = FD1[2 * c:]
         store(k, x, sig, qd, f_pre, cf)
@@ -432,7 +436,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                         dlt *= np.where(v < 0, ratio, 1.0)
                     dlt *= adt
                     FD0[2 * c:3 * c] += dlt
-                if contact and tire_damped:
+                if contact and tire_damped and FD0[c:2 * c].any():
                     FD0[3 * c:] -= Ct * (dqd - dqd_prev) * (FD0[c:2 * c] > 0)
             else:
                 yd0 = rates(sig, dqd, cf, tgt_k, FD0)
