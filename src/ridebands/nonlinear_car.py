@@ -160,6 +160,7 @@ class NonlinearCar:
         Lx += Sw * self.Ct
         D_[:c] = np.eye(c)
         self.Wx = np.hstack([Ev, Lx, D_, Eb_, Sw])
+        self.Wv_T = np.ascontiguousarray(self.Wx[:, 3 * c:].T)  # [body, wheel velocities]
         Pa = np.hstack([Eb.T, S.T])  # (n_g, 2c)
         self.Wa_x, self.Wa_r, self.Wa_f = self.Agg.T @ Pa, self.Bgr.T @ Pa, self.Bgf.T @ Pa
         self.Wa_xT, self.Wa_rT, self.Wa_fT = (np.ascontiguousarray(W.T) for W in
@@ -177,11 +178,11 @@ class _LazySignals(Signals):
 
     def __init__(self, nc, t, xT, sigT, qdT, fT, ivel=None):
         c = nc.nc
-        ivel = 3 * c if ivel is None else ivel
         self.t, self.x, self.state_labels, self.corners = t, xT.T, nc.state_labels, nc.corners
         self.rel_vel, self.defl = sigT[:c].T, sigT[2 * c:3 * c].T
-        self.body_vel = sigT[ivel:ivel + c].T
-        self.wheel_vel = sigT[ivel + c:ivel + 2 * c].T
+        if ivel is not None:  # the velocities in sig (else from the state when read)
+            self.body_vel = sigT[ivel:ivel + c].T
+            self.wheel_vel = sigT[ivel + c:ivel + 2 * c].T
         self.tire_defl = xT[c:2 * c].T
         self._nc, self._xT, self._sigT, self._qdT, self._fT, self._acc = (nc, xT, sigT, qdT,
                                                                          fT, None)
@@ -197,4 +198,9 @@ class _LazySignals(Signals):
                              + nc.Wa_fT @ self._fT).T
             c = self._nc.nc
             return self._acc[:, :c] if name == "body_acc" else self._acc[:, c:]
+        if name in ("body_vel", "wheel_vel"):
+            nc = self._nc
+            vel = (nc.Wv_T @ self._xT).T
+            self.body_vel, self.wheel_vel = vel[:, :nc.nc], vel[:, nc.nc:]
+            return getattr(self, name)
         raise AttributeError(name)

@@ -74,11 +74,11 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
     WxT = np.ascontiguousarray(nc.Wx.T)
     ord4 = kern.order == 4
     ivel = 3 * c  # the rows of the body's and the wheel's velocities in sig
-    if ord4:  # the signals carry dt·(the part of their rates from the state and the road) as
-        # well, beside the three they are the rates of: [v, L_x, d, dt·(v̇, L̇_x, ḋ), body and
-        # wheel velocities]; the road's part (Dyr·q̇) comes with the step's particular solution
-        WxT = np.vstack([WxT[:3 * c], dt * (WxT[:3 * c] @ nc.A), WxT[3 * c:]])
-        ivel = 6 * c
+    if ord4:  # the signals the forces and their rates read: [v, L_x, d, dt·(v̇, L̇_x, ḋ)]
+        # (the rates' road part Dyr·q̇ comes with the step's product; the body's and the
+        # wheel's velocities, for a law only, from the state when it reads them)
+        WxT = np.vstack([WxT[:3 * c], dt * (WxT[:3 * c] @ nc.A)])
+        ivel = None
         Dyr = dt * (WxT[:3 * c] @ nc.Br)
     n = kern.T.shape[0]
     # the state and the signals sig = Wxᵀ·x advanced together: z = [x; sig]
