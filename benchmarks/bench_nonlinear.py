@@ -34,23 +34,25 @@ def timing(car, n, label, chunk=None):
     outs = ["z_c_ddot", "phi_c_ddot"] if car.kind != "full" else ["z_c_ddot", "phi_c_ddot",
                                                                      "theta_c_ddot"]
     sys = rb.vehicle_model(car, road_input="velocity")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     lin = rb.simulate_ensemble(sys, t, road, n_runs=n, outputs=outs)
-    t_lin = time.perf_counter() - t0
+    t_lin, c_lin = time.perf_counter() - t0, time.process_time() - c0
     del lin
     nl = rb.Nonlinearities(damper=rb.SemiActiveDamper(0.2, 3.0, valve_hz=15.0),
                            tire_contact=rb.TireContact())
     law = sa.Skyhook(car, mode="linear", c_sky=3.0)
-    t_nl = {}
+    t_nl, c_nl = {}, {}
     for order in (2, 4):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = rb.simulate_nonlinear(car, t, road, n_runs=n, law=law, elements=nl, outputs=outs,
                                   chunk=chunk, order=order)
-        t_nl[order] = time.perf_counter() - t0
+        t_nl[order], c_nl[order] = time.perf_counter() - t0, time.process_time() - c0
     print(f"{label}: {n} runs, linear simulate_ensemble {t_lin:.1f} s, simulate_nonlinear "
           f"order 2 (default) {t_nl[2]:.1f} s: ratio {t_nl[2] / t_lin:.2f}; order 4 "
           f"{t_nl[4]:.1f} s: ratio {t_nl[4] / t_lin:.2f} (lift-off in "
-          f"{r.events['lift_off'].mean():.0%} of the runs)", flush=True)
+          f"{r.events['lift_off'].mean():.0%} of the runs); CPU time (the process's, less "
+          f"the waits of a shared machine) {c_lin:.1f} / {c_nl[2]:.1f} / {c_nl[4]:.1f} s: "
+          f"ratios {c_nl[2] / c_lin:.2f} / {c_nl[4] / c_lin:.2f}", flush=True)
     return t_lin, t_nl
 
 

@@ -14,10 +14,12 @@ step), and where a bump-stop or contact switch happens inside a step its instant
 instead the cubic Hermite interpolant of its values and rates at the step's ends (the rates
 from the car's equations, the valve's exact ċ; kernels of ``ptim.hermite_kernels``), predicted
 from the past step and corrected once, and a switch is located on the cubic of its switching
-function, the force beyond it integrated exactly: fourth order. The law is sampled once per step
-(a digital controller at the simulation rate): it sees the states at t_k, and its command is
-held over the step; a semi-active damper's coefficient follows the held command through the
-exact first-order valve lag.
+function, the force beyond it integrated exactly: fourth order (the steps:
+:mod:`ridebands.nonlinear_step`; the switches: :mod:`ridebands.nonlinear_events`; the car in
+the loop's form and what a law sees: :mod:`ridebands.nonlinear_car`). The law is sampled once
+per step (a digital controller at the simulation rate): it sees the states at t_k, and its
+command is held over the step; a semi-active damper's coefficient follows the held command
+through the exact first-order valve lag.
 
 Examples
 --------
@@ -142,10 +144,11 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
         The element forces over a step: ``2`` (default) linear between their values at its
         ends (one corrector pass; second order, the faster loop), ``4`` their cubic Hermite
         interpolant from the values and rates at both ends (a predictor from the past step,
-        one corrector pass; a switch located on the switching function's cubic and the
-        force's pieces integrated exactly): fourth order for a symmetric damper, about
-        1.4× the time of ``2``. On the semi-active half car with contact loss of
-        docs/nonlinear.md, 5.6e-4 (order 2) against 4.4e-6 (order 4) of solve_ivp at 1 kHz.
+        one corrector pass whose rates start the next step; a switch located on the
+        switching function's cubic and the force's pieces integrated exactly): fourth order
+        for a symmetric damper, about 1.1× the time of ``2``. On the semi-active half car
+        with contact loss of docs/nonlinear.md, 5.6e-4 (order 2) against 4.3e-6 (order 4)
+        of solve_ivp at 1 kHz.
 
     Returns
     -------

@@ -194,12 +194,15 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
         # [x; f0; dt·ḟ0; road] (zero forces without elements)
         XF = np.zeros((n + 4 * c + len(road_cols) * c, R))
         XFr = XF[n + 4 * c:].reshape(len(road_cols), c, R)
-        FD0, FD1 = XF[n:n + 4 * c], np.empty((4 * c, R))
         # the predicted end needs the rows the forces and their rates read: sig[:6c]
         KW23p = np.ascontiguousarray(KW23[n:n + 6 * c])
-        # [f; dt·ḟ] of the past step's start and end (the predictor's history)
-        Hp0, Hp1 = np.zeros((4 * c, R)), np.zeros((4 * c, R))
-        FD1p, T1, T2 = np.empty((4 * c, R)), np.empty((2 * c, R)), np.empty((2 * c, R))
+        # H = [f; dt·ḟ] of the past step's start and of its end, the predictor's history; the
+        # end's are this step's FD1 until the corrector writes them
+        H = np.zeros((8 * c, R))
+        FD0, Hp0, FD1 = XF[n:n + 4 * c], H[:4 * c], H[4 * c:]
+        I2 = np.eye(2 * c)
+        PH = np.block([[5 * I2, 2 * I2, -5 * I2, 3 * I2], [12 * I2, 5 * I2, -12 * I2, 7 * I2]])
+        FD1p = np.empty((4 * c, R))
         Z, Bz = np.empty((n + WxT.shape[0], R)), np.empty((n + WxT.shape[0], R))
         Zp = np.empty((6 * c, R))
         Dyf = dt * (WxT[:3 * c] @ nc.Bf)
@@ -214,21 +217,10 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                 np.add(f0, d0, out=FD1p[:2 * c])
                 FD1p[2 * c:] = d0
                 return
-            fo, do = FD1p[:2 * c], FD1p[2 * c:]
-            np.subtract(Hp0[:2 * c], Hp1[:2 * c], out=T1)
-            np.multiply(T1, 5.0, out=fo)
-            fo += f0
-            fo += d0
-            np.multiply(Hp0[2 * c:], 2.0, out=T2)
-            fo += T2
-            np.multiply(Hp1[2 * c:], 3.0, out=T2)
-            fo += T2
-            np.multiply(T1, 12.0, out=do)
-            do += d0
-            np.multiply(Hp0[2 * c:], 5.0, out=T2)
-            do += T2
-            np.multiply(Hp1[2 * c:], 7.0, out=T2)
-            do += T2
+            np.matmul(PH, H, out=FD1p)  # the past step's part
+            FD1p[:2 * c] += f0
+            FD1p[:2 * c] += d0
+            FD1p[2 * c:] += d0
         adt = (2 * math.pi * damper.valve_hz * dt if damper is not None and alpha > 0.0
                else 0.0)
         hist, redo = False, None
@@ -470,8 +462,7 @@ def _run(nc: NonlinearCar, kern: _Kernels, law, kind, t, dt, u, ug, x0, names, a
                     Z[:, redo], FD1[:, redo] = zr, fd
                     redo = None
                     reuse_next = False
-                Hp0[...] = FD0
-                Hp1[...] = FD1
+                Hp0[...] = FD0  # (the end's are in FD1 already)
                 hist = True
                 z = Z
                 reuse_next = reuse_next and same_start
