@@ -146,7 +146,7 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
         interpolant from the values and rates at both ends (a predictor from the past step,
         one corrector pass whose rates start the next step; a switch located on the
         switching function's cubic and the force's pieces integrated exactly): fourth order
-        for a symmetric damper, about 1.1× the time of ``2``. On the semi-active half car
+        for a symmetric damper, about 1.0–1.2× the time of ``2``. On the semi-active half car
         with contact loss of docs/nonlinear.md, 5.6e-4 (order 2) against 4.3e-6 (order 4)
         of solve_ivp at 1 kHz.
 
