@@ -693,3 +693,31 @@ def test_a_diverging_loop_and_a_law_for_another_car_are_errors():
     with pytest.raises(ParameterError, match="made for this car"):
         rb.simulate_nonlinear(car, t, w, law=semiactive.Skyhook(rb.HalfCar()),
                               elements=rb.Nonlinearities(damper=SEMI))
+
+
+def test_chunk_and_outputs_are_checked_and_the_study_estimate_counts_the_runs():
+    """A chunk that is not an integer >= 1 is refused (chunk=-1 returned the uninitialised
+    buffer as the response), outputs as one string is refused (it was read letter by
+    letter), and the study's estimate grows with [nonlinear] n_runs, so --max-time refuses a
+    Monte Carlo of 1e12 runs up front (it ran until killed)."""
+    from ridebands.budget import estimate
+
+    car = rb.QuarterCar()
+    t = np.arange(0, 0.2, 1e-3)
+    road = rb.RandomInputs(rb.ISORoad("C"), rb.ConstantSpeed(10.0), car, seed=0)
+    for bad, err in ((-1, ParameterError), (0, ParameterError), (1.5, ParameterError),
+                     ("1", ParameterTypeError), (True, ParameterTypeError)):
+        with pytest.raises(err, match="chunk"):
+            rb.simulate_nonlinear(car, t, road, n_runs=3, chunk=bad)
+    with pytest.raises(ParameterTypeError, match="outputs"):
+        rb.simulate_nonlinear(car, t, road, n_runs=2, outputs="z_s_ddot")
+    a = rb.simulate_nonlinear(car, t, road, n_runs=3, chunk=1)
+    b = rb.simulate_nonlinear(car, t, road, n_runs=3)
+    np.testing.assert_allclose(a.y, b.y, rtol=1e-12, atol=1e-15)  # chunking changes nothing
+    base = {"vehicle": {"kind": "quarter"}, "simulation": {"duration": 2.0},
+            "controllers": {"methods": ["passive", "skyhook"]}}
+    small = estimate("study", rb.Scenario.from_dict({**base, "nonlinear": {"n_runs": 10}}))
+    huge = estimate("study", rb.Scenario.from_dict({**base, "nonlinear": {"n_runs": 10**12}}))
+    mc = "nonlinear check (Monte Carlo)"
+    assert huge.parts[mc] == pytest.approx(small.parts[mc] * 1e11, rel=1e-9)
+    assert huge.seconds > 3600

@@ -61,6 +61,10 @@ PEM_S_PER_SAMPLE = 1.1e-4
 #: on the paper case (14001 samples, 112 taps: 0.75 s a run, load 4.5 on 2 shared cores)
 PREVIEW_S_PER_TAP_SAMPLE = 3.3e-7
 PREVIEW_S_PER_SAMPLE = 2.1e-5
+#: a nonlinear Monte Carlo run (``simulate_nonlinear``, order 2) per sample, for a loop of 14
+#: states (the half car with its valves; ``python benchmarks/bench_nonlinear.py``: 1000 runs
+#: of 14001 samples in 5.3 s on the idle machine)
+NONLINEAR_S_PER_RUN_SAMPLE = 3.8e-7
 #: the beam validation (ridebands.beam.validate): seconds per time step and (degree of
 #: freedom)^1.5 (``python benchmarks/bench_estimate.py``)
 BEAM_S_PER_DOF_STEP = 3.0e-7
@@ -264,6 +268,14 @@ def estimate(command: str, sc, **options) -> Estimate:
         _simulation(e, sc, runs=len(methods) + 1, label="loops",
                     extra_states=sc.model().nstates)
         _pem(e, sc, len(methods) + 1, "statistics (PEM)")
+        from .scenario import CONTROLLER_METHODS
+
+        semi = [m for m in methods if m not in CONTROLLER_METHODS]
+        if sc.nonlinear.check or semi:  # a Monte Carlo per loop: passive, laws, designs
+            loops = 1 + len(semi) + (len(methods) - len(semi) if sc.nonlinear.check else 0)
+            m_, samples, _, _ = _sizes(sc)
+            e.add("nonlinear check (Monte Carlo)", loops * sc.nonlinear.n_runs * samples
+                  * NONLINEAR_S_PER_RUN_SAMPLE * (1 + m_.nstates / 14.0) / 2)
         if "preview" in methods:  # a Monte Carlo of n_runs road realisations
             _, samples, _, tracks = _sizes(sc)
             taps = tracks * round(sc.vehicle.wheelbase / 0.025)

@@ -248,6 +248,8 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
     if elements.bump_stop is not None:
         extra += [f"bump{s}" for s in suffix]
     all_names = nc.output_labels + extra
+    if isinstance(outputs, str):
+        raise ParameterTypeError("outputs", outputs, "a list of output names")
     names = all_names if outputs is None else list(outputs)
     for nm in names:
         if nm not in all_names:
@@ -258,7 +260,8 @@ def simulate_nonlinear(vehicle: VehicleParameters, timepts, inputs, *, law=None,
                                                               + (n if return_states else 0)),
                  "ask for fewer runs, outputs or samples")
     per_run = 8.0 * t.size * (2 * c + (3 * c if method == "gl3" else 0))
-    chunk = max(1, min(n_runs, int(600e6 // per_run))) if chunk is None else int(chunk)
+    chunk = max(1, min(n_runs, int(600e6 // per_run))) if chunk is None else \
+        check_int("chunk", chunk, minimum=1)
     Y = np.empty((len(names), n_runs, t.size))
     X = np.empty((n, n_runs, t.size)) if return_states else None
     ev = {"lift_off": np.zeros(n_runs, bool), "bump_stop": np.zeros(n_runs, bool),
