@@ -13,7 +13,7 @@ SRC = pathlib.Path(rb.__file__).parent
 
 #: the layers of docs/architecture.md (module → layer); a layer imports only layers <= its own
 LAYERS = {
-    "errors": 1, "checks": 1, "config": 1, "files": 1, "parallel": 1,
+    "errors": 1, "checks": 1, "config": 1, "files": 1, "parallel": 1, "processes": 1,
     "vehicles": 2, "road": 2, "motion": 2, "comfort": 2,
     "excitation": 3, "nonlinear": 3,
     "ptim": 4, "simulation": 4, "response": 4, "nonlinear_sim": 4, "semiactive": 4,

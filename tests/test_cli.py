@@ -166,3 +166,37 @@ def test_study_methods_and_no_realism(capsys, tmp_path):
     assert list(s["controllers"]) == ["passive", "lqr", "h2-of"] and s["realism"] == []
     page = (out / "report.html").read_text()
     assert "The cost of realism" not in page and "--methods lqr h2-of --no-realism" in page
+
+
+def test_a_second_sigterm_while_the_command_stops_is_ignored(capsys):
+    """#25 T2: SIGTERM is an interrupt once. A command that catches it and cleans up (the
+    study prints what it completed) is not cut short by a second SIGTERM — 0.3 raised a
+    second KeyboardInterrupt there, once from the handler's restore (a traceback) — and the
+    handler in place before is back afterwards."""
+    import os
+    import signal
+    import time
+    import types
+
+    from ridebands import cli
+
+    steps = []
+
+    def command(args):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+            steps.append("not interrupted")
+        except KeyboardInterrupt:
+            os.kill(os.getpid(), signal.SIGTERM)  # e.g. the supervisor's, after timeout's
+            time.sleep(0.05)
+            steps.append("cleaned up")
+            return 7
+        return 0
+
+    before = signal.getsignal(signal.SIGTERM)
+    args = types.SimpleNamespace(func=command, command="test")
+    assert cli._run(args) == 7
+    assert steps == ["cleaned up"]
+    assert signal.getsignal(signal.SIGTERM) is before
+    assert "interrupted" not in capsys.readouterr().err

@@ -246,6 +246,101 @@ def test_sigkill_leaves_no_orphan_workers(sweep_file, tmp_path):
     assert alive == [], f"orphan workers still running: {alive}"
 
 
+def _sweep_with_workers(path, out, busy):
+    """A sweep on two spawned workers, in its own process group, once both workers exist
+    (they are still importing) or, ``busy``, once a case is done (they are inside cases)."""
+    import psutil
+
+    proc = subprocess.Popen([sys.executable, "-m", "ridebands", "sweep", str(path), "--out",
+                             str(out), "--workers", "2"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        kids = [k for k in psutil.Process(proc.pid).children(recursive=True)
+                if "resource_tracker" not in " ".join(k.cmdline())]
+        if len(kids) >= 2:
+            break
+        assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        time.sleep(0.05)
+    else:
+        raise AssertionError("the sweep started no workers")
+    while busy and time.monotonic() < deadline and not (
+            (out / "results.csv").exists() and _rows(out)):
+        assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        time.sleep(0.05)
+    time.sleep(0.5)
+    return proc, psutil.Process(proc.pid).children(recursive=True)
+
+
+def _alive(procs):
+    import psutil
+
+    out = []
+    for k in procs:
+        try:
+            if k.is_running() and k.status() != psutil.STATUS_ZOMBIE:
+                out.append(k)
+        except psutil.NoSuchProcess:
+            pass
+    return out
+
+
+# FF-H∞ cases: each worker spends seconds in one native LMI solve, where a Python thread
+# watching the parent cannot run
+DESIGN_SWEEP = """
+[simulation]
+duration = 6.0
+[controllers]
+band = [4.0, 7.0]
+[grid]
+"vehicle.k_f" = [8000.0, 10000.0, 12000.0]
+"vehicle.c_f" = [700.0, 1050.0, 1400.0]
+controller = ["ffhinf"]
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT to the group", "SIGKILL"])
+def test_a_sweep_on_process_workers_obeys_signals(tmp_path, how):
+    """#25: SIGTERM ends the sweep within 2 s (0.3: 18 s, the running cases were waited for);
+    a Ctrl-C to its process group prints no KeyboardInterrupt traceback (0.3: two, from the
+    spawned workers inside their imports); after a SIGKILL no worker and no resource tracker
+    is left after 1 s (0.3: 5 s and more, the workers still inside their imports)."""
+    import os
+
+    path = tmp_path / "design.toml"
+    path.write_text(DESIGN_SWEEP)
+    proc, kids = _sweep_with_workers(path, tmp_path / "out", busy=how == "SIGTERM")
+    try:
+        t0 = time.monotonic()
+        if how == "SIGTERM":
+            proc.send_signal(signal.SIGTERM)
+        elif how == "SIGKILL":
+            proc.send_signal(signal.SIGKILL)
+        else:
+            os.killpg(proc.pid, signal.SIGINT)
+        code = proc.wait(timeout=30)
+        elapsed = time.monotonic() - t0
+        deadline = time.monotonic() + 1.0
+        alive = _alive(kids)
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.05)
+            alive = _alive(kids)
+        assert alive == [], [(k.pid, k.cmdline()) for k in alive]
+        err = proc.stderr.read().decode()  # end of file: no process holds the pipe
+        if how != "SIGKILL":
+            assert code == 130, err[-2000:]
+            assert "interrupted" in err and "Traceback" not in err, err[-2000:]
+            assert elapsed < 2.0, elapsed
+    finally:
+        for k in _alive(kids):
+            k.kill()
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        proc.stderr.close()
+
+
 def test_a_huge_grid_is_not_submitted_up_front(tmp_path, monkeypatch):
     """10⁶ cases: at most a few per worker are in flight at any time (0.1 submitted every
     future up front: 2.4 GB in 40 s). The run is interrupted after 200 cases."""

@@ -574,10 +574,6 @@ _SIZE_HINTS = {
 }
 
 
-def _on_sigterm(signum, frame):  # SIGTERM is an interrupt like Ctrl-C
-    raise KeyboardInterrupt
-
-
 #: seconds a command is given to stop by itself after a SIGTERM before it is killed
 GRACE_S = 1.5
 #: the supervisor prints the elapsed time of a long command this often, s
@@ -610,7 +606,7 @@ def _supervise(args) -> int | None:
     report_r, report_w = os.pipe()
     pid = os.fork()
     if pid == 0:
-        from .parallel import die_with_parent
+        from .processes import die_with_parent
 
         global _REPORT_FD
         os.close(report_r)
@@ -735,23 +731,22 @@ def main(argv=None, *, supervise: bool | None = None) -> int:
 
 
 def _run(args) -> int:
-    old = None
+    from .processes import sigterm_as_interrupt
+
     try:
-        old = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread (called from a test's thread)
-        pass
-    try:
-        return args.func(args)
-    except RidebandsError as e:
-        print(f"ridebands {args.command}: error: {e}", file=sys.stderr)
-        return 2
-    except MemoryError:
-        print(f"ridebands {args.command}: error: out of memory; ask for a smaller case "
-              f"({_SIZE_HINTS.get(args.command, 'a smaller scenario')})", file=sys.stderr)
-        return 2
+        # SIGTERM is an interrupt like Ctrl-C, once: a second one while the command stops
+        # or restores the handler is ignored (it raised a traceback from the restore)
+        with sigterm_as_interrupt():
+            try:
+                return args.func(args)
+            except RidebandsError as e:
+                print(f"ridebands {args.command}: error: {e}", file=sys.stderr)
+                return 2
+            except MemoryError:
+                print(f"ridebands {args.command}: error: out of memory; ask for a smaller "
+                      f"case ({_SIZE_HINTS.get(args.command, 'a smaller scenario')})",
+                      file=sys.stderr)
+                return 2
     except KeyboardInterrupt:
         print(f"ridebands {args.command}: interrupted", file=sys.stderr)
         return 130
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)

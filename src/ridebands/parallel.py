@@ -21,16 +21,16 @@ those re-run the user's script in every worker, which a script without an
 matrices, signal names and the attributes ridebands attaches (``wheels``, ``noise_inputs``):
 registered here, used by the workers' results and by the design cache.
 
-**The workers die with this process.** Each worker asks the kernel to SIGKILL it when its
-parent dies (``prctl(PR_SET_PDEATHSIG)``, then checks that the parent did not die before the
-request; a thread watching the parent's id where prctl is not available), so a SIGKILLed
-command leaves nothing running. The workers' standard input, output and error are
-``/dev/null`` (their results and errors come back through the pool), so a pipe such as
-``ridebands study | tee log`` closes when the command dies. In a worker SIGTERM kills at once
-(no Python handler: no ``KeyboardInterrupt`` traceback) and SIGINT is ignored: a Ctrl-C
-reaches the whole process group, and the parent, which stops its workers itself, decides.
-When this process leaves :func:`map_processes` by an exception (an interrupt, an error in a
-worker), the workers still running are killed at once rather than waited for.
+**The workers die with this process** (``ridebands.processes.worker_init``). Each worker asks
+the kernel to SIGKILL it when its parent dies (``prctl(PR_SET_PDEATHSIG)``, then checks that
+the parent did not die before the request; a thread watching the parent's id where prctl is not
+available), so a SIGKILLed command leaves nothing running. The workers' standard input, output
+and error are ``/dev/null`` (their results and errors come back through the pool), so a pipe
+such as ``ridebands study | tee log`` closes when the command dies. In a worker SIGTERM kills
+at once (no Python handler: no ``KeyboardInterrupt`` traceback) and SIGINT is ignored: a Ctrl-C
+reaches the whole process group, and the parent, which stops its workers itself, decides. When
+this process leaves :func:`map_processes` by an exception (an interrupt, an error in a worker),
+the workers still running are killed at once rather than waited for.
 """
 
 from __future__ import annotations
@@ -38,10 +38,8 @@ from __future__ import annotations
 import copyreg
 import multiprocessing
 import os
-import signal
 import sys
 import threading
-import time
 import warnings
 
 import control
@@ -49,9 +47,10 @@ import numpy as np
 
 from .checks import check_int
 from .errors import ParameterError, WorkerError
+from .processes import WATCH_NAME, die_with_parent, worker_init
 
-__all__ = ["die_with_parent", "map_calls", "map_processes", "note_native_threads",
-           "workers_available"]
+__all__ = ["die_with_parent", "kill_workers", "map_calls", "map_processes",
+           "note_native_threads", "workers_available"]
 
 _NATIVE_THREADS = False
 
@@ -96,82 +95,7 @@ def note_native_threads() -> None:
 
 def _other_threads() -> bool:
     return any(t is not threading.main_thread() and type(t).__name__ != "TMonitor"
-               and t.name != _WATCH_NAME for t in threading.enumerate())
-
-
-_PR_SET_PDEATHSIG = 1  # linux/prctl.h
-_WATCH_NAME = "ridebands-parent-watch"  # sleeps in time.sleep, holds no lock: fork-safe
-
-
-def die_with_parent(parent_pid: int) -> str:
-    """Make this process (a child of ``parent_pid``) die when its parent dies: the kernel's
-    ``PR_SET_PDEATHSIG`` = SIGKILL on Linux, else a daemon thread that polls the parent's id
-    every 0.2 s and exits. If the parent died before the request, exit now.
-
-    Parameters
-    ----------
-    parent_pid : int
-        The process id of the parent (``os.getpid()`` there, before the fork).
-
-    Returns
-    -------
-    str
-        ``"prctl"`` or ``"watch"``: how it is done.
-
-    Examples
-    --------
-    >>> import os
-    >>> pid = os.fork()
-    >>> if pid == 0:  # the child
-    ...     os._exit(0 if die_with_parent(os.getppid()) in ("prctl", "watch") else 1)
-    >>> os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
-    0
-    """
-    how = "watch"
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
-                how = "prctl"
-        except (OSError, AttributeError):  # pragma: no cover - a libc without prctl
-            pass
-    if os.getppid() != parent_pid:  # the parent died before the request took effect
-        os._exit(1)
-    if how == "watch":
-        def watch():
-            while os.getppid() == parent_pid:
-                time.sleep(0.2)
-            os._exit(1)
-
-        threading.Thread(target=watch, name=_WATCH_NAME, daemon=True).start()
-    return how
-
-
-def _quiet_stdio() -> None:
-    """Point fds 0, 1 and 2 at /dev/null: a worker must not keep the caller's pipes open."""
-    devnull = os.open(os.devnull, os.O_RDWR)
-    try:
-        for fd in (0, 1, 2):
-            os.dup2(devnull, fd)
-    finally:
-        if devnull > 2:
-            os.close(devnull)
-
-
-def _worker_init(parent_pid: int) -> None:
-    """The pool's initializer (module docstring): die with the parent, no inherited stdio,
-    SIGTERM kills at once, SIGINT is left to the parent, one BLAS thread."""
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        signal.set_wakeup_fd(-1)  # the parent's wake-up descriptor is not ours
-    except ValueError:  # pragma: no cover - not the main thread
-        pass
-    die_with_parent(parent_pid)
-    _quiet_stdio()
-    _one_thread()
+               and t.name != WATCH_NAME for t in threading.enumerate())
 
 
 def _env_workers(text: str) -> int:
@@ -218,12 +142,6 @@ def _pid(_=None) -> int:
     return os.getpid()
 
 
-def _one_thread() -> None:
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)
-
-
 def map_processes(fn, items, *, workers: int | None = None, done=None) -> list:
     """``[fn(x) for x in items]``, on worker processes when that helps (module docstring).
 
@@ -266,7 +184,7 @@ def map_processes(fn, items, *, workers: int | None = None, done=None) -> list:
         warnings.simplefilter("ignore", DeprecationWarning)
         ex = concurrent.futures.ProcessPoolExecutor(
             max_workers=n, mp_context=multiprocessing.get_context("fork"),
-            initializer=_worker_init, initargs=(os.getpid(),))
+            initializer=worker_init, initargs=(os.getpid(),))
         try:
             futures = [ex.submit(fn, x) for x in items]
             out = []
@@ -279,15 +197,27 @@ def map_processes(fn, items, *, workers: int | None = None, done=None) -> list:
                 if done is not None:
                     done(i, out[-1])
         except BaseException:
-            _kill_workers(ex)
+            kill_workers(ex)
             raise
         ex.shutdown(wait=True)
     return out
 
 
-def _kill_workers(ex) -> None:
+def kill_workers(ex) -> None:
     """Stop a pool now: kill its processes (a running native solve cannot be interrupted
-    any other way) and drop the queued work."""
+    any other way), drop the queued work and reap the processes (at most 2 s each).
+
+    Parameters
+    ----------
+    ex : concurrent.futures.ProcessPoolExecutor
+        The pool (forked here, or the sweep's spawned one).
+
+    Examples
+    --------
+    >>> import concurrent.futures
+    >>> ex = concurrent.futures.ProcessPoolExecutor(1)
+    >>> kill_workers(ex)
+    """
     procs = list((getattr(ex, "_processes", None) or {}).values())  # CPython's attribute
     for p in procs:
         try:

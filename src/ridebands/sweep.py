@@ -22,14 +22,14 @@ import itertools
 import json
 import math
 import os
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 
 from .errors import ConfigError, ParameterError, RidebandsError
 from .files import exclusive_lock, prepare_out, write_text
+from .parallel import kill_workers
+from .processes import sigint_blocked, sigterm_as_interrupt, worker_init
 from .scenario import CONTROLLER_METHODS, Scenario
 from .study import metric_keys
 
@@ -281,18 +281,6 @@ def _sweep_id(base: dict, grid: dict) -> str:
 _ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _watch_parent(parent: int) -> None:
-    """Worker initializer: exit when the sweep's process is gone (a SIGKILLed sweep leaves
-    no orphan workers running)."""
-    def watch():
-        while True:
-            if os.getppid() != parent:
-                os._exit(1)
-            time.sleep(1.0)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
 def _executor(scheduler: str, workers: int | None):
     if scheduler == "processes":
         import concurrent.futures
@@ -301,9 +289,12 @@ def _executor(scheduler: str, workers: int | None):
         # one BLAS thread per worker (as Dask's nanny does): N workers on N cores must not
         # each start N BLAS threads. Spawned workers read this environment when they start.
         os.environ.update({k: v for k, v in _ONE_THREAD.items() if k not in os.environ})
+        # spawn, not fork: a sweep may be run from a program with threads. The initializer
+        # (ridebands.processes, standard library only) runs before the heavy imports: the
+        # workers die with this process and leave SIGINT to it (T1, O1 of #25)
         return concurrent.futures.ProcessPoolExecutor(
             max_workers=workers or os.cpu_count(), mp_context=multiprocessing.get_context("spawn"),
-            initializer=_watch_parent, initargs=(os.getpid(),))
+            initializer=worker_init, initargs=(os.getpid(), False))
     if scheduler == "threads":
         import concurrent.futures
 
@@ -396,59 +387,55 @@ def run_sweep(path, out, *, scheduler: str = "processes", workers: int | None = 
         counts = {"total": total, "skipped": len(done), "ok": 0, "error": 0,
                   "breaks limits": 0}
         fd = os.open(results, os.O_WRONLY | os.O_APPEND)
-        old_handler = signal.signal(signal.SIGTERM, _on_term) if _main_thread() else None
-        bar = tqdm(total=total - len(done), desc="sweep", unit="case", disable=not progress,
-                   file=sys.stderr)
-        ex = None
-        try:
-            saved = {k: os.environ.get(k) for k in _ONE_THREAD}
-            ex = _executor(scheduler, workers)
-            window = 2 * (workers or os.cpu_count() or 1)
-            inflight = set()
-            started = False
-            while True:
-                while len(inflight) < window:
-                    p = next(pending, None)
-                    if p is None:
+        # SIGTERM is an interrupt (once: a second one while the pool stops is ignored)
+        with sigterm_as_interrupt():
+            bar = tqdm(total=total - len(done), desc="sweep", unit="case",
+                       disable=not progress, file=sys.stderr)
+            ex = None
+            try:
+                saved = {k: os.environ.get(k) for k in _ONE_THREAD}
+                ex = _executor(scheduler, workers)
+                window = 2 * (workers or os.cpu_count() or 1)
+                inflight = set()
+                started = False
+                while True:
+                    with sigint_blocked():  # a worker spawned now starts with SIGINT held
+                        while len(inflight) < window:
+                            p = next(pending, None)
+                            if p is None:
+                                break
+                            inflight.add(ex.submit(run_case, base, p))
+                    if not started:  # the workers have their environment; restore ours
+                        started = True
+                        for k, v in saved.items():
+                            if v is None:
+                                os.environ.pop(k, None)
+                            else:
+                                os.environ[k] = v
+                    if not inflight:
                         break
-                    inflight.add(ex.submit(run_case, base, p))
-                if not started:  # the workers have their environment; restore ours
-                    started = True
-                    for k, v in saved.items():
-                        if v is None:
-                            os.environ.pop(k, None)
-                        else:
-                            os.environ[k] = v
-                if not inflight:
-                    break
-                finished, inflight = wait(inflight, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    row = fut.result()
-                    _append_line(fd, row, columns)
-                    counts[row["status"]] = counts.get(row["status"], 0) + 1
-                    bar.update(1)
-        except KeyboardInterrupt:
-            counts["interrupted"] = True
-        except BrokenProcessPool:
-            raise ParameterError("--workers", workers, "workers that stay alive: a sweep worker "
-                                 "died (killed, or out of memory); the cases done are kept, "
-                                 "run again with --resume") from None
-        finally:
-            bar.close()
-            os.close(fd)
-            if ex is not None:
-                _shutdown(ex, finished=not counts.get("interrupted"))
-            if old_handler is not None:
-                signal.signal(signal.SIGTERM, old_handler)
+                    finished, inflight = wait(inflight, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        row = fut.result()
+                        _append_line(fd, row, columns)
+                        counts[row["status"]] = counts.get(row["status"], 0) + 1
+                        bar.update(1)
+            except KeyboardInterrupt:
+                counts["interrupted"] = True
+            except BrokenProcessPool:
+                raise ParameterError("--workers", workers, "workers that stay alive: a sweep "
+                                     "worker died (killed, or out of memory); the cases done "
+                                     "are kept, run again with --resume") from None
+            finally:
+                bar.close()
+                os.close(fd)
+                if ex is not None:
+                    _shutdown(ex, finished=not counts.get("interrupted"))
     counts["results"] = str(results)
     finished_n = counts["ok"] + counts["error"] + counts["breaks limits"]
     if counts.get("interrupted"):
         counts["remaining"] = counts["total"] - counts["skipped"] - finished_n
     return counts
-
-
-def _on_term(signum, frame):  # finish cleanly: no half line, pool shut down
-    raise KeyboardInterrupt
 
 
 def _shutdown(ex, finished: bool = False) -> None:
@@ -461,13 +448,12 @@ def _shutdown(ex, finished: bool = False) -> None:
         ex.shutdown(wait=False)
         client.close()
         return
+    if not finished and getattr(ex, "_processes", None) is not None:
+        # a case runs for seconds, in native code: its worker is killed, not waited for
+        # (the interpreter's exit joins the pool: 18 s after a SIGTERM in 0.3)
+        kill_workers(ex)
+        return
     ex.shutdown(wait=finished, cancel_futures=True)
-
-
-def _main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
 
 
 # -- the heat map ------------------------------------------------------------------------------
