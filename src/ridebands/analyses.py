@@ -324,6 +324,9 @@ def rms_cases(scenario: Scenario, accels=(1.0, 2.0, 3.0), *, method: str = "pem"
     n_runs = check_int("n_runs", n_runs, minimum=2)
     v0 = float(sc.motion.v(0.0))
     accels = [check_positive("accel", a) for a in accels]
+    for i, a in enumerate(accels):
+        if a in accels[:i]:  # one result per acceleration: a repeat would be lost
+            raise ParameterError("accel", a, "each acceleration once")
     model = sc.model()
     outputs = performance_outputs(sc.vehicle)[:2]
     t_curve = np.linspace(0.0, sc.duration, 701)

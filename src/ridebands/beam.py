@@ -621,6 +621,11 @@ def validate(*, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration: float = 2
         if not (math.isfinite(dt) and 0 < dt <= duration):
             raise SimulationError("dt", dt, f"a step with 0 < dt <= duration = {duration} s")
         steps.append(dt)
+    nyquist = 0.5 / max(steps)
+    for f in loads:  # a load the coarsest step cannot sample: every response is aliased
+        if f >= nyquist:
+            raise ParameterError("load_hz", f, f"a frequency below the Nyquist frequency of "
+                                 f"every step: < {nyquist:g} Hz (dt = {max(steps):g} s)")
     damping = check_real("damping", damping, minimum=0.0)
     if damping >= 1.0:
         raise ParameterError("damping", damping, "a damping ratio in [0, 1) (Rayleigh damping "

@@ -234,6 +234,12 @@ def estimate(command: str, sc, **options) -> Estimate:
             runs = int(options.get("n_runs", 200))
             _simulation(e, sc, runs=runs * len(accels), label="Monte Carlo runs")
             e.n_runs = runs
+            # the ensemble's outputs, every run kept (simulate_ensemble's own check): the
+            # performance outputs rms_cases asks for
+            from .synthesis.plants import performance_outputs
+
+            e.bytes = max(e.bytes, 8.0 * e.samples * runs
+                          * len(performance_outputs(sc.vehicle)[:2]))
         else:
             _pem(e, sc, 2 * len(accels), "PEM")  # exact and Padé rear
     elif command == "design":
@@ -323,7 +329,11 @@ def _beam(e: Estimate, *, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration:
     e.add("beam validation", steps * dof ** 1.5 * BEAM_S_PER_DOF_STEP)
     e.samples = max(e.samples, int(max(duration / dt for dt in dts)) + 1)
     e.states = max(e.states, 2 * dof)
-    e.bytes = max(e.bytes, 8.0 * e.samples * 4 * dof)
+    # the allocations beam.validate checks: the FE matrices, the response at the finest step
+    n_dof = 2 * n_elements
+    n_states = 2 * (n_dof if n_modes is None else min(max(1, int(n_modes)), n_dof))
+    e.bytes = max(e.bytes, 8.0 * 8 * n_dof ** 2,
+                  8.0 * 12 * n_states * (duration / min(dts) + 1))
 
 
 def check_estimate(e: Estimate, max_time: float | None = None, *,

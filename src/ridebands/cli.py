@@ -24,7 +24,7 @@ import signal
 import sys
 import time
 
-from .errors import ConfigError, RidebandsError
+from .errors import ConfigError, ParameterError, RidebandsError
 from .files import json_default as _json_default
 
 __all__ = ["main", "build_parser"]
@@ -141,7 +141,14 @@ def _scenario(args):
                                      f"constant acceleration (it is {m!r})")
         a = accel if accel is not None else getattr(m, "acc", None)
         v = v0 if v0 is not None else getattr(m, "v0", None)
-        changes["motion"] = ConstantAcceleration(a, v)
+        try:  # the motion's refusals named by the flag given
+            sc = sc.replace(motion=ConstantAcceleration(a, v))
+        except ParameterError as e:
+            flag = "--v0" if (e.field == "v0" and v0 is not None) or accel is None else \
+                "--accel"
+            raise ConfigError(flag, v0 if flag == "--v0" else accel,
+                              f"{e.allowed} ({e.field} = {e.value!r}: --accel {a:g}, "
+                              f"--v0 {v:g})") from None
     for flag, key in (("duration", "duration"), ("fs", "fs"), ("road_class", "road_class"),
                       ("seed", "seed"), ("delay", "delay")):
         if getattr(args, flag, None) is not None:
@@ -235,6 +242,11 @@ def cmd_rms(args) -> int:
     from .analyses import rms_cases
 
     sc = _scenario(args)
+    for i, a in enumerate(args.accels):
+        if a in args.accels[:i]:
+            raise ConfigError("--accel", a, "each acceleration once")
+        if not a > 0:
+            raise ConfigError("--accel", a, "accelerations > 0, m/s²")
     _budget(args, "rms", sc, accels=args.accels, n_runs=args.runs, rms_method=args.method)
     out = _out(args)
     delay = args.delay or ("pade" if args.method == "covariance" else sc.delay)
@@ -290,6 +302,26 @@ def _design_flags(args) -> None:
         raise ConfigError("--export", args.export, "a method with one LTI controller (not "
                           "scheduled, a bank of gains, nor passive-opt, tuned dampers with "
                           "no controller)")
+    if args.export is not None:
+        _check_writable("--export", args.export)
+
+
+def _check_writable(flag: str, name: str) -> None:
+    """Before the work: ``name`` can be written as a file (missing folders are made, as
+    for --out): not a folder, not under a file, in a folder this user may write."""
+    from pathlib import Path
+
+    p = Path(name)
+    if p.is_dir():
+        raise ConfigError(flag, name, "a file name (it is a folder)")
+    parent = p.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(flag, name, f"a file in a folder ({parent} is a file)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(flag, name, f"a file in a folder you may write ({parent} is not "
+                          "writable)")
 
 
 def _cmd_preview(args, sc) -> int:
@@ -314,9 +346,19 @@ def cmd_design(args) -> int:
             band=band if band is not None else sc.controllers["band"])
     out = _out(args)
     r = design_run(sc, args.method, band=band, progress=_say)
-    after = [] if args.export is None else [
-        _exported(r.design.export(args.export, fs=args.export_fs), args)]
+    after = [] if args.export is None else [_exported(_export(r.design, args), args)]
     return _finish(args, r, out, text_with_json=True, after=after)
+
+
+def _export(design, args) -> dict:
+    """``design.export`` with its errors named by the command line's flags."""
+    try:
+        return design.export(args.export, fs=args.export_fs)
+    except ParameterError as e:
+        flag = {"path": "--export", "fs": "--export-fs"}.get(e.field)
+        if flag is None:
+            raise
+        raise ConfigError(flag, e.value, e.allowed) from None
 
 
 def _exported(e: dict, args) -> str:

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from numbers import Real
 from pathlib import Path
 
 import control
 import numpy as np
 
-from ..errors import DesignError, ParameterError
+from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..vehicles import vehicle_model
 
 __all__ = ["loop_plant", "loop_margins", "export_controller", "signal_unit"]
@@ -214,11 +216,14 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
     ----------
     design : Design
     path : str or Path
-        Ends in ``.mat`` or ``.json``.
+        Ends in ``.mat`` or ``.json``; missing folders are made.
     fs : float, optional
-        Sampling rate of the discrete controller, Hz.
+        Sampling rate of the discrete controller, Hz: at least twice the frequency of the
+        fastest closed-loop pole, and at most where the slowest pole still decays by 1e-9
+        per sample (an error outside).
     method : str
-        ``control.sample_system`` method for the controller (the plant is held: "zoh").
+        ``control.sample_system`` method for the controller (``SAMPLE_METHODS``; the plant
+        is held: "zoh").
 
     Returns
     -------
@@ -233,10 +238,22 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
     >>> out["inputs"][:2], out["outputs"], out["discrete"]["closed_loop_max_abs_pole"] < 1
     (['defl', 'tire_defl'], ['u'], True)
     """
+    if not isinstance(path, str | os.PathLike) or isinstance(path, bytes):
+        raise ParameterTypeError("path", path, "a file name (str or pathlib.Path)")
     path = Path(path)
     kind = path.suffix.lower()
     if kind not in (".mat", ".json"):
         raise ParameterError("path", str(path), "a file name ending in .mat or .json")
+    if not isinstance(method, str) or method not in SAMPLE_METHODS:
+        raise ParameterError("method", method, "a control.sample_system method: "
+                             + ", ".join(SAMPLE_METHODS))
+    if fs is not None and (isinstance(fs, bool | np.bool_) or not isinstance(fs, Real)
+                           or not (math.isfinite(fs) and fs > 0)):
+        raise ParameterError("fs", fs, "a sampling rate > 0, Hz (a number, not a bool)")
+    if not getattr(design, "time_invariant", True):
+        raise ParameterError("design", design.method, "a design with one LTI controller (a "
+                             f"{design.method} design is a bank of gains by speed: export "
+                             "its frozen loops one speed at a time)")
     if design.method == "passive-opt":
         raise ParameterError("design", design.method, "a design with a controller "
                              "(passive-opt is tuned dampers with no controller: its tuned car "
@@ -257,8 +274,8 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
            "input_units": [signal_unit(s) for s in K.input_labels],
            "output_units": [signal_unit(s) for s in K.output_labels]}
     if fs is not None:
-        if not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
-            raise ParameterError("fs", fs, "a sampling rate > 0, Hz")
+        fs = float(fs)
+        _check_rate(fs, np.linalg.eigvals(_closed(P, K).A), design.method)
         dt = 1.0 / fs
         Kd = control.sample_system(K, dt, method=method) if K.nstates else \
             control.ss([], [], [], K.D, dt, inputs=K.input_labels, outputs=K.output_labels)
@@ -276,6 +293,44 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
                            "closed_loop_max_abs_pole": rho,
                            "continuous_max_abs_pole_sampled": float(
                                np.max(np.abs(np.exp(cont * dt))))}
+    try:
+        _write(path, kind, out)
+    except OSError as e:
+        raise ParameterError("path", str(path), f"a file that can be written "
+                             f"({e.strerror or type(e).__name__})") from None
+    return json.loads(json.dumps(out, default=_json))
+
+
+#: the ``control.sample_system`` methods a controller may be sampled with
+SAMPLE_METHODS = ("tustin", "bilinear", "zoh", "foh", "euler", "backward_diff", "matched",
+                  "impulse")
+#: the decay per sample of the loop's slowest pole below which exp(λT) is 1 to within the
+#: precision of an eigenvalue of a matrix near the identity: the stability test is void
+_MIN_DECAY = 1e-9
+
+
+def _check_rate(fs: float, poles, method: str) -> None:
+    """A rate the discrete loop can represent: above twice the frequency of the fastest
+    closed-loop pole (|λ|/2π; below it the step is longer than the loop's fastest time
+    scale and exp(λT) aliases), and low enough that the slowest pole still decays by
+    ``_MIN_DECAY`` per step (above it every discrete pole is 1 to rounding)."""
+    poles = np.asarray(poles)
+    if poles.size == 0:
+        return
+    fastest = float(np.max(np.abs(poles))) / (2 * math.pi)
+    if fs < 2 * fastest:
+        raise ParameterError("fs", fs, f"a rate >= {2 * fastest:.4g} Hz: twice the fastest "
+                             f"closed-loop pole of {method!r} ({fastest:.4g} Hz)")
+    slowest = float(np.min(np.abs(poles.real)))
+    if slowest > 0 and fs > slowest / _MIN_DECAY:
+        raise ParameterError("fs", fs, f"a rate <= {slowest / _MIN_DECAY:.4g} Hz: above it the "
+                             f"slowest closed-loop pole of {method!r} ({slowest:.4g} 1/s) "
+                             f"decays by less than {_MIN_DECAY:g} per step, and the sampled "
+                             "loop's poles are 1 to rounding")
+
+
+def _write(path: Path, kind: str, out: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)  # as --out: missing folders are made
     if kind == ".mat":
         from scipy.io import savemat
 
@@ -287,7 +342,6 @@ def export_controller(design, path, *, fs: float | None = None, method: str = "t
         savemat(str(path), flat)
     else:
         path.write_text(json.dumps(out, indent=2, default=_json) + "\n")
-    return json.loads(json.dumps(out, default=_json))
 
 
 def _json(v):
