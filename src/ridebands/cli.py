@@ -394,6 +394,10 @@ def _with_methods(sc, methods):
     them)."""
     if methods is None:
         return sc
+    for m in methods:  # a clipped law needs a design with a controller to clip
+        if m == "clipped-passive-opt":
+            raise ConfigError("--methods", m, "clipped-<a design method with a controller> "
+                              "(passive-opt is tuned dampers: run passive-opt itself)")
     try:
         return sc.replace(controllers={**sc.controllers, "methods": list(methods)})
     except RidebandsError as e:  # named as the command line's flag
@@ -427,6 +431,9 @@ def cmd_bode(args) -> int:
     from .files import prepare_out, save_figure
 
     sc = _scenario(args)
+    for i, m in enumerate(args.controller):
+        if m in args.controller[:i]:
+            raise ConfigError("--controller", m, "each design once")
     _budget(args, "bode", sc, methods=args.controller)
     out = prepare_out(args.out)
     _say("bode: designing " + ", ".join(args.controller) + " …")

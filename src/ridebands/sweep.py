@@ -30,7 +30,7 @@ from .errors import ConfigError, ParameterError, RidebandsError
 from .files import exclusive_lock, prepare_out, write_text
 from .parallel import kill_workers
 from .processes import sigint_blocked, sigterm_as_interrupt, worker_init
-from .scenario import CONTROLLER_METHODS, Scenario
+from .scenario import Scenario
 from .study import metric_keys
 
 __all__ = ["load_sweep", "expand", "case_hash", "run_case", "run_sweep", "read_results",
@@ -38,8 +38,13 @@ __all__ = ["load_sweep", "expand", "case_hash", "run_case", "run_sweep", "read_r
 
 
 def _set(d: dict, dotted: str, value) -> None:
-    table, _, key = dotted.partition(".")
-    d.setdefault(table, {})[key] = value
+    """``d`` with ``dotted`` (``"vehicle.k_f"``, ``"weights.lqr.pitch"``) set to ``value``."""
+    *tables, key = dotted.split(".")
+    for t in tables:
+        d = d.setdefault(t, {})
+        if not isinstance(d, dict):
+            raise ConfigError(f"grid.{dotted}", value, f"a key inside a table ({t} is a value)")
+    d[key] = value
 
 
 def load_sweep(path) -> tuple[dict, dict]:
@@ -79,16 +84,28 @@ def load_sweep(path) -> tuple[dict, dict]:
             raise ConfigError("grid.vehicle.kind", values, "one vehicle kind per sweep (run a "
                               "sweep per kind: their metrics differ)")
         if key == "controller":
-            for v in values:
-                if v not in CONTROLLER_METHODS:
-                    raise ConfigError("grid.controller", v,
-                                      "one of " + ", ".join(CONTROLLER_METHODS))
+            from .synthesis import METHODS
+
+            for v in values:  # a case is one closed loop (preview is a bank of them)
+                if v != "passive" and v not in METHODS:
+                    raise ConfigError("grid.controller", v, "passive or a design method with "
+                                      "one closed loop: " + ", ".join(METHODS))
             continue
+        if key.split(".")[0] == "controllers" and key.split(".")[-1] == "methods":
+            raise ConfigError(f"grid.{key}", values, "the grid key 'controller' (a case runs "
+                              "one controller; [controllers] methods are the study's)")
         if "." not in key:
             raise ConfigError(f"grid.{key}", values, "a dotted scenario field such as "
                               "'vehicle.k_f' or 'road.class', or 'controller'")
+        table = key.split(".")[0]
+        # the other keys of the same table at their first value: a field is checked with
+        # the kind it is gridded with (motion.v beside motion.kind)
+        others = {k: v[0] for k, v in grid.items() if k != key and isinstance(v, list) and v
+                  and k.split(".")[0] == table}
         for v in values:  # each value must make a valid scenario
             trial = copy.deepcopy(data)
+            for k, w in others.items():
+                _set(trial, k, w)
             _set(trial, key, v)
             Scenario.from_dict(trial)
     return data, grid
