@@ -615,3 +615,138 @@ def test_a_scenario_max_time_refuses_long_work_and_the_flag_wins(tmp_path, capsy
     f.write_text("[run]\nmax_tim = 3\n")
     with pytest.raises(ConfigError, match=r"^run.max_tim .*a known key of \[run\]"):
         Scenario.from_toml(f)
+
+
+# -- #25, the stranger's probe: export, rms, simulate, validate, sweep grids, estimates -------
+
+def _one_line_error(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as e:
+        code = e.code
+    out, err = capsys.readouterr()
+    assert code == 2, (argv, err[-800:])
+    assert "Traceback" not in err + out
+    lines = [ln for ln in err.strip().splitlines() if "error" in ln.lower()]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+_Q = ["--vehicle", "quarter", "--duration", "2"]
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["design", *_Q, "--band", "4", "7", "--method", "lqr", "--export", "{tmp}/D.json"],
+     "--export = "),  # a folder of that name (0.3: IsADirectoryError after the design)
+    (["design", *_Q, "--band", "4", "7", "--method", "lqr", "--export",
+      "{tmp}/afile/K.json"], "--export = "),  # under a file (NotADirectoryError)
+    (["design", *_Q, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
+      "--export-fs", "1e-3"], "--export-fs = "),  # 0.3 wrote it: "|pole| 0.999995 < 1"
+    (["design", *_Q, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
+      "--export-fs", "1e15"], "--export-fs = "),  # poles 1 to rounding: the test is void
+    (["rms", *_Q, "--accel", "1", "1", "--json"], "--accel = 1"),  # ValueError from zip()
+    (["simulate", *_Q, "--accel", "-1"], "--accel = -1"),  # "motion = a dict"
+    (["simulate", *_Q, "--accel", "0"], "--accel = 0"),  # "a = 0"
+    (["simulate", *_Q, "--v0", "-3"], "--v0 = -3"),  # "v0 = -3"
+    (["validate", "--load-hz", "1e9", "--duration", "0.1", "--json"], "load_hz = "),
+    (["study", *_Q, "--methods", "clipped-passive-opt"], "--methods = 'clipped-passive-opt'"),
+    (["bode", "--vehicle", "quarter", "--controller", "lqr", "lqr"], "--controller = 'lqr'"),
+], ids=lambda v: " ".join(v) if isinstance(v, list) else v)
+def test_probe_cli_refusals_name_the_flag(argv, flag, tmp_path, capsys):
+    (tmp_path / "D.json").mkdir()
+    (tmp_path / "afile").write_text("x")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    line = _one_line_error(argv, capsys)
+    assert flag in line, line
+    assert not (tmp_path / "K.json").exists()
+
+
+def test_the_printed_memory_estimate_is_the_refused_one(capsys):
+    """W12: 0.3 printed "664 kB of memory" and then refused "about 16 TB" (rms), "6.41 GB"
+    then "2.56 TB" (validate). The estimate is now the size refused: the ensemble's outputs
+    8 B x 2001 samples x 1e9 runs x 1 output (the quarter car's body acceleration) = 16 TB;
+    the FE matrices 8 x 8 B x (2 x 1e5 dof)² = 2.56 TB."""
+    line = _one_line_error(["rms", *_Q, "--method", "montecarlo", "--runs", "1000000000"],
+                           capsys)
+    assert f"{8.0 * 2001 * 1e9 / 1e12:.3g} TB" in line and "rms would need" in line, line
+    line = _one_line_error(["validate", "--elements", "100000"], capsys)
+    assert f"{8.0 * 8 * (2e5) ** 2 / 1e12:.3g} TB" in line and "validate would need" in line
+
+
+@pytest.fixture(scope="module")
+def _designs():
+    d = rb.synthesis.design
+    return d("h2-of", rb.QuarterCar()), d("lqr", rb.QuarterCar())
+
+
+@pytest.mark.parametrize("kw,kind,field", [
+    ({"path": None}, TypeError, "path"), ({"path": 3}, TypeError, "path"),
+    ({"path": b"/tmp/x.json"}, TypeError, "path"),
+    ({"method": "tustinx", "fs": 1000.0}, ValueError, "method"),
+    ({"method": None, "fs": 1000.0}, ValueError, "method"),
+    ({"fs": True}, ValueError, "fs"),  # 0.3 took True as 1 Hz
+    ({"fs": 5.0}, ValueError, "fs"), ({"fs": 1e-3}, ValueError, "fs"),
+    ({"fs": 1e15}, ValueError, "fs"),
+])
+def test_probe_export_arguments_are_checked(_designs, tmp_path, kw, kind, field):
+    kw = {"path": tmp_path / "K.json", **kw}
+    with pytest.raises(RidebandsError) as e:
+        _designs[0].export(kw.pop("path"), **kw)
+    assert isinstance(e.value, kind) and str(e.value).startswith(field), e.value
+    assert not (tmp_path / "K.json").exists()
+
+
+def test_probe_export_rate_bounds_follow_the_loop_poles(_designs, tmp_path):
+    """S3: the lowest rate is twice the fastest closed-loop pole's frequency |λ|/2π (the
+    design's own closed loop, through python-control); above it the sampled loop is stable.
+    A float32 rate is a rate (W6); missing folders are made, as --out does (C1)."""
+    import control
+
+    for dsg in _designs:
+        f_fast = float(np.max(np.abs(control.poles(dsg.closed_loop)))) / (2 * math.pi)
+        with pytest.raises(RidebandsError, match="fs = "):
+            dsg.export(tmp_path / "K.json", fs=1.99 * f_fast)
+        out = dsg.export(tmp_path / "new" / "dir" / "K.json", fs=np.float32(2.01 * f_fast))
+        assert out["discrete"]["closed_loop_max_abs_pole"] < 1
+        assert (tmp_path / "new" / "dir" / "K.json").stat().st_size > 0
+
+
+def test_probe_a_scheduled_design_is_not_exported(tmp_path):
+    """S5: 0.3 wrote one static gain of the bank, which the CLI and docs refuse."""
+    ds = rb.synthesis.design("scheduled", rb.QuarterCar(), speeds=(5.0, 10.0))
+    with pytest.raises(RidebandsError, match="design = 'scheduled'"):
+        ds.export(tmp_path / "K.json")
+    assert not (tmp_path / "K.json").exists()
+
+
+@pytest.mark.parametrize("grid,field", [
+    ('"controllers.methods" = [["passive"]]', "grid.controllers.methods"),  # S13: no effect
+    ('controller = ["preview"]', "grid.controller"),  # S14: every case failed, exit 0
+    ('"weights.lqr.zzz" = [1.0]', "weights.lqr"),  # a nested key, checked in its table
+])
+def test_probe_sweep_grids_refused_up_front(tmp_path, grid, field):
+    from ridebands import sweep
+
+    p = tmp_path / "g.toml"
+    p.write_text("[simulation]\nduration = 2.0\n[grid]\n" + grid + "\n")
+    with pytest.raises(RidebandsError, match=field.replace(".", r"\.")):
+        sweep.load_sweep(p)
+
+
+def test_probe_sweep_nested_and_kind_dependent_grid_keys(tmp_path):
+    """W5: "weights.lqr.pitch" was refused as an unknown key of [weights]; "motion.v" was
+    checked against the default motion's keys, not the gridded kind's. Both reach the
+    case's scenario."""
+    from ridebands import sweep
+
+    p = tmp_path / "g.toml"
+    p.write_text('[vehicle]\nkind = "half"\n[simulation]\nduration = 2.0\n[grid]\n'
+                 '"weights.lqr.pitch" = [0.5, 1.0]\n"motion.kind" = ["constant_speed"]\n'
+                 '"motion.v" = [12.0]\n')
+    base, grid = sweep.load_sweep(p)
+    cases, n = sweep.sample_cases(p)
+    assert n == 2 and len(cases) == 2
+    assert [float(c.motion.v(0.0)) for c, _ in cases] == [12.0, 12.0]
+    d = {}
+    sweep._set(d, "weights.lqr.pitch", 0.5)
+    assert d == {"weights": {"lqr": {"pitch": 0.5}}}
