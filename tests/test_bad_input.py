@@ -750,3 +750,12 @@ def test_probe_sweep_nested_and_kind_dependent_grid_keys(tmp_path):
     d = {}
     sweep._set(d, "weights.lqr.pitch", 0.5)
     assert d == {"weights": {"lqr": {"pitch": 0.5}}}
+
+
+@pytest.mark.parametrize("value", ["-1", "0", "abc", "nan", "inf"])
+def test_probe_a_bad_memory_limit_is_named(value, monkeypatch, capsys):
+    """W13: RIDEBANDS_MAX_MEMORY=-1 gave "at most -1 B of memory" (every command refused
+    for a size it did not have)."""
+    monkeypatch.setenv("RIDEBANDS_MAX_MEMORY", value)
+    line = _one_line_error(["simulate", *_Q], capsys)
+    assert f"RIDEBANDS_MAX_MEMORY = '{value}'" in line, line
