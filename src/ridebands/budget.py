@@ -41,10 +41,11 @@ Examples
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 from .checks import check_memory, check_positive
-from .errors import ResourceError
+from .errors import ParameterError, ResourceError
 
 __all__ = ["Estimate", "estimate", "check_estimate", "ANNOUNCE_S"]
 
@@ -238,6 +239,12 @@ def estimate(command: str, sc, **options) -> Estimate:
             runs = int(options.get("n_runs", 200))
             _simulation(e, sc, runs=runs * len(accels), label="Monte Carlo runs")
             e.n_runs = runs
+            # the ensemble's outputs, every run kept (simulate_ensemble's own check): the
+            # performance outputs rms_cases asks for
+            from .synthesis.plants import performance_outputs
+
+            e.bytes = max(e.bytes, 8.0 * e.samples * runs
+                          * len(performance_outputs(sc.vehicle)[:2]))
         else:
             _pem(e, sc, 2 * len(accels), "PEM")  # exact and Padé rear
     elif command == "design":
@@ -335,7 +342,11 @@ def _beam(e: Estimate, *, load_hz=(4.0, 23.9), dts=(1e-3, 5e-4, 1e-4), duration:
     e.add("beam validation", steps * dof ** 1.5 * BEAM_S_PER_DOF_STEP)
     e.samples = max(e.samples, int(max(duration / dt for dt in dts)) + 1)
     e.states = max(e.states, 2 * dof)
-    e.bytes = max(e.bytes, 8.0 * e.samples * 4 * dof)
+    # the allocations beam.validate checks: the FE matrices, the response at the finest step
+    n_dof = 2 * n_elements
+    n_states = 2 * (n_dof if n_modes is None else min(max(1, int(n_modes)), n_dof))
+    e.bytes = max(e.bytes, 8.0 * 8 * n_dof ** 2,
+                  8.0 * 12 * n_states * (duration / min(dts) + 1))
 
 
 def check_estimate(e: Estimate, max_time: float | None = None, *,
@@ -364,6 +375,14 @@ def check_estimate(e: Estimate, max_time: float | None = None, *,
     ...     print(err)
     simulate would need about 2 min: at most --max-time = 60 s; a smaller case
     """
+    env = os.environ.get("RIDEBANDS_MAX_MEMORY")
+    if env:  # the limit itself first: -1 read as "at most -1 B" refused every command
+        try:
+            value = float(env)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value >= 1):
+            raise ParameterError("RIDEBANDS_MAX_MEMORY", env, "a number of bytes >= 1")
     check_memory(e.what, e.bytes, hint)
     if max_time is not None:
         limit = check_positive(field, max_time, allow_inf=True)
