@@ -4,6 +4,7 @@ traceback, no silent wrong result. Kept as tables so that a new case is one line
 
 import math
 
+import control
 import numpy as np
 import pytest
 
@@ -269,6 +270,20 @@ def _bank():
 
 
 _T = np.linspace(0.0, 1.0, 11)
+_T2 = np.arange(2001) / 1000
+_U2 = np.zeros((1, _T2.size))
+_Q = rb.QuarterCar()
+_SYSV = rb.quarter_car_model(road_input="velocity")
+_d = rb.synthesis.design
+_SCHEDULED = []
+
+
+def _scheduled():
+    """A scheduled design at 5 and 10 m/s (made once, when a case first needs it)."""
+    if not _SCHEDULED:
+        _SCHEDULED.append(_d("scheduled", _Q, speeds=(5.0, 10.0)))
+    return _SCHEDULED[0]
+
 _TF = np.linspace(0.0, 1.0, 1001)  # fast enough for the half car (>= 85 Hz)
 _SYS = rb.half_car_model()
 _M = rb.ConstantSpeed(20.0)
@@ -467,6 +482,66 @@ API_CASES = [
      ValueError, "dx"),
     (lambda: _pv.design_preview(rb.QuarterCar(), speed=5.0, lookahead=0.4, dx=3e-280),
      ValueError, "dx"),
+    # #25, the second probe: simulate's inputs and systems
+    (lambda: rb.simulate(_SYSV, _T2, "road"), TypeError, "inputs"),
+    (lambda: rb.simulate(_SYSV, _T2, lambda tt: "x"), ValueError, "inputs(t)"),
+    (lambda: rb.simulate(control.ss([[math.nan]], [[1]], [[1]], [[0]]), _T2, _U2), ValueError,
+     "sys"),
+    (lambda: rb.simulate(control.ss([[1e3]], [[1]], [[1]], [[0]]), _T2, _U2,
+                         initial_state=[1.0], check_rate=False), ValueError, "timepts"),
+    (lambda: rb.simulate(rb.quarter_car_model(), np.arange(5001) / 1000,
+                         rb.Scenario(vehicle=_Q, duration=2.0).wheel_inputs()), ValueError,
+     "timepts"),
+    (lambda: rb.SpeedTable([False, True], [True, True]), TypeError, "t"),
+    (lambda: rb.SpeedTable([0.0, 1.0], [np.True_, 2.0]), TypeError, "v"),
+    # design options at the boundary: weights, searches, progress, speeds
+    (lambda: _d("lqr", _Q, lqr_weights={"force": 1e300}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", rb.HalfCar(), lqr_weights={"pitch": 1e150}), ValueError,
+     "lqr_weights.pitch"),
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": 1e-300}), ValueError, "lqr_weights.stroke"),
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": "1"}), TypeError, "lqr_weights.stroke"),
+    (lambda: _d("lqr", _Q, lqr_weights={"force": 0.0}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", _Q, lqr_weights={"force": -1.0}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", rb.HalfCar(), lqr_weights={"pitch": np.True_}), TypeError,
+     "lqr_weights.pitch"),
+    (lambda: _d("lqr", _Q, lqr_weights=[1, 2]), TypeError, "lqr_weights"),
+    (lambda: rb.synthesis.ComfortWeights(force=1e300), ValueError, "weights.force"),
+    (lambda: rb.Scenario.from_dict({"weights": {"lqr": {"force": 1e300}}}), ValueError,
+     "weights.lqr.force"),
+    (lambda: rb.Scenario.from_dict({"weights": {"comfort": {"command": 1e-300}}}), ValueError,
+     "weights.comfort.command"),
+    (lambda: _d("hinf", _Q, search=[1]), TypeError, "search"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": (-1.0,)}), ValueError, "search.sigmas[0]"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": (math.nan,)}), ValueError, "search.sigmas[0]"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": ()}), ValueError, "search.sigmas"),
+    (lambda: _d("ffhinf", _Q, search={"deltas": "1"}), TypeError, "search.deltas"),
+    (lambda: _d("hinf", _Q, search={"sigmas": None}), TypeError, "search.sigmas"),
+    (lambda: _d("hinf", _Q, search={"budget": "8"}), TypeError, "search.budget"),
+    (lambda: _d("hinf", _Q, search={"budget": 0}), ValueError, "search.budget"),
+    (lambda: _d("ffhinf", _Q, search={"budget": 1.5}), ValueError, "search.budget"),
+    (lambda: _d("hinf", _Q, search={"foo": 1}), ValueError, "search"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 10.0), search={"budget": "x"}), TypeError,
+     "search.budget"),
+    (lambda: _d("robust", _Q, progress="yes"), TypeError, "progress"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 10.0), progress=3), TypeError, "progress"),
+    (lambda: _d("scheduled", _Q, speeds="fast"), TypeError, "speeds"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 5.0)), ValueError, "speeds"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, -1.0)), ValueError, "speeds[1]"),
+    (lambda: _scheduled().gain("fast"), ValueError, "v"),
+    (lambda: _scheduled().gain(math.nan), ValueError, "v"),
+    (lambda: _scheduled().gain(-5.0), ValueError, "v"),
+    (lambda: _scheduled().frozen_loop("x"), TypeError, "v"),
+    (lambda: _scheduled().frozen_loop(math.nan), ValueError, "v"),
+    # scenario tables given from Python
+    (lambda: rb.Scenario.from_dict({"road": {"coherence": True}}), ValueError,
+     "road.coherence"),
+    (lambda: rb.Scenario.from_dict({"road": {"coherence": [1]}}), ValueError,
+     "road.coherence"),
+    (lambda: rb.Scenario(coherence=None), ValueError, "road.coherence"),
+    (lambda: rb.Scenario(controllers={"band": np.array([4.0, 70.0])}), ValueError,
+     "controllers.band"),
+    (lambda: rb.Scenario(controllers={"band": [np.bool_(True), 7.0]}), ValueError,
+     "controllers.band"),
 ]
 
 
@@ -615,3 +690,29 @@ def test_a_scenario_max_time_refuses_long_work_and_the_flag_wins(tmp_path, capsy
     f.write_text("[run]\nmax_tim = 3\n")
     with pytest.raises(ConfigError, match=r"^run.max_tim .*a known key of \[run\]"):
         Scenario.from_toml(f)
+
+
+def test_numpy_inputs_of_valid_values_are_taken_as_their_python_values():
+    """#25: a numpy bool for a bool option, a numpy band and a tuple of methods are accepted
+    as what they hold (the same result as with Python values)."""
+    t = np.arange(2001) / 1000
+    u = np.zeros((1, t.size))
+    u[0, 100:] = 0.01
+    sys = rb.quarter_car_model(road_input="velocity")
+    r = rb.simulate(sys, t, u, return_states=np.False_)
+    ref = rb.simulate(sys, t, u, return_states=False)
+    assert r.return_x is False and ref.return_x is False
+    np.testing.assert_array_equal(r.outputs, ref.outputs)
+    a = rb.Scenario(controllers={"methods": ("passive", "lqr"),
+                                 "band": [np.int64(4), np.int64(7)]})
+    b = rb.Scenario(controllers={"methods": ["passive", "lqr"], "band": np.array([4.0, 7.0])})
+    assert a.to_dict()["controllers"] == b.to_dict()["controllers"]
+    assert b.to_dict()["controllers"]["band"] == [4.0, 7.0]
+
+
+def test_scheduled_gain_holds_the_end_gains_outside_the_design_speeds():
+    d = _scheduled()
+    np.testing.assert_array_equal(d.gain(0.0), d.gain(5.0))
+    np.testing.assert_array_equal(d.gain(30.0), d.gain(10.0))
+    mid = 0.5 * (d.gain(5.0) + d.gain(10.0))
+    np.testing.assert_allclose(d.gain(7.5), mid)

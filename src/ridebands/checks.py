@@ -162,8 +162,23 @@ def check_band(field: str, band, *, fmax: float = math.inf, allow_edges: bool = 
     return f1, f2
 
 
+def _has_bool(value) -> bool:
+    """True for a bool array, or a (nested) list or tuple holding a bool."""
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype == bool or (value.dtype == object
+                                       and any(_has_bool(v) for v in value.flat))
+    if isinstance(value, list | tuple):
+        return any(_has_bool(v) for v in value)
+    return False
+
+
 def check_finite_array(field: str, value, *, shape=None, ndim: int | None = None) -> np.ndarray:
-    """A float array with no NaN or inf (and a given shape or number of dimensions)."""
+    """A float array with no NaN or inf (and a given shape or number of dimensions); bools
+    (``True``, ``numpy.bool_``, a bool array) are not numbers here."""
+    if _has_bool(value):
+        raise ParameterTypeError(field, value, "an array of real numbers (not bools)")
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -323,3 +338,92 @@ def _size(n: float) -> str:
             return f"{n:.3g} {unit}"
         n /= 1000.0
     return f"{n:.3g} PB"  # pragma: no cover
+
+
+#: the range of a design weight: the weights scale outputs normalised by their limits (the
+#: body acceleration's weight is 1), so beyond 1e6 either way the weighted plant spans more
+#: than 12 decades and the Riccati and LMI solvers lose the small terms (overflow, or a
+#: "rank-deficient D12" that is only rounding)
+WEIGHT_RANGE = (1e-6, 1e6)
+
+
+def check_weight(field: str, value) -> float:
+    """A design weight: a finite number within :data:`WEIGHT_RANGE`.
+
+    Examples
+    --------
+    >>> check_weight("lqr_weights.force", 0.1)
+    0.1
+    >>> check_weight("lqr_weights.force", 1e300)
+    Traceback (most recent call last):
+    ...
+    ridebands.errors.ParameterError: lqr_weights.force = 1e+300 is not allowed: a number in \
+[1e-06, 1e+06] (a weight relative to the body acceleration's 1)
+    """
+    x = check_positive(field, value)
+    lo, hi = WEIGHT_RANGE
+    if not lo <= x <= hi:
+        raise ParameterError(field, value, f"a number in [{lo:g}, {hi:g}] (a weight relative "
+                             "to the body acceleration's 1)")
+    return x
+
+
+def check_weights(field: str, value, names) -> dict:
+    """A dict of design weights keyed by some of ``names`` (None: empty), each checked by
+    :func:`check_weight` as ``field.name``."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ParameterTypeError(field, value, "a dict of weights keyed by "
+                                 + ", ".join(names))
+    for k in value:
+        if k not in names:
+            raise ParameterError(field, k, "one of " + ", ".join(names))
+    return {k: check_weight(f"{field}.{k}", v) for k, v in value.items()}
+
+
+def check_numbers(field: str, value, *, positive: bool = False) -> tuple[float, ...]:
+    """A non-empty sequence (list, tuple, 1-D array) of finite numbers (> 0 with
+    ``positive``), each checked as ``field[i]``; a string or a scalar is a
+    :class:`ParameterTypeError`."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist() if value.ndim == 1 else value
+    if not isinstance(value, list | tuple):
+        raise ParameterTypeError(field, value, "a list of numbers")
+    if not value:
+        raise ParameterError(field, value, "a non-empty list of numbers")
+    check = check_positive if positive else check_real
+    return tuple(check(f"{field}[{i}]", v) for i, v in enumerate(value))
+
+
+#: the keys of a dilated-LMI scalar search (``search=`` of the H∞ designs)
+SEARCH_KEYS = ("sigmas", "deltas", "budget")
+
+
+def check_search(field: str, value) -> dict:
+    """A scalar search: a dict (None: empty) with some of ``sigmas``, ``deltas`` (non-empty
+    lists of finite numbers > 0) and ``budget`` (an integer >= 1, the solves).
+
+    Examples
+    --------
+    >>> check_search("search", {"sigmas": [1, 3], "budget": 4.0})
+    {'sigmas': (1.0, 3.0), 'budget': 4}
+    """
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ParameterTypeError(field, value, "a dict with the keys " + ", ".join(SEARCH_KEYS))
+    out = {}
+    for k, v in value.items():
+        if k not in SEARCH_KEYS:
+            raise ParameterError(field, k, "the keys " + ", ".join(repr(s) for s in SEARCH_KEYS))
+        out[k] = check_int(f"{field}.budget", v, minimum=1) if k == "budget" else \
+            check_numbers(f"{field}.{k}", v, positive=True)
+    return out
+
+
+def check_callable(field: str, value):
+    """``value`` if it is None or callable."""
+    if value is not None and not callable(value):
+        raise ParameterTypeError(field, value, "a callable or None")
+    return value

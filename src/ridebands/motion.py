@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from .checks import check_positive, check_real
-from .errors import ParameterError
+from .checks import _has_bool, check_positive, check_real
+from .errors import ParameterError, ParameterTypeError
 
 __all__ = ["SpeedProfile", "ConstantAcceleration", "ConstantSpeed", "SpeedTable"]
 
@@ -245,6 +245,9 @@ class SpeedTable(SpeedProfile):
     """
 
     def __init__(self, t, v):
+        for name, value in (("t", t), ("v", v)):
+            if _has_bool(value):
+                raise ParameterTypeError(name, value, "a list of numbers (not bools)")
         try:
             t = np.asarray(t, dtype=float).ravel()
             v = np.asarray(v, dtype=float).ravel()

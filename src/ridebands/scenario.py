@@ -17,13 +17,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import check_memory, check_positive, check_real, config_value, renamed
+from .checks import (
+    check_memory,
+    check_positive,
+    check_real,
+    check_weight,
+    config_value,
+    renamed,
+)
 from .config import check_keys, read_toml
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ParameterError, ParameterTypeError
 from .excitation import RandomInputs, SensorNoise, WheelInputs
 from .motion import ConstantAcceleration, ConstantSpeed, SpeedProfile, SpeedTable
 from .nonlinear import ActuatorLimits, BumpStop, Nonlinearities, SemiActiveDamper, TireContact
@@ -263,7 +271,7 @@ def lqr_weights_checked(lqr_weights, table: str = "weights.lqr") -> dict:
     """
     check_keys(table, lqr_weights, tuple(DEFAULT_LQR_WEIGHTS))
     return {**DEFAULT_LQR_WEIGHTS,
-            **{k: _number(f"{table}.{k}", v) for k, v in lqr_weights.items()}}
+            **{k: config_value(check_weight, f"{table}.{k}", v) for k, v in lqr_weights.items()}}
 
 
 def comfort_weights_from_dict(data, table: str = "weights.comfort") -> ComfortWeights:
@@ -281,7 +289,8 @@ def comfort_weights_from_dict(data, table: str = "weights.comfort") -> ComfortWe
     3.0
     """
     check_keys(table, data, _COMFORT_KEYS)
-    return ComfortWeights(**{k: _number(f"{table}.{k}", v) for k, v in data.items()})
+    return ComfortWeights(**{k: config_value(check_weight, f"{table}.{k}", v)
+                             for k, v in data.items()})
 
 
 def motion_from_dict(data: dict, table: str = "motion") -> SpeedProfile:
@@ -435,7 +444,7 @@ class Scenario:
             raise ConfigError("road.seed", self.seed, "an integer >= 0")
         try:
             ISORoad(self.road_class, coherence=self.coherence)
-        except ParameterError as e:
+        except (ParameterError, ParameterTypeError) as e:
             raise ConfigError("road.coherence", self.coherence, e.allowed) from None
         if not isinstance(self.motion, SpeedProfile):
             raise ConfigError("motion", self.motion, "a speed history")
@@ -769,8 +778,9 @@ def _tracked_band(sc: Scenario) -> tuple[float, float]:
 def _controllers(c) -> dict:
     check_keys("controllers", c, ("methods", "band", "robust_refine"))
     methods = c.get("methods", list(DEFAULT_METHODS))
-    if not isinstance(methods, list) or not methods:
+    if not isinstance(methods, list | tuple) or not methods:
         raise ConfigError("controllers.methods", methods, "a non-empty list")
+    methods = list(methods)
     seen = set()
     for m in methods:
         if not is_method(m):
@@ -780,9 +790,12 @@ def _controllers(c) -> dict:
             raise ConfigError("controllers.methods", m, "each method once")
         seen.add(m)
     band = c.get("band", "auto")
-    if band != "auto":
+    if isinstance(band, np.ndarray) and band.ndim == 1:
+        band = band.tolist()
+    if not (isinstance(band, str) and band == "auto"):
         ok = (isinstance(band, list | tuple) and len(band) == 2
-              and all(isinstance(b, int | float) and not isinstance(b, bool) for b in band)
+              and all(isinstance(b, numbers.Real) and not isinstance(b, bool | np.bool_)
+                      for b in band)
               and all(math.isfinite(b) for b in band) and 0 < band[0] < band[1] <= 50.0)
         if not ok:
             raise ConfigError("controllers.band", band,

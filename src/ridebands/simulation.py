@@ -243,6 +243,9 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
                                  "interconnection with a ridebands road system)")
     if isinstance(sys, control.StateSpace) and not sys.isctime():
         raise ParameterError("sys.dt", sys.dt, "a continuous-time system (dt = 0)")
+    if isinstance(sys, control.StateSpace) and not all(
+            np.all(np.isfinite(np.asarray(M, dtype=float))) for M in (sys.A, sys.B, sys.C, sys.D)):
+        raise ParameterError("sys", "NaN or inf in its matrices", "a system of finite A, B, C, D")
     check_choice("method", method, ("auto", "gl3", "linear"))
     check_choice("gl3_form", gl3_form, ("quadrature", "product"))
     t, dt = _check_times(timepts)
@@ -255,6 +258,7 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
     check_memory("simulate", 8.0 * t.size * R * (4 * m + 2 * n + sys.noutputs),
                  "simulate a shorter time, at a lower rate, or fewer realisations")
     if isinstance(inputs, WheelInputs):
+        _check_span(inputs, t)
         inputs = inputs.for_inputs(sys.input_labels)
     if callable(inputs):
         method = "gl3" if method == "auto" else method
@@ -264,9 +268,22 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
             raise ParameterError("method", "gl3", "'linear' for sampled inputs (GL3 needs the "
                                  "input as a callable, to evaluate it at the Gauss points)")
         method = "linear"
-        u_grid = _batch(np.asarray(inputs, dtype=float), m, t.size, "inputs")
+        u_grid = _batch(_as_samples(inputs, "inputs"), m, t.size, "inputs")
     single = u_grid.shape[0] == 1 and not (not callable(inputs) and np.ndim(inputs) == 3)
     x0 = _initial(initial_state, mats, t[0], u_grid[:, :, 0], n, u_grid.shape[0])
+    # an unstable or too fast system (check_rate=False) overflows: refused below, quietly
+    with np.errstate(all="ignore"):
+        Y, X = _integrate(sys, mats, method, inputs, t, dt, u_grid, x0, gl3_form, m)
+    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(X))):
+        raise SimulationError("timepts", f"{t.size} samples at {1.0 / dt:g} Hz",
+                              "a grid on which the response stays finite: it overflowed (an "
+                              "unstable system, or modes too fast for the rate; check_rate="
+                              "True refuses a rate too low)")
+    return _response(sys, t, Y, X if return_states else None, u_grid, single)
+
+
+def _integrate(sys, mats, method, inputs, t, dt, u_grid, x0, gl3_form, m):
+    """The states X (R, n, len t) and outputs Y (R, p, len t) of :func:`simulate`."""
     if isinstance(sys, control.StateSpace):
         A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
         if method == "gl3":
@@ -286,7 +303,28 @@ def simulate(sys, timepts, inputs, *, initial_state="equilibrium", method: Metho
     if not isinstance(sys, control.StateSpace):
         _, _, C, D = mats(t)
         Y = np.einsum("tpn,rnt->rpt", C, X) + np.einsum("tpm,rmt->rpt", D, u_grid)
-    return _response(sys, t, Y, X if return_states else None, u_grid, single)
+    return Y, X
+
+
+def _check_span(inputs: WheelInputs, t: np.ndarray) -> None:
+    """Refuse times at which a wheel would run off the end of the road profile, naming
+    ``timepts`` (the road is made for a duration; the grid asks for longer)."""
+    s = np.asarray(inputs.motion.s(np.array([t[0], t[-1]])), dtype=float)
+    for prof, lag in inputs._sources:  # the distance travelled only grows
+        lo, hi = float(s.min()) - lag, float(s.max()) - lag
+        if lo < prof.x_start - 1e-9 or hi > prof.x_end + 1e-9:
+            raise SimulationError("timepts", f"{t[0]:g}–{t[-1]:g} s",
+                                  f"times the inputs cover (the road profile spans "
+                                  f"{prof.x_start:g}–{prof.x_end:g} m; a wheel reaches "
+                                  f"{lo:g}–{hi:g} m): make the inputs for a longer duration")
+
+
+def _as_samples(value, what: str) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterTypeError(what, value, "WheelInputs, a callable u(t) or an array of "
+                                 "real input samples") from None
 
 
 def _initial(initial_state, mats, t0, u0, n, R):
@@ -323,7 +361,12 @@ def _equilibrium(A, B, u0) -> np.ndarray:
 
 
 def _call(fn: Callable, t, m: int) -> np.ndarray:
-    return _batch(np.asarray(fn(t), dtype=float), m, np.size(t), "inputs(t)")
+    try:
+        u = np.asarray(fn(t), dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationError("inputs(t)", "not real numbers", "a callable returning real "
+                              "input samples") from None
+    return _batch(u, m, np.size(t), "inputs(t)")
 
 
 def _batch(u: np.ndarray, m: int, nt: int, what: str) -> np.ndarray:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..checks import check_band, check_positive, renamed
+from ..checks import check_band, check_positive, check_weight, renamed
 from ..errors import ParameterError
 from ..road import N0, ISORoad, as_road
 from ..vehicles import VehicleParameters, vehicle_model
@@ -85,7 +85,7 @@ class ComfortWeights:
 
     def __post_init__(self):
         for f in ("pitch", "roll", "stroke", "load", "force", "command", "crest"):
-            object.__setattr__(self, f, check_positive(f"weights.{f}", getattr(self, f)))
+            object.__setattr__(self, f, check_weight(f"weights.{f}", getattr(self, f)))
 
     def to_dict(self) -> dict:
         """JSON-ready."""

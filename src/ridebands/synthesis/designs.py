@@ -29,7 +29,7 @@ from typing import ClassVar
 import control
 import numpy as np
 
-from ..checks import check_band, renamed
+from ..checks import check_band, check_search, check_weights, renamed
 from ..errors import DesignError, LimitViolation, ParameterError, ParameterTypeError
 from ..vehicles import HalfCar, VehicleParameters, vehicle_model
 from .controller import lti_statistics, signals
@@ -451,13 +451,8 @@ def finish_design(method, car, c, K, cl, bound, band, info, check,
 
 def _lqr_weight_table(weights: dict | None) -> dict:
     """:data:`DEFAULT_LQR_WEIGHTS` updated by ``weights`` (an unknown name is an error)."""
-    w = dict(DEFAULT_LQR_WEIGHTS)
-    if weights:
-        unknown = set(weights) - set(w)
-        if unknown:
-            raise ParameterError("lqr_weights", sorted(unknown)[0], "one of " + ", ".join(w))
-        w.update(weights)
-    return w
+    return {**DEFAULT_LQR_WEIGHTS,
+            **check_weights("lqr_weights", weights, tuple(DEFAULT_LQR_WEIGHTS))}
 
 
 def _check(check):
@@ -614,7 +609,7 @@ def design_hinf(vehicle: VehicleParameters | None = None, constraints: Constrain
     vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
     rb_ = check_band("report_band_hz", report_band_hz)
     search = {"sigmas": (0.3, 1.0, 3.0), "deltas": (0.3, 1.0, 3.0), "budget": 14,
-              **(search or {})}
+              **check_search("search", search)}
     ws = 2 * math.pi * 5.0
     return _best_of_families("hinf", vehicle, c, check, {
         "classic": lambda cc: _sf_hinf("hinf", vehicle, cc, None, rb_, check, None, ws,
@@ -660,7 +655,8 @@ def design_ffhinf(vehicle: VehicleParameters | None = None, constraints: Constra
     """
     vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
     band = check_band("band_hz", band_hz, fmax=50.0)
-    search = {"sigmas": (1.0, 3.0), "deltas": (1.0,), "budget": 8, **(search or {})}
+    search = {"sigmas": (1.0, 3.0), "deltas": (1.0,), "budget": 8,
+              **check_search("search", search)}
     if family not in ("best", "dilated"):
         raise ParameterError("family", family, "'best' or 'dilated'")
     dilated = with_tightening(lambda cc: _sf_hinf("ffhinf", vehicle, cc, band, band, check,

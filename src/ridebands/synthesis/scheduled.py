@@ -18,7 +18,15 @@ import time
 import numpy as np
 
 from .. import ptim
-from ..checks import check_band, renamed
+from ..checks import (
+    check_band,
+    check_callable,
+    check_finite_array,
+    check_numbers,
+    check_real,
+    check_search,
+    renamed,
+)
 from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..parallel import map_processes
 from ..timefreq import band_at_speed
@@ -120,7 +128,8 @@ class ScheduledDesign(Design):
         """
         if v is None:
             return self.closed_loop
-        return state_feedback_loop(self.vehicle, self.gain(float(v)), name="scheduled")
+        return state_feedback_loop(self.vehicle, self.gain(check_real("v", v, minimum=0.0)),
+                                   name="scheduled")
 
     def gain(self, v=None) -> np.ndarray:
         """K(v): (nu, nx) for a scalar speed, (len v, nu, nx) for an array of speeds.
@@ -134,7 +143,11 @@ class ScheduledDesign(Design):
             return self.K
         speeds = np.asarray(self.details.speeds, dtype=float)
         bank = np.asarray(self.details.gains, dtype=float)
-        vv = np.clip(np.atleast_1d(np.asarray(v, dtype=float)), speeds[0], speeds[-1])
+        vv = np.atleast_1d(check_finite_array("v", v))
+        if vv.ndim != 1 or np.any(vv < 0):
+            raise ParameterError("v", v, "a speed or a 1-D array of speeds >= 0 m/s")
+        # outside the design speeds the nearest end's gain holds
+        vv = np.clip(vv, speeds[0], speeds[-1])
         i = np.clip(np.searchsorted(speeds, vv, side="right") - 1, 0, speeds.size - 2)
         a = ((vv - speeds[i]) / (speeds[i + 1] - speeds[i]))[:, None, None]
         K = (1 - a) * bank[i] + a * bank[i + 1]
@@ -186,10 +199,12 @@ def design_scheduled(vehicle: VehicleParameters | None = None,
     (3, 1, 4)
     """
     vehicle, c, check = _vehicle(vehicle), _constraints(constraints), _check(check)
-    speeds = np.sort(np.asarray(speeds, dtype=float))
-    if speeds.size < 2 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise ParameterError("speeds", speeds.tolist(), "at least two speeds > 0 m/s")
-    search = {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5, **(search or {})}
+    speeds = np.sort(check_numbers("speeds", speeds, positive=True))
+    if speeds.size < 2 or np.any(np.diff(speeds) <= 0):
+        raise ParameterError("speeds", speeds.tolist(), "at least two distinct speeds > 0 m/s")
+    search = {"sigmas": (1.0,), "deltas": (1.0,), "budget": 5,
+              **check_search("search", search)}
+    check_callable("progress", progress)
     passive = vehicle_model(vehicle)
     t0 = time.perf_counter()
     bands = [check_band("band", tuple(round(f, 2) for f in band_at_speed(passive, road,

@@ -49,8 +49,8 @@ from typing import Literal
 
 from threadpoolctl import threadpool_limits
 
-from ...checks import check_band, check_int, check_real
-from ...errors import DesignError, ParameterError, ParameterTypeError
+from ...checks import check_band, check_int, check_real, check_search
+from ...errors import DesignError, ParameterError
 from .classic import classic_h2, classic_hinf
 from .closed_loop import closed_loop_of, controller_system, lft, verify
 from .dilated import dilated_hinf
@@ -160,12 +160,7 @@ def hinfsyn(P, nmeas: int, ncon: int, *, band_hz=None, objective=None, constrain
         raise ParameterError("family", family, "'auto', 'riccati', 'elimination', 'classic' "
                              "or 'dilated'")
     if search is not None:
-        if not isinstance(search, dict):
-            raise ParameterTypeError("search", search, "a dict")
-        unknown = sorted(set(search) - {"sigmas", "deltas", "budget"})
-        if unknown:
-            raise ParameterError("search", unknown[0], "the keys 'sigmas', 'deltas', "
-                                 "'budget'")
+        search = check_search("search", search)
     # singular D12, D21 only where the elimination LMIs can take them
     singular_ok = (band is None and not constraints and not isinstance(P, list | tuple)
                    and margin == 0 and family in ("auto", "elimination"))
