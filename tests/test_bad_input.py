@@ -275,6 +275,7 @@ _U2 = np.zeros((1, _T2.size))
 _Q = rb.QuarterCar()
 _SYSV = rb.quarter_car_model(road_input="velocity")
 _d = rb.synthesis.design
+_X = np.random.default_rng(0).standard_normal(4000)
 _SCHEDULED = []
 
 
@@ -542,6 +543,48 @@ API_CASES = [
      "controllers.band"),
     (lambda: rb.Scenario(controllers={"band": [np.bool_(True), 7.0]}), ValueError,
      "controllers.band"),
+    # a gyro the vehicle has no motion for is refused, not dropped
+    (lambda: rb.Scenario(vehicle=_Q, sensors=_rl.Sensors(pitch_rate=0.01)), ValueError,
+     "sensors.pitch_rate"),
+    (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "half"},
+                                    "sensors": {"roll_rate": 0.01}}), ValueError,
+     "sensors.roll_rate"),
+    (lambda: _d("h2-of", _Q, sensors=_rl.Sensors(pitch_rate=0.01)), ValueError,
+     "sensors.pitch_rate"),
+    (lambda: _rl.Sensors().channels("half"), TypeError, "vehicle"),
+    (lambda: _rl.Payload().vehicles("half"), TypeError, "vehicle"),
+    (lambda: _d("robust", _Q, refine="yes"), TypeError, "refine"),
+    # implausible vehicles are refused by the field, not later by the rate they would need
+    (lambda: rb.QuarterCar(m_s=1e-300), ValueError, "m_s"),
+    (lambda: rb.QuarterCar(k_t=1e300), ValueError, "k_t"),
+    (lambda: rb.HalfCar(a=1e6), ValueError, "a ="),
+    (lambda: rb.FullCar(J_roll=1e-9), ValueError, "J_roll"),
+    (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "quarter", "m_s": 1e-300}}),
+     ValueError, "vehicle.m_s"),
+    # helpers: the type and range of each argument
+    (lambda: _d("lqr", _Q).details.replace(foo=1), TypeError, "foo"),
+    (lambda: _d("lqr", _Q).statistics("scenario"), TypeError, "scenario"),
+    (lambda: rb.modes_hz(None), TypeError, "sys"),
+    (lambda: rb.modes_hz("half"), TypeError, "sys"),
+    (lambda: rb.iso8608_psd("x", "C"), TypeError, "n"),
+    (lambda: comfort.a_w(_X, 1000.0, factor="1"), TypeError, "factor"),
+    (lambda: comfort.a_w(_X, 1000.0, factor=-1.0), ValueError, "factor"),
+    (lambda: comfort.a_w(_X, 1000.0, factor=math.nan), ValueError, "factor"),
+    (lambda: comfort.metrics(_X, 1000.0, factor=0.0), ValueError, "factor"),
+    (lambda: comfort.crest_factor(np.array([])), ValueError, "weighted"),
+    (lambda: comfort.crest_factor(np.zeros(10)), ValueError, "weighted"),
+    (lambda: stochastic.frequency_grid(10.0, 1.0, 100), ValueError, "n_hi"),
+    (lambda: stochastic.frequency_grid(-1.0, 1.0, 100), ValueError, "n_lo"),
+    (lambda: stochastic.chi2_band("x", 10, 0.95), TypeError, "rms"),
+    (lambda: stochastic.chi2_band({"y": "1"}, 10, 0.95), TypeError, "rms['y']"),
+    (lambda: stochastic.chi2_band({"y": [1.0, -1.0]}, 10, 0.95), ValueError, "rms['y']"),
+    (lambda: timefreq.cwt(_X, 1000.0, [1.0, 2.0], wavelet="foo"), ValueError, "wavelet"),
+    (lambda: timefreq.cwt(_X, 1000.0, [1.0, 2.0], wavelet="mexh"), ValueError, "wavelet"),
+    (lambda: timefreq.cwt(_X, 1000.0, []), ValueError, "f ="),
+    (lambda: timefreq.cwt(_X, 1000.0, [-1.0, 2.0]), ValueError, "f = -1"),
+    (lambda: timefreq.track_band("tfr"), TypeError, "tfr"),
+    (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=5.0), ValueError, "hop"),
+    (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=3.9), ValueError, "hop"),
 ]
 
 
@@ -716,3 +759,19 @@ def test_scheduled_gain_holds_the_end_gains_outside_the_design_speeds():
     np.testing.assert_array_equal(d.gain(30.0), d.gain(10.0))
     mid = 0.5 * (d.gain(5.0) + d.gain(10.0))
     np.testing.assert_allclose(d.gain(7.5), mid)
+
+
+def test_a_spectrogram_keeps_exactly_the_slices_wholly_inside_the_signal():
+    """#25: the docstring's rule, checked against the window arithmetic: slice centres at
+    multiples of the hop, each window [c - w/2, c + w/2] within [0, T]."""
+    x = np.random.default_rng(1).standard_normal(4000)  # 4 s at 1 kHz
+    for window, hop in ((1.0, 0.1), (1.0, 0.37), (2.0, 0.25), (1.0, 3.5)):
+        t = timefreq.spectrogram(x, 1000.0, window=window, hop=hop).t
+        centres = np.arange(0, 40) * hop
+        inside = centres[(centres - window / 2 >= -1e-9) & (centres + window / 2 <= 4.0 + 1e-9)]
+        np.testing.assert_allclose(t, inside, atol=1e-9)
+
+
+def test_metrics_of_a_zero_signal_has_no_crest_factor_and_no_warning():
+    m = comfort.metrics(np.zeros(2000), 1000.0)
+    assert m["a_w"] == 0.0 and math.isnan(m["crest_factor"])

@@ -194,17 +194,18 @@ def weighting_magnitude(name: str, f) -> np.ndarray:
     return np.abs(weighting(name)(2j * np.pi * f))
 
 
-def _check_signal(x, fs, batch: bool = False) -> tuple[np.ndarray, float]:
+def _check_signal(x, fs, batch: bool = False, field: str = "signal"
+                  ) -> tuple[np.ndarray, float]:
     try:
         x = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise ParameterError("signal", x, "samples (real numbers)") from None
+        raise ParameterError(field, x, "samples (real numbers)") from None
     fs = check_positive("fs", fs)
     if (x.ndim != 1 and not (batch and x.ndim >= 1)) or x.shape[-1] < 2:
-        raise ParameterError("signal", f"shape {x.shape}", "a 1-D signal of at least 2 samples"
+        raise ParameterError(field, f"shape {x.shape}", "a 1-D signal of at least 2 samples"
                              + (" (or signals along the last axis)" if batch else ""))
     if not np.all(np.isfinite(x)):
-        raise ParameterError("signal", "NaN or inf", "finite samples")
+        raise ParameterError(field, "NaN or inf", "finite samples")
     return x, fs
 
 
@@ -271,6 +272,7 @@ def a_w(signal, fs: float, name: str | None = "Wk", factor: float = 1.0) -> floa
     0.745
     """
     x, fs = _check_signal(signal, fs)
+    factor = check_positive("factor", factor)
     y = weight(x, fs, name) if name else x
     return float(factor * np.sqrt(np.mean(y**2)))
 
@@ -358,8 +360,12 @@ def crest_factor(weighted) -> float:
     >>> round(crest_factor(np.sin(np.linspace(0, 20 * np.pi, 10001))), 3)
     1.414
     """
-    y = np.asarray(weighted, dtype=float)
-    return float(np.max(np.abs(y)) / np.sqrt(np.mean(y**2)))
+    y, _ = _check_signal(weighted, 1.0, field="weighted")
+    rms = float(np.sqrt(np.mean(y**2)))
+    if rms == 0:
+        raise ParameterError("weighted", "all zero", "a signal that is not zero everywhere "
+                             "(its crest factor, peak/RMS, is 0/0)")
+    return float(np.max(np.abs(y)) / rms)
 
 
 def comfort_reaction(aw: float) -> list[str]:
@@ -391,7 +397,13 @@ def metrics(signal, fs: float, name: str = "Wk", factor: float = 1.0) -> dict:
     name : {"Wk", "Wd", "We", "Wf"}
         The ISO 2631-1 weighting.
     factor : float
-        Multiplying factor k of ISO 2631-1 §8.2.
+        Multiplying factor k of ISO 2631-1 §8.2 (> 0).
+
+    Returns
+    -------
+    dict
+        ``a_w``, ``mtvv``, ``vdv``, ``crest_factor`` (NaN for a signal zero everywhere, whose
+        peak/RMS is 0/0) and ``reaction``.
 
     Examples
     --------
@@ -401,7 +413,9 @@ def metrics(signal, fs: float, name: str = "Wk", factor: float = 1.0) -> dict:
     ['a_w', 'crest_factor', 'mtvv', 'reaction', 'vdv']
     """
     x, fs = _check_signal(signal, fs)
-    y = factor * weight(x, fs, name)
+    y = check_positive("factor", factor) * weight(x, fs, name)
     aw = float(np.sqrt(np.mean(y**2)))
-    return {"a_w": aw, "mtvv": mtvv(y, fs), "vdv": vdv(y, fs), "crest_factor": crest_factor(y),
+    # the crest factor of a signal zero everywhere is 0/0: NaN here, refused by crest_factor
+    return {"a_w": aw, "mtvv": mtvv(y, fs), "vdv": vdv(y, fs),
+            "crest_factor": crest_factor(y) if aw > 0 else math.nan,
             "reaction": comfort_reaction(aw)}

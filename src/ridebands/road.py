@@ -135,7 +135,10 @@ def iso8608_psd(n, road_class: str = "C", level: str = "mean", w: float = 2.0) -
     >>> float(iso8608_psd(1.0, "C"))
     2.56e-06
     """
-    n = np.asarray(n, dtype=float)
+    try:
+        n = np.asarray(n, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterTypeError("n", n, "spatial frequencies in cycles/m") from None
     if np.any(~(n > 0)):
         raise ParameterError("n", float(np.nanmin(n)) if np.any(np.isfinite(n)) else "NaN",
                              "spatial frequencies > 0 cycles/m")

@@ -469,6 +469,10 @@ class Scenario:
                           ("semiactive", SemiActiveTable), ("nonlinear", NonlinearTable)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
+        try:  # a gyro the vehicle cannot use is refused here, not dropped by the design
+            self.sensors.check_fits(self.vehicle)
+        except ParameterError as e:
+            raise ConfigError(e.field, e.value, e.allowed) from None
         object.__setattr__(self, "lqr_weights", lqr_weights_checked(self.lqr_weights))
         if not isinstance(self.comfort_weights, ComfortWeights):
             raise ConfigError("weights.comfort", self.comfort_weights, "a ComfortWeights")

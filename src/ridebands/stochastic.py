@@ -273,6 +273,10 @@ def frequency_grid(n_lo: float, n_hi: float, n_freq: int, h_max: float = math.in
     10.989
     """
     n_freq = check_int("n_freq", n_freq, minimum=5)
+    n_lo, n_hi = check_positive("n_lo", n_lo), check_positive("n_hi", n_hi)
+    if not n_hi > n_lo:
+        raise ParameterError("n_hi", n_hi, f"a frequency above n_lo = {n_lo:g} cycles/m")
+    h_max = check_positive("h_max", h_max, allow_inf=True)
     n_freq = n_freq | 1  # odd for Simpson
     steps = n_freq - 1
     kappa_max = 2.0
@@ -888,6 +892,13 @@ def _initial_covariance(base, A0, A1, B1, v0, road, wheels, sys):
 
 # -- Monte Carlo --------------------------------------------------------------------------------
 
+def _rms_array(field: str, value) -> np.ndarray:
+    a = check_finite_array(field, value)
+    if np.any(a < 0):
+        raise ParameterError(field, float(a.min()), "RMS values >= 0")
+    return a
+
+
 def chi2_band(rms: dict, n_runs: int, confidence: float) -> tuple[dict, dict]:
     """The χ² confidence band of an ensemble RMS from ``n_runs`` Gaussian samples per time:
     RMS·sqrt(N/χ²_{N, 1−α/2}) … RMS·sqrt(N/χ²_{N, α/2}).
@@ -914,6 +925,11 @@ def chi2_band(rms: dict, n_runs: int, confidence: float) -> tuple[dict, dict]:
     c = check_real("confidence", confidence)
     if not 0 < c < 1:
         raise ParameterError("confidence", confidence, "a probability in (0, 1)")
+    if not isinstance(rms, dict):
+        raise ParameterTypeError("rms", rms, "a dict of output name → RMS(t)")
+    rms = {k: check_real(f"rms[{k!r}]", v, minimum=0.0) if np.ndim(v) == 0
+           and not isinstance(v, np.ndarray) else _rms_array(f"rms[{k!r}]", v)
+           for k, v in rms.items()}
     lo_q, hi_q = scipy.stats.chi2.ppf([(1 + c) / 2, (1 - c) / 2], N)
     return ({k: v * math.sqrt(N / lo_q) for k, v in rms.items()},
             {k: v * math.sqrt(N / hi_q) for k, v in rms.items()})

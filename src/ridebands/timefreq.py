@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.signal
 
-from .checks import check_choice, check_int, check_positive
+from .checks import check_choice, check_finite_array, check_int, check_positive
 from .comfort import weighting_magnitude
-from .errors import ParameterError
+from .errors import ParameterError, ParameterTypeError
 
 __all__ = ["TimeFrequency", "DynamicBand", "spectrogram", "cwt", "from_epsd", "track_band",
            "band_at_speed", "dfd_band"]
@@ -237,12 +237,18 @@ def spectrogram(x, fs: float, *, window: float = 2.0, hop: float = 0.1,
     mfft = mfft or 2 ** math.ceil(math.log2(8 * nwin))
     stft = scipy.signal.ShortTimeFFT(scipy.signal.windows.hann(nwin, sym=False), nhop, fs,
                                      mfft=mfft, fft_mode="onesided2X", scale_to="psd")
-    P = stft.spectrogram(x)  # slices p_min … p_max - 1
-    k0 = stft.lower_border_end[1] - stft.p_min
-    k1 = max(stft.upper_border_begin(x.size)[1] - stft.p_min, k0 + 1)
-    t = t0 + stft.t(x.size)[k0:k1]
+    # slice p's window starts at p·hop − m_num_mid: only those wholly inside are kept
+    p = np.arange(stft.p_min, stft.p_max(x.size))
+    start = p * nhop - stft.m_num_mid
+    keep = (start >= 0) & (start + nwin <= x.size)
+    if not keep.any():
+        longest = (x.size - nwin + stft.m_num_mid) / fs
+        raise ParameterError("hop", hop, f"at most {longest:g} s: no slice's {window:g} s "
+                             f"window lies wholly inside the {x.size / fs:g} s signal")
+    P = stft.spectrogram(x)[:, keep]  # of slices p_min … p_max - 1
+    t = t0 + stft.t(x.size)[keep]
     sp = _speed_at(speed, t, t0, fs, x.size)
-    return TimeFrequency(t, stft.f, P[:, k0:k1], "realisation", sp,
+    return TimeFrequency(t, stft.f, P, "realisation", sp,
                          {"window_s": window, "hop_s": hop, "mfft": mfft})
 
 
@@ -300,10 +306,14 @@ def cwt(x, fs: float, f, *, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed
                              'the wavelets extra: pip install "ridebands[wavelets]"') from None
     x, fs = _check_signal(x, fs)
     decimate = check_int("decimate", decimate, minimum=1)
-    f = np.atleast_1d(np.asarray(f, dtype=float))
-    if not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f >= fs / 2):
-        raise ParameterError("f", float(np.nanmax(f)), f"frequencies in (0, {fs / 2:g}) Hz "
+    f = np.atleast_1d(check_finite_array("f", f))
+    if f.ndim != 1 or f.size == 0:
+        raise ParameterError("f", f"shape {f.shape}", "a non-empty list of frequencies, Hz")
+    bad = np.flatnonzero((f <= 0) | (f >= fs / 2))
+    if bad.size:
+        raise ParameterError("f", float(f[bad[0]]), f"frequencies in (0, {fs / 2:g}) Hz "
                              "(below Nyquist)")
+    _check_wavelet(pywt, wavelet)
     scales = pywt.central_frequency(wavelet) * fs / f
     coef, _ = pywt.cwt(x, scales, wavelet, sampling_period=1 / fs, method="fft")
     P = np.abs(coef) ** 2 * _cwt_calibration(pywt, scales, wavelet, fs)[:, None]
@@ -311,6 +321,22 @@ def cwt(x, fs: float, f, *, wavelet: str = "cmor1.5-1.0", t0: float = 0.0, speed
     t = t0 + np.arange(x.size)[::decimate] / fs
     return TimeFrequency(t, f, P, "cwt", _speed_at(speed, t, t0, fs, x.size),
                          {"wavelet": wavelet, "calibration": "white-noise PSD per scale"})
+
+
+def _check_wavelet(pywt, wavelet) -> None:
+    """A complex-Morlet name ``cmorB-C`` (B the bandwidth, C the centre frequency) that
+    PyWavelets knows: the calibration and the docs are for that family."""
+    import re
+
+    ok = isinstance(wavelet, str) and re.fullmatch(r"cmor\d+(\.\d*)?-\d+(\.\d*)?", wavelet)
+    if ok:
+        try:
+            ok = pywt.ContinuousWavelet(wavelet).complex_cwt
+        except ValueError:
+            ok = False
+    if not ok:
+        raise ParameterError("wavelet", wavelet, "a complex-Morlet name 'cmorB-C' (bandwidth B, "
+                             "centre frequency C, e.g. 'cmor1.5-1.0')")
 
 
 def _cwt_calibration(pywt, scales, wavelet, fs):
@@ -395,6 +421,9 @@ def track_band(tfr: TimeFrequency, *, weighting: str | None = "Wk", fmin: float 
     >>> bool(b.f_peak[-1] > b.f_peak[0])
     True
     """
+    if not isinstance(tfr, TimeFrequency):
+        raise ParameterTypeError("tfr", tfr, "a ridebands.timefreq.TimeFrequency (from "
+                                 "spectrogram, cwt or from_epsd)")
     check_choice("rule", rule, ("half-power", "energy"))
     fmin = check_positive("fmin", fmin, allow_zero=True)
     fmax = check_positive("fmax", fmax)

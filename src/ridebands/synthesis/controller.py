@@ -40,6 +40,7 @@ import numpy as np
 
 from .. import comfort, stochastic
 from ..checks import check_int
+from ..errors import ParameterTypeError
 
 __all__ = ["Controller", "LTILoop", "lti_statistics", "loop_noise", "statistics_times",
            "ensemble_statistics", "signals"]
@@ -151,6 +152,7 @@ def lti_statistics(sys, scenario, timepts=None):
     """
     from .plants import performance_outputs
 
+    check_scenario(scenario)
     car = scenario.vehicle
     t = statistics_times(scenario) if timepts is None else timepts
     cv = stochastic.comfort_value(sys, comfort.seat_axes(car), scenario.road,
@@ -199,6 +201,15 @@ def ensemble_statistics(Y: dict, scenario, n_runs: int):
         total += a * a
     exact["a_v"] = math.sqrt(total)
     return r, exact
+
+
+def check_scenario(scenario):
+    """``scenario`` if it is a :class:`ridebands.Scenario` (known by what it carries: the
+    scenario layer sits above this one), else a ParameterTypeError."""
+    if not all(hasattr(scenario, a) for a in ("vehicle", "road", "motion", "duration",
+                                               "delay", "random_inputs")):
+        raise ParameterTypeError("scenario", scenario, "a ridebands.Scenario")
+    return scenario
 
 
 def check_runs(n_runs) -> int:

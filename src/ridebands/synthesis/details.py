@@ -26,6 +26,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..errors import ParameterTypeError
+
 __all__ = ["DesignDetails", "LQRDetails", "HinfDetails", "H2Details", "RobustDetails",
            "ScheduledDetails", "PassiveOptDetails"]
 
@@ -69,8 +71,13 @@ class DesignDetails:
         Parameters
         ----------
         **changes
-            Field = value.
+            Field = value (an unknown field is a ParameterTypeError).
         """
+        names = [f.name for f in dataclasses.fields(self) if f.init]
+        for k, v in changes.items():
+            if k not in names:
+                raise ParameterTypeError(k, v, f"a field of {type(self).__name__}: "
+                                         + ", ".join(names))
         return dataclasses.replace(self, **changes)
 
     def _items(self):

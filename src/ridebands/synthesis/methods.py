@@ -23,7 +23,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-from ..checks import check_callable, check_choice
+from ..checks import check_choice
 from ..errors import ParameterError, ParameterTypeError
 from ..vehicles import VehicleParameters
 from .context import DesignContext
@@ -148,8 +148,6 @@ class Method:
                                      f"{self.name!r}: it takes no band")
         kw.update(self.fixed)
         kw.update(options)
-        if "progress" in kw:
-            check_callable("progress", kw["progress"])
         return kw
 
 

@@ -43,7 +43,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_band, check_choice, renamed
+from ..checks import check_band, check_bool, check_callable, check_choice, renamed
 from ..errors import DesignError, LimitViolation, ParameterTypeError
 from ..excitation import SensorNoise
 from ..parallel import map_processes
@@ -462,8 +462,8 @@ def design_robust(vehicle: VehicleParameters | None = None,
     payload = Payload() if payload is None else payload
     if not isinstance(payload, Payload):
         raise ParameterTypeError("payload", payload, "a ridebands.synthesis.Payload")
-    if not isinstance(refine, bool):
-        raise ParameterTypeError("refine", refine, "True or False")
+    refine = check_bool("refine", refine)
+    check_callable("progress", progress)
     if refine_rotations is not None and not refine:
         raise ParameterTypeError("refine_rotations", refine_rotations,
                                  "None without refine=True (only the refinement uses it)")

@@ -31,7 +31,7 @@ from ..errors import DesignError, ParameterError, ParameterTypeError
 from ..parallel import map_processes
 from ..timefreq import band_at_speed
 from ..vehicles import VehicleParameters, vehicle_model
-from .controller import check_runs, ensemble_statistics
+from .controller import check_runs, check_scenario, ensemble_statistics
 from .designs import Design, _check, _constraints, _vehicle, design_ffhinf, state_feedback_loop
 from .details import ScheduledDetails
 from .plants import Constraints, control_inputs, performance_outputs, road_velocity_inputs
@@ -104,6 +104,7 @@ class ScheduledDesign(Design):
             raise ParameterTypeError("timepts", "times", "None: the Monte Carlo of a "
                                      "scheduled loop runs on the scenario's time grid")
         n_runs = check_runs(n_runs)
+        check_scenario(scenario)
         t = scenario.time_grid()
         inputs = scenario.random_inputs()
         perf = performance_outputs(scenario.vehicle)

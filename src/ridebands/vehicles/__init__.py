@@ -16,7 +16,7 @@ import control
 import numpy as np
 
 from ..checks import renamed
-from ..errors import ParameterTypeError
+from ..errors import ParameterError, ParameterTypeError
 from ._base import G, RoadInput, VehicleParameters, Wheels, read_toml, wheels_of
 from .full import CORNERS, FullCar, full_car_model
 from .half import OUTPUTS, STATES, VELOCITY_STATES, HalfCar, half_car_model
@@ -106,7 +106,12 @@ def modes_hz(sys: control.StateSpace) -> np.ndarray:
     >>> [round(float(f), 2) for f in modes_hz(quarter_car_model())]
     [0.88, 5.67]
     """
-    lam = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+    if not isinstance(sys, control.StateSpace):
+        raise ParameterTypeError("sys", sys, "a control.StateSpace")
+    A = np.asarray(sys.A, dtype=float)
+    if not np.all(np.isfinite(A)):
+        raise ParameterError("sys", "NaN or inf in A", "a system of finite matrices")
+    lam = np.linalg.eigvals(A)
     scale = max(float(np.max(np.abs(lam), initial=0.0)), 1e-300)
     lam = lam[(lam.imag >= 0) & (np.abs(lam) > 1e-9 * scale)]
     return np.sort(np.abs(lam)) / (2 * np.pi)

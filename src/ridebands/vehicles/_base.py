@@ -163,6 +163,20 @@ def _same(a: Wheels, b: Wheels) -> bool:
                 and np.allclose(a.y, b.y, rtol=0, atol=1e-12))
 
 
+#: the plausible range of a vehicle parameter by its kind (its name's start): from a 1:10
+#: model car to a mining truck, wide on purpose; outside it a parameter is a typo (1e-300 kg,
+#: a 1000 km wheelbase) whose modes would be refused later as "fs too low" without naming it
+PLAUSIBLE = {"m_": (1e-3, 1e6, "kg"), "J": (1e-6, 1e8, "kg·m²"), "k_": (1.0, 1e9, "N/m"),
+             "c_": (1e-3, 1e8, "N·s/m"), "length": (1e-3, 100.0, "m")}
+
+
+def _plausible(name: str) -> tuple:
+    for start, bounds in PLAUSIBLE.items():
+        if name.startswith(start):
+            return bounds
+    return PLAUSIBLE["length"]  # a, b, track_f, track_r
+
+
 class VehicleParameters:
     """Base of the vehicle parameter dataclasses: validation, ``replace``, dict and TOML.
 
@@ -177,6 +191,11 @@ class VehicleParameters:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             x = check_positive(f.name, value, allow_zero=f.name in self._ZERO_OK)
+            lo, hi, unit = _plausible(f.name)
+            if x != 0 and not lo <= x <= hi:
+                raise ParameterError(f.name, x, f"a value in [{lo:g}, {hi:g}] {unit} (beyond "
+                                     "it no road vehicle, and modes no simulation rate can "
+                                     "follow)")
             object.__setattr__(self, f.name, x)
 
     @classmethod

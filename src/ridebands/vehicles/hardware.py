@@ -162,17 +162,34 @@ class Sensors:
         ----------
         vehicle : QuarterCar, HalfCar or FullCar
         """
+        self.check_fits(vehicle)
         out = {}
         sfx = _suffixes(vehicle)
         for kind, asd in (("acc", self.body_accel), ("defl", self.deflection),
                           ("wacc", self.wheel_accel)):
             if asd > 0:
                 out.update({f"{kind}{s}": asd for s in sfx})
-        if self.pitch_rate > 0 and vehicle.kind != "quarter":
+        if self.pitch_rate > 0:
             out["gyro_pitch"] = self.pitch_rate
-        if self.roll_rate > 0 and vehicle.kind == "full":
+        if self.roll_rate > 0:
             out["gyro_roll"] = self.roll_rate
         return out
+
+    def check_fits(self, vehicle: VehicleParameters) -> None:
+        """Refuse a gyro the vehicle has no motion for: ``pitch_rate`` on a quarter car,
+        ``roll_rate`` on a quarter or half car (it would be silently dropped).
+
+        Parameters
+        ----------
+        vehicle : QuarterCar, HalfCar or FullCar
+        """
+        _check_vehicle(vehicle)
+        if self.pitch_rate > 0 and vehicle.kind == "quarter":
+            raise ParameterError("sensors.pitch_rate", self.pitch_rate, "0 on a quarter car "
+                                 "(it has no pitch to measure)")
+        if self.roll_rate > 0 and vehicle.kind != "full":
+            raise ParameterError("sensors.roll_rate", self.roll_rate, f"0 on a {vehicle.kind} "
+                                 "car (only the full car rolls)")
 
     def scaled(self, factor: float) -> Sensors:
         """Every noise density × ``factor``.
@@ -232,6 +249,7 @@ class Payload:
         ----------
         vehicle : QuarterCar, HalfCar or FullCar
         """
+        _check_vehicle(vehicle)
         fields = {"quarter": ("m_s",), "half": ("m_c", "J_c"),
                   "full": ("m_c", "J_pitch", "J_roll")}[vehicle.kind]
         return [dataclasses.replace(vehicle, **{f: getattr(vehicle, f) * s for f in fields})
@@ -252,6 +270,11 @@ class Payload:
         """
         return from_table(cls, d, source)
 
+
+
+def _check_vehicle(vehicle) -> None:
+    if not isinstance(vehicle, VehicleParameters):
+        raise ParameterTypeError("vehicle", vehicle, "a QuarterCar, HalfCar or FullCar")
 
 
 def _suffixes(vehicle) -> list[str]:
