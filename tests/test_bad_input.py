@@ -10,6 +10,7 @@ import pytest
 
 import ridebands as rb
 from ridebands import comfort, road, stochastic, timefreq
+from ridebands import plotting as _pl
 from ridebands.cli import main
 from ridebands.errors import RidebandsError
 
@@ -277,6 +278,17 @@ _SYSV = rb.quarter_car_model(road_input="velocity")
 _d = rb.synthesis.design
 _X = np.random.default_rng(0).standard_normal(4000)
 _SCHEDULED = []
+_PROFILE = rb.RoadProfile.iso8608("C", x_end=60.0, seed=1)
+_PASSIVE_V = rb.quarter_car_model(road_input="velocity")
+
+
+def _axes_of(projection):
+    """Two panels, the first of another projection than plain 2-D axes."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    return [fig.add_subplot(121, projection=projection), fig.add_subplot(122)]
+
 
 
 def _scheduled():
@@ -585,14 +597,63 @@ API_CASES = [
     (lambda: timefreq.track_band("tfr"), TypeError, "tfr"),
     (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=5.0), ValueError, "hop"),
     (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=3.9), ValueError, "hop"),
+    # limits that leave the normalised synthesis plant unsolvable, refused by their field
+    (lambda: rb.synthesis.Constraints(stroke=1e-300), ValueError, "stroke"),
+    (lambda: rb.synthesis.Constraints(force=1e300), ValueError, "force"),
+    (lambda: rb.synthesis.Constraints(tire_load_ratio=1e-4), ValueError, "tire_load_ratio"),
+    (lambda: rb.Scenario.from_dict({"constraints": {"stroke": 1e-300}}), ValueError,
+     "constraints.stroke"),
+    # within the range, a design that fails names the extreme weight
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": 1e6}), rb.DesignError, "lqr_weights.stroke"),
+    # plotting: the data, the axes (plain 2-D ones) and the ranges
+    (lambda: _pl.plot_road(_PROFILE, ax=_axes_of("3d")), ValueError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax=_axes_of("polar")), ValueError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax="left"), TypeError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax=True), TypeError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, x_range="all"), TypeError, "x_range"),
+    (lambda: _pl.plot_road(_PROFILE, x_range=(5.0, 1.0)), ValueError, "x_range"),
+    (lambda: _pl.plot_road("road"), TypeError, "profile"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=0), ValueError, "fmin"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=-1), ValueError, "fmin"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=40.0), ValueError, "fmax"),
+    (lambda: _pl.plot_design_bode([_PASSIVE_V], _PASSIVE_V), TypeError, "designs"),
+    (lambda: _pl.plot_design_bode({"lqr": "K"}, _PASSIVE_V), TypeError, "designs['lqr']"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, outputs=["foo"]), ValueError, "outputs"),
+    (lambda: _pl.plot_design_bode({}, None), TypeError, "passive"),
+    (lambda: _pl.plot_transmissibility({}, _PASSIVE_V, fmin=0), ValueError, "fmin"),
+    (lambda: _pl.plot_metrics({}), ValueError, "metrics"),
+    (lambda: _pl.plot_metrics({"lqr": {"a_w": 1.0}}), ValueError, "metrics"),
+    (lambda: _pl.plot_metrics({"passive": {"a_w": "1"}, "lqr": {"a_w": 1.0}}), TypeError,
+     "metrics['passive']['a_w']"),
+    (lambda: _pl.plot_poles([1, 2]), TypeError, "poles"),
+    (lambda: _pl.plot_poles({"passive": "x"}), TypeError, "poles['passive']"),
+    (lambda: _pl.plot_poles({}), ValueError, "poles"),
+    (lambda: _pl.plot_nonlinear_events({"lqr": 3}), TypeError, "nonlinear['lqr']"),
+    (lambda: _pl.plot_nonlinear_events({"lqr": None}), ValueError, "nonlinear"),
+    (lambda: _pl.design_color("lqr", "x"), TypeError, "index"),
+    (lambda: _pl.plot_wheel_inputs(np.arange(10), np.zeros((2, 5))), ValueError, "q"),
+    (lambda: _pl.plot_band("x"), TypeError, "band"),
+    (lambda: _pl.plot_rms("x"), TypeError, "results"),
+    (lambda: _pl.plot_rms({}, x="speedx"), ValueError, "results"),
+    (lambda: _pl.plot_body_response("resp"), TypeError, "response"),
+    (lambda: _pl.plot_body_response(rb.simulate(_SYSV, _T2, _U2), outputs=["z_c_ddot"]),
+     ValueError, "outputs"),
+    (lambda: _pl.plot_preview({"a": {}}, _Q, fs="x"), TypeError, "fs"),
+    (lambda: _pl.plot_preview({"a": {}}, _Q, fs=1000.0), ValueError, "responses['a']"),
+    (lambda: _pl.plot_preview({}, _Q, fs=1000.0), ValueError, "responses"),
 ]
 
 
 @pytest.mark.parametrize("fn,kind,field", API_CASES,
                          ids=[f"{i}:{c[2]}" for i, c in enumerate(API_CASES)])
 def test_api_bad_input_is_a_ridebands_error_naming_the_field(fn, kind, field):
-    with pytest.raises(RidebandsError) as e:
-        fn()
+    import matplotlib.pyplot as plt
+
+    try:
+        with pytest.raises(RidebandsError) as e:
+            fn()
+    finally:
+        plt.close("all")
     assert isinstance(e.value, kind), (type(e.value).__mro__, e.value)
     assert field in str(e.value), e.value
     assert "np.float64" not in str(e.value)

@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
 from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
 
+from .checks import check_band, check_choice, check_int, check_positive, check_real  # noqa: E402
 from .errors import ParameterError, ParameterTypeError  # noqa: E402
 from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
@@ -59,6 +60,7 @@ def design_color(name: str, index: int = 0):
     >>> design_color("passive"), design_color("clipped-lqr") == design_color("lqr")
     ('k', True)
     """
+    index = check_int("index", index)
     return _DESIGN_COLORS.get(str(name).removeprefix("clipped-"), f"C{index % 10}")
 
 
@@ -148,16 +150,19 @@ def _axes(ax, fig, shape, figsize, margins: dict | None = None, *, own_layout=No
             if margins is not None:
                 _adjust(fig, *(shape if len(shape) == 2 else (shape[0], 1)), **margins)
         return fig, np.asarray(axes, dtype=object).reshape(shape), True
-    flat = np.asarray(ax, dtype=object).ravel()
-    if flat.size != n:
-        raise ParameterError("ax", f"{flat.size} axes", f"{n} matplotlib Axes "
-                             f"({' × '.join(map(str, shape))}, the plot's panels)")
+    flat = np.asarray(ax if isinstance(ax, list | tuple | np.ndarray) else [ax],
+                      dtype=object).ravel()
+    panels = f"{n} matplotlib Axes ({' × '.join(map(str, shape))}, the plot's panels)"
     for a in flat:
         if not isinstance(a, matplotlib.axes.Axes):
-            raise ParameterTypeError("ax", a, "matplotlib Axes")
-        if projection is not None and a.name != projection:
-            raise ParameterError("ax", f"{a.name} axes", f"{projection} axes "
-                                 f"(fig.add_subplot(projection={projection!r}))")
+            raise ParameterTypeError("ax", a, panels)
+        want = projection or "rectilinear"  # 2-D axes unless the plot asks for another kind
+        if a.name != want:
+            raise ParameterError("ax", f"{a.name} axes", f"{want} axes" + (
+                f" (fig.add_subplot(projection={projection!r}))" if projection else
+                " (plain 2-D axes: not 3-D, polar or a map projection)"))
+    if flat.size != n:
+        raise ParameterError("ax", f"{flat.size} axes", panels)
     return flat[0].figure, flat.reshape(shape), False
 
 
@@ -243,6 +248,65 @@ def _responses(systems: dict, outputs, inputs, f) -> dict:
     return out
 
 
+def _of_type(field: str, value, kind, what: str):
+    if not isinstance(value, kind):
+        raise ParameterTypeError(field, value, what)
+    return value
+
+
+def _entries(field: str, value, kind=None, what: str = "", *, empty_ok: bool = False) -> dict:
+    """A dict of labelled data (non-empty unless ``empty_ok``: an empty plot has nothing to
+    show, and its legend warns), each value of ``kind`` when given."""
+    if not isinstance(value, dict):
+        raise ParameterTypeError(field, value, "a dict of label → " + (what or "data"))
+    if not value and not empty_ok:
+        raise ParameterError(field, "an empty dict", "at least one entry to plot")
+    if kind is not None:
+        for k, v in value.items():
+            _of_type(f"{field}[{k!r}]", v, kind, what)
+    return value
+
+
+def _known(field: str, names, systems: dict, labels: str = "output_labels") -> list:
+    """``names`` (a list of str) if every system has them."""
+    if isinstance(names, str) or not isinstance(names, list | tuple) or not names:
+        raise ParameterTypeError(field, names, "a non-empty list of signal names")
+    for label, sys in systems.items():
+        have = list(getattr(sys, labels))
+        for n in names:
+            if n not in have:
+                raise ParameterError(field, n, f"signals of {label}: " + ", ".join(have))
+    return list(names)
+
+
+def _complex(field: str, value) -> np.ndarray:
+    if isinstance(value, str) or np.asarray(value).dtype.kind not in "iufc":
+        raise ParameterTypeError(field, value, "an array of complex poles, 1/s")
+    p = np.atleast_1d(np.asarray(value, dtype=complex))
+    if p.ndim != 1 or not np.all(np.isfinite(p)):
+        raise ParameterError(field, value, "a 1-D array of finite poles, 1/s")
+    return p
+
+
+def _freq_range(fmin, fmax) -> tuple[float, float]:
+    fmin, fmax = check_positive("fmin", fmin), check_positive("fmax", fmax)
+    if not fmax > fmin:
+        raise ParameterError("fmax", fmax, f"a frequency above fmin = {fmin:g} Hz")
+    return fmin, fmax
+
+
+def _state_space_type():
+    import control
+
+    return control.StateSpace
+
+
+def _state_space(field: str, sys):
+    import control
+
+    return _of_type(field, sys, control.StateSpace, "a control.StateSpace")
+
+
 def plot_road(profile: RoadProfile, x_range=None, *, ax=None, fig=None):
     """Paper Fig. 6: (a) Welch PSD of the profile against the ISO 8608 line, (b) the profile.
 
@@ -266,6 +330,14 @@ def plot_road(profile: RoadProfile, x_range=None, *, ax=None, fig=None):
     ('log', 'distance x (m)')
     >>> plt.close(fig)
     """
+    _of_type("profile", profile, RoadProfile, "a ridebands.RoadProfile")
+    if x_range is not None:
+        if isinstance(x_range, str) or not isinstance(x_range, list | tuple | np.ndarray) \
+                or len(x_range) != 2:
+            raise ParameterTypeError("x_range", x_range, "two distances (x0, x1), m")
+        x_range = (check_real("x_range[0]", x_range[0]), check_real("x_range[1]", x_range[1]))
+        if not x_range[1] > x_range[0]:
+            raise ParameterError("x_range", x_range, "x0 < x1, m")
     fig, (ax1, ax2), _ = _axes(ax, fig, (2,), (7, 6.5))
     dx = 0.02
     x = np.arange(max(profile.x_start, 0.0), profile.x_end, dx)
@@ -316,8 +388,16 @@ def plot_wheel_inputs(t, q, names=("front", "rear"), speed=None, *, ax=None, fig
     2
     >>> plt.close(fig)
     """
+    from .checks import check_finite_array
+
+    t = check_finite_array("t", t, ndim=1)
+    q = np.atleast_2d(check_finite_array("q", q))
+    if q.ndim != 2 or q.shape[1] != t.size:
+        raise ParameterError("q", f"shape {q.shape}", f"(n_wheels, {t.size}): a row of heights "
+                             "per wheel at the times t")
+    if speed is not None:
+        speed = check_finite_array("speed", speed, shape=t.shape)
     fig, (ax,), _ = _axes(ax, fig, (1,), (8, 3.8))
-    q = np.atleast_2d(np.asarray(q))
     for i, (row, name) in enumerate(zip(q, names, strict=False)):
         ax.plot(t, 1e3 * row, lw=0.8, alpha=1.0 if i == 0 else 0.8, label=name or "wheel")
     ax.set(xlabel="time t (s)", ylabel="input (mm)", title="Wheel inputs")
@@ -357,6 +437,10 @@ def plot_body_response(response, outputs=("z_c_ddot", "phi_c_ddot"), speed=None,
     2
     >>> plt.close(fig)
     """
+    import control
+
+    _of_type("response", response, control.TimeResponseData, "a control.TimeResponseData")
+    outputs = _known("outputs", outputs, {"the response": response})
     fig, axes, _ = _axes(ax, fig, (len(outputs),), (8, 2.6 * len(outputs)))
     labels = list(response.output_labels)
     for ax, name in zip(axes, outputs, strict=True):
@@ -462,6 +546,17 @@ def plot_rms(results, outputs=("z_c_ddot", "phi_c_ddot"), x: str = "time", *, ax
     'time t (s)'
     >>> plt.close(fig)
     """
+    from .stochastic import RMSResult
+
+    _entries("results", results, RMSResult, "a ridebands.stochastic.RMSResult")
+    check_choice("x", x, ("time", "speed"))
+    if isinstance(outputs, str) or not isinstance(outputs, list | tuple) or not outputs:
+        raise ParameterTypeError("outputs", outputs, "a non-empty list of output names")
+    for label, r in results.items():
+        for name in outputs:
+            if name not in r.rms:
+                raise ParameterError("outputs", name, f"outputs of {label}: "
+                                     + ", ".join(r.rms))
     fig, axes, _ = _axes(ax, fig, (len(outputs),), (7.5, 3.2 * len(outputs)),
                          margins=dict(left=0.85, right=0.2, top=0.35, bottom=0.55, hgap=0.75))
     for ax, name in zip(axes, outputs, strict=True):
@@ -611,9 +706,16 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
     (2, 1)
     >>> plt.close(fig)
     """
-    outs = list(outputs) if outputs is not None else [
+    _state_space("passive", passive)
+    _entries("designs", designs, _state_space_type(), "a closed-loop control.StateSpace",
+             empty_ok=True)
+    fmin, fmax = _freq_range(fmin, fmax)
+    band = None if band is None else check_band("band", band)
+    systems = {"passive": passive, **designs}
+    outs = _known("outputs", outputs, systems) if outputs is not None else [
         o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
-    ins = list(inputs) if inputs is not None else list(passive.input_labels)
+    ins = _known("inputs", inputs, systems, "input_labels") if inputs is not None else \
+        list(passive.input_labels)
     cols = len(ins) if len(ins) <= 2 else 1
     phase = phase and (cols > 1 or len(ins) == 1)  # σ̄ over several inputs has no phase
     rows = len(outs) * (2 if phase else 1)
@@ -725,6 +827,11 @@ def plot_transmissibility(designs: dict, passive, band=None, fmin: float = 0.3,
     ((2, 2), 'gain N/(m/s)')
     >>> plt.close(fig)
     """
+    _state_space("passive", passive)
+    _entries("designs", designs, _state_space_type(), "a closed-loop control.StateSpace",
+             empty_ok=True)
+    fmin, fmax = _freq_range(fmin, fmax)
+    band = None if band is None else check_band("band", band)
     title = title or ("Suspension strokes and dynamic tire loads per the road velocity under "
                       "the same wheel")
     strokes = [o for o in passive.output_labels if o == "defl" or o.startswith("defl_")]
@@ -798,12 +905,22 @@ def plot_metrics(metrics: dict, keys=None, *, ax=None, fig=None, limits: dict | 
     (2, ['✕'])
     >>> plt.close(fig)
     """
+    _entries("metrics", metrics, dict, "a dict of metric → value")
+    if "passive" not in metrics:
+        raise ParameterError("metrics", sorted(metrics), "a 'passive' entry (every bar is a "
+                             "value over the passive car's)")
     base = metrics["passive"]
-    limits = limits or {}
+    limits = {} if limits is None else _entries("limits", limits, empty_ok=True)
     keys = keys or [k for k in ("a_v", "a_w", "pitch_w", "roll_w", "vdv", "mtvv",
                                 *sorted(k for k in base if k.startswith("stroke_peak")),
                                 "tire_load_ratio_peak", "force_peak_n", "band_peak")
                     if base.get(k)]
+    for k in keys:  # the values drawn: numbers (None: not measured)
+        for n, m in metrics.items():
+            if m.get(k) is not None:
+                check_real(f"metrics[{n!r}][{k!r}]", m[k], allow_inf=True)
+        if k in limits:
+            check_real(f"limits[{k!r}]", limits[k])
     fig, (ax,), _ = _axes(ax, fig, (1,), (10, 4.4), margins=dict(left=0.8, right=0.2,
                                                                  top=0.35, bottom=1.25))
     names = [n for n in metrics if n != "passive"]
@@ -924,8 +1041,16 @@ def plot_preview(responses: dict, vehicle, fs: float, *, ax=None, fig=None):
     >>> plt.close(fig)
     """
     from . import comfort
+    from .vehicles import VehicleParameters
 
+    _of_type("vehicle", vehicle, VehicleParameters, "a QuarterCar, HalfCar or FullCar")
+    fs = check_positive("fs", fs)
     quarter = vehicle.kind == "quarter"
+    _entries("responses", responses, dict, "a dict of signal name → samples")
+    for label, y in responses.items():
+        for k in ["t", "z_s_ddot" if quarter else "z_c_ddot"]:
+            if k not in y:
+                raise ParameterError(f"responses[{label!r}]", sorted(y), f"a {k!r} entry")
     wheels = vehicle.wheels
     rear = [i for i, lag in enumerate(wheels.lags) if lag == max(wheels.lags)]
     tires = [("tire_" + wheels.names[i]) if wheels.names[i] else "tire" for i in rear]
@@ -973,11 +1098,12 @@ def plot_poles(poles: dict, *, ax=None, fig=None):
     'real part Re λ (1/s)'
     >>> plt.close(fig)
     """
+    _entries("poles", poles, what="complex poles")
+    poles = {k: _complex(f"poles[{k!r}]", p) for k, p in poles.items()}
     fig, (ax,), _ = _axes(ax, fig, (1,), (8, 4.6), margins=dict(left=0.8, right=0.2, top=0.35,
                                                                 bottom=0.55))
     fmax = 0.0
     for i, (label, p) in enumerate(poles.items()):
-        p = np.asarray(p, dtype=complex)
         up = p[p.imag >= 0]
         fmax = max(fmax, float(np.max(up.imag, initial=0.0)) / (2 * np.pi))
         ax.scatter(up.real, up.imag / (2 * np.pi), marker="x" if label == "passive" else "o",
@@ -1071,6 +1197,9 @@ def plot_band(band, *, speed: bool = True, ax=None):
     'frequency (Hz)'
     >>> plt.close(fig)
     """
+    from .timefreq import DynamicBand
+
+    _of_type("band", band, DynamicBand, "a ridebands.timefreq.DynamicBand (track_band)")
     fig, (ax,), _ = _axes(ax, None, (1,), (8, 3.8))
     ax.fill_between(band.t, band.f_lo, band.f_hi, color="C0", alpha=0.25, lw=0,
                     label=f"band ({band.rule})")
@@ -1187,11 +1316,25 @@ def plot_nonlinear_events(nonlinear: dict, *, ax=None):
     (4, ['lqr'])
     >>> plt.close(fig)
     """
-    names = [k for k, v in nonlinear.items() if v]
     keys = [("lift_off_probability", "wheel lift-off"),
             ("bump_stop_probability", "bump-stop contact"),
             ("saturation_probability", "saturated command"),
             ("saturation_fraction", "time fraction saturated")]
+    _entries("nonlinear", nonlinear, what="a Monte Carlo summary (a dict) or None")
+    for n, v in nonlinear.items():
+        if v is not None:
+            _of_type(f"nonlinear[{n!r}]", v, dict, "a Monte Carlo summary (dict) or None")
+    names = [k for k, v in nonlinear.items() if v]  # None or empty: not checked
+    if not names:
+        raise ParameterError("nonlinear", "no loop checked", "at least one summary to plot")
+    for n in names:
+        v = nonlinear[n]
+        for k, _ in keys:
+            check_real(f"nonlinear[{n!r}][{k!r}]", v.get(k), minimum=0.0, maximum=1.0)
+        b = v.get("lift_off_probability_band")
+        if not isinstance(b, list | tuple) or len(b) != 2:
+            raise ParameterTypeError(f"nonlinear[{n!r}]['lift_off_probability_band']", b,
+                                     "(low, high) probabilities")
     fig, (ax,), _ = _axes(ax, None, (1,), (max(6.0, 1.1 * len(names) + 2), 3.8),
                           margins=dict(left=0.8, right=0.2, top=0.35, bottom=1.0))
     x = np.arange(len(names))

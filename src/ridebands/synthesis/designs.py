@@ -517,7 +517,17 @@ def design_lqr(vehicle: VehicleParameters | None = None, constraints: Constraint
         return _finish("lqr", vehicle, cc, K, info, band, check, info.certificate,
                        LQRDetails(lqr_weights=w, lqr_relative_difference=rel, h2_norm=norm))
 
-    return with_tightening(once, c, check)
+    try:
+        return with_tightening(once, c, check)
+    except LimitViolation:
+        raise
+    except DesignError as e:  # an extreme weight is the likelier cause: name it
+        far = [f"lqr_weights.{k} = {v:g} ({v / DEFAULT_LQR_WEIGHTS[k]:.3g} × its default)"
+               for k, v in w.items() if not 1e-2 <= v / DEFAULT_LQR_WEIGHTS[k] <= 1e2]
+        if not far:
+            raise
+        raise DesignError(f"{e} — with {', '.join(far)}: a weight far from its default makes "
+                          "the weighted plant ill-conditioned; bring it nearer") from None
 
 
 def _weighted_plant(car, c, w):

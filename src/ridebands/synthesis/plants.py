@@ -22,7 +22,9 @@ below ε/2π Hz is treated as quasi-static. The verification runs on the exact m
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import control
 import numpy as np
@@ -70,6 +72,11 @@ class Constraints:
     2500.0
     """
 
+    #: the range of each limit (the margin is checked by the design: a stable closed loop
+    #: with Re λ <= −margin, or a DesignError saying which margin is reached)
+    RANGES: ClassVar[dict] = {"stroke": (1e-3, 10.0, " m"), "tire_load_ratio": (1e-3, 1e3, ""),
+                              "force": (1e-3, 1e9, " N"), "energy": (1e-12, 1e8, " m²/s")}
+
     stroke: float = 0.08
     tire_load_ratio: float = 1.0
     force: float = 2500.0
@@ -78,7 +85,13 @@ class Constraints:
 
     def __post_init__(self):
         for name in ("stroke", "tire_load_ratio", "force", "energy", "margin"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+            x = check_positive(name, getattr(self, name))
+            lo, hi, unit = self.RANGES.get(name, (0.0, math.inf, ""))
+            if not lo <= x <= hi:
+                raise ParameterError(name, x, f"a limit in [{lo:g}, {hi:g}]{unit}: the limits "
+                                     "normalise the synthesis outputs, and beyond this range "
+                                     "the normalised plant spans too many decades to solve")
+            object.__setattr__(self, name, x)
 
     def to_dict(self) -> dict:
         """JSON-ready."""
