@@ -169,8 +169,10 @@ def test_one_plotting_rule():
     n = len(plt.get_fignums())
     out = plotting.plot_poles({"passive": np.array([-1 + 6j, -1 - 6j])}, ax=ax)
     assert out == (fig, ax) and len(plt.get_fignums()) == n and ax.get_xlabel()
-    with pytest.raises(rb.errors.ParameterError, match="ax"):
-        plotting.plot_body_response(None, outputs=("a", "b"), ax=ax)  # 2 panels, 1 axes
+    t = np.linspace(0.0, 1.0, 1001)
+    r = rb.simulate(rb.half_car_model(), t, np.zeros((2, t.size)))
+    with pytest.raises(rb.errors.ParameterError, match="ax"):  # 2 panels, 1 axes
+        plotting.plot_body_response(r, outputs=("z_c_ddot", "phi_c_ddot"), ax=ax)
     plt.close("all")
 
     bad = [f"{path.relative_to(SRC)}:{line} {name}" for path in sorted(SRC.rglob("*.py"))
