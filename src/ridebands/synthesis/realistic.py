@@ -43,7 +43,7 @@ import math
 import control
 import numpy as np
 
-from ..checks import check_band, check_bool, check_callable, check_choice, renamed
+from ..checks import WEIGHT_RANGE, check_band, check_bool, check_callable, check_choice, renamed
 from ..errors import DesignError, LimitViolation, ParameterTypeError
 from ..excitation import SensorNoise
 from ..parallel import map_processes
@@ -102,8 +102,8 @@ def _with_weight_tightening(once, weights: ComfortWeights, check, attempts: int 
             why.append(str(e))
             if check is None or attempt == attempts - 1:
                 break
-            wts = dataclasses.replace(wts, **{family[k]: factor * getattr(wts, family[k])
-                                              for k in e.broken})
+            wts = dataclasses.replace(wts, **{family[k]: min(factor * getattr(wts, family[k]),
+                                                             WEIGHT_RANGE[1]) for k in e.broken})
     limits = ", ".join(f"{k.replace('_', '-')} (reached {v:.3g}, limit {lim:g})"
                        for k, (v, lim) in last.broken.items())
     how = "doubling" if factor == 2.0 else f"multiplying by {factor:g}"
