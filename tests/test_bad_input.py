@@ -641,6 +641,12 @@ API_CASES = [
     (lambda: _pl.plot_preview({"a": {}}, _Q, fs="x"), TypeError, "fs"),
     (lambda: _pl.plot_preview({"a": {}}, _Q, fs=1000.0), ValueError, "responses['a']"),
     (lambda: _pl.plot_preview({}, _Q, fs=1000.0), ValueError, "responses"),
+    (lambda: _pl.plot_road(_PROFILE, x_range=(1e6, 2e6)), ValueError, "x_range"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, phase="no"), TypeError, "phase"),
+    (lambda: _pl.plot_metrics({"passive": {"a_w": 1.0}, "lqr": {"a_w": 0.5}}, keys=["foo"]),
+     ValueError, "keys"),
+    (lambda: comfort.weighting_magnitude("Wk", [-1.0]), ValueError, "f"),
+    (lambda: comfort.weighting_magnitude("Wk", ["x"]), ValueError, "f"),
 ]
 
 

@@ -21,7 +21,7 @@ import control
 import numpy as np
 import scipy.signal
 
-from .checks import check_positive
+from .checks import check_finite_array, check_positive
 from .errors import ParameterError, ParameterTypeError
 
 __all__ = [
@@ -190,7 +190,9 @@ def weighting_magnitude(name: str, f) -> np.ndarray:
     >>> [round(float(w), 3) for w in weighting_magnitude("Wk", [1.0, 8.0])]
     [0.482, 1.036]
     """
-    f = np.asarray(f, dtype=float)
+    f = check_finite_array("f", f)
+    if np.any(f < 0):
+        raise ParameterError("f", float(f.min()), "frequencies >= 0 Hz")
     return np.abs(weighting(name)(2j * np.pi * f))
 
 

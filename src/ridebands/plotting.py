@@ -20,7 +20,14 @@ import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
 from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
 
-from .checks import check_band, check_choice, check_int, check_positive, check_real  # noqa: E402
+from .checks import (  # noqa: E402
+    check_band,
+    check_bool,
+    check_choice,
+    check_int,
+    check_positive,
+    check_real,
+)
 from .errors import ParameterError, ParameterTypeError  # noqa: E402
 from .response import sigma_max  # noqa: E402
 from .road import RoadProfile, iso8608_psd  # noqa: E402
@@ -338,6 +345,9 @@ def plot_road(profile: RoadProfile, x_range=None, *, ax=None, fig=None):
         x_range = (check_real("x_range[0]", x_range[0]), check_real("x_range[1]", x_range[1]))
         if not x_range[1] > x_range[0]:
             raise ParameterError("x_range", x_range, "x0 < x1, m")
+        if x_range[1] < profile.x_start or x_range[0] > profile.x_end:
+            raise ParameterError("x_range", x_range, f"a range overlapping the profile "
+                                 f"[{profile.x_start:g}, {profile.x_end:g}] m")
     fig, (ax1, ax2), _ = _axes(ax, fig, (2,), (7, 6.5))
     dx = 0.02
     x = np.arange(max(profile.x_start, 0.0), profile.x_end, dx)
@@ -711,6 +721,7 @@ def plot_design_bode(designs: dict, passive, band=None, fmin: float = 0.3, fmax:
              empty_ok=True)
     fmin, fmax = _freq_range(fmin, fmax)
     band = None if band is None else check_band("band", band)
+    phase = check_bool("phase", phase)
     systems = {"passive": passive, **designs}
     outs = _known("outputs", outputs, systems) if outputs is not None else [
         o for o in passive.output_labels if o.endswith("_ddot") and o.count("_") == 2]
@@ -915,6 +926,12 @@ def plot_metrics(metrics: dict, keys=None, *, ax=None, fig=None, limits: dict | 
                                 *sorted(k for k in base if k.startswith("stroke_peak")),
                                 "tire_load_ratio_peak", "force_peak_n", "band_peak")
                     if base.get(k)]
+    if isinstance(keys, str) or not isinstance(keys, list | tuple):
+        raise ParameterTypeError("keys", keys, "a list of metric names")
+    for k in keys:
+        if not any(k in m for m in metrics.values()):
+            raise ParameterError("keys", k, "metrics the entries have: " + ", ".join(
+                sorted({j for m in metrics.values() for j in m})))
     for k in keys:  # the values drawn: numbers (None: not measured)
         for n, m in metrics.items():
             if m.get(k) is not None:
