@@ -540,6 +540,7 @@ API_CASES = [
     (lambda: _d("scheduled", _Q, speeds="fast"), TypeError, "speeds"),
     (lambda: _d("scheduled", _Q, speeds=(5.0, 5.0)), ValueError, "speeds"),
     (lambda: _d("scheduled", _Q, speeds=(5.0, -1.0)), ValueError, "speeds[1]"),
+    (lambda: _d("scheduled", _Q, speeds=(1.0, 1e-9)), ValueError, "speeds"),  # hypothesis
     (lambda: _scheduled().gain("fast"), ValueError, "v"),
     (lambda: _scheduled().gain(math.nan), ValueError, "v"),
     (lambda: _scheduled().gain(-5.0), ValueError, "v"),

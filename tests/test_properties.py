@@ -235,3 +235,67 @@ def test_the_simulate_command_ends_with_0_or_one_line_and_2(flags):
     assert "Traceback" not in text
     if code == 2:
         assert len([ln for ln in text.splitlines() if "error" in ln.lower()]) == 1, text
+
+
+# the design options' validators (#25, second probe): weights, searches, speed lists
+_WEIGHT_NAMES = ("pitch", "roll", "stroke", "load", "force")
+
+
+@settings(max_examples=300, **_SETTINGS)
+@given(value=st.one_of(ANY, st.none(), st.dictionaries(
+    st.sampled_from([*_WEIGHT_NAMES, "comfort"]), st.one_of(NUMBERS, st.booleans(),
+                                                              st.text(max_size=2)),
+    max_size=3)))
+def test_weights_are_a_dict_of_numbers_in_range_or_an_error_naming_the_weight(value):
+    try:
+        out = checks.check_weights("lqr_weights", value, _WEIGHT_NAMES)
+    except RidebandsError as e:
+        assert "lqr_weights" in str(e)
+        if isinstance(value, dict) and all(k in _WEIGHT_NAMES for k in value):
+            assert any(f"lqr_weights.{k}" in str(e) for k in value), e
+        return
+    lo, hi = checks.WEIGHT_RANGE
+    assert set(out) <= set(_WEIGHT_NAMES)
+    assert all(isinstance(v, float) and lo <= v <= hi for v in out.values())
+
+
+@settings(max_examples=300, **_SETTINGS)
+@given(value=st.one_of(ANY, st.none(), st.dictionaries(
+    st.sampled_from(["sigmas", "deltas", "budget", "foo"]),
+    st.one_of(NUMBERS, st.lists(NUMBERS, max_size=3), st.text(max_size=2), st.none()),
+    max_size=3)))
+def test_a_search_is_checked_key_by_key(value):
+    try:
+        out = checks.check_search("search", value)
+    except RidebandsError as e:
+        assert "search" in str(e)
+        return
+    for k, v in out.items():
+        if k == "budget":
+            assert isinstance(v, int) and v >= 1
+        else:
+            assert v and all(math.isfinite(x) and x > 0 for x in v)
+
+
+@settings(max_examples=200, **_SETTINGS)
+@given(value=st.one_of(ANY, st.lists(NUMBERS, max_size=4)))
+def test_scheduled_speeds_are_distinct_positive_numbers_or_refused_before_any_design(value):
+    from ridebands.synthesis import scheduled
+
+    calls = []
+    real = scheduled.map_processes
+    scheduled.map_processes = lambda *a, **k: calls.append(a) or (_ for _ in ()).throw(
+        _Reached())
+    try:
+        scheduled.design_scheduled(rb.QuarterCar(), speeds=value)
+    except RidebandsError as e:
+        assert "speeds" in str(e) and not calls
+    except _Reached:  # accepted: at least two distinct speeds > 0
+        v = sorted(float(x) for x in value)
+        assert len(v) >= 2 and v[0] > 0 and all(b > a for a, b in zip(v, v[1:], strict=False))
+    finally:
+        scheduled.map_processes = real
+
+
+class _Reached(Exception):
+    """The designs would start: the speeds were accepted."""

@@ -208,9 +208,7 @@ def design_scheduled(vehicle: VehicleParameters | None = None,
     check_callable("progress", progress)
     passive = vehicle_model(vehicle)
     t0 = time.perf_counter()
-    bands = [check_band("band", tuple(round(f, 2) for f in band_at_speed(passive, road,
-                                                                        float(v))))
-             for v in speeds]
+    bands = [_band_at(passive, road, v) for v in speeds]
     distinct = list(dict.fromkeys(bands))
 
     def done(i, d):
@@ -250,6 +248,16 @@ def design_scheduled(vehicle: VehicleParameters | None = None,
             "time_s": elapsed, "designs": len(cache)}
     return ScheduledDesign("scheduled", vehicle, Kss, cl, max(d.bound for d in designs), None,
                            info, verification, details)
+
+
+def _band_at(passive, road, v: float) -> tuple[float, float]:
+    """The band tracked at design speed ``v`` (rounded to 0.01 Hz); a speed at which there is
+    none (too slow for the road to excite the car) is refused naming ``speeds``."""
+    try:
+        return check_band("band", tuple(round(f, 2) for f in band_at_speed(passive, road, v)))
+    except ParameterError:
+        raise ParameterError("speeds", float(v), "speeds at which the road excites a band "
+                             "of the car (this one is too slow: no band to design for)") from None
 
 
 def _band_design(args):
