@@ -4,11 +4,13 @@ traceback, no silent wrong result. Kept as tables so that a new case is one line
 
 import math
 
+import control
 import numpy as np
 import pytest
 
 import ridebands as rb
 from ridebands import comfort, road, stochastic, timefreq
+from ridebands import plotting as _pl
 from ridebands.cli import main
 from ridebands.errors import RidebandsError
 
@@ -269,6 +271,32 @@ def _bank():
 
 
 _T = np.linspace(0.0, 1.0, 11)
+_T2 = np.arange(2001) / 1000
+_U2 = np.zeros((1, _T2.size))
+_Q = rb.QuarterCar()
+_SYSV = rb.quarter_car_model(road_input="velocity")
+_d = rb.synthesis.design
+_X = np.random.default_rng(0).standard_normal(4000)
+_SCHEDULED = []
+_PROFILE = rb.RoadProfile.iso8608("C", x_end=60.0, seed=1)
+_PASSIVE_V = rb.quarter_car_model(road_input="velocity")
+
+
+def _axes_of(projection):
+    """Two panels, the first of another projection than plain 2-D axes."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    return [fig.add_subplot(121, projection=projection), fig.add_subplot(122)]
+
+
+
+def _scheduled():
+    """A scheduled design at 5 and 10 m/s (made once, when a case first needs it)."""
+    if not _SCHEDULED:
+        _SCHEDULED.append(_d("scheduled", _Q, speeds=(5.0, 10.0)))
+    return _SCHEDULED[0]
+
 _TF = np.linspace(0.0, 1.0, 1001)  # fast enough for the half car (>= 85 Hz)
 _SYS = rb.half_car_model()
 _M = rb.ConstantSpeed(20.0)
@@ -467,14 +495,172 @@ API_CASES = [
      ValueError, "dx"),
     (lambda: _pv.design_preview(rb.QuarterCar(), speed=5.0, lookahead=0.4, dx=3e-280),
      ValueError, "dx"),
+    # #25, the second probe: simulate's inputs and systems
+    (lambda: rb.simulate(_SYSV, _T2, "road"), TypeError, "inputs"),
+    (lambda: rb.simulate(_SYSV, _T2, lambda tt: "x"), ValueError, "inputs(t)"),
+    (lambda: rb.simulate(control.ss([[math.nan]], [[1]], [[1]], [[0]]), _T2, _U2), ValueError,
+     "sys"),
+    (lambda: rb.simulate(control.ss([[1e3]], [[1]], [[1]], [[0]]), _T2, _U2,
+                         initial_state=[1.0], check_rate=False), ValueError, "timepts"),
+    (lambda: rb.simulate(rb.quarter_car_model(), np.arange(5001) / 1000,
+                         rb.Scenario(vehicle=_Q, duration=2.0).wheel_inputs()), ValueError,
+     "timepts"),
+    (lambda: rb.SpeedTable([False, True], [True, True]), TypeError, "t"),
+    (lambda: rb.SpeedTable([0.0, 1.0], [np.True_, 2.0]), TypeError, "v"),
+    # design options at the boundary: weights, searches, progress, speeds
+    (lambda: _d("lqr", _Q, lqr_weights={"force": 1e300}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", rb.HalfCar(), lqr_weights={"pitch": 1e150}), ValueError,
+     "lqr_weights.pitch"),
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": 1e-300}), ValueError, "lqr_weights.stroke"),
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": "1"}), TypeError, "lqr_weights.stroke"),
+    (lambda: _d("lqr", _Q, lqr_weights={"force": 0.0}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", _Q, lqr_weights={"force": -1.0}), ValueError, "lqr_weights.force"),
+    (lambda: _d("lqr", rb.HalfCar(), lqr_weights={"pitch": np.True_}), TypeError,
+     "lqr_weights.pitch"),
+    (lambda: _d("lqr", _Q, lqr_weights=[1, 2]), TypeError, "lqr_weights"),
+    (lambda: rb.synthesis.ComfortWeights(force=1e300), ValueError, "weights.force"),
+    (lambda: rb.Scenario.from_dict({"weights": {"lqr": {"force": 1e300}}}), ValueError,
+     "weights.lqr.force"),
+    (lambda: rb.Scenario.from_dict({"weights": {"comfort": {"command": 1e-300}}}), ValueError,
+     "weights.comfort.command"),
+    (lambda: _d("hinf", _Q, search=[1]), TypeError, "search"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": (-1.0,)}), ValueError, "search.sigmas[0]"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": (math.nan,)}), ValueError, "search.sigmas[0]"),
+    (lambda: _d("ffhinf", _Q, search={"sigmas": ()}), ValueError, "search.sigmas"),
+    (lambda: _d("ffhinf", _Q, search={"deltas": "1"}), TypeError, "search.deltas"),
+    (lambda: _d("hinf", _Q, search={"sigmas": None}), TypeError, "search.sigmas"),
+    (lambda: _d("hinf", _Q, search={"budget": "8"}), TypeError, "search.budget"),
+    (lambda: _d("hinf", _Q, search={"budget": 0}), ValueError, "search.budget"),
+    (lambda: _d("ffhinf", _Q, search={"budget": 1.5}), ValueError, "search.budget"),
+    (lambda: _d("hinf", _Q, search={"foo": 1}), ValueError, "search"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 10.0), search={"budget": "x"}), TypeError,
+     "search.budget"),
+    (lambda: _d("robust", _Q, progress="yes"), TypeError, "progress"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 10.0), progress=3), TypeError, "progress"),
+    (lambda: _d("scheduled", _Q, speeds="fast"), TypeError, "speeds"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, 5.0)), ValueError, "speeds"),
+    (lambda: _d("scheduled", _Q, speeds=(5.0, -1.0)), ValueError, "speeds[1]"),
+    (lambda: _d("scheduled", _Q, speeds=(1.0, 1e-9)), ValueError, "speeds"),  # hypothesis
+    (lambda: _scheduled().gain("fast"), ValueError, "v"),
+    (lambda: _scheduled().gain(math.nan), ValueError, "v"),
+    (lambda: _scheduled().gain(-5.0), ValueError, "v"),
+    (lambda: _scheduled().frozen_loop("x"), TypeError, "v"),
+    (lambda: _scheduled().frozen_loop(math.nan), ValueError, "v"),
+    # scenario tables given from Python
+    (lambda: rb.Scenario.from_dict({"road": {"coherence": True}}), ValueError,
+     "road.coherence"),
+    (lambda: rb.Scenario.from_dict({"road": {"coherence": [1]}}), ValueError,
+     "road.coherence"),
+    (lambda: rb.Scenario(coherence=None), ValueError, "road.coherence"),
+    (lambda: rb.Scenario(controllers={"band": np.array([4.0, 70.0])}), ValueError,
+     "controllers.band"),
+    (lambda: rb.Scenario(controllers={"band": [np.bool_(True), 7.0]}), ValueError,
+     "controllers.band"),
+    # a gyro the vehicle has no motion for is refused, not dropped
+    (lambda: rb.Scenario(vehicle=_Q, sensors=_rl.Sensors(pitch_rate=0.01)), ValueError,
+     "sensors.pitch_rate"),
+    (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "half"},
+                                    "sensors": {"roll_rate": 0.01}}), ValueError,
+     "sensors.roll_rate"),
+    (lambda: _d("h2-of", _Q, sensors=_rl.Sensors(pitch_rate=0.01)), ValueError,
+     "sensors.pitch_rate"),
+    (lambda: _rl.Sensors().channels("half"), TypeError, "vehicle"),
+    (lambda: _rl.Payload().vehicles("half"), TypeError, "vehicle"),
+    (lambda: _d("robust", _Q, refine="yes"), TypeError, "refine"),
+    # implausible vehicles are refused by the field, not later by the rate they would need
+    (lambda: rb.QuarterCar(m_s=1e-300), ValueError, "m_s"),
+    (lambda: rb.QuarterCar(k_t=1e300), ValueError, "k_t"),
+    (lambda: rb.HalfCar(a=1e6), ValueError, "a ="),
+    (lambda: rb.FullCar(J_roll=1e-9), ValueError, "J_roll"),
+    (lambda: rb.Scenario.from_dict({"vehicle": {"kind": "quarter", "m_s": 1e-300}}),
+     ValueError, "vehicle.m_s"),
+    # helpers: the type and range of each argument
+    (lambda: _d("lqr", _Q).details.replace(foo=1), TypeError, "foo"),
+    (lambda: _d("lqr", _Q).statistics("scenario"), TypeError, "scenario"),
+    (lambda: rb.modes_hz(None), TypeError, "sys"),
+    (lambda: rb.modes_hz("half"), TypeError, "sys"),
+    (lambda: rb.iso8608_psd("x", "C"), TypeError, "n"),
+    (lambda: comfort.a_w(_X, 1000.0, factor="1"), TypeError, "factor"),
+    (lambda: comfort.a_w(_X, 1000.0, factor=-1.0), ValueError, "factor"),
+    (lambda: comfort.a_w(_X, 1000.0, factor=math.nan), ValueError, "factor"),
+    (lambda: comfort.metrics(_X, 1000.0, factor=0.0), ValueError, "factor"),
+    (lambda: comfort.crest_factor(np.array([])), ValueError, "weighted"),
+    (lambda: comfort.crest_factor(np.zeros(10)), ValueError, "weighted"),
+    (lambda: stochastic.frequency_grid(10.0, 1.0, 100), ValueError, "n_hi"),
+    (lambda: stochastic.frequency_grid(-1.0, 1.0, 100), ValueError, "n_lo"),
+    (lambda: stochastic.chi2_band("x", 10, 0.95), TypeError, "rms"),
+    (lambda: stochastic.chi2_band({"y": "1"}, 10, 0.95), TypeError, "rms['y']"),
+    (lambda: stochastic.chi2_band({"y": [1.0, -1.0]}, 10, 0.95), ValueError, "rms['y']"),
+    (lambda: timefreq.cwt(_X, 1000.0, [1.0, 2.0], wavelet="foo"), ValueError, "wavelet"),
+    (lambda: timefreq.cwt(_X, 1000.0, [1.0, 2.0], wavelet="mexh"), ValueError, "wavelet"),
+    (lambda: timefreq.cwt(_X, 1000.0, []), ValueError, "f ="),
+    (lambda: timefreq.cwt(_X, 1000.0, [-1.0, 2.0]), ValueError, "f = -1"),
+    (lambda: timefreq.track_band("tfr"), TypeError, "tfr"),
+    (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=5.0), ValueError, "hop"),
+    (lambda: timefreq.spectrogram(_X, 1000.0, window=1.0, hop=3.9), ValueError, "hop"),
+    # limits that leave the normalised synthesis plant unsolvable, refused by their field
+    (lambda: rb.synthesis.Constraints(stroke=1e-300), ValueError, "stroke"),
+    (lambda: rb.synthesis.Constraints(force=1e300), ValueError, "force"),
+    (lambda: rb.synthesis.Constraints(tire_load_ratio=1e-4), ValueError, "tire_load_ratio"),
+    (lambda: rb.Scenario.from_dict({"constraints": {"stroke": 1e-300}}), ValueError,
+     "constraints.stroke"),
+    # within the range, a design that fails names the extreme weight
+    (lambda: _d("lqr", _Q, lqr_weights={"stroke": 1e6}), rb.DesignError, "lqr_weights.stroke"),
+    # plotting: the data, the axes (plain 2-D ones) and the ranges
+    (lambda: _pl.plot_road(_PROFILE, ax=_axes_of("3d")), ValueError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax=_axes_of("polar")), ValueError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax="left"), TypeError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, ax=True), TypeError, "ax"),
+    (lambda: _pl.plot_road(_PROFILE, x_range="all"), TypeError, "x_range"),
+    (lambda: _pl.plot_road(_PROFILE, x_range=(5.0, 1.0)), ValueError, "x_range"),
+    (lambda: _pl.plot_road("road"), TypeError, "profile"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=0), ValueError, "fmin"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=-1), ValueError, "fmin"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, fmin=40.0), ValueError, "fmax"),
+    (lambda: _pl.plot_design_bode([_PASSIVE_V], _PASSIVE_V), TypeError, "designs"),
+    (lambda: _pl.plot_design_bode({"lqr": "K"}, _PASSIVE_V), TypeError, "designs['lqr']"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, outputs=["foo"]), ValueError, "outputs"),
+    (lambda: _pl.plot_design_bode({}, None), TypeError, "passive"),
+    (lambda: _pl.plot_transmissibility({}, _PASSIVE_V, fmin=0), ValueError, "fmin"),
+    (lambda: _pl.plot_metrics({}), ValueError, "metrics"),
+    (lambda: _pl.plot_metrics({"lqr": {"a_w": 1.0}}), ValueError, "metrics"),
+    (lambda: _pl.plot_metrics({"passive": {"a_w": "1"}, "lqr": {"a_w": 1.0}}), TypeError,
+     "metrics['passive']['a_w']"),
+    (lambda: _pl.plot_poles([1, 2]), TypeError, "poles"),
+    (lambda: _pl.plot_poles({"passive": "x"}), TypeError, "poles['passive']"),
+    (lambda: _pl.plot_poles({}), ValueError, "poles"),
+    (lambda: _pl.plot_nonlinear_events({"lqr": 3}), TypeError, "nonlinear['lqr']"),
+    (lambda: _pl.plot_nonlinear_events({"lqr": None}), ValueError, "nonlinear"),
+    (lambda: _pl.design_color("lqr", "x"), TypeError, "index"),
+    (lambda: _pl.plot_wheel_inputs(np.arange(10), np.zeros((2, 5))), ValueError, "q"),
+    (lambda: _pl.plot_band("x"), TypeError, "band"),
+    (lambda: _pl.plot_rms("x"), TypeError, "results"),
+    (lambda: _pl.plot_rms({}, x="speedx"), ValueError, "results"),
+    (lambda: _pl.plot_body_response("resp"), TypeError, "response"),
+    (lambda: _pl.plot_body_response(rb.simulate(_SYSV, _T2, _U2), outputs=["z_c_ddot"]),
+     ValueError, "outputs"),
+    (lambda: _pl.plot_preview({"a": {}}, _Q, fs="x"), TypeError, "fs"),
+    (lambda: _pl.plot_preview({"a": {}}, _Q, fs=1000.0), ValueError, "responses['a']"),
+    (lambda: _pl.plot_preview({}, _Q, fs=1000.0), ValueError, "responses"),
+    (lambda: _pl.plot_road(_PROFILE, x_range=(1e6, 2e6)), ValueError, "x_range"),
+    (lambda: _pl.plot_design_bode({}, _PASSIVE_V, phase="no"), TypeError, "phase"),
+    (lambda: _pl.plot_metrics({"passive": {"a_w": 1.0}, "lqr": {"a_w": 0.5}}, keys=["foo"]),
+     ValueError, "keys"),
+    (lambda: comfort.weighting_magnitude("Wk", [-1.0]), ValueError, "f"),
+    (lambda: comfort.weighting_magnitude("Wk", ["x"]), ValueError, "f"),
 ]
 
 
 @pytest.mark.parametrize("fn,kind,field", API_CASES,
                          ids=[f"{i}:{c[2]}" for i, c in enumerate(API_CASES)])
 def test_api_bad_input_is_a_ridebands_error_naming_the_field(fn, kind, field):
-    with pytest.raises(RidebandsError) as e:
-        fn()
+    import matplotlib.pyplot as plt
+
+    try:
+        with pytest.raises(RidebandsError) as e:
+            fn()
+    finally:
+        plt.close("all")
     assert isinstance(e.value, kind), (type(e.value).__mro__, e.value)
     assert field in str(e.value), e.value
     assert "np.float64" not in str(e.value)
@@ -759,3 +945,45 @@ def test_probe_a_bad_memory_limit_is_named(value, monkeypatch, capsys):
     monkeypatch.setenv("RIDEBANDS_MAX_MEMORY", value)
     line = _one_line_error(["simulate", *_Q], capsys)
     assert f"RIDEBANDS_MAX_MEMORY = '{value}'" in line, line
+
+
+def test_numpy_inputs_of_valid_values_are_taken_as_their_python_values():
+    """#25: a numpy bool for a bool option, a numpy band and a tuple of methods are accepted
+    as what they hold (the same result as with Python values)."""
+    t = np.arange(2001) / 1000
+    u = np.zeros((1, t.size))
+    u[0, 100:] = 0.01
+    sys = rb.quarter_car_model(road_input="velocity")
+    r = rb.simulate(sys, t, u, return_states=np.False_)
+    ref = rb.simulate(sys, t, u, return_states=False)
+    assert r.return_x is False and ref.return_x is False
+    np.testing.assert_array_equal(r.outputs, ref.outputs)
+    a = rb.Scenario(controllers={"methods": ("passive", "lqr"),
+                                 "band": [np.int64(4), np.int64(7)]})
+    b = rb.Scenario(controllers={"methods": ["passive", "lqr"], "band": np.array([4.0, 7.0])})
+    assert a.to_dict()["controllers"] == b.to_dict()["controllers"]
+    assert b.to_dict()["controllers"]["band"] == [4.0, 7.0]
+
+
+def test_scheduled_gain_holds_the_end_gains_outside_the_design_speeds():
+    d = _scheduled()
+    np.testing.assert_array_equal(d.gain(0.0), d.gain(5.0))
+    np.testing.assert_array_equal(d.gain(30.0), d.gain(10.0))
+    mid = 0.5 * (d.gain(5.0) + d.gain(10.0))
+    np.testing.assert_allclose(d.gain(7.5), mid)
+
+
+def test_a_spectrogram_keeps_exactly_the_slices_wholly_inside_the_signal():
+    """#25: the docstring's rule, checked against the window arithmetic: slice centres at
+    multiples of the hop, each window [c - w/2, c + w/2] within [0, T]."""
+    x = np.random.default_rng(1).standard_normal(4000)  # 4 s at 1 kHz
+    for window, hop in ((1.0, 0.1), (1.0, 0.37), (2.0, 0.25), (1.0, 3.5)):
+        t = timefreq.spectrogram(x, 1000.0, window=window, hop=hop).t
+        centres = np.arange(0, 40) * hop
+        inside = centres[(centres - window / 2 >= -1e-9) & (centres + window / 2 <= 4.0 + 1e-9)]
+        np.testing.assert_allclose(t, inside, atol=1e-9)
+
+
+def test_metrics_of_a_zero_signal_has_no_crest_factor_and_no_warning():
+    m = comfort.metrics(np.zeros(2000), 1000.0)
+    assert m["a_w"] == 0.0 and math.isnan(m["crest_factor"])
