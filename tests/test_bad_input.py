@@ -12,7 +12,7 @@ import ridebands as rb
 from ridebands import comfort, road, stochastic, timefreq
 from ridebands import plotting as _pl
 from ridebands.cli import main
-from ridebands.errors import RidebandsError
+from ridebands.errors import ConfigError, ParameterError, RidebandsError
 
 # -- the command line -----------------------------------------------------------------------
 
@@ -987,3 +987,23 @@ def test_a_spectrogram_keeps_exactly_the_slices_wholly_inside_the_signal():
 def test_metrics_of_a_zero_signal_has_no_crest_factor_and_no_warning():
     m = comfort.metrics(np.zeros(2000), 1000.0)
     assert m["a_w"] == 0.0 and math.isnan(m["crest_factor"])
+
+
+@pytest.mark.parametrize("value", ["-1", "0", "abc", "nan", "inf"])
+def test_a_bad_memory_limit_is_named_through_the_api(value, monkeypatch):
+    """W13 on the API side: the environment's limit is checked where every size check reads
+    it, not only by the CLI."""
+    from ridebands.checks import memory_limit
+
+    monkeypatch.setenv("RIDEBANDS_MAX_MEMORY", value)
+    with pytest.raises(ParameterError, match="RIDEBANDS_MAX_MEMORY"):
+        memory_limit()
+
+
+def test_clipped_passive_opt_is_no_method_in_a_config_file(tmp_path):
+    """W1: a passive car has no controller to clip; the config's method list refuses it up
+    front (it failed after the designs, naming an internal measurement)."""
+    f = tmp_path / "s.toml"
+    f.write_text('[controllers]\nmethods = ["passive", "clipped-passive-opt"]\n')
+    with pytest.raises(ConfigError, match="controllers.methods"):
+        rb.Scenario.from_toml(f)

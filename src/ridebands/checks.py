@@ -313,9 +313,12 @@ def memory_limit() -> int:
     env = os.environ.get("RIDEBANDS_MAX_MEMORY")
     if env:
         try:
-            return int(float(env))
+            value = float(env)
         except ValueError:
-            raise ParameterError("RIDEBANDS_MAX_MEMORY", env, "a number of bytes") from None
+            value = math.nan
+        if not (math.isfinite(value) and value >= 1):
+            raise ParameterError("RIDEBANDS_MAX_MEMORY", env, "a number of bytes >= 1")
+        return int(value)
     try:
         total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX

@@ -63,7 +63,7 @@ def is_method(name) -> bool:
     return isinstance(name, str) and (
         name in CONTROLLER_METHODS or name in SEMIACTIVE_METHODS
         or (name.startswith("clipped-") and name[8:] in DESIGN_METHODS
-            and name[8:] not in ("scheduled",)))
+            and name[8:] not in ("scheduled", "passive-opt")))
 
 
 @dataclass(frozen=True)
