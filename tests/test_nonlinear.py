@@ -487,6 +487,60 @@ def test_output_feedback_controller_plugs_in():
     assert np.array_equal(a.outputs, b.outputs)
 
 
+def test_hybrid_commands_its_rule_on_a_hand_computed_state():
+    """c = max(f(r), (c_sky·ż_s − c_ground·ż_u)·v/v²), f rising from the floor at r_on to
+    c_hot at r = 1 — worked by hand on four states of a quarter car."""
+    car = rb.QuarterCar()
+    Ls = float(np.asarray(car.static_tire_loads).ravel()[0])
+    law = semiactive.make_law("hybrid", car, c_sky=2.0, c_ground=1.0, floor=0.3, c_hot=1.5,
+                              r_on=0.5)
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel = np.array([[1.0], [0.1], [0.0], [0.2]])
+    s.wheel_vel = np.array([[0.5], [-0.2], [0.5], [-0.3]])
+    s.rel_vel = s.body_vel - s.wheel_vel           # 0.5, 0.3, −0.5, 0.5
+    s.tire_load = np.array([[0.2], [0.75], [-1.2], [0.6]]) * Ls
+    # (2·1 − 0.5)/0.5 = 3;  (0.2 + 0.2)/0.3 = 4/3 against the floor 0.3 + 1.2·0.5 = 0.9;
+    # (0 − 0.5)/(−0.5) = 1 against the floor c_hot (r > 1); (0.4 + 0.3)/0.5 = 1.4
+    want = [3.0, 4.0 / 3.0, 1.5, 1.4]
+    assert law(0.0, s).ravel() == pytest.approx([w * car.c_s for w in want], rel=1e-12)
+    s.tire_load = np.array([[0.2], [0.75], [0.1], [0.95]]) * Ls
+    s.body_vel = np.array([[-1.0], [-1.0], [0.0], [0.0]])
+    s.wheel_vel = np.zeros((4, 1))
+    s.rel_vel = np.array([[0.5], [0.5], [0.0], [1e-3]])
+    # below the floor: 0.3 (r 0.2), 0.9 (r 0.75); v = 0: the floor 0.3; r 0.95: 0.3 + 1.08
+    assert law(0.0, s).ravel() == pytest.approx([x * car.c_s for x in (0.3, 0.9, 0.3, 1.38)],
+                                                rel=1e-12)
+
+
+def test_hybrid_reduces_to_skyhook_and_groundhook_and_its_floor_keeps_wheels_down():
+    """Without its ground gain and a flat floor the hybrid is the linear skyhook with that
+    floor (the same runs to rounding); without its sky gain, the linear groundhook; and on a
+    rough road its tire-load floor lifts fewer wheels than that skyhook (a Monte Carlo)."""
+    car = rb.HalfCar()
+    w, t = _rough(car, "D", T=1.0)
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    outs = ["z_c_ddot", "c_f", "c_r", "tire_f", "tire_r"]
+    sky = rb.simulate_nonlinear(car, t, w, law=semiactive.Skyhook(
+        car, mode="linear", c_sky=1.7, c_min=0.35), elements=nl, outputs=outs)
+    hyb = rb.simulate_nonlinear(car, t, w, law=semiactive.Hybrid(
+        car, c_sky=1.7, c_ground=0.0, floor=0.35, c_hot=0.35), elements=nl, outputs=outs)
+    assert np.allclose(hyb.outputs, sky.outputs, rtol=1e-12, atol=1e-12)
+    gh = rb.simulate_nonlinear(car, t, w, law=semiactive.Groundhook(
+        car, mode="linear", c_ground=1.2), elements=nl, outputs=outs)
+    hg = rb.simulate_nonlinear(car, t, w, law=semiactive.Hybrid(
+        car, c_sky=0.0, c_ground=1.2, c_hot=0.2), elements=nl, outputs=outs)
+    assert np.allclose(hg.outputs, gh.outputs, rtol=1e-12, atol=1e-12)
+    road = rb.RandomInputs("E", rb.ConstantSpeed(15.0), car, seed=4)
+    tt = np.arange(0, 2.0, 1e-3)
+    runs = {name: nonlinear_statistics(car, tt, road, n_runs=8, law=law, elements=nl)
+            for name, law in (("sky", semiactive.Skyhook(car, mode="linear", c_sky=2.0)),
+                              ("hyb", semiactive.Hybrid(car, c_sky=2.0, c_hot=3.0,
+                                                        r_on=0.3)))}
+    tl = {k: v.run_peaks["tire_load_ratio"].mean() for k, v in runs.items()}
+    air = {k: np.mean(v.events["airborne_fraction"]) for k, v in runs.items()}
+    assert tl["hyb"] < tl["sky"] and air["hyb"] < air["sky"], (tl, air)
+
+
 def test_law_options_and_kinds_are_checked():
     car = rb.HalfCar()
     with pytest.raises(ParameterError, match="mode"):
@@ -495,6 +549,12 @@ def test_law_options_and_kinds_are_checked():
         semiactive.make_law("skyhook", car, alpha=3.0)
     with pytest.raises(ParameterError, match="design"):
         semiactive.make_law("clipped-h2-of", car)
+    with pytest.raises(ParameterError, match="r_on"):
+        semiactive.Hybrid(car, r_on=1.0)
+    with pytest.raises(ParameterError, match="c_hot"):
+        semiactive.make_law("hybrid", car, floor=0.5, c_hot=0.4)
+    with pytest.raises(ParameterError, match="alpha"):
+        semiactive.make_law("hybrid", car, alpha=3.0)
     w, t = _rough(car, "C", T=0.1)
     with pytest.raises(ParameterError, match="law"):
         rb.simulate_nonlinear(car, t, w, elements=rb.Nonlinearities(damper=SEMI))

@@ -40,7 +40,7 @@ _DESIGN_COLORS = {
     "passive": "k", "passive-opt": "0.55", "lqr": "C0", "hinf": "C1", "ffhinf": "C2",
     "h2": "C3", "h2-of": "C4", "scheduled": "C5", "hinf-of": "C6", "ffhinf-of": "C8",
     "robust": "C9", "preview": "navy", "skyhook": "gold", "groundhook": "teal",
-    "add": "salmon", "mixed-sh-add": "sienna",
+    "add": "salmon", "mixed-sh-add": "sienna", "hybrid": "olive",
 }
 
 

@@ -76,6 +76,10 @@ class SemiActiveTable:
         The lowest coefficient ``skyhook`` asks for, × the passive damping (default: the
         damper's c_min); a floor above c_min keeps the wheel hop damped — on the paper case
         c_sky 1.69 with floor 0.33 is the best skyhook within the limits (docs/nonlinear.md).
+    hybrid : dict
+        The options of ``hybrid`` (``[semiactive.hybrid]``: ``c_sky``, ``c_ground``,
+        ``floor``, ``c_hot``, ``r_on``; :class:`ridebands.semiactive.Hybrid`, whose defaults
+        are the paper case's tuning within the limits); the damper's range is the table's.
 
     Examples
     --------
@@ -87,11 +91,24 @@ class SemiActiveTable:
     c_sky: float = 3.0
     alpha: float = 2 * math.pi * 1.5
     floor: float | None = None
+    hybrid: dict = field(default_factory=dict)
+
+    def hybrid_law(self, vehicle):
+        """The ``hybrid`` law of this table's options and damper range.
+
+        Parameters
+        ----------
+        vehicle : QuarterCar, HalfCar or FullCar
+        """
+        from .semiactive import Hybrid
+
+        return Hybrid(vehicle, c_min=self.damper.c_min, c_max=self.damper.c_max, **self.hybrid)
 
     @classmethod
     def from_dict(cls, data) -> SemiActiveTable:
         """From the parsed table (unknown keys are errors)."""
-        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha", "floor")
+        keys = ("c_min", "c_max", "valve_hz", "compression_ratio", "c_sky", "alpha", "floor",
+                "hybrid")
         check_keys("semiactive", data, keys)
         d = {k: data[k] for k in ("c_min", "c_max", "valve_hz", "compression_ratio")
              if k in data}
@@ -104,13 +121,28 @@ class SemiActiveTable:
                                   f"a number in [c_min, c_max] = [{damper.c_min:g}, "
                                   f"{damper.c_max:g}]")
             kw["floor"] = f
-        return cls(damper, **kw)
+        if "hybrid" in data:
+            h = data["hybrid"]
+            check_keys("semiactive.hybrid", h, ("c_sky", "c_ground", "floor", "c_hot", "r_on"))
+            kw["hybrid"] = {k: _number(f"semiactive.hybrid.{k}", v, allow_zero=True)
+                            for k, v in h.items()}
+        out = cls(damper, **kw)
+        if out.hybrid:
+            from .vehicles import QuarterCar
+
+            try:  # the ranges (floor, c_hot within the damper's, r_on < 1) as the law checks
+                out.hybrid_law(QuarterCar())
+            except ParameterError as e:
+                raise ConfigError(f"semiactive.hybrid.{e.field}", e.value, e.allowed) from None
+        return out
 
     def to_dict(self) -> dict:
         """The table, JSON- and TOML-ready."""
         out = {**self.damper.to_dict(), "c_sky": self.c_sky, "alpha": self.alpha}
         if self.floor is not None:
             out["floor"] = self.floor
+        if self.hybrid:
+            out["hybrid"] = dict(self.hybrid)
         return out
 
 
@@ -222,7 +254,7 @@ class NonlinearTable:
 
 CONTROLLER_METHODS = ("passive",) + DESIGN_METHODS + ("preview",)
 #: the semi-active study methods; ``clipped-<method>`` names any method of DESIGN_METHODS
-SEMIACTIVE_METHODS = ("skyhook", "groundhook", "add", "mixed-sh-add")
+SEMIACTIVE_METHODS = ("skyhook", "groundhook", "add", "mixed-sh-add", "hybrid")
 #: the default study: passive, the tuned passive baseline, today's LQR, the ideal comfort
 #: design (the upper bound of feedback), and the realistic designs
 DEFAULT_METHODS = ("passive", "passive-opt", "lqr", "h2", "h2-of", "robust")

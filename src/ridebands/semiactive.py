@@ -9,6 +9,8 @@ semi-active damper, N·s/m; the damper clips it to [c_min, c_max]):
 * :class:`Groundhook` — c = c_max if −ż_u·v > 0 else c_min (or linear, c_gnd·(−ż_u)/v);
 * :class:`ADD` — acceleration-driven damper (Savaresi et al. 2005): c = c_max if z̈_s·v > 0;
 * :class:`MixedSHADD` — Savaresi & Spelta 2007: skyhook where z̈_s² <= α²·ż_s², ADD elsewhere;
+* :class:`Hybrid` — skyhook–groundhook hybrid (Ahmadian & Pare 2000),
+  c = (c_sky·ż_s − c_ground·ż_u)/v, with a floor that rises with the tire load;
 * :class:`Clipped` — the closest dissipative force to a force law's F_a
   (Tseng & Hedrick 1994): c = −F_a/v clipped, i.e. c_min when F_a·v >= 0.
 
@@ -18,7 +20,7 @@ Force laws (``kind = "force"``: forces in N, positive pushing body and wheel apa
 discretised exactly with its inputs held over a step — e.g. an ``h2-of`` design).
 
 :func:`make_law` builds a law by its study name (:data:`LAWS`: ``skyhook``, ``groundhook``,
-``add``, ``mixed-sh-add``, and ``clipped-<method>`` from a design).
+``add``, ``mixed-sh-add``, ``hybrid``, and ``clipped-<method>`` from a design).
 
 The gains are in multiples of each corner's passive damping (``c_sky = 2``: twice the
 passive damper), the thresholds in SI units. Each law checks its options.
@@ -45,16 +47,16 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .checks import check_choice, check_positive, old_name, renamed
+from .checks import check_choice, check_positive, check_real, old_name, renamed
 from .errors import ParameterError, ParameterTypeError
 from .nonlinear import corner_damping
 from .vehicles import VehicleParameters
 
-__all__ = ["Skyhook", "Groundhook", "ADD", "MixedSHADD", "Clipped", "StateFeedback",
+__all__ = ["Skyhook", "Groundhook", "ADD", "MixedSHADD", "Hybrid", "Clipped", "StateFeedback",
            "OutputFeedback", "LAWS", "make_law", "is_semiactive_method"]
 
 #: the study names of the semi-active laws (``clipped-<method>`` besides)
-LAWS = ("skyhook", "groundhook", "add", "mixed-sh-add")
+LAWS = ("skyhook", "groundhook", "add", "mixed-sh-add", "hybrid")
 
 _V_EPS = 1e-9  # m/s: below this relative velocity every law asks for c_min
 
@@ -228,6 +230,70 @@ class MixedSHADD(_DamperLaw):
         low = s.body_acc ** 2 - self.alpha ** 2 * s.body_vel ** 2 <= 0
         on = np.where(low, s.body_vel * s.rel_vel > 0, s.body_acc * s.rel_vel > 0)
         return self._two_state(on, s.rel_vel)
+
+
+class Hybrid(_DamperLaw):
+    """Hybrid skyhook–groundhook with a tire-load-scheduled floor: the body hooked to the sky
+    and the wheel to the ground (Ahmadian & Pare 2000), and more damping of the wheel hop
+    where a wheel is close to leaving the road.
+
+    The law asks, per corner, for c = max(f(r), (c_sky·ż_s − c_ground·ż_u)·v / v²) (gains ×
+    the passive damping; v = ż_s − ż_u), where r = abs(dynamic tire load) / static load and
+    the floor f rises linearly from ``floor`` at r = ``r_on`` to ``c_hot`` at r = 1 (and
+    stays there). With ``c_ground = 0`` and ``c_hot = floor`` it is the linear skyhook with
+    that floor.
+
+    Parameters
+    ----------
+    vehicle : QuarterCar, HalfCar or FullCar, optional
+    c_sky, c_ground : float
+        Sky and ground damping, × the passive damping (default 1.83, 0: the paper case's
+        tuning within the limits, docs/nonlinear.md).
+    floor : float, optional
+        The lowest coefficient asked for while the tire load is low, × the passive damping
+        (default: c_min).
+    c_hot : float
+        The floor when the dynamic tire load reaches the static load (default 1.55).
+    r_on : float
+        Tire-load ratio in [0, 1) where the floor starts to rise (default 0.49).
+    c_min, c_max : float
+
+    Examples
+    --------
+    >>> import ridebands as rb
+    >>> law = Hybrid(rb.QuarterCar(), c_ground=0.5)
+    >>> law.c_ground, law.kind
+    (0.5, 'damper')
+    """
+
+    @renamed(car="vehicle")
+    def __init__(self, vehicle=None, *, c_sky: float = 1.83, c_ground: float = 0.0,
+                 floor: float | None = None, c_hot: float = 1.55, r_on: float = 0.49,
+                 c_min: float = 0.2, c_max: float = 3.0):
+        from .vehicles import HalfCar
+
+        super().__init__(HalfCar() if vehicle is None else vehicle, c_min, c_max)
+        self.c_sky = check_positive("c_sky", c_sky, allow_zero=True)
+        self.c_ground = check_positive("c_ground", c_ground, allow_zero=True)
+        self.floor = c_min if floor is None else check_positive("floor", floor, allow_zero=True)
+        if not c_min <= self.floor <= c_max:
+            raise ParameterError("floor", floor, f"a number in [c_min, c_max] = [{c_min:g}, "
+                                 f"{c_max:g}]")
+        self.c_hot = check_positive("c_hot", c_hot, allow_zero=True)
+        if not self.floor <= self.c_hot <= c_max:
+            raise ParameterError("c_hot", c_hot, f"a number in [floor, c_max] = "
+                                 f"[{self.floor:g}, {c_max:g}]")
+        self.r_on = check_real("r_on", r_on, minimum=0.0)
+        if not self.r_on < 1.0:
+            raise ParameterError("r_on", r_on, "a tire-load ratio in [0, 1)")
+        self.static = np.asarray(self.vehicle.static_tire_loads, dtype=float)
+
+    def __call__(self, t, s):
+        w = np.clip((np.abs(s.tire_load) / self.static - self.r_on) / (1.0 - self.r_on),
+                    0.0, 1.0)
+        fl = self.c_nom * (self.floor + (self.c_hot - self.floor) * w)
+        num = (self.c_sky * s.body_vel - self.c_ground * s.wheel_vel) * s.rel_vel
+        return np.maximum(self.c_nom * _ratio(num, s.rel_vel ** 2), fl)
 
 
 class Clipped:
@@ -419,14 +485,16 @@ def make_law(name: str, vehicle, *, c_min: float = 0.2, c_max: float = 3.0, desi
     Parameters
     ----------
     name : str
-        ``skyhook``, ``groundhook``, ``add``, ``mixed-sh-add`` or ``clipped-<method>``.
+        ``skyhook``, ``groundhook``, ``add``, ``mixed-sh-add``, ``hybrid`` or
+        ``clipped-<method>``.
     vehicle : QuarterCar, HalfCar or FullCar
     c_min, c_max : float
         The damper's range, × the passive damping.
     design : ridebands.synthesis.Design, optional
         The linear design of ``clipped-<method>`` (only there).
     **options
-        The law's own options (``mode``, ``c_sky``, ``c_ground``, ``alpha``).
+        The law's own options (``mode``, ``c_sky``, ``c_ground``, ``alpha``; the
+        hybrid's ``c_sky``, ``c_ground``, ``floor``, ``c_hot``, ``r_on``).
 
     Examples
     --------
@@ -441,7 +509,8 @@ mode, c_sky
     """
     table = {"skyhook": (Skyhook, ("mode", "c_sky")),
              "groundhook": (Groundhook, ("mode", "c_ground")),
-             "add": (ADD, ()), "mixed-sh-add": (MixedSHADD, ("alpha",))}
+             "add": (ADD, ()), "mixed-sh-add": (MixedSHADD, ("alpha",)),
+             "hybrid": (Hybrid, ("c_sky", "c_ground", "floor", "c_hot", "r_on"))}
     if not is_semiactive_method(name):
         raise ParameterError("name", name, "one of " + ", ".join(LAWS) + " or clipped-<method>")
     if name.startswith("clipped-"):

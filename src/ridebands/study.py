@@ -1197,7 +1197,8 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
     scenario's nonlinear elements (``[nonlinear]``: unilateral tire contact, bump stops, the
     actuators' force and rate limits) and the semi-active methods (``[semiactive]``:
     ``skyhook`` — the linear skyhook with gain ``c_sky`` —, ``groundhook``, ``add``,
-    ``mixed-sh-add``, ``clipped-<method>``) by :func:`ridebands.simulate_nonlinear`.
+    ``mixed-sh-add``, ``hybrid`` (``[semiactive.hybrid]``), ``clipped-<method>``) by
+    :func:`ridebands.simulate_nonlinear`.
 
     Each loop gets a Monte Carlo of ``[nonlinear] n_runs`` realisations of the scenario's road
     (a_w, a_v, the probabilities of a wheel lift-off, a bump-stop contact and a saturated
@@ -1264,7 +1265,8 @@ def nonlinear_check(sc: Scenario, designs: dict, methods, t, inputs, check, metr
             "add": lambda: semiactive.ADD(car, c_min=damper.c_min, c_max=damper.c_max),
             "mixed-sh-add": lambda: semiactive.MixedSHADD(car, alpha=sat.alpha,
                                                           c_min=damper.c_min,
-                                                          c_max=damper.c_max)}
+                                                          c_max=damper.c_max),
+            "hybrid": lambda: sat.hybrid_law(car)}
     for m in methods:
         if m in CONTROLLER_METHODS:
             continue
