@@ -10,8 +10,9 @@ beside 1000 linear ones (``simulate_ensemble``) in the same process, and the ful
 roads for every law) against passive, their stroke and tire-load peaks and the share of runs
 beyond a limit (stroke 0.08 m, tire-load ratio 1, a wheel off the road): within the limits
 when at most ``--exceedance`` (5 %) of the runs are, or the passive car's share; the gains
-(skyhook: c_sky and its floor c_min; mixed: alpha and c_min) tuned on ``--tune-runs`` fixed
-realisations of another seed, none of which may break a limit; the active ``h2-of``'s
+(skyhook: c_sky and its floor c_min; mixed: alpha and c_min; hybrid: c_sky, c_ground,
+c_hot, r_on) tuned on ``--tune-runs`` fixed realisations of another seed, of which at most
+``--tune-exceedance`` may break a limit; the active ``h2-of``'s
 reduction (exact, PEM); and for the linear skyhook the constraint that binds (each relaxed
 alone: the criterion, the valve lag, c_max, dissipativity); (3) class E at 20 m/s: the
 probability of a wheel lift-off over the run for the passive car and each law, beside the
@@ -57,7 +58,7 @@ def timing(car, n, label, chunk=None):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=100)
-    ap.add_argument("--tune-runs", type=int, default=20)
+    ap.add_argument("--tune-runs", type=int, default=40)
     ap.add_argument("--exceedance", type=float, default=0.05,
                     help="the share of runs allowed to break a limit")
     ap.add_argument("--tune-exceedance", type=float, default=0.0,
@@ -66,8 +67,12 @@ def main():
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-timing", action="store_true")
     ap.add_argument("--timing-only", action="store_true")
+    ap.add_argument("--skip-class-e", action="store_true")
     ap.add_argument("--c-sky", type=float, default=None, help="skip the skyhook tuning")
     ap.add_argument("--alpha", type=float, default=None, help="skip the mixed tuning")
+    ap.add_argument("--hybrid", type=float, nargs=4, default=None,
+                    metavar=("C_SKY", "C_GROUND", "C_HOT", "R_ON"),
+                    help="skip the hybrid tuning")
     a = ap.parse_args()
     print("machine:", rb.__version__, flush=True)
     if not a.skip_timing:
@@ -123,7 +128,18 @@ def main():
     g_mix = {"alpha": a.alpha, "c_min": 0.3} if a.alpha else tuned(
         lambda alpha, c_min: sa.MixedSHADD(car, alpha=alpha, c_min=c_min),
         {"alpha": (3.0, 40.0), "c_min": (0.2, 0.8)}, {"alpha": 5.0, "c_min": 0.3})
+    # the hybrid: sky and ground gains, and the floor c_hot reached as the tire load nears
+    # the static load (from c_min at the ratio r_on)
+    names = ("c_sky", "c_ground", "c_hot", "r_on")
+    g_hyb = dict(zip(names, a.hybrid, strict=True)) if a.hybrid else tuned(
+        lambda c_sky, c_ground, c_hot, r_on: sa.Hybrid(car, c_sky=c_sky, c_ground=c_ground,
+                                                       c_hot=c_hot, r_on=r_on),
+        {"c_sky": (0.8, 6.0), "c_ground": (0.01, 3.0), "c_hot": (0.3, 3.0),
+         "r_on": (0.2, 0.95)}, {"c_sky": 1.8, "c_ground": 0.05, "c_hot": 1.5, "r_on": 0.5})
     designs = {m: rb.synthesis.design(m, sc.design_context()) for m in ("lqr", "h2-of")}
+    # the clipped LQR of a heavier tire-load weight (the scenario's [weights.lqr] load 1 → 5)
+    designs["lqr (load 5)"] = rb.synthesis.design(
+        "lqr", sc.replace(lqr_weights={"load": 5.0}).design_context())
     laws = {
         "skyhook (two-state)": sa.Skyhook(car),
         "skyhook (linear, c_sky 1.79: the mean-peak tuning)": sa.Skyhook(car, mode="linear",
@@ -135,7 +151,12 @@ def main():
         f"mixed-sh-add (alpha {g_mix['alpha']:.1f} rad/s, c_min {g_mix['c_min']:.2f})":
             sa.MixedSHADD(car, **g_mix),
         "clipped-lqr": sa.make_law("clipped-lqr", car, design=designs["lqr"]),
+        "clipped-lqr, [weights.lqr] load 5": sa.make_law("clipped-lqr", car,
+                                                         design=designs["lqr (load 5)"]),
         "clipped-h2-of": sa.make_law("clipped-h2-of", car, design=designs["h2-of"]),
+        "hybrid ([semiactive.hybrid] defaults)": sa.Hybrid(car),
+        "hybrid (c_sky {c_sky:.2f}, c_ground {c_ground:.3f}, c_hot {c_hot:.2f}, r_on "
+        "{r_on:.2f})".format(**g_hyb): sa.Hybrid(car, **g_hyb),
     }
     pst = full(None, rb.Nonlinearities(tire_contact=contact))
     p = pst.summary()
@@ -253,6 +274,8 @@ def main():
         print(f"| {nm} | {g:g}, {f:g} | {s2['a_v']:.4f} | {s2['a_v'] / p['a_v']:.3f} | "
               f"{share:.0%} | {s2['lift_off_probability']:.0%} |", flush=True)
 
+    if a.skip_class_e:
+        return
     # class E at 20 m/s
     scE = rb.Scenario(road_class="E", motion=rb.ConstantSpeed(20.0), duration=10.0)
     tE, roadE = scE.time_grid(), scE.random_inputs()

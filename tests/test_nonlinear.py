@@ -697,6 +697,19 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     assert rb.Scenario.from_dict(sc_f.to_dict()).semiactive == sc_f.semiactive
     with pytest.raises(rb.ConfigError, match="semiactive.floor"):
         rb.Scenario.from_dict({"semiactive": {"floor": 5.0}})
+    sc_h = rb.Scenario.from_dict({"semiactive": {"c_max": 2.5, "hybrid": {"c_sky": 2.0,
+                                                                         "c_hot": 2.0}}})
+    law = sc_h.semiactive.hybrid_law(sc_h.vehicle)  # the table's damper range, its options
+    cn = rb.nonlinear.corner_damping(sc_h.vehicle)
+    assert (law.c_sky, law.c_hot, law.c_ground) == (2.0, 2.0, 0.0)
+    assert np.allclose(law.hi, 2.5 * cn) and np.allclose(law.lo, 0.2 * cn)
+    assert rb.Scenario.from_dict(sc_h.to_dict()).semiactive == sc_h.semiactive
+    for bad, key in (({"c_gnd": 1.0}, "semiactive.hybrid.c_gnd"),
+                     ({"c_hot": 2.8}, "semiactive.hybrid.c_hot"),  # above c_max 2.5
+                     ({"r_on": 1.0}, "semiactive.hybrid.r_on"),
+                     ({"c_sky": "2"}, "semiactive.hybrid.c_sky")):
+        with pytest.raises(rb.ConfigError, match=key):
+            rb.Scenario.from_dict({"semiactive": {"c_max": 2.5, "hybrid": bad}})
     with pytest.raises(rb.ConfigError, match="nonlinear.exceedance"):
         rb.Scenario.from_dict({"nonlinear": {"exceedance": 1.5}})
     with pytest.raises(rb.ConfigError, match="nonlinear.tire_contact"):
@@ -704,7 +717,7 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     with pytest.raises(rb.ConfigError, match="controllers.methods"):
         rb.Scenario.from_dict({"controllers": {"methods": ["passive", "clipped-preview"]}})
     assert rb.Scenario.from_dict({"controllers": {"methods": ["passive", "mixed-sh-add",
-                                                              "clipped-h2-of"]}})
+                                                              "hybrid", "clipped-h2-of"]}})
 
 
 def test_study_nonlinear_check_and_semi_active_rows():
@@ -713,14 +726,15 @@ def test_study_nonlinear_check_and_semi_active_rows():
     the passive entry equals a Monte Carlo of the same roads run directly."""
     sc = rb.Scenario.from_dict({"vehicle": {"kind": "quarter"}, "simulation": {"duration": 1.0},
                                 "controllers": {"methods": ["passive", "lqr", "skyhook",
-                                                            "clipped-lqr"],
+                                                            "clipped-lqr", "hybrid"],
                                                 "band": [1.0, 3.0]},
+                                "semiactive": {"hybrid": {"c_sky": 2.0, "r_on": 0.3}},
                                 "nonlinear": {"n_runs": 2}})
     r = rb.run_study(sc)
     d = r.to_dict()["controllers"]
     keys = {"a_v", "a_w", "lift_off_probability", "bump_stop_probability",
             "saturation_fraction"}
-    for m in ("passive", "lqr", "skyhook", "clipped-lqr"):
+    for m in ("passive", "lqr", "skyhook", "clipped-lqr", "hybrid"):
         assert keys <= set(d[m]["nonlinear"]), m
     assert d["skyhook"]["a_v_exact"] == d["skyhook"]["nonlinear"]["a_v"]
     # a semi-active row is within the limits only when few enough of the Monte Carlo's runs
@@ -734,6 +748,12 @@ def test_study_nonlinear_check_and_semi_active_rows():
     ref = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
                                elements=sc.nonlinear.elements())
     assert d["passive"]["nonlinear"]["a_v"] == pytest.approx(ref.comfort["a_v"], rel=1e-12)
+    # the hybrid row is the hybrid law of [semiactive.hybrid] in the table's dampers
+    hyb = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
+                               law=semiactive.Hybrid(sc.vehicle, c_sky=2.0, r_on=0.3),
+                               elements=sc.nonlinear.elements(sc.semiactive.damper))
+    assert d["hybrid"]["nonlinear"]["a_v"] == pytest.approx(hyb.comfort["a_v"], rel=1e-12)
+    assert d["hybrid"]["a_v_exact"] == d["hybrid"]["nonlinear"]["a_v"]
     # the check is off without a semi-active method unless asked for
     sc2 = sc.replace(controllers={"methods": ["passive"], "band": [1.0, 3.0]})
     assert rb.run_study(sc2).to_dict()["controllers"]["passive"]["nonlinear"] is None
