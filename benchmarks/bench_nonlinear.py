@@ -2,6 +2,7 @@
 paper case's semi-active laws against passive and the active ``h2-of``.
 
     python benchmarks/bench_nonlinear.py [--runs 100] [--timing-runs 1000] [--skip-full]
+        [--skip-timing] [--skip-class-e] [--tune-runs 40]
 
 Prints (1) the time of 1000 nonlinear realisations of the paper case (half car, 14 s at
 1 kHz, semi-active dampers with 15 Hz valves and tire contact; ``order=2`` and ``order=4``)
