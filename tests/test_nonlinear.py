@@ -551,6 +551,7 @@ def test_law_options_and_kinds_are_checked():
         semiactive.make_law("clipped-h2-of", car)
     with pytest.raises(ParameterError, match="r_on"):
         semiactive.Hybrid(car, r_on=1.0)
+    assert semiactive.Hybrid(car, c_max=1.2).c_hot == 1.2  # its default within the range
     with pytest.raises(ParameterError, match="c_hot"):
         semiactive.make_law("hybrid", car, floor=0.5, c_hot=0.4)
     with pytest.raises(ParameterError, match="alpha"):

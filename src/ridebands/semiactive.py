@@ -252,8 +252,9 @@ class Hybrid(_DamperLaw):
     floor : float, optional
         The lowest coefficient asked for while the tire load is low, × the passive damping
         (default: c_min).
-    c_hot : float
-        The floor when the dynamic tire load reaches the static load (default 1.55).
+    c_hot : float, optional
+        The floor when the dynamic tire load reaches the static load, in [floor, c_max]
+        (default 1.55, brought into that range).
     r_on : float
         Tire-load ratio in [0, 1) where the floor starts to rise (default 0.49).
     c_min, c_max : float
@@ -268,7 +269,7 @@ class Hybrid(_DamperLaw):
 
     @renamed(car="vehicle")
     def __init__(self, vehicle=None, *, c_sky: float = 1.83, c_ground: float = 0.0,
-                 floor: float | None = None, c_hot: float = 1.55, r_on: float = 0.49,
+                 floor: float | None = None, c_hot: float | None = None, r_on: float = 0.49,
                  c_min: float = 0.2, c_max: float = 3.0):
         from .vehicles import HalfCar
 
@@ -279,7 +280,8 @@ class Hybrid(_DamperLaw):
         if not c_min <= self.floor <= c_max:
             raise ParameterError("floor", floor, f"a number in [c_min, c_max] = [{c_min:g}, "
                                  f"{c_max:g}]")
-        self.c_hot = check_positive("c_hot", c_hot, allow_zero=True)
+        self.c_hot = (min(max(1.55, self.floor), c_max) if c_hot is None
+                      else check_positive("c_hot", c_hot, allow_zero=True))
         if not self.floor <= self.c_hot <= c_max:
             raise ParameterError("c_hot", c_hot, f"a number in [floor, c_max] = "
                                  f"[{self.floor:g}, {c_max:g}]")
