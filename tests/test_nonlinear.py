@@ -487,6 +487,60 @@ def test_output_feedback_controller_plugs_in():
     assert np.array_equal(a.outputs, b.outputs)
 
 
+def test_hybrid_commands_its_rule_on_a_hand_computed_state():
+    """c = max(f(r), (c_sky·ż_s − c_ground·ż_u)·v/v²), f rising from the floor at r_on to
+    c_hot at r = 1 — worked by hand on four states of a quarter car."""
+    car = rb.QuarterCar()
+    Ls = float(np.asarray(car.static_tire_loads).ravel()[0])
+    law = semiactive.make_law("hybrid", car, c_sky=2.0, c_ground=1.0, floor=0.3, c_hot=1.5,
+                              r_on=0.5)
+    s = rb.nonlinear_sim.Signals.__new__(rb.nonlinear_sim.Signals)
+    s.body_vel = np.array([[1.0], [0.1], [0.0], [0.2]])
+    s.wheel_vel = np.array([[0.5], [-0.2], [0.5], [-0.3]])
+    s.rel_vel = s.body_vel - s.wheel_vel           # 0.5, 0.3, −0.5, 0.5
+    s.tire_load = np.array([[0.2], [0.75], [-1.2], [0.6]]) * Ls
+    # (2·1 − 0.5)/0.5 = 3;  (0.2 + 0.2)/0.3 = 4/3 against the floor 0.3 + 1.2·0.5 = 0.9;
+    # (0 − 0.5)/(−0.5) = 1 against the floor c_hot (r > 1); (0.4 + 0.3)/0.5 = 1.4
+    want = [3.0, 4.0 / 3.0, 1.5, 1.4]
+    assert law(0.0, s).ravel() == pytest.approx([w * car.c_s for w in want], rel=1e-12)
+    s.tire_load = np.array([[0.2], [0.75], [0.1], [0.95]]) * Ls
+    s.body_vel = np.array([[-1.0], [-1.0], [0.0], [0.0]])
+    s.wheel_vel = np.zeros((4, 1))
+    s.rel_vel = np.array([[0.5], [0.5], [0.0], [1e-3]])
+    # below the floor: 0.3 (r 0.2), 0.9 (r 0.75); v = 0: the floor 0.3; r 0.95: 0.3 + 1.08
+    assert law(0.0, s).ravel() == pytest.approx([x * car.c_s for x in (0.3, 0.9, 0.3, 1.38)],
+                                                rel=1e-12)
+
+
+def test_hybrid_reduces_to_skyhook_and_groundhook_and_its_floor_keeps_wheels_down():
+    """Without its ground gain and a flat floor the hybrid is the linear skyhook with that
+    floor (the same runs to rounding); without its sky gain, the linear groundhook; and on a
+    rough road its tire-load floor lifts fewer wheels than that skyhook (a Monte Carlo)."""
+    car = rb.HalfCar()
+    w, t = _rough(car, "D", T=1.0)
+    nl = rb.Nonlinearities(damper=SEMI, tire_contact=rb.TireContact())
+    outs = ["z_c_ddot", "c_f", "c_r", "tire_f", "tire_r"]
+    sky = rb.simulate_nonlinear(car, t, w, law=semiactive.Skyhook(
+        car, mode="linear", c_sky=1.7, c_min=0.35), elements=nl, outputs=outs)
+    hyb = rb.simulate_nonlinear(car, t, w, law=semiactive.Hybrid(
+        car, c_sky=1.7, c_ground=0.0, floor=0.35, c_hot=0.35), elements=nl, outputs=outs)
+    assert np.allclose(hyb.outputs, sky.outputs, rtol=1e-12, atol=1e-12)
+    gh = rb.simulate_nonlinear(car, t, w, law=semiactive.Groundhook(
+        car, mode="linear", c_ground=1.2), elements=nl, outputs=outs)
+    hg = rb.simulate_nonlinear(car, t, w, law=semiactive.Hybrid(
+        car, c_sky=0.0, c_ground=1.2, c_hot=0.2), elements=nl, outputs=outs)
+    assert np.allclose(hg.outputs, gh.outputs, rtol=1e-12, atol=1e-12)
+    road = rb.RandomInputs("E", rb.ConstantSpeed(15.0), car, seed=4)
+    tt = np.arange(0, 2.0, 1e-3)
+    runs = {name: nonlinear_statistics(car, tt, road, n_runs=8, law=law, elements=nl)
+            for name, law in (("sky", semiactive.Skyhook(car, mode="linear", c_sky=2.0)),
+                              ("hyb", semiactive.Hybrid(car, c_sky=2.0, c_hot=3.0,
+                                                        r_on=0.3)))}
+    tl = {k: v.run_peaks["tire_load_ratio"].mean() for k, v in runs.items()}
+    air = {k: np.mean(v.events["airborne_fraction"]) for k, v in runs.items()}
+    assert tl["hyb"] < tl["sky"] and air["hyb"] < air["sky"], (tl, air)
+
+
 def test_law_options_and_kinds_are_checked():
     car = rb.HalfCar()
     with pytest.raises(ParameterError, match="mode"):
@@ -495,6 +549,13 @@ def test_law_options_and_kinds_are_checked():
         semiactive.make_law("skyhook", car, alpha=3.0)
     with pytest.raises(ParameterError, match="design"):
         semiactive.make_law("clipped-h2-of", car)
+    with pytest.raises(ParameterError, match="r_on"):
+        semiactive.Hybrid(car, r_on=1.0)
+    assert semiactive.Hybrid(car, c_max=1.2).c_hot == 1.2  # its default within the range
+    with pytest.raises(ParameterError, match="c_hot"):
+        semiactive.make_law("hybrid", car, floor=0.5, c_hot=0.4)
+    with pytest.raises(ParameterError, match="alpha"):
+        semiactive.make_law("hybrid", car, alpha=3.0)
     w, t = _rough(car, "C", T=0.1)
     with pytest.raises(ParameterError, match="law"):
         rb.simulate_nonlinear(car, t, w, elements=rb.Nonlinearities(damper=SEMI))
@@ -637,6 +698,19 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     assert rb.Scenario.from_dict(sc_f.to_dict()).semiactive == sc_f.semiactive
     with pytest.raises(rb.ConfigError, match="semiactive.floor"):
         rb.Scenario.from_dict({"semiactive": {"floor": 5.0}})
+    sc_h = rb.Scenario.from_dict({"semiactive": {"c_max": 2.5, "hybrid": {"c_sky": 2.0,
+                                                                         "c_hot": 2.0}}})
+    law = sc_h.semiactive.hybrid_law(sc_h.vehicle)  # the table's damper range, its options
+    cn = rb.nonlinear.corner_damping(sc_h.vehicle)
+    assert (law.c_sky, law.c_hot, law.c_ground) == (2.0, 2.0, 0.0)
+    assert np.allclose(law.hi, 2.5 * cn) and np.allclose(law.lo, 0.2 * cn)
+    assert rb.Scenario.from_dict(sc_h.to_dict()).semiactive == sc_h.semiactive
+    for bad, key in (({"c_gnd": 1.0}, "semiactive.hybrid.c_gnd"),
+                     ({"c_hot": 2.8}, "semiactive.hybrid.c_hot"),  # above c_max 2.5
+                     ({"r_on": 1.0}, "semiactive.hybrid.r_on"),
+                     ({"c_sky": "2"}, "semiactive.hybrid.c_sky")):
+        with pytest.raises(rb.ConfigError, match=key):
+            rb.Scenario.from_dict({"semiactive": {"c_max": 2.5, "hybrid": bad}})
     with pytest.raises(rb.ConfigError, match="nonlinear.exceedance"):
         rb.Scenario.from_dict({"nonlinear": {"exceedance": 1.5}})
     with pytest.raises(rb.ConfigError, match="nonlinear.tire_contact"):
@@ -644,7 +718,7 @@ def test_scenario_tables_read_back_and_refuse_unknown_keys():
     with pytest.raises(rb.ConfigError, match="controllers.methods"):
         rb.Scenario.from_dict({"controllers": {"methods": ["passive", "clipped-preview"]}})
     assert rb.Scenario.from_dict({"controllers": {"methods": ["passive", "mixed-sh-add",
-                                                              "clipped-h2-of"]}})
+                                                              "hybrid", "clipped-h2-of"]}})
 
 
 def test_study_nonlinear_check_and_semi_active_rows():
@@ -653,14 +727,15 @@ def test_study_nonlinear_check_and_semi_active_rows():
     the passive entry equals a Monte Carlo of the same roads run directly."""
     sc = rb.Scenario.from_dict({"vehicle": {"kind": "quarter"}, "simulation": {"duration": 1.0},
                                 "controllers": {"methods": ["passive", "lqr", "skyhook",
-                                                            "clipped-lqr"],
+                                                            "clipped-lqr", "hybrid"],
                                                 "band": [1.0, 3.0]},
+                                "semiactive": {"hybrid": {"c_sky": 2.0, "r_on": 0.3}},
                                 "nonlinear": {"n_runs": 2}})
     r = rb.run_study(sc)
     d = r.to_dict()["controllers"]
     keys = {"a_v", "a_w", "lift_off_probability", "bump_stop_probability",
             "saturation_fraction"}
-    for m in ("passive", "lqr", "skyhook", "clipped-lqr"):
+    for m in ("passive", "lqr", "skyhook", "clipped-lqr", "hybrid"):
         assert keys <= set(d[m]["nonlinear"]), m
     assert d["skyhook"]["a_v_exact"] == d["skyhook"]["nonlinear"]["a_v"]
     # a semi-active row is within the limits only when few enough of the Monte Carlo's runs
@@ -674,6 +749,12 @@ def test_study_nonlinear_check_and_semi_active_rows():
     ref = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
                                elements=sc.nonlinear.elements())
     assert d["passive"]["nonlinear"]["a_v"] == pytest.approx(ref.comfort["a_v"], rel=1e-12)
+    # the hybrid row is the hybrid law of [semiactive.hybrid] in the table's dampers
+    hyb = nonlinear_statistics(sc.vehicle, sc.time_grid(), sc.random_inputs(), n_runs=2,
+                               law=semiactive.Hybrid(sc.vehicle, c_sky=2.0, r_on=0.3),
+                               elements=sc.nonlinear.elements(sc.semiactive.damper))
+    assert d["hybrid"]["nonlinear"]["a_v"] == pytest.approx(hyb.comfort["a_v"], rel=1e-12)
+    assert d["hybrid"]["a_v_exact"] == d["hybrid"]["nonlinear"]["a_v"]
     # the check is off without a semi-active method unless asked for
     sc2 = sc.replace(controllers={"methods": ["passive"], "band": [1.0, 3.0]})
     assert rb.run_study(sc2).to_dict()["controllers"]["passive"]["nonlinear"] is None
