@@ -818,24 +818,24 @@ def _one_line_error(argv, capsys):
     return lines[0]
 
 
-_Q = ["--vehicle", "quarter", "--duration", "2"]
+_QARGS = ["--vehicle", "quarter", "--duration", "2"]
 
 
 @pytest.mark.parametrize("argv,flag", [
-    (["design", *_Q, "--band", "4", "7", "--method", "lqr", "--export", "{tmp}/D.json"],
+    (["design", *_QARGS, "--band", "4", "7", "--method", "lqr", "--export", "{tmp}/D.json"],
      "--export = "),  # a folder of that name (0.3: IsADirectoryError after the design)
-    (["design", *_Q, "--band", "4", "7", "--method", "lqr", "--export",
+    (["design", *_QARGS, "--band", "4", "7", "--method", "lqr", "--export",
       "{tmp}/afile/K.json"], "--export = "),  # under a file (NotADirectoryError)
-    (["design", *_Q, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
+    (["design", *_QARGS, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
       "--export-fs", "1e-3"], "--export-fs = "),  # 0.3 wrote it: "|pole| 0.999995 < 1"
-    (["design", *_Q, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
+    (["design", *_QARGS, "--band", "4", "7", "--method", "h2-of", "--export", "{tmp}/K.json",
       "--export-fs", "1e15"], "--export-fs = "),  # poles 1 to rounding: the test is void
-    (["rms", *_Q, "--accel", "1", "1", "--json"], "--accel = 1"),  # ValueError from zip()
-    (["simulate", *_Q, "--accel", "-1"], "--accel = -1"),  # "motion = a dict"
-    (["simulate", *_Q, "--accel", "0"], "--accel = 0"),  # "a = 0"
-    (["simulate", *_Q, "--v0", "-3"], "--v0 = -3"),  # "v0 = -3"
+    (["rms", *_QARGS, "--accel", "1", "1", "--json"], "--accel = 1"),  # ValueError from zip()
+    (["simulate", *_QARGS, "--accel", "-1"], "--accel = -1"),  # "motion = a dict"
+    (["simulate", *_QARGS, "--accel", "0"], "--accel = 0"),  # "a = 0"
+    (["simulate", *_QARGS, "--v0", "-3"], "--v0 = -3"),  # "v0 = -3"
     (["validate", "--load-hz", "1e9", "--duration", "0.1", "--json"], "load_hz = "),
-    (["study", *_Q, "--methods", "clipped-passive-opt"], "--methods = 'clipped-passive-opt'"),
+    (["study", *_QARGS, "--methods", "clipped-passive-opt"], "--methods = 'clipped-passive-opt'"),
     (["bode", "--vehicle", "quarter", "--controller", "lqr", "lqr"], "--controller = 'lqr'"),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else v)
 def test_probe_cli_refusals_name_the_flag(argv, flag, tmp_path, capsys):
@@ -852,7 +852,7 @@ def test_the_printed_memory_estimate_is_the_refused_one(capsys):
     then "2.56 TB" (validate). The estimate is now the size refused: the ensemble's outputs
     8 B x 2001 samples x 1e9 runs x 1 output (the quarter car's body acceleration) = 16 TB;
     the FE matrices 8 x 8 B x (2 x 1e5 dof)² = 2.56 TB."""
-    line = _one_line_error(["rms", *_Q, "--method", "montecarlo", "--runs", "1000000000"],
+    line = _one_line_error(["rms", *_QARGS, "--method", "montecarlo", "--runs", "1000000000"],
                            capsys)
     assert f"{8.0 * 2001 * 1e9 / 1e12:.3g} TB" in line and "rms would need" in line, line
     line = _one_line_error(["validate", "--elements", "100000"], capsys)
@@ -943,7 +943,7 @@ def test_probe_a_bad_memory_limit_is_named(value, monkeypatch, capsys):
     """W13: RIDEBANDS_MAX_MEMORY=-1 gave "at most -1 B of memory" (every command refused
     for a size it did not have)."""
     monkeypatch.setenv("RIDEBANDS_MAX_MEMORY", value)
-    line = _one_line_error(["simulate", *_Q], capsys)
+    line = _one_line_error(["simulate", *_QARGS], capsys)
     assert f"RIDEBANDS_MAX_MEMORY = '{value}'" in line, line
 
 

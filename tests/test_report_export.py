@@ -167,8 +167,9 @@ def test_export_refuses_bad_input(designs, tmp_path):
     with pytest.raises(ParameterError, match="fs"):
         export_controller(designs["lqr"], tmp_path / "K.json", fs=-1.0)
     assert not (tmp_path / "K.json").exists()
-    # a rate too low for the loop: the sampled closed loop is unstable, nothing is written
-    with pytest.raises(DesignError, match="higher rate"):  # 10 Hz: the wheel hop is ~10 Hz
+    # a rate too low for the loop (below twice its fastest closed-loop pole): refused before
+    # anything is sampled or written
+    with pytest.raises(ParameterError, match="fs = 10 .*twice the fastest"):
         export_controller(designs["h2-of"], tmp_path / "K.json", fs=10.0)
     assert not (tmp_path / "K.json").exists()
 
