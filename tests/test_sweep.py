@@ -31,7 +31,7 @@ duration = 2.0
 # even started.
 LONG_SWEEP = """
 [simulation]
-duration = 14.0
+duration = 6.0
 [grid]
 "vehicle.k_f" = [8000.0, 8500.0, 9000.0, 9500.0, 10000.0, 10500.0, 11000.0, 11500.0, 12000.0,
                  12500.0]
