@@ -41,11 +41,10 @@ Examples
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 
 from .checks import check_memory, check_positive
-from .errors import ParameterError, ResourceError
+from .errors import ResourceError
 
 __all__ = ["Estimate", "estimate", "check_estimate", "ANNOUNCE_S"]
 
@@ -375,15 +374,7 @@ def check_estimate(e: Estimate, max_time: float | None = None, *,
     ...     print(err)
     simulate would need about 2 min: at most --max-time = 60 s; a smaller case
     """
-    env = os.environ.get("RIDEBANDS_MAX_MEMORY")
-    if env:  # the limit itself first: -1 read as "at most -1 B" refused every command
-        try:
-            value = float(env)
-        except ValueError:
-            value = math.nan
-        if not (math.isfinite(value) and value >= 1):
-            raise ParameterError("RIDEBANDS_MAX_MEMORY", env, "a number of bytes >= 1")
-    check_memory(e.what, e.bytes, hint)
+    check_memory(e.what, e.bytes, hint)  # RIDEBANDS_MAX_MEMORY itself checked there first
     if max_time is not None:
         limit = check_positive(field, max_time, allow_inf=True)
         if e.seconds > limit:
